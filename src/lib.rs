@@ -1,1 +1,13 @@
+//! # handforce
+//!
+//! Force distribution of tendon-driven robotic hands with rolling joints (Gabiccini,
+//! Branchetti, Bicchi): the command line, exporters and the benchmark harness on top of
+//! [`handforce_problems`] (mechanics, the internal-force problem, the solver trait) and
+//! [`handforce_solvers`] (Newton family, Clarabel, OSQP).
 
+pub mod cli;
+pub mod output;
+pub mod select;
+
+pub use handforce_problems as problems;
+pub use handforce_solvers as solvers;

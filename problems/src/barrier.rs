@@ -46,12 +46,7 @@ impl Barrier {
     /// Barrier with margin `kappa`; `a, b, c` are the coefficients printed under eq. (30).
     pub fn new(kappa: f64) -> Self {
         let k2 = kappa * kappa;
-        Self {
-            kappa,
-            a: 3.0 / (2.0 * k2 * k2),
-            b: 4.0 / (k2 * kappa),
-            c: 3.0 / k2,
-        }
+        Self { kappa, a: 3.0 / (2.0 * k2 * k2), b: 4.0 / (k2 * kappa), c: 3.0 / k2 }
     }
 
     /// The margin kappa.
@@ -65,11 +60,7 @@ impl Barrier {
         if s < -self.kappa {
             let inv = 1.0 / s;
             let inv2 = inv * inv;
-            BarrierValue {
-                value: 0.5 * inv2,
-                slope: -inv2 * inv,
-                curvature: 3.0 * inv2 * inv2,
-            }
+            BarrierValue { value: 0.5 * inv2, slope: -inv2 * inv, curvature: 3.0 * inv2 * inv2 }
         } else {
             BarrierValue {
                 value: (self.a * s + self.b) * s + self.c,

@@ -86,9 +86,6 @@ pub enum ProblemError {
 impl ProblemError {
     /// Shorthand for [`ProblemError::Invalid`].
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self::Invalid {
-            field: field.into(),
-            reason: reason.into(),
-        }
+        Self::Invalid { field: field.into(), reason: reason.into() }
     }
 }

@@ -27,9 +27,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
 use crate::error::ProblemError;
-use crate::problem::{
-    ContactLimits, InternalForceProblem, ProblemData, Provenance, Stiffness, TendonLimits,
-};
+use crate::problem::{ContactLimits, InternalForceProblem, ProblemData, Provenance, Stiffness, TendonLimits};
 
 /// The `format` key.
 pub const FORMAT: &str = "handforce.instance";
@@ -205,10 +203,8 @@ fn vector(field: &str, v: &[Num]) -> Result<DVector<f64>, ProblemError> {
 
 /// Parse and validate an instance from JSON text.
 pub fn parse_instance(text: &str) -> Result<Instance, ProblemError> {
-    let value: Value = serde_json::from_str(&quote_non_finite(text)).map_err(|e| ProblemError::Malformed {
-        path: String::new(),
-        message: e.to_string(),
-    })?;
+    let value: Value = serde_json::from_str(&quote_non_finite(text))
+        .map_err(|e| ProblemError::Malformed { path: String::new(), message: e.to_string() })?;
     match value.get("format") {
         Some(Value::String(s)) if s == FORMAT => {}
         Some(Value::String(s)) => return Err(ProblemError::Format { found: s.clone() }),
@@ -219,16 +215,11 @@ pub fn parse_instance(text: &str) -> Result<Instance, ProblemError> {
         Some(VERSION) => {}
         Some(v) => return Err(ProblemError::Version { found: v }),
         None => {
-            return Err(ProblemError::Malformed {
-                path: "version".into(),
-                message: "missing or not an integer".into(),
-            })
+            return Err(ProblemError::Malformed { path: "version".into(), message: "missing or not an integer".into() })
         }
     }
-    let raw: RawInstance = serde_path_to_error::deserialize(value).map_err(|e| ProblemError::Malformed {
-        path: e.path().to_string(),
-        message: e.inner().to_string(),
-    })?;
+    let raw: RawInstance = serde_path_to_error::deserialize(value)
+        .map_err(|e| ProblemError::Malformed { path: e.path().to_string(), message: e.inner().to_string() })?;
     let n = raw.particular.len();
     let particular = vector("particular", &raw.particular)?;
     let e = raw.internal_basis.first().map_or(0, |r| r.len());
@@ -336,10 +327,8 @@ pub fn parse_instance(text: &str) -> Result<Instance, ProblemError> {
 
 /// Read and validate an instance file.
 pub fn read_instance(path: &Path) -> Result<Instance, ProblemError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ProblemError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })?;
     parse_instance(&text)
 }
 
@@ -397,8 +386,6 @@ pub fn to_json(problem: &InternalForceProblem) -> Value {
 /// Write `problem` as a pretty-printed instance file.
 pub fn write_instance(problem: &InternalForceProblem, path: &Path) -> Result<(), ProblemError> {
     let text = serde_json::to_string_pretty(&to_json(problem)).expect("JSON of finite numbers");
-    std::fs::write(path, text + "\n").map_err(|e| ProblemError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+    std::fs::write(path, text + "\n")
+        .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })
 }

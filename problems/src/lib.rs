@@ -21,6 +21,7 @@ pub mod rolling;
 pub mod sets;
 pub mod solver;
 pub mod surface;
+pub mod synthetic;
 pub mod tendon;
 
 pub use error::ProblemError;

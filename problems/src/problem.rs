@@ -93,12 +93,7 @@ impl ContactLimits {
         [
             SigmaCoefficients { alpha: 1.0, beta: 0.0, gamma: 0.0, delta: -self.f_max },
             SigmaCoefficients { alpha: 0.0, beta: 0.0, gamma: -1.0, delta: self.f_min },
-            SigmaCoefficients {
-                alpha: 1.0 / (1.0 + self.mu * self.mu).sqrt(),
-                beta,
-                gamma: -1.0,
-                delta: 0.0,
-            },
+            SigmaCoefficients { alpha: 1.0 / (1.0 + self.mu * self.mu).sqrt(), beta, gamma: -1.0, delta: 0.0 },
         ]
     }
 }
@@ -106,10 +101,7 @@ impl ContactLimits {
 impl TendonLimits {
     /// Table II rows l = 1 (max tension), 2 (min tension).
     pub fn table_two(&self) -> [NuCoefficients; 2] {
-        [
-            NuCoefficients { rho: 1.0, eta: -self.t_max },
-            NuCoefficients { rho: -1.0, eta: self.t_min },
-        ]
+        [NuCoefficients { rho: 1.0, eta: -self.t_max }, NuCoefficients { rho: -1.0, eta: self.t_min }]
     }
 }
 
@@ -200,6 +192,21 @@ pub struct CostWorkspace {
     hl: Vec<DMatrix<f64>>,
     tmp: Vec<DMatrix<f64>>,
     t: DVector<f64>,
+}
+
+impl CostWorkspace {
+    /// Whether this scratch has the shape `problem` needs (same e, same contact blocks,
+    /// same number of tendons), so that it can be reused from one control tick to the next.
+    pub fn fits(&self, problem: &InternalForceProblem) -> bool {
+        self.x.len() == problem.blocks.len()
+            && self.t.len() == problem.data.tendons.len()
+            && self
+                .x
+                .iter()
+                .zip(self.tmp.iter())
+                .zip(problem.blocks.iter())
+                .all(|((x, tmp), b)| x.len() == b.n_force + b.n_moment && tmp.ncols() == problem.dim())
+    }
 }
 
 /// Objective, worst violation and smallest margin at one `y`.
@@ -646,15 +653,15 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     check_finite(&f("f_min"), ct.f_min)?;
     check_finite(&f("f_max"), ct.f_max)?;
     if ct.f_min > ct.f_max {
-        return Err(ProblemError::invalid(
-            f("f_min"),
-            format!("f_min = {} exceeds f_max = {}", ct.f_min, ct.f_max),
-        ));
+        return Err(ProblemError::invalid(f("f_min"), format!("f_min = {} exceeds f_max = {}", ct.f_min, ct.f_max)));
     }
     for (i, w) in ct.weights.iter().enumerate() {
         check_finite(&format!("contacts[{c}].weights[{i}]"), *w)?;
         if *w <= 0.0 {
-            return Err(ProblemError::invalid(format!("contacts[{c}].weights[{i}]"), format!("must be > 0, found {w}")));
+            return Err(ProblemError::invalid(
+                format!("contacts[{c}].weights[{i}]"),
+                format!("must be > 0, found {w}"),
+            ));
         }
     }
     Ok(())

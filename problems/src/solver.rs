@@ -36,13 +36,8 @@ impl Status {
         }
     }
     /// Every status, in a fixed order.
-    pub const ALL: [Status; 5] = [
-        Status::Optimal,
-        Status::Violated,
-        Status::Infeasible,
-        Status::MaxIterations,
-        Status::NumericalError,
-    ];
+    pub const ALL: [Status; 5] =
+        [Status::Optimal, Status::Violated, Status::Infeasible, Status::MaxIterations, Status::NumericalError];
 }
 
 impl fmt::Display for Status {

@@ -1,1 +1,75 @@
-//! (being written)
+//! Solver lookup by name: the one registry used by every CLI verb and the benches.
+
+use handforce_problems::ForceSolver;
+use thiserror::Error;
+
+use crate::newton::{NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
+
+/// One registered solver.
+#[derive(Debug, Clone, Copy)]
+pub struct SolverInfo {
+    /// Name used on the command line.
+    pub name: &'static str,
+    /// What it optimises, in one line.
+    pub description: &'static str,
+    /// Whether it minimises V exactly (and so must agree with the other exact solvers).
+    pub exact: bool,
+}
+
+/// An unknown solver name.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("unknown solver {name:?} (known: {known})")]
+pub struct UnknownSolver {
+    /// The name asked for.
+    pub name: String,
+    /// The names known, comma separated.
+    pub known: String,
+}
+
+/// Every solver compiled into this build, in listing order.
+pub const SOLVERS: &[SolverInfo] = &[
+    SolverInfo {
+        name: NewtonFlow::NAME,
+        description: "the paper's Newton flow, eq. (32), fixed step zeta",
+        exact: false,
+    },
+    SolverInfo {
+        name: NewtonLineSearch::NAME,
+        description: "damped Newton, backtracking Armijo line search",
+        exact: true,
+    },
+    SolverInfo { name: NewtonTrustRegion::NAME, description: "trust-region Newton, dogleg steps", exact: true },
+];
+
+/// Names of every solver in this build.
+pub fn names() -> Vec<&'static str> {
+    SOLVERS.iter().map(|s| s.name).collect()
+}
+
+/// A fresh solver with default settings.
+pub fn create(name: &str) -> Result<Box<dyn ForceSolver>, UnknownSolver> {
+    Ok(match name {
+        NewtonFlow::NAME => Box::new(NewtonFlow::default()),
+        NewtonLineSearch::NAME => Box::new(NewtonLineSearch::default()),
+        NewtonTrustRegion::NAME => Box::new(NewtonTrustRegion::default()),
+        _ => return Err(UnknownSolver { name: name.to_string(), known: names().join(", ") }),
+    })
+}
+
+/// Resolve a `--solver` argument: `all`, one name, or a comma-separated list.
+pub fn resolve(spec: &str) -> Result<Vec<&'static str>, UnknownSolver> {
+    if spec == "all" {
+        return Ok(names());
+    }
+    spec.split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            SOLVERS
+                .iter()
+                .find(|i| i.name == s)
+                .map(|i| i.name)
+                .ok_or_else(|| UnknownSolver { name: s.to_string(), known: names().join(", ") })
+        })
+        .collect()
+}

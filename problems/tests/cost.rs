@@ -1,0 +1,105 @@
+//! The cost evaluator against finite differences and against an independent evaluation of
+//! eqs. (25)-(30) written from the paper's tables.
+
+use handforce_problems::instance::read_instance;
+use handforce_problems::synthetic::{synthetic_problem, SyntheticShape};
+use handforce_problems::InternalForceProblem;
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+
+fn data(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+}
+
+/// V written again from Table I/II and eq. (28)-(30) with phi = 1/(2 s^2): a second,
+/// deliberately naive implementation.
+fn naive_v(p: &InternalForceProblem, y: &DVector<f64>) -> f64 {
+    let k = p.kappa();
+    let eps = p.norm_smoothing();
+    let phi = |s: f64| {
+        if s < -k {
+            1.0 / (2.0 * s * s)
+        } else {
+            3.0 / (2.0 * k.powi(4)) * s * s + 4.0 / k.powi(3) * s + 3.0 / (k * k)
+        }
+    };
+    let f = p.particular() + p.internal_basis() * y;
+    let norm = |ix: &[usize]| (ix.iter().map(|&i| f[i] * f[i]).sum::<f64>() + eps * eps).sqrt();
+    let mut v = 0.0;
+    for c in p.contacts() {
+        let nf = norm(&c.force);
+        let fz = f[c.normal];
+        let tors = match c.torsion_mu {
+            Some(mt) if !c.moment.is_empty() => norm(&c.moment) / mt,
+            _ => 0.0,
+        };
+        v += c.weights[0] * phi(nf - c.f_max);
+        v += c.weights[1] * phi(-fz + c.f_min);
+        v += c.weights[2] * phi(nf / (1.0 + c.mu * c.mu).sqrt() + tors - fz);
+    }
+    for t in p.tendons() {
+        v += t.weights[0] * phi(f[t.index] - t.t_max);
+        v += t.weights[1] * phi(-f[t.index] + t.t_min);
+    }
+    v
+}
+
+fn check_derivatives(p: &InternalForceProblem, y: &DVector<f64>) {
+    let e = p.dim();
+    let mut ws = p.workspace();
+    let mut g = DVector::zeros(e);
+    let mut h = DMatrix::zeros(e, e);
+    let v = p.value_grad_hess(y, &mut ws, &mut g, &mut h);
+    let v_naive = naive_v(p, y);
+    assert!((v - v_naive).abs() <= 1e-12 * v.abs().max(1.0), "V {v} vs naive {v_naive}");
+    assert!((p.value(y, &mut ws) - v).abs() <= 1e-14 * v.abs().max(1.0));
+    let mut g2 = DVector::zeros(e);
+    let mut h2 = DMatrix::zeros(e, e);
+    for j in 0..e {
+        let step = 1e-6 * (1.0 + y[j].abs());
+        let mut yp = y.clone();
+        yp[j] += step;
+        let mut ym = y.clone();
+        ym[j] -= step;
+        let fd = (naive_v(p, &yp) - naive_v(p, &ym)) / (2.0 * step);
+        let gs = g[j].abs().max(1.0);
+        assert!((fd - g[j]).abs() <= 1e-5 * gs, "grad[{j}]: fd {fd} vs {}", g[j]);
+        p.value_grad_hess(&yp, &mut ws, &mut g2, &mut h2);
+        let gp = g2.clone();
+        p.value_grad_hess(&ym, &mut ws, &mut g2, &mut h2);
+        let col = (gp - &g2) / (2.0 * step);
+        let hs = h.abs().max().max(1.0);
+        for i in 0..e {
+            assert!((col[i] - h[(i, j)]).abs() <= 1e-5 * hs, "hess[{i},{j}]: fd {} vs {}", col[i], h[(i, j)]);
+        }
+    }
+    assert!((&h - h.transpose()).abs().max() <= 1e-10 * h.abs().max().max(1.0), "H symmetric");
+}
+
+#[test]
+fn reference_instances_value_and_derivatives() {
+    for f in ["reference-sphere3.json", "reference-sphere3-twisted.json"] {
+        let inst = read_instance(&data(f)).unwrap();
+        let r = inst.reference.as_ref().unwrap();
+        let y = DVector::from_column_slice(&r.y);
+        // V at the reference optimum equals the recorded optimum (computed outside handforce)
+        let v = inst.problem.assess(&y).objective;
+        assert!((v - r.objective).abs() <= 1e-9 * r.objective, "{f}: {v} vs {}", r.objective);
+        check_derivatives(&inst.problem, &y);
+        check_derivatives(&inst.problem, &DVector::zeros(inst.problem.dim()));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    #[test]
+    fn synthetic_derivatives(seed in 0u64..10_000, contacts in 1usize..4, moments in 0usize..3,
+                             tendons in 0usize..5, free in 1usize..8, smooth in prop::bool::ANY,
+                             scale in 0.0f64..3.0) {
+        let shape = SyntheticShape { contacts, moments, tendons, free, norm_smoothing: if smooth { 1e-3 } else { 0.0 } };
+        let p = synthetic_problem(seed, shape);
+        // points both inside Omega and in the quadratic extension
+        let y = DVector::from_fn(p.dim(), |i, _| scale * ((i as f64 * 1.7 + seed as f64).sin()));
+        check_derivatives(&p, &y);
+    }
+}

@@ -1,0 +1,94 @@
+//! `newton-flow`: the paper's Newton-Raphson flow, eq. (32), `ydot = -zeta H^-1 g`,
+//! discretised with a unit time step: `y+ = y - zeta H^-1 g`.
+
+use nalgebra::DVector;
+
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+
+use super::{decrement_small, solve_with, NewtonReport, NewtonWorkspace};
+
+/// Settings of [`NewtonFlow`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowSettings {
+    /// The fixed step zeta of eq. (32), in (0, 1]. Default 0.5.
+    pub zeta: f64,
+    /// Stop when `lambda^2 / 2 <= tolerance * max(1, |V|)`. Default 1e-9.
+    pub tolerance: f64,
+    /// Iteration limit. Default 200.
+    pub max_iterations: usize,
+}
+
+impl Default for FlowSettings {
+    fn default() -> Self {
+        Self { zeta: 0.5, tolerance: 1e-9, max_iterations: 200 }
+    }
+}
+
+/// The paper's method (section IV, eq. 32; remark at the end of section V.B).
+///
+/// With a fixed step the iteration contracts the error by about `1 - zeta` per step near
+/// y*; it has no globalisation, so it converges only for small enough zeta and, as the
+/// paper warns, only to a neighbourhood of the optimal grasp. **Documented neighbourhood:**
+/// on `Converged` the Newton decrement satisfies `lambda^2 / 2 <= tolerance * max(1, |V|)`,
+/// hence for a locally quadratic V, `V(y) - V* <= tolerance * max(1, |V|)` (1e-9 relative by
+/// default, against 1e-12 for `newton-ls` and `newton-tr`). The test suite checks
+/// `V(y) - V* <= 10 * tolerance * max(1, |V*|)` against the exact solvers.
+#[derive(Debug, Clone, Default)]
+pub struct NewtonFlow {
+    /// Settings.
+    pub settings: FlowSettings,
+    workspace: Option<NewtonWorkspace>,
+}
+
+impl NewtonFlow {
+    /// Registry name.
+    pub const NAME: &'static str = "newton-flow";
+
+    /// A flow with the given settings.
+    pub fn new(settings: FlowSettings) -> Self {
+        Self { settings, workspace: None }
+    }
+
+    /// Iterate from `y` (overwritten with the result). Allocates nothing.
+    pub fn solve_in_place(
+        settings: &FlowSettings,
+        ws: &mut NewtonWorkspace,
+        problem: &InternalForceProblem,
+        y: &mut DVector<f64>,
+    ) -> NewtonReport {
+        let mut last =
+            NewtonReport { outcome: Outcome::MaxIterations, iterations: 0, value: f64::NAN, lambda2: f64::NAN };
+        for k in 0..=settings.max_iterations {
+            let Some(p) = ws.newton_point(problem, y) else {
+                return NewtonReport {
+                    outcome: Outcome::NumericalError,
+                    iterations: k,
+                    value: f64::NAN,
+                    lambda2: f64::NAN,
+                };
+            };
+            last = NewtonReport { outcome: Outcome::MaxIterations, iterations: k, value: p.value, lambda2: p.lambda2 };
+            if decrement_small(p.lambda2, p.value, settings.tolerance) {
+                last.outcome = Outcome::Converged;
+                return last;
+            }
+            if k == settings.max_iterations {
+                break;
+            }
+            y.axpy(settings.zeta, &ws.d, 1.0);
+        }
+        last
+    }
+}
+
+impl ForceSolver for NewtonFlow {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
+        let settings = self.settings;
+        solve_with(Self::NAME, &mut self.workspace, problem, start, |ws, p, y| {
+            Self::solve_in_place(&settings, ws, p, y)
+        })
+    }
+}

@@ -1,0 +1,92 @@
+//! Allocation-free dense kernels for the small symmetric positive definite Newton systems
+//! (e x e with e ~ 5..60), in the in-place style of faer's `llt`: the factor overwrites
+//! caller-owned storage.
+
+use nalgebra::{DMatrix, DVector};
+
+/// Overwrite the lower triangle of `a` with its Cholesky factor L (a = L L^T).
+/// Returns `false` (leaving `a` partly overwritten) when `a` is not numerically positive
+/// definite. The strict upper triangle is left untouched.
+pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
+    let n = a.nrows();
+    debug_assert_eq!(n, a.ncols());
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    true
+}
+
+/// Solve L L^T x = b in place (`x` holds b on entry), L from [`cholesky_in_place`].
+pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    let n = l.nrows();
+    for i in 0..n {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[(i, k)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= l[(k, i)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+}
+
+/// `x^T A x` for symmetric `A` stored in full.
+pub fn quadratic_form(a: &DMatrix<f64>, x: &DVector<f64>) -> f64 {
+    let n = x.len();
+    let mut s = 0.0;
+    for j in 0..n {
+        let mut col = 0.0;
+        for i in 0..n {
+            col += a[(i, j)] * x[i];
+        }
+        s += col * x[j];
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_spd_systems() {
+        let n = 7;
+        let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.4);
+        let a = &b * b.transpose() + DMatrix::identity(n, n) * 0.1;
+        let rhs = DVector::from_fn(n, |i, _| i as f64 - 2.5);
+        let mut l = a.clone();
+        assert!(cholesky_in_place(&mut l));
+        let mut x = rhs.clone();
+        cholesky_solve_in_place(&l, &mut x);
+        assert!((&a * &x - &rhs).norm() < 1e-11 * rhs.norm());
+        assert!((quadratic_form(&a, &x) - x.dot(&(&a * &x))).abs() < 1e-10);
+    }
+
+    #[test]
+    fn cholesky_rejects_indefinite() {
+        let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!cholesky_in_place(&mut a));
+        let mut z = DMatrix::<f64>::zeros(3, 3);
+        assert!(!cholesky_in_place(&mut z));
+    }
+}

@@ -1,0 +1,95 @@
+//! The preallocated state shared by every Newton variant: the cost workspace, gradient,
+//! Hessian, its Cholesky factor, the Newton direction and a trial point. Built once per
+//! problem structure; a solve allocates nothing.
+
+#![allow(non_snake_case)]
+
+use nalgebra::{DMatrix, DVector};
+
+use handforce_problems::problem::CostWorkspace;
+use handforce_problems::InternalForceProblem;
+
+use super::linalg::{cholesky_in_place, cholesky_solve_in_place};
+
+/// Scratch for one problem structure (dimension e and contact/tendon layout).
+#[derive(Debug, Clone)]
+pub struct NewtonWorkspace {
+    pub(crate) cost: CostWorkspace,
+    /// grad V (eq. 30)
+    pub(crate) g: DVector<f64>,
+    /// hess V
+    pub(crate) H: DMatrix<f64>,
+    /// Cholesky factor of H (+ shift)
+    pub(crate) L: DMatrix<f64>,
+    /// Newton direction -H^-1 g
+    pub(crate) d: DVector<f64>,
+    /// trial point
+    pub(crate) trial: DVector<f64>,
+    /// a step (trust region)
+    pub(crate) p: DVector<f64>,
+}
+
+/// What one Newton evaluation found at the current y.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NewtonPoint {
+    /// V(y)
+    pub value: f64,
+    /// Newton decrement squared, lambda^2 = g^T H^-1 g
+    pub lambda2: f64,
+}
+
+impl NewtonWorkspace {
+    /// Scratch for `problem` (and for every problem with the same structure).
+    pub fn new(problem: &InternalForceProblem) -> Self {
+        let e = problem.dim();
+        Self {
+            cost: problem.workspace(),
+            g: DVector::zeros(e),
+            H: DMatrix::zeros(e, e),
+            L: DMatrix::zeros(e, e),
+            d: DVector::zeros(e),
+            trial: DVector::zeros(e),
+            p: DVector::zeros(e),
+        }
+    }
+
+    /// Whether this scratch can serve `problem`.
+    pub fn fits(&self, problem: &InternalForceProblem) -> bool {
+        self.g.len() == problem.dim() && self.cost.fits(problem)
+    }
+
+    /// Evaluate V, g, H at `y`, factor H (with a growing diagonal shift if it is not
+    /// numerically positive definite) and compute the Newton direction `d = -H^-1 g`.
+    /// Returns `None` on non-finite values or when no shift up to 1e-2 max|H_ii| helps.
+    pub(crate) fn newton_point(&mut self, problem: &InternalForceProblem, y: &DVector<f64>) -> Option<NewtonPoint> {
+        let value = problem.value_grad_hess(y, &mut self.cost, &mut self.g, &mut self.H);
+        if !value.is_finite() || self.g.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let scale = self.H.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+        let mut shift = 0.0;
+        loop {
+            self.L.copy_from(&self.H);
+            if shift > 0.0 {
+                for i in 0..self.L.nrows() {
+                    self.L[(i, i)] += shift;
+                }
+            }
+            if cholesky_in_place(&mut self.L) {
+                break;
+            }
+            shift = if shift == 0.0 { 1e-12 * scale } else { shift * 100.0 };
+            if shift > 1e-2 * scale {
+                return None;
+            }
+        }
+        self.d.copy_from(&self.g);
+        cholesky_solve_in_place(&self.L, &mut self.d);
+        self.d.neg_mut();
+        let lambda2 = -self.g.dot(&self.d);
+        if !lambda2.is_finite() {
+            return None;
+        }
+        Some(NewtonPoint { value, lambda2 })
+    }
+}

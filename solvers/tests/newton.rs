@@ -1,0 +1,139 @@
+//! The Newton family on the golden reference instances and on synthetic problems: the
+//! exact variants agree with each other and with the outside optimum; the flow reaches its
+//! documented neighbourhood; statuses are honest.
+
+use handforce_problems::instance::read_instance;
+use handforce_problems::synthetic::{synthetic_problem, SyntheticShape};
+use handforce_problems::{ForceSolver, Status};
+use handforce_solvers::newton::{FlowSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
+use nalgebra::DVector;
+
+fn data(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../problems/tests/data").join(name)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+#[test]
+fn golden_reference_objective() {
+    for f in ["reference-sphere3.json", "reference-sphere3-twisted.json"] {
+        let inst = read_instance(&data(f)).unwrap();
+        let r = inst.reference.clone().unwrap();
+        let yr = DVector::from_column_slice(&r.y);
+        let mut exact: Vec<Box<dyn ForceSolver>> =
+            vec![Box::new(NewtonLineSearch::default()), Box::new(NewtonTrustRegion::default())];
+        for s in exact.iter_mut() {
+            let sol = s.solve(&inst.problem, None);
+            assert_eq!(sol.status, Status::Optimal, "{f} {}", s.name());
+            assert!(rel(sol.objective, r.objective) <= 1e-7, "{f} {}: {} vs {}", s.name(), sol.objective, r.objective);
+            // the minimiser is unique (V strictly convex): y agrees too
+            assert!(
+                (&sol.y - &yr).norm() <= 1e-5 * yr.norm().max(1.0),
+                "{f} {}: y off by {}",
+                s.name(),
+                (&sol.y - &yr).norm()
+            );
+            // objective is V at y: recomputed independently
+            assert_eq!(sol.objective, inst.problem.assess(&sol.y).objective);
+        }
+        let flow = NewtonFlow::default().solve(&inst.problem, None);
+        assert_eq!(flow.status, Status::Optimal, "{f} flow");
+        let tol = FlowSettings::default().tolerance;
+        assert!(
+            flow.objective - r.objective <= 10.0 * tol * r.objective.max(1.0),
+            "{f} flow gap {}",
+            flow.objective - r.objective
+        );
+    }
+}
+
+fn shapes() -> Vec<SyntheticShape> {
+    let mut v = Vec::new();
+    for (contacts, moments, tendons, free) in [(3, 1, 0, 6), (2, 2, 4, 5), (1, 0, 6, 4), (4, 1, 3, 9), (3, 2, 8, 12)] {
+        for smooth in [1e-3, 1e-4] {
+            v.push(SyntheticShape { contacts, moments, tendons, free, norm_smoothing: smooth });
+        }
+    }
+    v
+}
+
+#[test]
+fn exact_variants_agree_on_synthetic_problems() {
+    for (i, shape) in shapes().into_iter().enumerate() {
+        for seed in 0..10u64 {
+            let p = synthetic_problem(1000 * i as u64 + seed, shape);
+            let ls = NewtonLineSearch::default().solve(&p, None);
+            let tr = NewtonTrustRegion::default().solve(&p, None);
+            let flow = NewtonFlow::default().solve(&p, None);
+            for s in [&ls, &tr] {
+                assert!(
+                    matches!(s.status, Status::Optimal | Status::Violated),
+                    "{} {}: {:?}",
+                    p.name(),
+                    s.solver,
+                    s.status
+                );
+            }
+            assert!(rel(ls.objective, tr.objective) <= 1e-9, "{}: ls {} tr {}", p.name(), ls.objective, tr.objective);
+            assert!((&ls.y - &tr.y).norm() <= 1e-5 * ls.y.norm().max(1.0), "{}: y differ", p.name());
+            assert!(ls.status == tr.status, "{}: {:?} vs {:?}", p.name(), ls.status, tr.status);
+            if matches!(flow.status, Status::Optimal | Status::Violated) {
+                assert!(flow.objective - ls.objective <= 1e-8 * ls.objective.max(1.0), "{}: flow gap", p.name());
+            }
+        }
+    }
+}
+
+#[test]
+fn optimal_never_with_violation_and_warm_start_is_used() {
+    let shape = SyntheticShape { contacts: 3, moments: 1, tendons: 4, free: 7, norm_smoothing: 1e-3 };
+    let mut ls = NewtonLineSearch::default();
+    for seed in 0..40u64 {
+        let p = synthetic_problem(seed, shape);
+        let cold = ls.solve(&p, None);
+        if cold.status == Status::Optimal {
+            assert_eq!(cold.max_violation, 0.0);
+            assert!(cold.min_margin >= 0.0);
+        }
+        if cold.status == Status::Violated {
+            assert!(cold.max_violation > 0.0);
+        }
+        // warm start at the optimum: converged at once
+        let warm = ls.solve(&p, Some(&cold.y));
+        assert!(warm.iterations <= 1, "warm start took {} iterations", warm.iterations);
+        assert!(rel(warm.objective, cold.objective) <= 1e-12);
+    }
+}
+
+#[test]
+fn flow_with_too_few_iterations_reports_max_iterations() {
+    let p = synthetic_problem(7, SyntheticShape { contacts: 3, moments: 1, tendons: 2, free: 6, norm_smoothing: 1e-3 });
+    let mut flow = NewtonFlow::new(FlowSettings { zeta: 0.1, tolerance: 1e-12, max_iterations: 3 });
+    let s = flow.solve(&p, None);
+    assert_eq!(s.status, Status::MaxIterations);
+    assert_eq!(s.iterations, 3);
+}
+
+/// Model notes §2.3: without smoothing the norm of a vanishing torsion moment is not
+/// differentiable at the optimum and Newton may stall. That must surface as an explicit
+/// non-optimal status, never as a silent `optimal` at a wrong point.
+#[test]
+fn no_smoothing_with_zero_torsion_is_reported_not_hidden() {
+    let p =
+        synthetic_problem(1000, SyntheticShape { contacts: 3, moments: 1, tendons: 0, free: 6, norm_smoothing: 0.0 });
+    let smooth =
+        synthetic_problem(1000, SyntheticShape { contacts: 3, moments: 1, tendons: 0, free: 6, norm_smoothing: 1e-6 });
+    let reference = NewtonLineSearch::default().solve(&smooth, None);
+    for s in [NewtonLineSearch::default().solve(&p, None), NewtonTrustRegion::default().solve(&p, None)] {
+        match s.status {
+            Status::Optimal => {
+                assert!(rel(s.objective, reference.objective) <= 1e-4, "{} optimal at a wrong V", s.solver)
+            }
+            other => {
+                assert!(matches!(other, Status::NumericalError | Status::MaxIterations), "{}: {other:?}", s.solver)
+            }
+        }
+    }
+}

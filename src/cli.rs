@@ -1,0 +1,194 @@
+//! The command-line interface (clap). Every user error (unknown set or solver, malformed
+//! instance, unwritable output) ends with exit code 2 and one line on stderr naming the
+//! culprit; nothing panics on bad input.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use handforce_problems::instance::write_instance;
+use handforce_problems::{sets, ProblemError};
+use handforce_solvers::registry;
+
+use crate::output::solution_json;
+use crate::select::{file_stem, load_targets};
+
+/// Exit code of every user error.
+pub const EXIT_USAGE: i32 = 2;
+
+#[derive(Debug, Parser)]
+#[command(name = "handforce", version, about = "Force distribution of tendon-driven hands with rolling joints")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ExportFormat {
+    /// The documented handforce instance JSON.
+    Json,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List the built-in problem sets, one name per line.
+    Problems,
+    /// List the solvers of this build, one name per line.
+    Solvers,
+    /// Write one file per instance of a set (or of instance files) to a folder.
+    Export {
+        /// Problem set names or instance files.
+        #[arg(required = true)]
+        targets: Vec<String>,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "json")]
+        format: ExportFormat,
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Solve instances (a set name or instance files) with one solver or all.
+    Solve {
+        /// Problem set names or instance files.
+        #[arg(required = true)]
+        targets: Vec<String>,
+        /// A solver name, a comma-separated list, or `all`.
+        #[arg(long, default_value = "newton-ls")]
+        solver: String,
+        /// One JSON object per (instance, solver) on its own line.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A user-facing failure: the message and the exit code.
+#[derive(Debug)]
+pub struct CliError {
+    /// One line.
+    pub message: String,
+    /// Process exit code.
+    pub code: i32,
+}
+
+impl From<ProblemError> for CliError {
+    fn from(e: ProblemError) -> Self {
+        Self { message: e.to_string(), code: EXIT_USAGE }
+    }
+}
+
+impl From<registry::UnknownSolver> for CliError {
+    fn from(e: registry::UnknownSolver) -> Self {
+        Self { message: e.to_string(), code: EXIT_USAGE }
+    }
+}
+
+fn io_error(path: &Path, e: std::io::Error) -> CliError {
+    CliError { message: format!("{}: {e}", path.display()), code: EXIT_USAGE }
+}
+
+/// Create `dir` (and parents) or fail with a clear message.
+pub fn ensure_dir(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
+    if !dir.is_dir() {
+        return Err(CliError { message: format!("{}: not a directory", dir.display()), code: EXIT_USAGE });
+    }
+    Ok(())
+}
+
+/// Run the CLI on the process arguments; returns the exit code.
+pub fn main() -> i32 {
+    run(std::env::args_os())
+}
+
+/// Run the CLI on `args` (the first is the program name); returns the exit code.
+pub fn run<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_USAGE } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match dispatch(cli.command) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("handforce: error: {}", e.message);
+            e.code
+        }
+    }
+}
+
+fn dispatch(cmd: Command) -> Result<(), CliError> {
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let w = |out: &mut std::io::StdoutLock, line: String| -> Result<(), CliError> {
+        writeln!(out, "{line}").map_err(|e| CliError { message: format!("stdout: {e}"), code: 1 })
+    };
+    match cmd {
+        Command::Problems => {
+            for name in sets::names() {
+                w(&mut out, name.to_string())?;
+            }
+        }
+        Command::Solvers => {
+            for name in registry::names() {
+                w(&mut out, name.to_string())?;
+            }
+        }
+        Command::Export { targets, format, out: dir } => {
+            let problems = load_targets(&targets)?;
+            ensure_dir(&dir)?;
+            for p in &problems {
+                match format {
+                    ExportFormat::Json => {
+                        let path = dir.join(format!("{}.json", file_stem(p.name())));
+                        write_instance(p, &path)?;
+                    }
+                }
+            }
+            eprintln!("wrote {} instance files to {}", problems.len(), dir.display());
+        }
+        Command::Solve { targets, solver, json } => {
+            let names = registry::resolve(&solver)?;
+            let problems = load_targets(&targets)?;
+            let mut solvers = names.iter().map(|n| registry::create(n)).collect::<Result<Vec<_>, _>>()?;
+            if !json {
+                w(
+                    &mut out,
+                    format!(
+                        "{:<28} {:<16} {:<15} {:>14} {:>10} {:>10} {:>5} {:>10}",
+                        "instance", "solver", "status", "objective", "violation", "margin", "iter", "solve_us"
+                    ),
+                )?;
+            }
+            for p in &problems {
+                for s in solvers.iter_mut() {
+                    let sol = s.solve(p, None);
+                    let line = if json {
+                        solution_json(p.name(), &sol).to_string()
+                    } else {
+                        format!(
+                            "{:<28} {:<16} {:<15} {:>14.8e} {:>10.2e} {:>10.4} {:>5} {:>10.1}",
+                            p.name(),
+                            sol.solver,
+                            sol.status.as_str(),
+                            sol.objective,
+                            sol.max_violation,
+                            sol.min_margin,
+                            sol.iterations,
+                            sol.solve_seconds * 1e6
+                        )
+                    };
+                    w(&mut out, line)?;
+                }
+            }
+        }
+    }
+    Ok(())
+}

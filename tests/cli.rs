@@ -1,0 +1,201 @@
+//! The command line as a user meets it: listing, solving, exporting, and bad input that
+//! must exit with code 2 and one line naming the field, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_handforce"))
+}
+
+fn reference() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tests/data/reference-sphere3.json")
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("handforce-cli-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// Write a mutated copy of the reference instance and run `solve` on it.
+fn solve_mutated(tag: &str, mutate: impl FnOnce(&mut Value)) -> Output {
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(reference()).unwrap()).unwrap();
+    mutate(&mut v);
+    let dir = tmpdir(tag);
+    let path = dir.join("bad.json");
+    std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
+    bin().args(["solve", path.to_str().unwrap(), "--solver", "newton-ls"]).output().unwrap()
+}
+
+fn assert_usage_error(o: &Output, needle: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "exit code; stderr: {err}");
+    assert!(err.contains(needle), "stderr should name {needle:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn problems_lists_the_sets() {
+    let o = bin().arg("problems").output().unwrap();
+    assert!(o.status.success());
+    let names: Vec<String> = String::from_utf8_lossy(&o.stdout).lines().map(String::from).collect();
+    assert!(names.contains(&"sphere3".to_string()) && names.contains(&"finger".to_string()), "{names:?}");
+}
+
+#[test]
+fn solve_json_has_the_documented_keys() {
+    let o = bin().args(["solve", reference().to_str().unwrap(), "--solver", "all", "--json"]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<Value> =
+        String::from_utf8_lossy(&o.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let solvers = String::from_utf8_lossy(&bin().arg("solvers").output().unwrap().stdout).lines().count();
+    assert_eq!(lines.len(), solvers, "one object per solver");
+    for l in &lines {
+        for key in [
+            "instance",
+            "solver",
+            "status",
+            "objective",
+            "max_violation",
+            "min_margin",
+            "iterations",
+            "setup_seconds",
+            "solve_seconds",
+            "y",
+        ] {
+            assert!(l.get(key).is_some(), "missing {key} in {l}");
+        }
+        assert_eq!(l["instance"], "reference/sphere3");
+        assert_eq!(l["y"].as_array().unwrap().len(), 6);
+    }
+}
+
+#[test]
+fn export_then_solve_gives_the_same_answer() {
+    let dir = tmpdir("export");
+    let o = bin()
+        .args(["export", reference().to_str().unwrap(), "--format", "json", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = dir.join("reference_sphere3.json");
+    assert!(file.is_file(), "named after the instance with / replaced by _");
+    let solve = |p: &Path| -> f64 {
+        let o = bin().args(["solve", p.to_str().unwrap(), "--json"]).output().unwrap();
+        let v: Value = serde_json::from_str(String::from_utf8_lossy(&o.stdout).lines().next().unwrap()).unwrap();
+        v["objective"].as_f64().unwrap()
+    };
+    assert_eq!(solve(&file), solve(&reference()));
+}
+
+#[test]
+fn unknown_set_and_solver() {
+    assert_usage_error(&bin().args(["solve", "no-such-set"]).output().unwrap(), "no-such-set");
+    assert_usage_error(
+        &bin().args(["solve", reference().to_str().unwrap(), "--solver", "simplex"]).output().unwrap(),
+        "simplex",
+    );
+    assert_usage_error(&bin().args(["export", "no-such-set", "--out", "/tmp"]).output().unwrap(), "no-such-set");
+}
+
+#[test]
+fn unwritable_out() {
+    let dir = tmpdir("unwritable");
+    let blocker = dir.join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let out = blocker.join("sub");
+    let o = bin().args(["export", reference().to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert_usage_error(&o, "sub");
+}
+
+#[test]
+fn malformed_json() {
+    let dir = tmpdir("malformed");
+    let path = dir.join("m.json");
+    std::fs::write(&path, "{\"format\": \"handforce.instance\", \"version\": 1, ").unwrap();
+    let o = bin().args(["solve", path.to_str().unwrap()]).output().unwrap();
+    assert_usage_error(&o, "malformed");
+}
+
+#[test]
+fn wrong_format_and_version() {
+    assert_usage_error(&solve_mutated("fmt", |v| v["format"] = "other.thing".into()), "format");
+    assert_usage_error(&solve_mutated("ver", |v| v["version"] = 2.into()), "version");
+}
+
+#[test]
+fn non_finite_numbers_name_the_field() {
+    // Python's json writes NaN/Infinity as bare tokens; they must be caught with the field
+    let text = std::fs::read_to_string(reference()).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["particular"][3] = Value::String("@@NAN@@".into());
+    v["kappa"] = Value::String("@@INF@@".into());
+    let s = serde_json::to_string(&v).unwrap().replace("\"@@NAN@@\"", "NaN");
+    let dir = tmpdir("nan");
+    let p1 = dir.join("nan.json");
+    std::fs::write(&p1, s.replace("\"@@INF@@\"", "0.05")).unwrap();
+    assert_usage_error(&bin().args(["solve", p1.to_str().unwrap()]).output().unwrap(), "particular[3]");
+    let s2 = serde_json::to_string(&v).unwrap().replace("\"@@NAN@@\"", "0.0").replace("\"@@INF@@\"", "Infinity");
+    let p2 = dir.join("inf.json");
+    std::fs::write(&p2, s2).unwrap();
+    assert_usage_error(&bin().args(["solve", p2.to_str().unwrap()]).output().unwrap(), "kappa");
+}
+
+#[test]
+fn bad_values_name_the_field() {
+    assert_usage_error(&solve_mutated("idx", |v| v["contacts"][0]["force"][1] = 99.into()), "contacts[0].force[1]");
+    assert_usage_error(&solve_mutated("neg", |v| v["contacts"][1]["normal"] = (-1).into()), "contacts[1].normal");
+    assert_usage_error(&solve_mutated("fmin", |v| v["contacts"][2]["f_min"] = 50.0.into()), "contacts[2].f_min");
+    assert_usage_error(&solve_mutated("mu", |v| v["contacts"][0]["mu"] = 0.0.into()), "contacts[0].mu");
+    assert_usage_error(&solve_mutated("kappa", |v| v["kappa"] = (-0.1).into()), "kappa");
+    assert_usage_error(
+        &solve_mutated("rows", |v| {
+            v["internal_basis"].as_array_mut().unwrap().pop();
+        }),
+        "internal_basis",
+    );
+    assert_usage_error(
+        &solve_mutated("cols", |v| {
+            v["internal_basis"][4].as_array_mut().unwrap().pop();
+        }),
+        "internal_basis[4]",
+    );
+    assert_usage_error(
+        &solve_mutated("plen", |v| {
+            v["particular"].as_array_mut().unwrap().pop();
+        }),
+        "internal_basis",
+    );
+    assert_usage_error(&solve_mutated("type", |v| v["contacts"][0]["mu"] = "high".into()), "contacts[0].mu");
+    assert_usage_error(
+        &solve_mutated("missing", |v| {
+            v.as_object_mut().unwrap().remove("kappa");
+        }),
+        "kappa",
+    );
+    assert_usage_error(
+        &solve_mutated("wrench", |v| {
+            v["wrench"].as_array_mut().unwrap().pop();
+        }),
+        "wrench",
+    );
+    // a rank-deficient basis: two equal columns
+    assert_usage_error(
+        &solve_mutated("rank", |v| {
+            for row in v["internal_basis"].as_array_mut().unwrap() {
+                let a = row[0].clone();
+                row[1] = a;
+            }
+        }),
+        "rank",
+    );
+}
