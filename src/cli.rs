@@ -11,6 +11,7 @@ use handforce_problems::instance::write_instance;
 use handforce_problems::{sets, ProblemError};
 use handforce_solvers::registry;
 
+use crate::bench::{records_csv, run_set, summarise, summary_table, BenchConfig};
 use crate::output::solution_json;
 use crate::select::{file_stem, load_targets};
 
@@ -59,6 +60,30 @@ enum Command {
         /// One JSON object per (instance, solver) on its own line.
         #[arg(long)]
         json: bool,
+    },
+    /// Run solvers on problem sets and summarise optimality, feasibility and runtime.
+    Bench {
+        /// Comma-separated problem sets (default: every built-in set).
+        #[arg(long, value_delimiter = ',')]
+        sets: Option<Vec<String>>,
+        /// `all` or a comma-separated list of solvers.
+        #[arg(long, default_value = "all")]
+        solvers: String,
+        /// Solves per (solver, instance); the time reported is their median.
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        /// Only the first K instances of each set.
+        #[arg(long)]
+        limit: Option<usize>,
+        /// Warm start each solve from the same solver's answer on the previous instance.
+        #[arg(long)]
+        warm: bool,
+        /// One JSON object per (solver, instance), the keys of `solve --json` plus `gap`.
+        #[arg(long)]
+        json: bool,
+        /// Folder for bench.csv, bench.json, summary.json and summary.txt.
+        #[arg(long, default_value = "reports/bench")]
+        out: PathBuf,
     },
 }
 
@@ -189,6 +214,58 @@ fn dispatch(cmd: Command) -> Result<(), CliError> {
                 }
             }
         }
+        Command::Bench { sets: set_names, solvers, repeat, limit, warm, json, out: dir } => {
+            let names = registry::resolve(&solvers)?;
+            let set_names = set_names.unwrap_or_else(|| sets::names().into_iter().map(String::from).collect());
+            let mut loaded = Vec::new();
+            for name in &set_names {
+                let mut problems = sets::load(name)?;
+                if let Some(k) = limit {
+                    problems.truncate(k);
+                }
+                loaded.push((name.clone(), problems));
+            }
+            ensure_dir(&dir)?;
+            let config = BenchConfig { solvers: names.iter().map(|s| s.to_string()).collect(), repeat, warm };
+            let mut records = Vec::new();
+            for (name, problems) in &loaded {
+                let bar = progress_bar(problems.len() as u64, name);
+                let recs = run_set(name, problems, &config, |i| bar.set_position(i as u64))?;
+                bar.finish_and_clear();
+                if json {
+                    for r in &recs {
+                        w(&mut out, serde_json::to_string(r).expect("records serialise"))?;
+                    }
+                }
+                records.extend(recs);
+            }
+            let summary = summarise(&records);
+            let table = summary_table(&summary);
+            if !json {
+                w(&mut out, table.clone())?;
+            }
+            let write = |file: &str, text: String| -> Result<(), CliError> {
+                let path = dir.join(file);
+                std::fs::write(&path, text).map_err(|e| io_error(&path, e))
+            };
+            write("bench.csv", records_csv(&records))?;
+            write("bench.json", serde_json::to_string_pretty(&records).expect("records serialise"))?;
+            write("summary.json", serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
+            write("summary.txt", table)?;
+            eprintln!("bench results in {}", dir.display());
+        }
     }
     Ok(())
+}
+
+/// A progress bar on stderr (drawn only when stderr is a terminal).
+pub fn progress_bar(len: u64, label: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix:>14} [{bar:40}] {pos}/{len} {elapsed}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(label.to_string());
+    bar
 }

@@ -5,6 +5,7 @@
 //! [`handforce_problems`] (mechanics, the internal-force problem, the solver trait) and
 //! [`handforce_solvers`] (Newton family, Clarabel, OSQP).
 
+pub mod bench;
 pub mod cli;
 pub mod output;
 pub mod select;

@@ -1,0 +1,281 @@
+//! The benchmark harness behind `handforce bench` and the report: every solver on every
+//! instance, solve time as the median of N interleaved repeats, and the metrics that
+//! answer "how good, how safe": V, the gap to the best V any solver found, the violation of
+//! the true constraints, the smallest margin, iterations.
+
+use std::collections::BTreeMap;
+
+use handforce_problems::{InternalForceProblem, Solution, Status};
+use handforce_solvers::registry;
+use serde::Serialize;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct BenchConfig {
+    /// Solver names (registry).
+    pub solvers: Vec<String>,
+    /// Solves per (solver, instance); the reported time is their median.
+    pub repeat: usize,
+    /// Warm start every solve from the same solver's answer on the previous instance of the
+    /// set (a trajectory); the first instance is solved cold.
+    pub warm: bool,
+}
+
+/// One (solver, instance) result.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchRecord {
+    /// Problem set.
+    pub set: String,
+    /// Instance name.
+    pub instance: String,
+    /// Position of the instance in its set.
+    pub index: usize,
+    /// e, number of free parameters.
+    pub dim: usize,
+    /// N, length of fbar.
+    pub len: usize,
+    /// Solver name.
+    pub solver: String,
+    /// Status.
+    pub status: String,
+    /// V at the returned y.
+    pub objective: f64,
+    /// (V - V_best) / max(1, |V_best|), V_best the smallest V any solver found on this instance.
+    pub gap: f64,
+    /// Violation of the true constraints (no kappa).
+    pub max_violation: f64,
+    /// Smallest margin.
+    pub min_margin: f64,
+    /// Iterations.
+    pub iterations: usize,
+    /// Setup seconds (median over repeats).
+    pub setup_seconds: f64,
+    /// Solve seconds (median over repeats).
+    pub solve_seconds: f64,
+    /// The free vector y.
+    pub y: Vec<f64>,
+}
+
+/// Median of a non-empty slice (sorted copy); NaN when empty.
+pub fn median(v: &[f64]) -> f64 {
+    percentile(v, 50.0)
+}
+
+/// The p-th percentile (nearest rank on a sorted copy); NaN when empty.
+pub fn percentile(v: &[f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s: Vec<f64> = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    if p >= 50.0 - 1e-12 && p <= 50.0 + 1e-12 && s.len() % 2 == 0 {
+        let m = s.len() / 2;
+        return 0.5 * (s[m - 1] + s[m]);
+    }
+    let rank = ((p / 100.0) * s.len() as f64).ceil().max(1.0) as usize;
+    s[rank.min(s.len()) - 1]
+}
+
+/// Run `config` on the instances of one set. `progress` is called after every instance.
+pub fn run_set(
+    set: &str,
+    problems: &[InternalForceProblem],
+    config: &BenchConfig,
+    mut progress: impl FnMut(usize),
+) -> Result<Vec<BenchRecord>, registry::UnknownSolver> {
+    let mut solvers = config.solvers.iter().map(|n| registry::create(n)).collect::<Result<Vec<_>, _>>()?;
+    let repeat = config.repeat.max(1);
+    let mut out = Vec::with_capacity(problems.len() * solvers.len());
+    let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
+    for (index, p) in problems.iter().enumerate() {
+        let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
+        let mut last: Vec<Option<Solution>> = vec![None; solvers.len()];
+        // interleaved: every solver once per round, so machine noise hits all alike
+        for _ in 0..repeat {
+            for (k, s) in solvers.iter_mut().enumerate() {
+                let start = if config.warm { previous[k].as_ref() } else { None };
+                let sol = s.solve(p, start);
+                times[k].push((sol.setup_seconds, sol.solve_seconds));
+                last[k] = Some(sol);
+            }
+        }
+        let sols: Vec<Solution> = last.into_iter().map(|s| s.expect("repeat >= 1")).collect();
+        let best = sols.iter().map(|s| s.objective).filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min);
+        for (k, sol) in sols.iter().enumerate() {
+            let setup: Vec<f64> = times[k].iter().map(|t| t.0).collect();
+            let solve: Vec<f64> = times[k].iter().map(|t| t.1).collect();
+            let gap = if sol.objective.is_finite() && best.is_finite() {
+                ((sol.objective - best) / best.abs().max(1.0)).max(0.0)
+            } else {
+                f64::NAN
+            };
+            out.push(BenchRecord {
+                set: set.to_string(),
+                instance: p.name().to_string(),
+                index,
+                dim: p.dim(),
+                len: p.len(),
+                solver: sol.solver.clone(),
+                status: sol.status.as_str().to_string(),
+                objective: sol.objective,
+                gap,
+                max_violation: sol.max_violation,
+                min_margin: sol.min_margin,
+                iterations: sol.iterations,
+                setup_seconds: median(&setup),
+                solve_seconds: median(&solve),
+                y: sol.y.iter().cloned().collect(),
+            });
+            previous[k] = if sol.y.iter().all(|v| v.is_finite()) { Some(sol.y.clone()) } else { None };
+        }
+        progress(index + 1);
+    }
+    Ok(out)
+}
+
+/// Per-(set, solver) summary row of the bench table.
+#[derive(Debug, Clone, Serialize)]
+pub struct SummaryRow {
+    /// Problem set.
+    pub set: String,
+    /// Solver.
+    pub solver: String,
+    /// Instances.
+    pub instances: usize,
+    /// Status `optimal`.
+    pub solved: usize,
+    /// Status `violated` (converged, a constraint fails at the answer).
+    pub violated: usize,
+    /// Status `infeasible` (certified).
+    pub infeasible: usize,
+    /// `max_iterations` or `numerical_error`.
+    pub failed: usize,
+    /// Median solve seconds.
+    pub median_solve_seconds: f64,
+    /// 95th percentile of solve seconds.
+    pub p95_solve_seconds: f64,
+    /// Median iterations.
+    pub median_iterations: f64,
+    /// Worst gap.
+    pub worst_gap: f64,
+    /// Worst violation.
+    pub worst_violation: f64,
+}
+
+/// Summarise records per (set, solver), keeping the order in which they first appear.
+pub fn summarise(records: &[BenchRecord]) -> Vec<SummaryRow> {
+    let mut order: Vec<(String, String)> = Vec::new();
+    let mut groups: BTreeMap<(String, String), Vec<&BenchRecord>> = BTreeMap::new();
+    for r in records {
+        let key = (r.set.clone(), r.solver.clone());
+        if !groups.contains_key(&key) {
+            order.push(key.clone());
+        }
+        groups.entry(key).or_default().push(r);
+    }
+    order
+        .into_iter()
+        .map(|key| {
+            let g = &groups[&key];
+            let count = |s: Status| g.iter().filter(|r| r.status == s.as_str()).count();
+            let solve: Vec<f64> = g.iter().map(|r| r.solve_seconds).collect();
+            let iters: Vec<f64> = g.iter().map(|r| r.iterations as f64).collect();
+            SummaryRow {
+                set: key.0.clone(),
+                solver: key.1.clone(),
+                instances: g.len(),
+                solved: count(Status::Optimal),
+                violated: count(Status::Violated),
+                infeasible: count(Status::Infeasible),
+                failed: count(Status::MaxIterations) + count(Status::NumericalError),
+                median_solve_seconds: median(&solve),
+                p95_solve_seconds: percentile(&solve, 95.0),
+                median_iterations: median(&iters),
+                worst_gap: g.iter().map(|r| r.gap).filter(|v| v.is_finite()).fold(0.0, f64::max),
+                worst_violation: g.iter().map(|r| r.max_violation).filter(|v| v.is_finite()).fold(0.0, f64::max),
+            }
+        })
+        .collect()
+}
+
+/// The summary as a fixed-width text table (one per set, separated by a blank line).
+pub fn summary_table(rows: &[SummaryRow]) -> String {
+    let mut s = String::new();
+    let mut current = "";
+    for r in rows {
+        if r.set != current {
+            if !current.is_empty() {
+                s.push('\n');
+            }
+            current = &r.set;
+            s.push_str(&format!("set {} ({} instances)\n", r.set, r.instances));
+            s.push_str(&format!(
+                "  {:<16} {:>6} {:>8} {:>10} {:>6} {:>12} {:>12} {:>6} {:>10} {:>10}\n",
+                "solver",
+                "solved",
+                "violated",
+                "infeasible",
+                "failed",
+                "median_us",
+                "p95_us",
+                "iter",
+                "worst_gap",
+                "worst_viol"
+            ));
+        }
+        s.push_str(&format!(
+            "  {:<16} {:>6} {:>8} {:>10} {:>6} {:>12.1} {:>12.1} {:>6.0} {:>10.2e} {:>10.2e}\n",
+            r.solver,
+            r.solved,
+            r.violated,
+            r.infeasible,
+            r.failed,
+            r.median_solve_seconds * 1e6,
+            r.p95_solve_seconds * 1e6,
+            r.median_iterations,
+            r.worst_gap,
+            r.worst_violation
+        ));
+    }
+    s
+}
+
+/// Records as CSV (one row per (solver, instance); y omitted).
+pub fn records_csv(records: &[BenchRecord]) -> String {
+    let mut s = String::from(
+        "set,instance,index,dim,len,solver,status,objective,gap,max_violation,min_margin,iterations,setup_seconds,solve_seconds\n",
+    );
+    for r in records {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{},{:e},{:e}\n",
+            r.set,
+            r.instance,
+            r.index,
+            r.dim,
+            r.len,
+            r.solver,
+            r.status,
+            r.objective,
+            r.gap,
+            r.max_violation,
+            r.min_margin,
+            r.iterations,
+            r.setup_seconds,
+            r.solve_seconds
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_and_percentile() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(percentile(&(1..=100).map(f64::from).collect::<Vec<_>>(), 95.0), 95.0);
+        assert!(median(&[]).is_nan());
+    }
+}
