@@ -27,7 +27,7 @@ pub fn vee(m: &Mat3) -> Vec3 {
 
 /// Build a pose from a rotation matrix and a translation.
 pub fn pose(r: &Mat3, p: &Vec3) -> Pose {
-    let rot = UnitQuaternion::from_matrix(r);
+    let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(*r));
     Isometry3::from_parts(Translation3::from(*p), rot)
 }
 
@@ -80,6 +80,45 @@ pub fn wrench_transform(g: &Pose) -> Mat6 {
     m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(hat(&p) * r));
     m.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
     m
+}
+
+/// A contact frame (normalized Gauss frame) at `origin` with `z` along `normal` and `x` along
+/// the part of `tangent_hint` orthogonal to it (`y = z x x`, right handed).
+///
+/// Returns `None` when `normal` is not a finite non-zero vector or `tangent_hint` is
+/// (numerically) parallel to it.
+pub fn frame_from_normal(origin: &Vec3, normal: &Vec3, tangent_hint: &Vec3) -> Option<Pose> {
+    let nn = normal.norm();
+    if !(nn.is_finite() && nn > 0.0 && origin.iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    let z = normal / nn;
+    let t = tangent_hint - z * z.dot(tangent_hint);
+    let tn = t.norm();
+    if tn.is_nan() || tn <= 1e-9 * tangent_hint.norm().max(f64::MIN_POSITIVE) {
+        return None;
+    }
+    let x = t / tn;
+    let y = z.cross(&x);
+    Some(pose(&Mat3::from_columns(&[x, y, z]), origin))
+}
+
+/// The Gauss frame of the mating surface at the same point: `g * Rot_x(pi)`, i.e. the same
+/// origin and `x` axis with `y` and `z` reversed (the outward normals of two touching
+/// surfaces are opposite; the angle `psi` between the `x` axes is 0).
+pub fn opposite_frame(g: &Pose) -> Pose {
+    let flip = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    );
+    g * flip
+}
+
+/// `g exp(xi^ theta)`: the pose after the body-twist displacement `xi theta` (the twist in
+/// the body's own frame, right multiplication), the displacement coordinates of the
+/// mechanism model (where the body Jacobian `J^B` of eqs. 6, 8, 19 is the identity).
+pub fn displace_body(g: &Pose, xi: &Vec6, theta: f64) -> Pose {
+    g * exp_twist(xi, theta)
 }
 
 #[cfg(test)]
