@@ -4,6 +4,8 @@ use handforce_problems::ForceSolver;
 use thiserror::Error;
 
 use crate::newton::{NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
+#[cfg(feature = "osqp")]
+use crate::osqp_qp::OsqpQp;
 
 /// One registered solver.
 #[derive(Debug, Clone, Copy)]
@@ -39,6 +41,12 @@ pub const SOLVERS: &[SolverInfo] = &[
         exact: true,
     },
     SolverInfo { name: NewtonTrustRegion::NAME, description: "trust-region Newton, dogleg steps", exact: true },
+    #[cfg(feature = "osqp")]
+    SolverInfo {
+        name: OsqpQp::NAME,
+        description: "polyhedral QP (inscribed friction pyramid, minimum squeezing), OSQP",
+        exact: false,
+    },
 ];
 
 /// Names of every solver in this build.
@@ -52,6 +60,8 @@ pub fn create(name: &str) -> Result<Box<dyn ForceSolver>, UnknownSolver> {
         NewtonFlow::NAME => Box::new(NewtonFlow::default()),
         NewtonLineSearch::NAME => Box::new(NewtonLineSearch::default()),
         NewtonTrustRegion::NAME => Box::new(NewtonTrustRegion::default()),
+        #[cfg(feature = "osqp")]
+        OsqpQp::NAME => Box::new(OsqpQp::default()),
         _ => return Err(UnknownSolver { name: name.to_string(), known: names().join(", ") }),
     })
 }
