@@ -1,1 +1,751 @@
-//! (being written)
+//! The exact conic form of `min_y V(y)` (eq. 30) and the max-margin SOCP, as plain data.
+//!
+//! One builder, several callers: the Clarabel solvers solve a [`ConicForm`], the CBF and
+//! Clarabel-JSON exporters write it. The convention is Clarabel's:
+//!
+//! ```text
+//! minimise   q^T x + constant
+//! subject to A x + s = b,   s in K = K_1 x K_2 x ... (in the order of `cones`)
+//! ```
+//!
+//! with cones of three kinds only: the zero cone, the nonnegative orthant and the standard
+//! second-order cone `{ s : s_0 >= ||(s_1, .., s_{d-1})|| }`. There is no quadratic
+//! objective and there are no rotated or power cones, because the Conic Benchmark Format
+//! has neither a quadratic objective nor (in the subset the exporters use) those cones.
+//!
+//! # Why the form is exact (model notes, section 3)
+//!
+//! For the barrier of eqs. (28)-(29) (with the erratum `phi(s) = 1/(2 s^2)` inside Omega),
+//!
+//! ```text
+//! phi(s) = min { h(u) + g(v) : u <= -kappa, v >= 0, u + v >= s },
+//! h(u) = 1/(2 u^2),   g(v) = phi'(-kappa) v + phi''(-kappa) v^2/2 = v/kappa^3 + 3 v^2/(2 kappa^4).
+//! ```
+//!
+//! Both pieces are increasing on their domains and `h'(u) <= h'(-kappa) = 1/kappa^3 <= g'(v)`,
+//! so the minimum puts as much as possible into `u`: `u = min(s, -kappa)`,
+//! `v = max(s + kappa, 0)`. For `s < -kappa` that gives `1/(2 s^2)`; for `s >= -kappa` it
+//! gives `1/(2 kappa^2) + (s + kappa)/kappa^3 + 3 (s + kappa)^2/(2 kappa^4)
+//! = 3 s^2/(2 kappa^4) + 4 s/kappa^3 + 3/kappa^2`, the printed quadratic extension.
+//! Every row of Table I is `sigma = alpha ||f||_eps + beta ||m||_eps + gamma f_z + delta`
+//! (eq. 25) with `alpha, beta >= 0`, and `phi` is nondecreasing, so replacing the norms by
+//! epigraph variables `a >= ||(f, eps)||`, `b >= ||(m, eps)||` loses nothing. Hence the
+//! optimal value of the program below *equals* `min V`, and its `y` part is the minimiser.
+//!
+//! # Scaling
+//!
+//! Clarabel equilibrates `A` (and scales the cost by one scalar) but `1/kappa^4` with
+//! `kappa ~ 0.05` is ~ 6e5, and the barrier variables of one term span many decades
+//! (`w = -u` from kappa to ~100 N, `t = 1/(2 w^2)` down to 1e-5 and below), so each term i
+//! gets two positive scales, `c_i` for `w` and `d_i` for `v` ([`TermScale`]), and the
+//! variables in x are dimensionless:
+//!
+//! ```text
+//! w' = w / c >= kappa / c        z' = c z     w' z' >= 1          (z >= 1/w)
+//! t' = c^2 t                      2 t' >= z'^2                      (t >= 1/(2 w^2))
+//! v' = v / d >= 0                 r' = r / d^2  r' >= v'^2          (r >= v^2)
+//! ```
+//!
+//! Then `w_i phi(sigma_i) = w_i (t'/c^2 + d v'/kappa^3 + 1.5 d^2 r'/kappa^4)` and the coupling
+//! `sigma_i <= u_i + v_i = -c w' + d v'` becomes `sigma_i/c + w' - (d/c) v' <= 0`. The
+//! optimal value is the same for every choice of scales (exactness does not depend on them);
+//! they only condition the program. [`ConicForm::min_v`] uses `c = d = kappa`, which gives
+//! `w~ = w/kappa >= 1`, `v~ = v/kappa`, `t~ = kappa^2 t` and the objective
+//! `(1/kappa^2) sum_i w_i (t~_i + v~_i + 1.5 r~_i)`, well conditioned for terms whose sigma
+//! is near `-kappa`. Terms far inside Omega (`w >> kappa`) then sit where the standard-cone
+//! forms below are nearly degenerate (`w' + z' ~ |w' - z'|`, `t' + 1/2 ~ |t' - 1/2|`) and
+//! lose digits to cancellation; [`ConicForm::min_v_scaled`] with
+//! [`TermScale::at_sigma`] of a previous estimate of y (`c = max(-sigma, kappa)`,
+//! `d = max(sigma + kappa, kappa)`) puts every term at `w' = z' = 1`, `t' = 1/2`
+//! (and `v' = r' = 1` when `sigma >= 0`, `v' <= 1` below), the balanced point of its cones.
+//!
+//! The rotated cones are written as standard ones:
+//!
+//! ```text
+//! w' z' >= 1   <=>  ||(2, w' - z')||       <= w' + z'
+//! 2 t' >= z'^2 <=>  ||(z', t' - 1/2)||     <= t' + 1/2
+//! r' >= v'^2   <=>  ||(2 v', r' - 1)||     <= r' + 1
+//! ```
+//!
+//! The smoothing `eps` of `||x||_eps = sqrt(||x||^2 + eps^2)` enters each norm cone as a
+//! constant entry: `||(x, eps)|| <= a` (the entry is left out when `eps = 0`).
+//!
+//! # Layout
+//!
+//! Variables: `y` first (indices `0..e`, also listed in [`ConicForm::y_indices`]), then per
+//! contact `a_c` (and `b_c` when the contact has moments), then (min V) five barrier
+//! variables `w', z', t', v', r'` per constraint in the order of
+//! [`InternalForceProblem::constraint_kinds`], or (max margin) the margin `s`.
+//! Rows: one nonnegative cone holding every linear inequality first, then the second-order
+//! cones (norm cones per contact, then three per barrier term). [`ConicForm::row_names`]
+//! names every row for exporters' comments.
+
+#![allow(non_snake_case)]
+
+use nalgebra::DVector;
+
+use crate::error::ProblemError;
+use crate::problem::{ConstraintKind, InternalForceProblem};
+
+/// Kind of one cone of `K`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ConeKind {
+    /// `{0}^d` (equalities).
+    Zero,
+    /// `R_+^d`.
+    Nonnegative,
+    /// `{ s in R^d : s_0 >= ||(s_1, .., s_{d-1})|| }`.
+    SecondOrder,
+}
+
+/// One cone of `K`: its kind and dimension; it covers the next `dim` rows of `A`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Cone {
+    /// Kind.
+    pub kind: ConeKind,
+    /// Dimension (number of rows).
+    pub dim: usize,
+}
+
+/// A sparse matrix in compressed sparse column form (Clarabel's `CscMatrix` layout):
+/// the nonzeros of column `j` are `values[col_ptr[j]..col_ptr[j+1]]` in rows
+/// `row_idx[col_ptr[j]..col_ptr[j+1]]`, rows strictly increasing within a column, no
+/// explicit zeros.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SparseMatrix {
+    /// Number of rows m.
+    pub nrows: usize,
+    /// Number of columns n.
+    pub ncols: usize,
+    /// Column pointers, length n + 1.
+    pub col_ptr: Vec<usize>,
+    /// Row index of every nonzero.
+    pub row_idx: Vec<usize>,
+    /// Value of every nonzero.
+    pub values: Vec<f64>,
+}
+
+impl SparseMatrix {
+    /// Build from `(row, col, value)` triplets: duplicates are summed, zeros dropped.
+    /// Triplets outside `nrows x ncols` give [`ProblemError::Dimension`].
+    pub fn from_triplets(nrows: usize, ncols: usize, triplets: &[(usize, usize, f64)]) -> Result<Self, ProblemError> {
+        let mut t: Vec<(usize, usize, f64)> = Vec::with_capacity(triplets.len());
+        for &(i, j, v) in triplets {
+            if i >= nrows || j >= ncols {
+                return Err(ProblemError::Dimension {
+                    field: "conic.A".into(),
+                    expected: format!("entries inside {nrows} x {ncols}"),
+                    found: format!("entry ({i}, {j})"),
+                });
+            }
+            t.push((i, j, v));
+        }
+        t.sort_by_key(|x| (x.1, x.0));
+        let mut col_ptr = vec![0usize; ncols + 1];
+        let mut row_idx = Vec::with_capacity(t.len());
+        let mut values = Vec::with_capacity(t.len());
+        let mut cols = Vec::with_capacity(t.len());
+        let mut k = 0;
+        while k < t.len() {
+            let (i, j, mut v) = t[k];
+            k += 1;
+            while k < t.len() && t[k].0 == i && t[k].1 == j {
+                v += t[k].2;
+                k += 1;
+            }
+            if v != 0.0 {
+                row_idx.push(i);
+                values.push(v);
+                cols.push(j);
+            }
+        }
+        for &j in &cols {
+            col_ptr[j + 1] += 1;
+        }
+        for j in 0..ncols {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        Ok(Self { nrows, ncols, col_ptr, row_idx, values })
+    }
+
+    /// Number of stored nonzeros.
+    pub fn nnz(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Every nonzero as `(row, col, value)`, column by column (CBF's `ACOORD` order is free).
+    pub fn triplets(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        (0..self.ncols).flat_map(move |j| {
+            (self.col_ptr[j]..self.col_ptr[j + 1]).map(move |k| (self.row_idx[k], j, self.values[k]))
+        })
+    }
+
+    /// `A x` (panics only if `x.len() != ncols`, a caller bug).
+    pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
+        assert_eq!(x.len(), self.ncols, "SparseMatrix::mul_vec: length of x");
+        let mut out = vec![0.0; self.nrows];
+        for (i, j, v) in self.triplets() {
+            out[i] += v * x[j];
+        }
+        out
+    }
+
+    /// The dense matrix (for tests and small exports).
+    pub fn to_dense(&self) -> nalgebra::DMatrix<f64> {
+        let mut d = nalgebra::DMatrix::zeros(self.nrows, self.ncols);
+        for (i, j, v) in self.triplets() {
+            d[(i, j)] = v;
+        }
+        d
+    }
+}
+
+/// Which of the two programs a [`ConicForm`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ConicKind {
+    /// `min_y V(y)` (eq. 30), exact.
+    MinV,
+    /// `max s` s.t. `sigma_i(y) <= -s`, `nu_h(y) <= -s` (written as `min -s`).
+    MaxMargin,
+}
+
+/// One of the five dimensionless variables of one barrier term (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BarrierPart {
+    /// `w' = -u/c >= kappa/c`.
+    W,
+    /// `z' = c z`, `w' z' >= 1`.
+    Z,
+    /// `t' = c^2 t`, `2 t' >= z'^2`.
+    T,
+    /// `v' = v/d >= 0`.
+    V,
+    /// `r' = r/d^2 >= v'^2`.
+    R,
+}
+
+impl BarrierPart {
+    /// The five parts in their layout order.
+    pub const ALL: [BarrierPart; 5] = [BarrierPart::W, BarrierPart::Z, BarrierPart::T, BarrierPart::V, BarrierPart::R];
+
+    fn letter(self) -> &'static str {
+        match self {
+            BarrierPart::W => "w",
+            BarrierPart::Z => "z",
+            BarrierPart::T => "t",
+            BarrierPart::V => "v",
+            BarrierPart::R => "r",
+        }
+    }
+}
+
+/// What a variable of a [`ConicForm`] stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VariableRole {
+    /// `y[index]`, the free vector of eq. (24).
+    Y {
+        /// Index into y.
+        index: usize,
+    },
+    /// `a_c >= ||(f_c, eps)||` of contact `contact`.
+    ForceNorm {
+        /// Contact index.
+        contact: usize,
+    },
+    /// `b_c >= ||(m_c, eps)||` of contact `contact`.
+    MomentNorm {
+        /// Contact index.
+        contact: usize,
+    },
+    /// One variable of the barrier term of constraint `constraint` (its index in
+    /// [`InternalForceProblem::constraint_kinds`]).
+    Barrier {
+        /// Constraint index.
+        constraint: usize,
+        /// Which of the five variables.
+        part: BarrierPart,
+    },
+    /// The margin `s` of the max-margin program (N).
+    Margin,
+}
+
+/// The scales `c` (of w) and `d` (of v) of one barrier term (see the module docs). Both
+/// must be positive and finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TermScale {
+    /// `c`: `w = c w'`.
+    pub w: f64,
+    /// `d`: `v = d v'`.
+    pub v: f64,
+}
+
+impl TermScale {
+    /// `c = d = kappa`: the dimensionless form of [`ConicForm::min_v`].
+    pub fn uniform(kappa: f64) -> Self {
+        Self { w: kappa, v: kappa }
+    }
+
+    /// The balanced scales for a term whose value is near `sigma`:
+    /// `c = max(-sigma, kappa)`, `d = max(sigma + kappa, kappa)` (kappa if `sigma` is not finite).
+    pub fn at_sigma(sigma: f64, kappa: f64) -> Self {
+        if !sigma.is_finite() {
+            return Self::uniform(kappa);
+        }
+        Self { w: (-sigma).max(kappa), v: (sigma + kappa).max(kappa) }
+    }
+}
+
+/// A named variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    /// Name for exporters' comments, e.g. `contact1/max_force/w`.
+    pub name: String,
+    /// What it stands for.
+    pub role: VariableRole,
+}
+
+/// A conic program `min q^T x + constant s.t. A x + s = b, s in K` (Clarabel's convention).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConicForm {
+    /// Which program.
+    pub kind: ConicKind,
+    /// Linear objective, length n.
+    pub q: Vec<f64>,
+    /// Constant term of the objective (0 for both programs built here; kept for exporters).
+    pub constant: f64,
+    /// Constraint matrix A (m x n), CSC.
+    pub A: SparseMatrix,
+    /// Right-hand side b, length m.
+    pub b: Vec<f64>,
+    /// The cones, in row order; their dimensions sum to m.
+    pub cones: Vec<Cone>,
+    /// Indices of y in x: `x[y_indices[j]] = y[j]`.
+    pub y_indices: Vec<usize>,
+    /// Index of the margin `s` (max-margin program only).
+    pub margin_index: Option<usize>,
+    /// Name and role of every variable, length n.
+    pub variables: Vec<Variable>,
+    /// Name of every row, length m (e.g. `contact1/force_norm[0]`).
+    pub row_names: Vec<String>,
+    /// Scales of the barrier terms, one per constraint (min V only; empty for max margin).
+    pub term_scales: Vec<TermScale>,
+}
+
+/// One row `s = sum_j c_j x_j + constant` of the slack, before assembly (A = -c, b = constant).
+struct SlackRow {
+    terms: Vec<(usize, f64)>,
+    constant: f64,
+    name: String,
+}
+
+/// Collects variables, the linear inequalities and the second-order cones.
+struct Builder {
+    variables: Vec<Variable>,
+    q: Vec<f64>,
+    nonneg: Vec<SlackRow>,
+    socs: Vec<Vec<SlackRow>>,
+}
+
+impl Builder {
+    fn new() -> Self {
+        Self { variables: Vec::new(), q: Vec::new(), nonneg: Vec::new(), socs: Vec::new() }
+    }
+
+    fn var(&mut self, name: String, role: VariableRole, cost: f64) -> usize {
+        self.variables.push(Variable { name, role });
+        self.q.push(cost);
+        self.variables.len() - 1
+    }
+
+    fn row(terms: Vec<(usize, f64)>, constant: f64, name: String) -> SlackRow {
+        SlackRow { terms, constant, name }
+    }
+
+    /// `sum c_j x_j + constant >= 0`.
+    fn nonneg(&mut self, terms: Vec<(usize, f64)>, constant: f64, name: String) {
+        self.nonneg.push(Self::row(terms, constant, name));
+    }
+
+    fn soc(&mut self, rows: Vec<SlackRow>) {
+        self.socs.push(rows);
+    }
+
+    fn finish(
+        self,
+        kind: ConicKind,
+        y_indices: Vec<usize>,
+        margin_index: Option<usize>,
+    ) -> Result<ConicForm, ProblemError> {
+        let n = self.variables.len();
+        let mut cones = Vec::new();
+        let mut b = Vec::new();
+        let mut row_names = Vec::new();
+        let mut trip = Vec::new();
+        let mut push = |r: SlackRow, b: &mut Vec<f64>, names: &mut Vec<String>| {
+            let i = b.len();
+            for (j, c) in r.terms {
+                trip.push((i, j, -c));
+            }
+            b.push(r.constant);
+            names.push(r.name);
+        };
+        if !self.nonneg.is_empty() {
+            cones.push(Cone { kind: ConeKind::Nonnegative, dim: self.nonneg.len() });
+            for r in self.nonneg {
+                push(r, &mut b, &mut row_names);
+            }
+        }
+        for c in self.socs {
+            cones.push(Cone { kind: ConeKind::SecondOrder, dim: c.len() });
+            for r in c {
+                push(r, &mut b, &mut row_names);
+            }
+        }
+        let m = b.len();
+        let A = SparseMatrix::from_triplets(m, n, &trip)?;
+        Ok(ConicForm {
+            kind,
+            q: self.q,
+            constant: 0.0,
+            A,
+            b,
+            cones,
+            y_indices,
+            margin_index,
+            variables: self.variables,
+            row_names,
+            term_scales: Vec::new(),
+        })
+    }
+}
+
+/// Snake-case name of a constraint kind, for variable and row names.
+pub fn constraint_label(kind: ConstraintKind) -> &'static str {
+    match kind {
+        ConstraintKind::MaxForce => "max_force",
+        ConstraintKind::MinNormal => "min_normal",
+        ConstraintKind::Friction => "friction",
+        ConstraintKind::MaxTension => "max_tension",
+        ConstraintKind::MinTension => "min_tension",
+    }
+}
+
+/// The affine part and norm coefficients of one constraint row, in terms of x:
+/// `sigma = sum terms + constant` where `terms` already include `alpha a_c + beta b_c`.
+struct ConstraintRow {
+    terms: Vec<(usize, f64)>,
+    constant: f64,
+    label: String,
+}
+
+/// Adds `y`, the norm variables and norm cones of every contact (shared by both programs),
+/// and returns every sigma / nu row as an affine function of x (eqs. 25-26).
+fn add_y_and_norms(
+    bld: &mut Builder,
+    problem: &InternalForceProblem,
+) -> Result<(Vec<usize>, Vec<ConstraintRow>), ProblemError> {
+    let e = problem.dim();
+    let eps = problem.norm_smoothing();
+    let fp = problem.particular();
+    let E = problem.internal_basis();
+    let y: Vec<usize> = (0..e).map(|j| bld.var(format!("y[{j}]"), VariableRole::Y { index: j }, 0.0)).collect();
+    // fbar_i(y) = fp_i + E_i y as slack terms
+    let fbar_row = |i: usize| -> (Vec<(usize, f64)>, f64) {
+        let terms = (0..e).filter(|&j| E[(i, j)] != 0.0).map(|j| (y[j], E[(i, j)])).collect();
+        (terms, fp[i])
+    };
+    // norm cone ||(x_1.., eps)|| <= a : slack (a, x_1, .., x_k, eps)
+    let norm_cone = |bld: &mut Builder, a: usize, rows: &[usize], name: &str| {
+        let mut cone = vec![Builder::row(vec![(a, 1.0)], 0.0, format!("{name}[bound]"))];
+        for (k, &i) in rows.iter().enumerate() {
+            let (t, c) = fbar_row(i);
+            cone.push(Builder::row(t, c, format!("{name}[{k}]")));
+        }
+        if eps > 0.0 {
+            cone.push(Builder::row(Vec::new(), eps, format!("{name}[eps]")));
+        }
+        bld.soc(cone);
+    };
+    let mut rows = Vec::with_capacity(problem.num_constraints());
+    for (c, ct) in problem.contacts().iter().enumerate() {
+        let a = bld.var(format!("{}/|f|", ct.name), VariableRole::ForceNorm { contact: c }, 0.0);
+        norm_cone(bld, a, &ct.force, &format!("{}/force_norm", ct.name));
+        let bvar = if ct.moment.is_empty() {
+            None
+        } else {
+            let bv = bld.var(format!("{}/|m|", ct.name), VariableRole::MomentNorm { contact: c }, 0.0);
+            norm_cone(bld, bv, &ct.moment, &format!("{}/moment_norm", ct.name));
+            Some(bv)
+        };
+        let kinds = [ConstraintKind::MaxForce, ConstraintKind::MinNormal, ConstraintKind::Friction];
+        for (row, kind) in ct.table_one().iter().zip(kinds) {
+            if row.alpha < 0.0 || row.beta < 0.0 {
+                return Err(ProblemError::invalid(
+                    format!("contacts[{c}]"),
+                    "Table I row with a negative norm coefficient has no exact conic form",
+                ));
+            }
+            let (mut terms, fz0) = fbar_row(ct.normal);
+            for t in terms.iter_mut() {
+                t.1 *= row.gamma;
+            }
+            if row.alpha != 0.0 {
+                terms.push((a, row.alpha));
+            }
+            if row.beta != 0.0 {
+                match bvar {
+                    Some(bv) => terms.push((bv, row.beta)),
+                    None => {
+                        return Err(ProblemError::invalid(
+                            format!("contacts[{c}]"),
+                            "beta > 0 without moment components",
+                        ));
+                    }
+                }
+            }
+            rows.push(ConstraintRow {
+                terms,
+                constant: row.gamma * fz0 + row.delta,
+                label: format!("{}/{}", ct.name, constraint_label(kind)),
+            });
+        }
+    }
+    for t in problem.tendons() {
+        let kinds = [ConstraintKind::MaxTension, ConstraintKind::MinTension];
+        for (row, kind) in t.table_two().iter().zip(kinds) {
+            let (mut terms, t0) = fbar_row(t.index);
+            for x in terms.iter_mut() {
+                x.1 *= row.rho;
+            }
+            rows.push(ConstraintRow {
+                terms,
+                constant: row.rho * t0 + row.eta,
+                label: format!("{}/{}", t.name, constraint_label(kind)),
+            });
+        }
+    }
+    Ok((y, rows))
+}
+
+impl ConicForm {
+    /// The exact conic form of `min_y V(y)` (eqs. 25-30; model notes, section 3) with the
+    /// uniform scales `c = d = kappa` (module docs). Its optimal value equals `min V` and its
+    /// `y` part is the minimiser.
+    pub fn min_v(problem: &InternalForceProblem) -> Result<Self, ProblemError> {
+        let scales = vec![TermScale::uniform(problem.kappa()); problem.num_constraints()];
+        Self::min_v_scaled(problem, &scales)
+    }
+
+    /// Balanced scales for the terms at `y` ([`TermScale::at_sigma`] of every sigma and nu),
+    /// for [`Self::min_v_scaled`] when an estimate of the minimiser is at hand.
+    pub fn term_scales_at(problem: &InternalForceProblem, y: &DVector<f64>) -> Result<Vec<TermScale>, ProblemError> {
+        if y.len() != problem.dim() {
+            return Err(ProblemError::Dimension {
+                field: "y".into(),
+                expected: format!("length {}", problem.dim()),
+                found: format!("length {}", y.len()),
+            });
+        }
+        let mut ws = problem.workspace();
+        let mut sigma = vec![0.0; problem.num_constraints()];
+        problem.constraint_values(y, &mut ws, &mut sigma);
+        Ok(sigma.iter().map(|&s| TermScale::at_sigma(s, problem.kappa())).collect())
+    }
+
+    /// The exact conic form of `min_y V(y)` with one [`TermScale`] per constraint (in the
+    /// order of [`InternalForceProblem::constraint_kinds`]). Same optimal value and
+    /// minimiser for every choice of positive scales.
+    pub fn min_v_scaled(problem: &InternalForceProblem, scales: &[TermScale]) -> Result<Self, ProblemError> {
+        if scales.len() != problem.num_constraints() {
+            return Err(ProblemError::Dimension {
+                field: "term_scales".into(),
+                expected: format!("{} scales (one per constraint)", problem.num_constraints()),
+                found: format!("{}", scales.len()),
+            });
+        }
+        for (i, sc) in scales.iter().enumerate() {
+            if !(sc.w.is_finite() && sc.w > 0.0 && sc.v.is_finite() && sc.v > 0.0) {
+                return Err(ProblemError::invalid(
+                    format!("term_scales[{i}]"),
+                    format!("scales must be positive and finite, found c = {}, d = {}", sc.w, sc.v),
+                ));
+            }
+        }
+        let mut bld = Builder::new();
+        let (y, rows) = add_y_and_norms(&mut bld, problem)?;
+        let kappa = problem.kappa();
+        let k3 = kappa * kappa * kappa;
+        let weights: Vec<f64> = problem
+            .contacts()
+            .iter()
+            .flat_map(|c| c.weights)
+            .chain(problem.tendons().iter().flat_map(|t| t.weights))
+            .collect();
+        for (i, ((row, w), sc)) in rows.into_iter().zip(weights).zip(scales).enumerate() {
+            let (c, d) = (sc.w, sc.v);
+            let role = |part| VariableRole::Barrier { constraint: i, part };
+            let name = |p: BarrierPart| format!("{}/{}", row.label, p.letter());
+            // objective w (t'/c^2 + d v'/kappa^3 + 1.5 d^2 r'/kappa^4)
+            let wv = bld.var(name(BarrierPart::W), role(BarrierPart::W), 0.0);
+            let zv = bld.var(name(BarrierPart::Z), role(BarrierPart::Z), 0.0);
+            let tv = bld.var(name(BarrierPart::T), role(BarrierPart::T), w / (c * c));
+            let vv = bld.var(name(BarrierPart::V), role(BarrierPart::V), w * d / k3);
+            let rv = bld.var(name(BarrierPart::R), role(BarrierPart::R), 1.5 * w * (d / k3) * (d / kappa));
+            let l = &row.label;
+            // -(sigma/c + w' - (d/c) v') >= 0
+            let mut terms: Vec<(usize, f64)> = row.terms.iter().map(|&(j, a)| (j, -a / c)).collect();
+            terms.push((wv, -1.0));
+            terms.push((vv, d / c));
+            bld.nonneg(terms, -row.constant / c, format!("{l}: sigma/c + w - (d/c) v <= 0"));
+            bld.nonneg(vec![(wv, 1.0)], -kappa / c, format!("{l}: w >= kappa/c"));
+            bld.nonneg(vec![(vv, 1.0)], 0.0, format!("{l}: v >= 0"));
+            // w z >= 1  <=>  ||(2, w - z)|| <= w + z
+            bld.soc(vec![
+                Builder::row(vec![(wv, 1.0), (zv, 1.0)], 0.0, format!("{l}: wz>=1 [w+z]")),
+                Builder::row(Vec::new(), 2.0, format!("{l}: wz>=1 [2]")),
+                Builder::row(vec![(wv, 1.0), (zv, -1.0)], 0.0, format!("{l}: wz>=1 [w-z]")),
+            ]);
+            // 2 t >= z^2  <=>  ||(z, t - 1/2)|| <= t + 1/2
+            bld.soc(vec![
+                Builder::row(vec![(tv, 1.0)], 0.5, format!("{l}: 2t>=z^2 [t+1/2]")),
+                Builder::row(vec![(zv, 1.0)], 0.0, format!("{l}: 2t>=z^2 [z]")),
+                Builder::row(vec![(tv, 1.0)], -0.5, format!("{l}: 2t>=z^2 [t-1/2]")),
+            ]);
+            // r >= v^2  <=>  ||(2v, r - 1)|| <= r + 1
+            bld.soc(vec![
+                Builder::row(vec![(rv, 1.0)], 1.0, format!("{l}: r>=v^2 [r+1]")),
+                Builder::row(vec![(vv, 2.0)], 0.0, format!("{l}: r>=v^2 [2v]")),
+                Builder::row(vec![(rv, 1.0)], -1.0, format!("{l}: r>=v^2 [r-1]")),
+            ]);
+        }
+        let mut form = bld.finish(ConicKind::MinV, y, None)?;
+        form.term_scales = scales.to_vec();
+        Ok(form)
+    }
+
+    /// The max-margin SOCP: `max s` s.t. `sigma_i(y) <= -s` for every Table-I row and
+    /// `nu_h(y) <= -s` for every Table-II row, with the same smoothed norms as V, written as
+    /// `min -s`. Its optimum `s*` is the largest margin any y achieves: `s* < 0` certifies
+    /// that no y satisfies the constraints, `s* <= kappa` that Omega is empty.
+    ///
+    /// Bounded whenever there is a constraint (a max-force row gives
+    /// `s <= f_max - ||f||_eps`, a tendon gives `2 s <= t_max - t_min`); a problem with no
+    /// constraint at all has no finite margin and gives [`ProblemError::Invalid`].
+    pub fn max_margin(problem: &InternalForceProblem) -> Result<Self, ProblemError> {
+        if problem.num_constraints() == 0 {
+            return Err(ProblemError::invalid("contacts", "no constraints: the margin is unbounded"));
+        }
+        let mut bld = Builder::new();
+        let (y, rows) = add_y_and_norms(&mut bld, problem)?;
+        let s = bld.var("s".into(), VariableRole::Margin, -1.0);
+        for row in rows {
+            // -(sigma + s) >= 0
+            let mut terms: Vec<(usize, f64)> = row.terms.iter().map(|&(j, c)| (j, -c)).collect();
+            terms.push((s, -1.0));
+            bld.nonneg(terms, -row.constant, format!("{}: sigma + s <= 0", row.label));
+        }
+        bld.finish(ConicKind::MaxMargin, y, Some(s))
+    }
+
+    /// Number of variables n.
+    pub fn num_vars(&self) -> usize {
+        self.q.len()
+    }
+
+    /// Number of rows m of A.
+    pub fn num_rows(&self) -> usize {
+        self.b.len()
+    }
+
+    /// `q^T x + constant`; for [`ConicKind::MinV`] at a feasible x this is >= V(y), with
+    /// equality at [`Self::lift`] and at the optimum.
+    pub fn evaluate_objective(&self, x: &[f64]) -> f64 {
+        self.q.iter().zip(x).map(|(q, x)| q * x).sum::<f64>() + self.constant
+    }
+
+    /// The slack `s = b - A x`.
+    pub fn slack(&self, x: &[f64]) -> Vec<f64> {
+        let ax = self.A.mul_vec(x);
+        self.b.iter().zip(ax).map(|(b, ax)| b - ax).collect()
+    }
+
+    /// Largest violation of `s = b - A x in K` (0 when x is feasible): `|s_i|` on zero cones,
+    /// `-s_i` on the orthant, `||s_1..|| - s_0` on second-order cones.
+    pub fn max_cone_violation(&self, x: &[f64]) -> f64 {
+        let s = self.slack(x);
+        let mut worst: f64 = 0.0;
+        let mut k = 0;
+        for c in &self.cones {
+            let part = &s[k..k + c.dim];
+            let v = match c.kind {
+                ConeKind::Zero => part.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+                ConeKind::Nonnegative => part.iter().fold(0.0f64, |m, v| m.max(-v)),
+                ConeKind::SecondOrder => {
+                    if part.is_empty() {
+                        0.0
+                    } else {
+                        part[1..].iter().map(|v| v * v).sum::<f64>().sqrt() - part[0]
+                    }
+                }
+            };
+            worst = worst.max(v);
+            k += c.dim;
+        }
+        worst
+    }
+
+    /// The y part of x.
+    pub fn extract_y(&self, x: &[f64]) -> DVector<f64> {
+        DVector::from_iterator(self.y_indices.len(), self.y_indices.iter().map(|&i| x[i]))
+    }
+
+    /// The margin part of x (max-margin program only).
+    pub fn extract_margin(&self, x: &[f64]) -> Option<f64> {
+        self.margin_index.map(|i| x[i])
+    }
+
+    /// A feasible point of this program with y part `y`, the best one for that y: norms at
+    /// their values, barrier variables at `u = min(sigma, -kappa)`, `v = max(sigma + kappa, 0)`
+    /// (so `evaluate_objective` gives exactly V(y)), or the margin at `min_i -sigma_i(y)`.
+    /// `problem` must be the one this form was built from (dimensions are checked).
+    pub fn lift(&self, problem: &InternalForceProblem, y: &DVector<f64>) -> Result<Vec<f64>, ProblemError> {
+        if y.len() != self.y_indices.len() || problem.dim() != y.len() {
+            return Err(ProblemError::Dimension {
+                field: "y".into(),
+                expected: format!("length {}", self.y_indices.len()),
+                found: format!("length {}", y.len()),
+            });
+        }
+        let fbar = problem.fbar(y);
+        let eps2 = problem.norm_smoothing() * problem.norm_smoothing();
+        let norm = |ix: &[usize]| (ix.iter().map(|&i| fbar[i] * fbar[i]).sum::<f64>() + eps2).sqrt();
+        let mut ws = problem.workspace();
+        let mut sigma = vec![0.0; problem.num_constraints()];
+        problem.constraint_values(y, &mut ws, &mut sigma);
+        let kappa = problem.kappa();
+        let mut x = vec![0.0; self.num_vars()];
+        for (xi, v) in x.iter_mut().zip(&self.variables) {
+            *xi = match v.role {
+                VariableRole::Y { index } => y[index],
+                VariableRole::ForceNorm { contact } => norm(&problem.contacts()[contact].force),
+                VariableRole::MomentNorm { contact } => norm(&problem.contacts()[contact].moment),
+                VariableRole::Margin => sigma.iter().map(|s| -s).fold(f64::INFINITY, f64::min),
+                VariableRole::Barrier { constraint, part } => {
+                    let s = sigma[constraint];
+                    let sc = self.term_scales.get(constraint).copied().unwrap_or(TermScale::uniform(kappa));
+                    // u = min(s, -kappa) = -w, v = max(s + kappa, 0), then scaled
+                    let w = (-s).max(kappa) / sc.w;
+                    let vv = (s + kappa).max(0.0) / sc.v;
+                    match part {
+                        BarrierPart::W => w,
+                        BarrierPart::Z => 1.0 / w,
+                        BarrierPart::T => 0.5 / (w * w),
+                        BarrierPart::V => vv,
+                        BarrierPart::R => vv * vv,
+                    }
+                }
+            };
+        }
+        Ok(x)
+    }
+}

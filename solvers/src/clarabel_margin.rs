@@ -1,1 +1,146 @@
-//! (being written)
+//! `clarabel-margin`: the max-margin SOCP, solved by Clarabel.
+//!
+//! ```text
+//! maximise s   subject to   sigma_i(y) <= -s  (every Table-I row, eq. 25)
+//!                           nu_h(y)    <= -s  (every Table-II row, eq. 26)
+//! ```
+//!
+//! with the same smoothed norms `||x||_eps` as V (built by
+//! [`handforce_problems::conic::ConicForm::max_margin`], sharing the norm cones of the min-V
+//! form). Its optimum `s*` is the largest margin any y achieves: `s* > 0` certifies that the
+//! true constraints hold with margin `s*` at the returned y, `s* <= kappa` that Omega (the
+//! barrier's region of eq. 28) is empty, and `s* < 0` that no y satisfies the constraints.
+//!
+//! The program is bounded whenever there is at least one constraint: every contact has a
+//! max-force row, so `s <= f_max - ||f||_eps`, and every tendon gives
+//! `2 s <= t_max - t_min`. Anything odd (no constraint at all, a dual-infeasibility
+//! certificate, a Clarabel failure) is reported as a numerical error, never a panic.
+//! The returned y is the max-margin point, judged like every other solver's by
+//! `Solution::assess` (objective = V(y), status optimal or violated).
+
+use std::time::Instant;
+
+use nalgebra::DVector;
+
+use handforce_problems::conic::ConicForm;
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+
+use crate::clarabel_socp::{run_clarabel, ClarabelReport, ClarabelSettings};
+
+/// Settings of [`ClarabelMargin`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClarabelMarginSettings {
+    /// Clarabel's tolerances and the certificate (the defaults of `clarabel-socp`).
+    pub clarabel: ClarabelSettings,
+    /// `s* < -infeasibility_tolerance` (N) is reported as [`Outcome::Infeasible`].
+    pub infeasibility_tolerance: f64,
+}
+
+impl Default for ClarabelMarginSettings {
+    /// `clarabel-socp`'s tolerances; infeasible below `s* = -1e-8` N.
+    fn default() -> Self {
+        Self { clarabel: ClarabelSettings::default(), infeasibility_tolerance: 1e-8 }
+    }
+}
+
+/// One max-margin solve: the judged solution and the certified margin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarginSolve {
+    /// The solution at the max-margin point (status from `Solution::assess`, or
+    /// `Infeasible` when `s* < -tolerance`).
+    pub solution: Solution,
+    /// `s*` (N), the margin the returned y achieves, when Clarabel converged, else `None`.
+    pub margin: Option<f64>,
+    /// Clarabel's upper bound on `s*` (minus its dual objective), when it converged.
+    pub upper_bound: Option<f64>,
+}
+
+/// `clarabel-margin`: the max-margin SOCP.
+#[derive(Debug, Clone, Default)]
+pub struct ClarabelMargin {
+    settings: ClarabelMarginSettings,
+    last_margin: Option<f64>,
+    last_report: Option<ClarabelReport>,
+}
+
+impl ClarabelMargin {
+    /// Registry name.
+    pub const NAME: &'static str = "clarabel-margin";
+
+    /// A solver with these settings.
+    pub fn new(settings: ClarabelMarginSettings) -> Self {
+        Self { settings, last_margin: None, last_report: None }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ClarabelMarginSettings {
+        &self.settings
+    }
+
+    /// `s*` of the last solve, `None` before the first or when it did not converge.
+    pub fn last_margin(&self) -> Option<f64> {
+        self.last_margin
+    }
+
+    /// Clarabel's numbers for the last solve (`None` before the first or when the
+    /// program could not be built).
+    pub fn last_report(&self) -> Option<&ClarabelReport> {
+        self.last_report.as_ref()
+    }
+
+    /// Solve the max-margin program and return the solution with `s*`.
+    ///
+    /// The margin reported is the one the returned y achieves, `min_i -sigma_i(y)`
+    /// recomputed by handforce's evaluator (a lower bound on `s*`); Clarabel's dual objective
+    /// `d` of `min -s` gives the upper bound `s* <= -d`. Infeasibility is claimed only on the
+    /// upper bound: `-d < -infeasibility_tolerance` means no y reaches margin 0.
+    pub fn solve_margin(&mut self, problem: &InternalForceProblem) -> MarginSolve {
+        self.last_margin = None;
+        self.last_report = None;
+        let e = problem.dim();
+        let t0 = Instant::now();
+        let form = match ConicForm::max_margin(problem) {
+            Ok(f) => f,
+            Err(_) => {
+                let setup = t0.elapsed().as_secs_f64();
+                let solution =
+                    Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, 0.0);
+                return MarginSolve { solution, margin: None, upper_bound: None };
+            }
+        };
+        let run = run_clarabel(&form, &self.settings.clarabel, t0.elapsed().as_secs_f64());
+        self.last_report = Some(run.report);
+        let y = form.extract_y(&run.x);
+        let achieved = if y.iter().all(|v| v.is_finite()) { problem.assess(&y).min_margin } else { f64::NAN };
+        let upper = -run.report.dual_objective;
+        let (outcome, margin) = match run.outcome(-achieved, &self.settings.clarabel) {
+            Outcome::Converged if achieved.is_finite() => {
+                if upper < -self.settings.infeasibility_tolerance {
+                    (Outcome::Infeasible, Some(achieved))
+                } else {
+                    (Outcome::Converged, Some(achieved))
+                }
+            }
+            // the program is always feasible (s -> -inf): a certificate of primal
+            // infeasibility, or anything unfinished, is a failure
+            Outcome::MaxIterations => (Outcome::MaxIterations, None),
+            _ => (Outcome::NumericalError, None),
+        };
+        self.last_margin = margin;
+        let solution =
+            Solution::assess(Self::NAME, problem, outcome, y, run.iterations, run.setup_seconds, run.solve_seconds);
+        let upper_bound = margin.map(|_| upper);
+        MarginSolve { solution, margin, upper_bound }
+    }
+}
+
+impl ForceSolver for ClarabelMargin {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    /// [`ClarabelMargin::solve_margin`]; `start` is ignored (Clarabel has no warm start).
+    fn solve(&mut self, problem: &InternalForceProblem, _start: Option<&DVector<f64>>) -> Solution {
+        self.solve_margin(problem).solution
+    }
+}

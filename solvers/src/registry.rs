@@ -3,6 +3,8 @@
 use handforce_problems::ForceSolver;
 use thiserror::Error;
 
+use crate::clarabel_margin::ClarabelMargin;
+use crate::clarabel_socp::ClarabelSocp;
 use crate::newton::{NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
 #[cfg(feature = "osqp")]
 use crate::osqp_qp::OsqpQp;
@@ -41,6 +43,16 @@ pub const SOLVERS: &[SolverInfo] = &[
         exact: true,
     },
     SolverInfo { name: NewtonTrustRegion::NAME, description: "trust-region Newton, dogleg steps", exact: true },
+    SolverInfo {
+        name: ClarabelSocp::NAME,
+        description: "exact conic form of min V (model notes section 3), Clarabel",
+        exact: true,
+    },
+    SolverInfo {
+        name: ClarabelMargin::NAME,
+        description: "max-margin SOCP: max s s.t. sigma_i(y) <= -s; certifies infeasibility",
+        exact: false,
+    },
     #[cfg(feature = "osqp")]
     SolverInfo {
         name: OsqpQp::NAME,
@@ -60,6 +72,8 @@ pub fn create(name: &str) -> Result<Box<dyn ForceSolver>, UnknownSolver> {
         NewtonFlow::NAME => Box::new(NewtonFlow::default()),
         NewtonLineSearch::NAME => Box::new(NewtonLineSearch::default()),
         NewtonTrustRegion::NAME => Box::new(NewtonTrustRegion::default()),
+        ClarabelSocp::NAME => Box::new(ClarabelSocp::default()),
+        ClarabelMargin::NAME => Box::new(ClarabelMargin::default()),
         #[cfg(feature = "osqp")]
         OsqpQp::NAME => Box::new(OsqpQp::default()),
         _ => return Err(UnknownSolver { name: name.to_string(), known: names().join(", ") }),

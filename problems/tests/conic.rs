@@ -1,0 +1,377 @@
+//! The conic form of min V against the cost evaluator, without any conic solver:
+//! - at the lift of any y, the point is feasible for the cones and `q^T x + c = V(y)`;
+//! - every cone of the form is tight at the lift where it should be (norm cones, barrier
+//!   cones), checked by recomputing the slack from `A` and `b`;
+//! - the same holds for the rescaled forms at any positive term scales, and the balanced
+//!   scales at y put every term of the lift at `w' = z' = 1`, `t' = 1/2`;
+//! - phi(s) = min_u h(u) + g(s - u) by brute force over u (the identity the form relies on);
+//! - the max-margin form's lift gives `-min_i(-sigma_i)` and is feasible;
+//! - structure: cone dimensions sum to m, names and roles cover every row and variable,
+//!   `SparseMatrix::from_triplets` sums duplicates and drops zeros.
+
+#![allow(non_snake_case)]
+
+use handforce_problems::conic::{BarrierPart, ConeKind, ConicForm, ConicKind, SparseMatrix, TermScale, VariableRole};
+use handforce_problems::{ContactLimits, InternalForceProblem, ProblemData, Provenance, TendonLimits};
+use nalgebra::{DMatrix, DVector};
+
+/// xorshift64*: a tiny deterministic generator (no dependency on the `rand` API).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+}
+
+/// `n_contacts` soft-finger (or point, without moments) contacts and `n_tendons` tendons,
+/// random f_p and E.
+fn random_problem(
+    seed: u64,
+    n_contacts: usize,
+    moments: bool,
+    n_tendons: usize,
+    e: usize,
+    eps: f64,
+) -> InternalForceProblem {
+    let mut rng = Rng(seed.wrapping_mul(0x9E3779B97F4A7C15) | 1);
+    let per = if moments { 4 } else { 3 };
+    let n = per * n_contacts + n_tendons;
+    let mut fp = DVector::zeros(n);
+    let mut contacts = Vec::new();
+    for c in 0..n_contacts {
+        let o = per * c;
+        fp[o] = rng.range(-0.5, 0.5);
+        fp[o + 1] = rng.range(-0.5, 0.5);
+        fp[o + 2] = rng.range(0.3, 3.0);
+        if moments {
+            fp[o + 3] = rng.range(-0.004, 0.004);
+        }
+        contacts.push(ContactLimits {
+            name: format!("c{c}"),
+            force: vec![o, o + 1, o + 2],
+            moment: if moments { vec![o + 3] } else { vec![] },
+            normal: o + 2,
+            mu: 0.8,
+            torsion_mu: if moments { Some(0.005) } else { None },
+            f_min: 0.1,
+            f_max: 10.0,
+            weights: [rng.range(0.5, 2.0), rng.range(0.5, 2.0), rng.range(0.5, 2.0)],
+        });
+    }
+    let mut tendons = Vec::new();
+    for h in 0..n_tendons {
+        let ix = per * n_contacts + h;
+        fp[ix] = rng.range(0.5, 3.0);
+        tendons.push(TendonLimits {
+            name: format!("t{h}"),
+            index: ix,
+            t_min: 0.1,
+            t_max: 5.0,
+            weights: [rng.range(0.5, 2.0), rng.range(0.5, 2.0)],
+        });
+    }
+    let E = DMatrix::from_fn(n, e, |_, _| rng.range(-0.5, 0.5));
+    InternalForceProblem::new(ProblemData {
+        name: format!("random/{seed}"),
+        particular: fp,
+        internal_basis: E,
+        kappa: 0.05,
+        norm_smoothing: eps,
+        contacts,
+        tendons,
+        provenance: Provenance::default(),
+    })
+    .expect("valid random problem")
+}
+
+fn problems() -> Vec<InternalForceProblem> {
+    vec![
+        random_problem(1, 3, true, 0, 6, 1e-3),
+        random_problem(2, 3, true, 0, 6, 0.0),
+        random_problem(3, 2, false, 3, 4, 1e-3),
+        random_problem(4, 0, false, 4, 2, 0.0),
+        random_problem(5, 2, true, 2, 5, 1e-2),
+    ]
+}
+
+fn random_y(rng: &mut Rng, e: usize, scale: f64) -> DVector<f64> {
+    DVector::from_fn(e, |_, _| rng.range(-scale, scale))
+}
+
+#[test]
+fn lift_is_feasible_and_attains_v() {
+    let mut rng = Rng(77);
+    for p in problems() {
+        let form = ConicForm::min_v(&p).unwrap();
+        let mut ws = p.workspace();
+        for trial in 0..20 {
+            // small y: mostly inside Omega; large y: many rows in the quadratic extension
+            let scale = if trial < 10 { 0.5 } else { 8.0 };
+            let y = random_y(&mut rng, p.dim(), scale);
+            let x = form.lift(&p, &y).unwrap();
+            let viol = form.max_cone_violation(&x);
+            let v = p.value(&y, &mut ws);
+            let c = form.evaluate_objective(&x);
+            assert!(
+                viol <= 1e-9 * (1.0 + x.iter().fold(0.0f64, |m, v| m.max(v.abs()))),
+                "{}: violation {viol}",
+                p.name()
+            );
+            assert!((c - v).abs() <= 1e-11 * v.abs().max(1.0), "{}: conic {c} vs V {v}", p.name());
+            assert_eq!(form.extract_y(&x), y);
+        }
+    }
+}
+
+#[test]
+fn lowering_a_barrier_variable_leaves_the_feasible_set() {
+    // The lift is the best point for its y: t~ and r~ sit on their cones, so lowering
+    // either makes x infeasible (each objective variable is tight).
+    let mut rng = Rng(78);
+    let p = random_problem(9, 3, true, 2, 6, 1e-3);
+    let form = ConicForm::min_v(&p).unwrap();
+    let y = random_y(&mut rng, p.dim(), 6.0);
+    let x = form.lift(&p, &y).unwrap();
+    for (j, v) in form.variables.iter().enumerate() {
+        if let VariableRole::Barrier { part, .. } = v.role {
+            let tight = match part {
+                BarrierPart::T => true,
+                BarrierPart::R => x[j] > 1e-6,
+                _ => false,
+            };
+            if tight {
+                let mut x2 = x.clone();
+                x2[j] -= 1e-6 * x[j].abs().max(1e-3);
+                assert!(form.max_cone_violation(&x2) > 0.0, "{} is not tight", v.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn barrier_is_the_infimal_convolution_of_h_and_g() {
+    // phi(s) = min { h(u) + g(v) : u <= -kappa, v >= 0, u + v >= s } (model notes, section 3),
+    // checked by brute force over u on a fine grid, against the printed eqs. (28)-(29).
+    let kappa = 0.05f64;
+    let h = |u: f64| 1.0 / (2.0 * u * u);
+    let g = |v: f64| v / kappa.powi(3) + 1.5 * v * v / kappa.powi(4);
+    let phi = |s: f64| {
+        if s < -kappa {
+            1.0 / (2.0 * s * s)
+        } else {
+            1.5 / kappa.powi(4) * s * s + 4.0 / kappa.powi(3) * s + 3.0 / (kappa * kappa)
+        }
+    };
+    for &s in &[-2.0f64, -0.3, -0.06, -0.05, -0.02, 0.0, 0.1, 1.0] {
+        // the claimed minimiser u = min(s, -kappa) attains phi(s) ...
+        let u0 = s.min(-kappa);
+        let at_u0 = h(u0) + g((s - u0).max(0.0));
+        assert!((at_u0 - phi(s)).abs() <= 1e-12 * phi(s), "s = {s}: {at_u0} vs {}", phi(s));
+        // ... and no other u on a fine grid does better
+        let mut best = at_u0;
+        let lo = (s - 1.0).min(-kappa - 1.0);
+        let steps = 100_000;
+        for k in 0..=steps {
+            let u = lo + (-kappa - lo) * k as f64 / steps as f64;
+            let v = (s - u).max(0.0);
+            best = best.min(h(u) + g(v));
+        }
+        assert!(best >= phi(s) * (1.0 - 1e-12), "s = {s}: brute {best} below phi {}", phi(s));
+    }
+}
+
+#[test]
+fn max_margin_lift_gives_the_smallest_margin() {
+    let mut rng = Rng(79);
+    for p in problems() {
+        let form = ConicForm::max_margin(&p).unwrap();
+        assert_eq!(form.kind, ConicKind::MaxMargin);
+        let mut ws = p.workspace();
+        let mut sig = vec![0.0; p.num_constraints()];
+        for _ in 0..10 {
+            let y = random_y(&mut rng, p.dim(), 3.0);
+            let x = form.lift(&p, &y).unwrap();
+            p.constraint_values(&y, &mut ws, &mut sig);
+            let margin = sig.iter().map(|s| -s).fold(f64::INFINITY, f64::min);
+            assert!(form.max_cone_violation(&x) <= 1e-9);
+            assert_eq!(form.extract_margin(&x), Some(margin));
+            assert!((form.evaluate_objective(&x) + margin).abs() <= 1e-12 * margin.abs().max(1.0));
+            // any larger margin is infeasible for this y
+            let mut x2 = x.clone();
+            x2[form.margin_index.unwrap()] += 1e-6;
+            assert!(form.max_cone_violation(&x2) > 0.0);
+        }
+    }
+}
+
+#[test]
+fn structure_is_consistent() {
+    for p in problems() {
+        for form in [ConicForm::min_v(&p).unwrap(), ConicForm::max_margin(&p).unwrap()] {
+            let m: usize = form.cones.iter().map(|c| c.dim).sum();
+            assert_eq!(m, form.num_rows());
+            assert_eq!(form.A.nrows, m);
+            assert_eq!(form.A.ncols, form.num_vars());
+            assert_eq!(form.variables.len(), form.num_vars());
+            assert_eq!(form.row_names.len(), m);
+            assert_eq!(form.A.col_ptr.len(), form.num_vars() + 1);
+            for j in 0..form.A.ncols {
+                let rows = &form.A.row_idx[form.A.col_ptr[j]..form.A.col_ptr[j + 1]];
+                assert!(rows.windows(2).all(|w| w[0] < w[1]), "rows sorted within a column");
+            }
+            assert!(form.A.values.iter().all(|v| *v != 0.0 && v.is_finite()));
+            for (j, &ix) in form.y_indices.iter().enumerate() {
+                assert_eq!(form.variables[ix].role, VariableRole::Y { index: j });
+            }
+            // cones: only the three kinds, second-order cones of dimension >= 2
+            for c in &form.cones {
+                if c.kind == ConeKind::SecondOrder {
+                    assert!(c.dim >= 2);
+                }
+            }
+            // every contact has a force-norm cone (+ eps entry iff eps > 0)
+            let eps_rows = form.row_names.iter().filter(|r| r.ends_with("[eps]")).count();
+            let n_norms = p.contacts().iter().map(|c| 1 + usize::from(!c.moment.is_empty())).sum::<usize>();
+            assert_eq!(eps_rows, if p.norm_smoothing() > 0.0 { n_norms } else { 0 });
+        }
+        let form = ConicForm::min_v(&p).unwrap();
+        // min V: 5 barrier variables per constraint, objective weights w/kappa^2 (1, 1, 1.5)
+        let k2 = p.kappa() * p.kappa();
+        let weights: Vec<f64> =
+            p.contacts().iter().flat_map(|c| c.weights).chain(p.tendons().iter().flat_map(|t| t.weights)).collect();
+        let mut count = 0;
+        for (j, v) in form.variables.iter().enumerate() {
+            if let VariableRole::Barrier { constraint, part } = v.role {
+                count += 1;
+                let w = weights[constraint] / k2;
+                let expect = match part {
+                    BarrierPart::T | BarrierPart::V => w,
+                    BarrierPart::R => 1.5 * w,
+                    _ => 0.0,
+                };
+                assert!((form.q[j] - expect).abs() <= 1e-12 * expect.max(1.0));
+            } else {
+                assert_eq!(form.q[j], 0.0);
+            }
+        }
+        assert_eq!(count, 5 * p.num_constraints());
+    }
+}
+
+#[test]
+fn sparse_from_triplets_sums_and_drops() {
+    let a = SparseMatrix::from_triplets(
+        3,
+        2,
+        &[(2, 1, 1.0), (0, 0, 2.0), (2, 1, 0.5), (1, 0, 0.0), (1, 1, 3.0), (1, 1, -3.0)],
+    )
+    .unwrap();
+    assert_eq!(a.col_ptr, vec![0, 1, 2]);
+    assert_eq!(a.row_idx, vec![0, 2]);
+    assert_eq!(a.values, vec![2.0, 1.5]);
+    let d = a.to_dense();
+    assert_eq!(d, DMatrix::from_row_slice(3, 2, &[2.0, 0.0, 0.0, 0.0, 0.0, 1.5]));
+    assert_eq!(a.mul_vec(&[1.0, 2.0]), vec![2.0, 0.0, 3.0]);
+    assert!(SparseMatrix::from_triplets(2, 2, &[(2, 0, 1.0)]).is_err());
+}
+
+#[test]
+fn no_constraints_has_no_margin_form() {
+    let p = InternalForceProblem::new(ProblemData {
+        name: "empty".into(),
+        particular: DVector::from_vec(vec![1.0]),
+        internal_basis: DMatrix::from_element(1, 1, 1.0),
+        kappa: 0.05,
+        norm_smoothing: 0.0,
+        contacts: vec![],
+        tendons: vec![],
+        provenance: Provenance::default(),
+    })
+    .unwrap();
+    assert!(ConicForm::max_margin(&p).is_err());
+    let f = ConicForm::min_v(&p).unwrap();
+    assert_eq!(f.num_rows(), 0);
+    assert_eq!(f.num_vars(), 1);
+    assert!(f.lift(&p, &DVector::zeros(2)).is_err());
+}
+
+#[test]
+fn scaled_forms_lift_to_v_at_any_scales() {
+    let mut rng = Rng(80);
+    for p in problems() {
+        let mut ws = p.workspace();
+        for _ in 0..5 {
+            let scales: Vec<TermScale> = (0..p.num_constraints())
+                .map(|_| TermScale { w: 10f64.powf(rng.range(-3.0, 2.0)), v: 10f64.powf(rng.range(-3.0, 2.0)) })
+                .collect();
+            let form = ConicForm::min_v_scaled(&p, &scales).unwrap();
+            assert_eq!(form.term_scales, scales);
+            let y = random_y(&mut rng, p.dim(), 6.0);
+            let x = form.lift(&p, &y).unwrap();
+            let v = p.value(&y, &mut ws);
+            let big = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            assert!(form.max_cone_violation(&x) <= 1e-9 * big, "{}", p.name());
+            let c = form.evaluate_objective(&x);
+            assert!((c - v).abs() <= 1e-10 * v.abs().max(1.0), "{}: conic {c} vs V {v}", p.name());
+        }
+    }
+}
+
+#[test]
+fn balanced_scales_put_every_term_at_the_centre_of_its_cones() {
+    let mut rng = Rng(81);
+    let p = random_problem(10, 3, true, 3, 6, 1e-3);
+    let k = p.kappa();
+    let mut ws = p.workspace();
+    let mut sig = vec![0.0; p.num_constraints()];
+    for _ in 0..5 {
+        let y = random_y(&mut rng, p.dim(), 6.0);
+        p.constraint_values(&y, &mut ws, &mut sig);
+        let scales = ConicForm::term_scales_at(&p, &y).unwrap();
+        for (sc, s) in scales.iter().zip(&sig) {
+            assert_eq!(sc.w, (-s).max(k));
+            assert_eq!(sc.v, (s + k).max(k));
+        }
+        let form = ConicForm::min_v_scaled(&p, &scales).unwrap();
+        let x = form.lift(&p, &y).unwrap();
+        for (j, v) in form.variables.iter().enumerate() {
+            if let VariableRole::Barrier { constraint, part } = v.role {
+                // v' = v/d = max(sigma + k, 0) / max(sigma + k, k): 1 for violated rows
+                // (sigma >= 0), (sigma + k)/k in between, 0 inside Omega
+                let s = sig[constraint];
+                let vp = (s + k).max(0.0) / (s + k).max(k);
+                let expect = match part {
+                    BarrierPart::W | BarrierPart::Z => 1.0,
+                    BarrierPart::T => 0.5,
+                    BarrierPart::V => vp,
+                    BarrierPart::R => vp * vp,
+                };
+                assert!((x[j] - expect).abs() <= 1e-12, "{} = {} (sigma {})", v.name, x[j], sig[constraint]);
+            }
+        }
+        let v = p.value(&y, &mut ws);
+        assert!((form.evaluate_objective(&x) - v).abs() <= 1e-11 * v.max(1.0));
+    }
+}
+
+#[test]
+fn bad_scales_are_typed_errors() {
+    let p = random_problem(12, 1, false, 1, 2, 0.0);
+    let n = p.num_constraints();
+    let ok = vec![TermScale::uniform(p.kappa()); n];
+    assert!(ConicForm::min_v_scaled(&p, &ok).is_ok());
+    assert!(ConicForm::min_v_scaled(&p, &ok[..n - 1]).is_err());
+    for bad in [TermScale { w: 0.0, v: 1.0 }, TermScale { w: 1.0, v: -1.0 }, TermScale { w: f64::NAN, v: 1.0 }] {
+        let mut s = ok.clone();
+        s[1] = bad;
+        assert!(ConicForm::min_v_scaled(&p, &s).is_err());
+    }
+    assert!(ConicForm::term_scales_at(&p, &DVector::zeros(3)).is_err());
+    assert_eq!(TermScale::at_sigma(f64::NAN, 0.05), TermScale::uniform(0.05));
+}
