@@ -68,7 +68,7 @@ pub fn percentile(v: &[f64], p: f64) -> f64 {
     }
     let mut s: Vec<f64> = v.to_vec();
     s.sort_by(|a, b| a.total_cmp(b));
-    if p >= 50.0 - 1e-12 && p <= 50.0 + 1e-12 && s.len() % 2 == 0 {
+    if (50.0 - 1e-12..=50.0 + 1e-12).contains(&p) && s.len().is_multiple_of(2) {
         let m = s.len() / 2;
         return 0.5 * (s[m - 1] + s[m]);
     }

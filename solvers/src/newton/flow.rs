@@ -10,17 +10,17 @@ use super::{decrement_small, solve_with, NewtonReport, NewtonWorkspace};
 /// Settings of [`NewtonFlow`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlowSettings {
-    /// The fixed step zeta of eq. (32), in (0, 1]. Default 0.5.
+    /// The fixed step zeta of eq. (32), in (0, 1]. Default 0.1.
     pub zeta: f64,
     /// Stop when `lambda^2 / 2 <= tolerance * max(1, |V|)`. Default 1e-9.
     pub tolerance: f64,
-    /// Iteration limit. Default 200.
+    /// Iteration limit. Default 500.
     pub max_iterations: usize,
 }
 
 impl Default for FlowSettings {
     fn default() -> Self {
-        Self { zeta: 0.5, tolerance: 1e-9, max_iterations: 200 }
+        Self { zeta: 0.1, tolerance: 1e-9, max_iterations: 500 }
     }
 }
 
@@ -28,7 +28,12 @@ impl Default for FlowSettings {
 ///
 /// With a fixed step the iteration contracts the error by about `1 - zeta` per step near
 /// y*; it has no globalisation, so it converges only for small enough zeta and, as the
-/// paper warns, only to a neighbourhood of the optimal grasp. **Documented neighbourhood:**
+/// paper warns, only to a neighbourhood of the optimal grasp. Measured on the built-in
+/// sets: zeta = 0.5 converges on every feasible instance but cycles without converging on
+/// heavily overloaded ones (`sphere3/infeasible-01..03`, `finger/infeasible-*`, where the
+/// barrier's curvature jumps by 1e8 between its two branches); zeta = 0.3 still fails on
+/// three of them, zeta = 0.1 converges on all in about 90-260 iterations. Hence the
+/// default 0.1. **Documented neighbourhood:**
 /// on `Converged` the Newton decrement satisfies `lambda^2 / 2 <= tolerance * max(1, |V|)`,
 /// hence for a locally quadratic V, `V(y) - V* <= tolerance * max(1, |V|)` (1e-9 relative by
 /// default, against 1e-12 for `newton-ls` and `newton-tr`). The test suite checks
