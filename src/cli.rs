@@ -61,6 +61,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The main job: benchmark every solver on every set and write the report (SVG + index.html).
+    Report {
+        /// Output folder.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// Comma-separated problem sets (default: every built-in set).
+        #[arg(long, value_delimiter = ',')]
+        sets: Option<Vec<String>>,
+        /// `all` or a comma-separated list of solvers.
+        #[arg(long, default_value = "all")]
+        solvers: String,
+        /// Solves per (solver, instance); the time reported is their median.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        /// Only the first K instances of each set.
+        #[arg(long)]
+        limit: Option<usize>,
+    },
     /// Run solvers on problem sets and summarise optimality, feasibility and runtime.
     Bench {
         /// Comma-separated problem sets (default: every built-in set).
@@ -213,6 +231,25 @@ fn dispatch(cmd: Command) -> Result<(), CliError> {
                     w(&mut out, line)?;
                 }
             }
+        }
+        Command::Report { out: dir, sets: set_names, solvers, repeat, limit } => {
+            let names = registry::resolve(&solvers)?;
+            let set_names = set_names.unwrap_or_else(|| sets::names().into_iter().map(String::from).collect());
+            for name in &set_names {
+                if !sets::names().contains(&name.as_str()) {
+                    sets::load(name)?;
+                }
+            }
+            crate::job::check_writable(&dir)?;
+            let job = crate::job::ReportJob {
+                out: dir,
+                sets: set_names,
+                solvers: names.iter().map(|s| s.to_string()).collect(),
+                repeat,
+                limit,
+            };
+            let index = crate::job::run_report(&job, None)?;
+            w(&mut out, format!("report written: {}", index.display()))?;
         }
         Command::Bench { sets: set_names, solvers, repeat, limit, warm, json, out: dir } => {
             let names = registry::resolve(&solvers)?;

@@ -7,7 +7,9 @@
 
 pub mod bench;
 pub mod cli;
+pub mod job;
 pub mod output;
+pub mod report;
 pub mod select;
 
 pub use handforce_problems as problems;

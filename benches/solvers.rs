@@ -1,0 +1,52 @@
+//! `cargo bench`: every registered solver on every built-in problem set, cold and warm.
+//!
+//! One criterion group per (set, mode), one `BenchmarkId` per solver, throughput in
+//! instances: an iteration solves every instance of the set once. Solver construction is
+//! kept out of the timing (`iter_batched` builds fresh solvers per batch); for `warm`, each
+//! solve starts from the same solver's answer on the previous instance of the set, as a
+//! controller does from one tick to the next.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
+use handforce_problems::{sets, ForceSolver, InternalForceProblem};
+use handforce_solvers::registry;
+
+/// At most this many instances per set, so that one iteration stays short on 2 cores.
+const SAMPLE: usize = 40;
+
+fn run(solver: &mut dyn ForceSolver, problems: &[InternalForceProblem], warm: bool) -> f64 {
+    let mut previous: Option<nalgebra::DVector<f64>> = None;
+    let mut total = 0.0;
+    for p in problems {
+        let s = solver.solve(p, if warm { previous.as_ref() } else { None });
+        total += s.objective;
+        previous = Some(s.y);
+    }
+    total
+}
+
+fn bench_sets(c: &mut Criterion) {
+    for set in sets::names() {
+        let Ok(all) = sets::load(set) else { continue };
+        let problems: Vec<InternalForceProblem> = all.into_iter().take(SAMPLE).collect();
+        for (mode, warm) in [("cold", false), ("warm", true)] {
+            let mut group = c.benchmark_group(format!("{set}/{mode}"));
+            group.throughput(Throughput::Elements(problems.len() as u64));
+            group.sample_size(10);
+            for name in registry::names() {
+                group.bench_with_input(BenchmarkId::new(name, set), &problems, |b, problems| {
+                    b.iter_batched(
+                        || registry::create(name).expect("registered"),
+                        |mut solver| black_box(run(solver.as_mut(), problems, warm)),
+                        BatchSize::PerIteration,
+                    )
+                });
+            }
+            group.finish();
+        }
+    }
+}
+
+criterion_group!(benches, bench_sets);
+criterion_main!(benches);

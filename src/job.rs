@@ -1,0 +1,91 @@
+//! The main job, `handforce report`: benchmark every solver on every built-in set and write
+//! the report (SVG plots, index.html, index.md) into one folder.
+
+use std::path::{Path, PathBuf};
+
+use handforce_problems::sets;
+use handforce_solvers::registry;
+
+use crate::bench::{run_set, summarise, BenchConfig, BenchRecord};
+use crate::cli::{progress_bar, CliError, EXIT_USAGE};
+use crate::report::{solver_margins_from_records, write_report, ReportInputs, TrajectoryData};
+
+/// Options of the main job.
+#[derive(Debug, Clone)]
+pub struct ReportJob {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Problem sets to benchmark.
+    pub sets: Vec<String>,
+    /// Solvers.
+    pub solvers: Vec<String>,
+    /// Repeats per (solver, instance).
+    pub repeat: usize,
+    /// At most this many instances per set.
+    pub limit: Option<usize>,
+}
+
+/// One line about the machine: CPU model and logical cores.
+pub fn machine_description() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    format!("{cpu}, {cores} logical cores, {} {}", std::env::consts::OS, std::env::consts::ARCH)
+}
+
+/// Run the job; returns the path of `index.html`.
+pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result<PathBuf, CliError> {
+    let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, warm: false };
+    let mut records: Vec<BenchRecord> = Vec::new();
+    for name in &job.sets {
+        let mut problems = sets::load(name)?;
+        if let Some(k) = job.limit {
+            problems.truncate(k);
+        }
+        let bar = progress_bar(problems.len() as u64, name);
+        records.extend(run_set(name, &problems, &config, |i| bar.set_position(i as u64))?);
+        bar.finish_and_clear();
+    }
+    let summary = summarise(&records);
+    let solver_margins = trajectory
+        .as_ref()
+        .and_then(|t| solver_margins_from_records(&records, "paper-ellipse", Some(&t.time_s)))
+        .or_else(|| solver_margins_from_records(&records, "paper-ellipse", None));
+    let inputs = ReportInputs {
+        title: "handforce: force distribution solvers on the paper's hand".into(),
+        configuration: vec![
+            ("problem sets".into(), job.sets.join(", ")),
+            ("solvers".into(), job.solvers.join(", ")),
+            ("repeats per (solver, instance)".into(), format!("{} (median solve time, interleaved)", job.repeat)),
+            ("instances per set".into(), job.limit.map_or("all".into(), |k| format!("first {k}"))),
+            ("newton-ls / newton-tr".into(), "stop at lambda^2/2 <= 1e-12 max(1, |V|)".into()),
+            ("newton-flow".into(), "zeta = 0.1, stop at lambda^2/2 <= 1e-9 max(1, |V|)".into()),
+            ("clarabel-socp".into(), "gap/feasibility 1e-10, per-term rescaling passes".into()),
+            ("timing".into(), "solve only; setup (workspace, conic data) reported separately".into()),
+        ],
+        versions: vec![
+            ("handforce".into(), env!("CARGO_PKG_VERSION").into()),
+            ("clarabel".into(), "0.11.1".into()),
+            (
+                "osqp feature".into(),
+                if registry::names().contains(&"osqp-qp") { "on (osqp 0.6)".into() } else { "off".into() },
+            ),
+        ],
+        machine: machine_description(),
+        records,
+        summary,
+        trajectory,
+        solver_margins,
+        ..Default::default()
+    };
+    let files = write_report(&job.out, &inputs)
+        .map_err(|e| CliError { message: format!("report: {e}"), code: EXIT_USAGE })?;
+    Ok(files.index_html)
+}
+
+/// Whether `dir` can be written (created if missing).
+pub fn check_writable(dir: &Path) -> Result<(), CliError> {
+    crate::cli::ensure_dir(dir)
+}

@@ -1,0 +1,290 @@
+//! Plain-data inputs of the report. Nothing here depends on the simulator or the solvers:
+//! the caller (the `report` verb) fills these structs from a bench run and, when it has one,
+//! from a closed-loop simulation of the paper's ellipse motion (section V, Figs. 3-6).
+//!
+//! Units: positions in metres, forces and margins in newtons, times in seconds. The plots
+//! convert to millimetres and microseconds where that reads better and say so on the axes.
+
+use std::collections::BTreeMap;
+
+use crate::bench::{BenchRecord, SummaryRow};
+
+/// Everything the report shows.
+#[derive(Debug, Clone, Default)]
+pub struct ReportInputs {
+    /// Title of the page (empty: "handforce report").
+    pub title: String,
+    /// What was run: hand file, sets, solver settings, tolerances, repeat count, ...
+    /// Shown in the given order.
+    pub configuration: Vec<(String, String)>,
+    /// Versions: handforce, rustc, clarabel, ... Shown in the given order.
+    pub versions: Vec<(String, String)>,
+    /// One line describing the machine (CPU, cores, OS).
+    pub machine: String,
+    /// Every (solver, instance) result of the bench run ([`crate::bench::run_set`]).
+    pub records: Vec<BenchRecord>,
+    /// Per-(set, solver) summary, usually `bench::summarise(&records)`. When empty the report
+    /// computes it from `records`.
+    pub summary: Vec<SummaryRow>,
+    /// The simulated motion (Figs. 3-6 of the paper); `None` skips those plots.
+    pub trajectory: Option<TrajectoryData>,
+    /// Smallest margin per solver along the trajectory (feasibility plot); `None` skips it.
+    /// [`solver_margins_from_records`] derives it from the records of the trajectory's set.
+    pub solver_margins: Option<SolverMargins>,
+    /// Choices that change what the plots and the opening paragraph show.
+    pub options: ReportOptions,
+}
+
+/// Which size the cost-of-growth plot puts on its x axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SizeAxis {
+    /// e, the number of free parameters y ([`BenchRecord::dim`]).
+    #[default]
+    Dim,
+    /// N, the length of fbar ([`BenchRecord::len`]).
+    Len,
+}
+
+/// Report options; [`Default`] gives the documented values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportOptions {
+    /// The solver every other one is compared with in the opening paragraph (`newton-ls`).
+    pub reference_solver: String,
+    /// Solvers that minimise the same V exactly; the paragraph reports whether they agree
+    /// (`newton-ls`, `newton-tr`, `clarabel-socp`).
+    pub exact_solvers: Vec<String>,
+    /// Largest relative gap for exact solvers to count as agreeing (1e-6).
+    pub agreement_tolerance: f64,
+    /// Gaps below this (in particular 0, the best solver's own gap) are drawn at it on the
+    /// log axis of the gap plot (1e-16).
+    pub gap_floor: f64,
+    /// Solve times below this, in seconds, are raised to it before ratios and logarithms
+    /// (1e-9 s, one nanosecond: the timer cannot resolve less).
+    pub time_floor_s: f64,
+    /// x axis of the cost-of-growth plot.
+    pub growth_size: SizeAxis,
+    /// Pixel size of a single plot (800 x 500).
+    pub plot_size: (u32, u32),
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        Self {
+            reference_solver: "newton-ls".to_string(),
+            exact_solvers: vec!["newton-ls".into(), "newton-tr".into(), "clarabel-socp".into()],
+            agreement_tolerance: 1e-6,
+            gap_floor: 1e-16,
+            time_floor_s: 1e-9,
+            growth_size: SizeAxis::Dim,
+            plot_size: (800, 500),
+        }
+    }
+}
+
+/// The closed-loop motion of section V: object barycenter, tensions, contact margins and a
+/// few frames of the hand. Every per-tick series has one value per entry of `time_s`.
+#[derive(Debug, Clone, Default)]
+pub struct TrajectoryData {
+    /// Tick times, seconds, increasing.
+    pub time_s: Vec<f64>,
+    /// Desired object barycenter per tick, metres (world frame).
+    pub reference_m: Vec<[f64; 3]>,
+    /// Simulated object barycenter per tick, metres (world frame).
+    pub actual_m: Vec<[f64; 3]>,
+    /// The plane of the ellipse; `None`: the best-fit plane of `reference_m` (principal axes).
+    pub plane: Option<Plane>,
+    /// Which finger the tensions belong to, for titles (e.g. "third finger").
+    pub tension_finger: String,
+    /// Tendon tensions of that finger, one series per tendon (Figs. 5-6 of the paper).
+    pub tensions: Vec<TendonSeries>,
+    /// Lower tension limit t_min, newtons, drawn as a dashed line (the paper: 0.1 N).
+    pub tension_min_n: Option<f64>,
+    /// Contact margins over time (smallest margin -sigma of each contact or joint), newtons.
+    pub contact_margins_n: Vec<NamedSeries>,
+    /// Frames of the hand and the object to draw (the paper's Fig. 3 shows four).
+    pub snapshots: Vec<Snapshot>,
+    /// Direction of the oblique projection of the snapshots.
+    pub view: ViewAngles,
+}
+
+/// A plane through `origin_m` spanned by the orthonormal directions `u` and `v`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plane {
+    /// A point of the plane (the origin of the plot), metres.
+    pub origin_m: [f64; 3],
+    /// First in-plane direction (plot x), unit vector.
+    pub u: [f64; 3],
+    /// Second in-plane direction (plot y), unit vector orthogonal to `u`.
+    pub v: [f64; 3],
+    /// Name of the first direction on the axis, e.g. "x".
+    pub u_label: String,
+    /// Name of the second direction on the axis, e.g. "z".
+    pub v_label: String,
+}
+
+/// Tension of one tendon per tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TendonSeries {
+    /// Tendon number in the paper's numbering (Fig. 2), 1-based: tendons 1 and 3 go into the
+    /// first tension plot (Fig. 5), all others into the second (Fig. 6).
+    pub tendon: usize,
+    /// Tension per tick, newtons.
+    pub tension_n: Vec<f64>,
+}
+
+/// A named series with one value per tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedSeries {
+    /// Legend entry, e.g. `finger3/pad` or `finger1/joint2`.
+    pub name: String,
+    /// One value per tick.
+    pub values: Vec<f64>,
+}
+
+/// One frame of the hand: line segments and spheres in world coordinates.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Snapshot {
+    /// Time of the frame, seconds.
+    pub time_s: f64,
+    /// Phalanges (as segments between joint centres) and tendon paths.
+    pub segments: Vec<Segment>,
+    /// The object and the fingerpads.
+    pub spheres: Vec<Sphere>,
+}
+
+/// What a segment stands for (it sets the line style).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SegmentKind {
+    /// A phalanx or palm link: thick dark line.
+    Link,
+    /// A stretch of tendon: thin coloured line.
+    Tendon,
+}
+
+/// A line segment from `a_m` to `b_m`, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Start point, metres.
+    pub a_m: [f64; 3],
+    /// End point, metres.
+    pub b_m: [f64; 3],
+    /// Link or tendon.
+    pub kind: SegmentKind,
+}
+
+/// What a sphere stands for (it sets the colour).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SphereKind {
+    /// The manipulated object.
+    Object,
+    /// A spherical fingerpad.
+    Fingerpad,
+}
+
+/// A sphere, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sphere {
+    /// Centre, metres.
+    pub center_m: [f64; 3],
+    /// Radius, metres (>= 0).
+    pub radius_m: f64,
+    /// Object or fingerpad.
+    pub kind: SphereKind,
+}
+
+/// Direction of the viewer for the oblique (orthographic, axonometric) projection of the
+/// snapshots, world z up: the viewer looks from azimuth `azimuth_deg` (about z, from +x) and
+/// elevation `elevation_deg` (above the xy plane) towards the origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewAngles {
+    /// Azimuth, degrees.
+    pub azimuth_deg: f64,
+    /// Elevation, degrees.
+    pub elevation_deg: f64,
+}
+
+impl Default for ViewAngles {
+    /// Azimuth 35 degrees, elevation 25 degrees.
+    fn default() -> Self {
+        Self { azimuth_deg: 35.0, elevation_deg: 25.0 }
+    }
+}
+
+/// What the x values of [`SolverMargins`] are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TickAxis {
+    /// Seconds of the motion.
+    TimeS,
+    /// Position of the instance in its set.
+    Index,
+}
+
+/// Smallest constraint margin of each solver's answer, tick by tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverMargins {
+    /// The set (or simulation) the ticks come from, for the caption.
+    pub set: String,
+    /// What x is.
+    pub x_axis: TickAxis,
+    /// One series per solver, in a stable order.
+    pub series: Vec<SolverMarginSeries>,
+}
+
+/// One solver's margins.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverMarginSeries {
+    /// Solver name.
+    pub solver: String,
+    /// Tick time (s) or instance index, increasing.
+    pub x: Vec<f64>,
+    /// Smallest margin -sigma over all constraints at the solver's answer, newtons
+    /// ([`BenchRecord::min_margin`]); negative means a violated limit.
+    pub min_margin_n: Vec<f64>,
+}
+
+/// The per-solver smallest margin along a trajectory set (e.g. `paper-ellipse`), from the
+/// bench records of that set, ordered by instance index. With `time_s` (one entry per tick,
+/// indexed by [`BenchRecord::index`]) x is the tick time, otherwise the index; if an index
+/// falls outside `time_s` the index is used for every solver. `None` when no record
+/// belongs to `set`. Solvers appear in the order of their first record.
+pub fn solver_margins_from_records(
+    records: &[BenchRecord],
+    set: &str,
+    time_s: Option<&[f64]>,
+) -> Option<SolverMargins> {
+    let mut order: Vec<String> = Vec::new();
+    let mut by_solver: BTreeMap<String, Vec<(usize, f64)>> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.set == set) {
+        if !by_solver.contains_key(&r.solver) {
+            order.push(r.solver.clone());
+        }
+        by_solver.entry(r.solver.clone()).or_default().push((r.index, r.min_margin));
+    }
+    if order.is_empty() {
+        return None;
+    }
+    let use_time = match time_s {
+        Some(t) => by_solver.values().flatten().all(|(i, _)| *i < t.len()),
+        None => false,
+    };
+    let series = order
+        .into_iter()
+        .map(|solver| {
+            let mut pts = by_solver.remove(&solver).unwrap_or_default();
+            pts.sort_by_key(|p| p.0);
+            let x = pts
+                .iter()
+                .map(|(i, _)| match (use_time, time_s) {
+                    (true, Some(t)) => t[*i],
+                    _ => *i as f64,
+                })
+                .collect();
+            SolverMarginSeries { solver, x, min_margin_n: pts.iter().map(|p| p.1).collect() }
+        })
+        .collect();
+    Some(SolverMargins {
+        set: set.to_string(),
+        x_axis: if use_time { TickAxis::TimeS } else { TickAxis::Index },
+        series,
+    })
+}

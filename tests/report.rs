@@ -1,0 +1,428 @@
+//! The generated report on small synthetic inputs: files, references, determinism, the
+//! performance-profile arithmetic, and log axes fed zeros and negatives.
+
+use std::f64::consts::TAU;
+use std::path::PathBuf;
+
+use handforce::bench::{summarise, BenchRecord};
+use handforce::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, Line, XyChart};
+use handforce::report::{
+    solver_margins_from_records, write_report, NamedSeries, PerformanceProfile, ReportError, ReportInputs, Segment,
+    SegmentKind, Snapshot, Sphere, SphereKind, TendonSeries, TickAxis, TrajectoryData,
+};
+use plotters::style::RGBColor;
+
+#[allow(clippy::too_many_arguments)]
+fn rec(
+    set: &str,
+    index: usize,
+    dim: usize,
+    solver: &str,
+    status: &str,
+    us: f64,
+    objective: f64,
+    iterations: usize,
+) -> BenchRecord {
+    BenchRecord {
+        set: set.to_string(),
+        instance: format!("{set}/{index:03}"),
+        index,
+        dim,
+        len: 3 * dim,
+        solver: solver.to_string(),
+        status: status.to_string(),
+        objective,
+        gap: f64::NAN,
+        max_violation: if status == "violated" { 0.25 } else { 0.0 },
+        min_margin: if status == "violated" { -0.25 } else { 0.1 + 0.01 * index as f64 },
+        iterations,
+        setup_seconds: 1e-6,
+        solve_seconds: us * 1e-6,
+        y: vec![0.0; dim],
+    }
+}
+
+/// Fill `gap` the way the bench does: relative to the smallest finite V on the instance.
+fn with_gaps(mut r: Vec<BenchRecord>) -> Vec<BenchRecord> {
+    let keys: Vec<(String, usize)> = r.iter().map(|x| (x.set.clone(), x.index)).collect();
+    for k in &keys {
+        let best = r
+            .iter()
+            .filter(|x| (&x.set, x.index) == (&k.0, k.1))
+            .map(|x| x.objective)
+            .filter(|v| v.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        for x in r.iter_mut().filter(|x| (&x.set, x.index) == (&k.0, k.1)) {
+            x.gap =
+                if x.objective.is_finite() { ((x.objective - best) / best.abs().max(1.0)).max(0.0) } else { f64::NAN };
+        }
+    }
+    r
+}
+
+/// Two sets; newton-tr takes exactly half of newton-ls's time on sphere3, clarabel-socp
+/// four times; one violated and one numerical_error answer.
+fn records() -> Vec<BenchRecord> {
+    let mut r = Vec::new();
+    for i in 0..6 {
+        let base = 10.0 + i as f64;
+        r.push(rec("sphere3", i, 6, "newton-ls", "optimal", base, 2.0 + i as f64, 6));
+        r.push(rec("sphere3", i, 6, "newton-tr", "optimal", base / 2.0, 2.0 + i as f64 + 1e-10, 8));
+        r.push(rec("sphere3", i, 6, "clarabel-socp", "optimal", base * 4.0, 2.0 + i as f64, 14));
+    }
+    for i in 0..10 {
+        let base = 30.0 + i as f64;
+        let (st, obj) = if i == 4 { ("violated", 9.0) } else { ("optimal", 5.0) };
+        r.push(rec("paper-ellipse", i, 12, "newton-ls", "optimal", base, 5.0, 7));
+        r.push(rec("paper-ellipse", i, 12, "newton-tr", st, base * 0.8, obj, 9));
+        let (st, obj) = if i == 7 { ("numerical_error", f64::NAN) } else { ("optimal", 5.0 + 1e-12) };
+        r.push(rec("paper-ellipse", i, 12, "clarabel-socp", st, base * 3.0, obj, 16));
+    }
+    with_gaps(r)
+}
+
+fn trajectory() -> TrajectoryData {
+    let n = 40;
+    let time_s: Vec<f64> = (0..n).map(|k| 3.0 * k as f64 / (n - 1) as f64).collect();
+    let c = [0.0, 0.05, 0.12];
+    let reference_m: Vec<[f64; 3]> = time_s
+        .iter()
+        .map(|t| [c[0] + 0.02 * (TAU * t / 3.0).cos(), c[1], c[2] + 0.01 * (TAU * t / 3.0).sin()])
+        .collect();
+    let actual_m: Vec<[f64; 3]> = reference_m.iter().map(|p| [p[0] + 2e-4, p[1], p[2] - 1e-4]).collect();
+    let tensions = (1..=8)
+        .map(|k| TendonSeries {
+            tendon: k,
+            tension_n: time_s.iter().map(|t| 0.5 + k as f64 * 0.1 + 0.2 * t.sin()).collect(),
+        })
+        .collect();
+    let contact_margins_n = ["finger1/pad", "finger2/pad", "finger3/pad"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| NamedSeries {
+            name: name.to_string(),
+            values: time_s.iter().map(|t| 1.0 + k as f64 - 0.1 * t).collect(),
+        })
+        .collect();
+    let snapshots = [0.0, 1.0, 2.0, 3.0]
+        .iter()
+        .map(|&t| {
+            let o = [c[0] + 0.02 * (TAU * t / 3.0).cos(), c[1], c[2] + 0.01 * (TAU * t / 3.0).sin()];
+            let mut segments = Vec::new();
+            let mut spheres = vec![Sphere { center_m: o, radius_m: 0.03, kind: SphereKind::Object }];
+            for f in 0..3 {
+                let a = TAU * f as f64 / 3.0;
+                let base = [0.06 * a.cos(), 0.05 + 0.06 * a.sin(), 0.0];
+                let mid = [0.5 * (base[0] + o[0]), 0.5 * (base[1] + o[1]), 0.06];
+                let pad = [o[0] + 0.04 * a.cos(), o[1] + 0.04 * a.sin(), o[2]];
+                segments.push(Segment { a_m: base, b_m: mid, kind: SegmentKind::Link });
+                segments.push(Segment { a_m: mid, b_m: pad, kind: SegmentKind::Link });
+                segments.push(Segment { a_m: [base[0], base[1], -0.05], b_m: mid, kind: SegmentKind::Tendon });
+                spheres.push(Sphere { center_m: pad, radius_m: 0.01, kind: SphereKind::Fingerpad });
+            }
+            Snapshot { time_s: t, segments, spheres }
+        })
+        .collect();
+    TrajectoryData {
+        time_s,
+        reference_m,
+        actual_m,
+        plane: None,
+        tension_finger: "third finger".into(),
+        tensions,
+        tension_min_n: Some(0.1),
+        contact_margins_n,
+        snapshots,
+        view: Default::default(),
+    }
+}
+
+fn inputs(with_trajectory: bool) -> ReportInputs {
+    let records = records();
+    let trajectory = if with_trajectory { Some(trajectory()) } else { None };
+    // paper-ellipse has 10 ticks; time them 0.1 s apart
+    let times: Vec<f64> = (0..10).map(|k| 0.1 * k as f64).collect();
+    ReportInputs {
+        title: "synthetic <report> & test".into(),
+        configuration: vec![("hand".into(), "paper.json".into()), ("repeat".into(), "3".into())],
+        versions: vec![("handforce".into(), "0.1.0".into())],
+        machine: "2 cores, test machine".into(),
+        summary: summarise(&records),
+        solver_margins: solver_margins_from_records(&records, "paper-ellipse", Some(&times)),
+        records,
+        trajectory,
+        options: Default::default(),
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("handforce-report-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn svg_files(dir: &PathBuf) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".svg"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn writes_every_figure_referenced_by_both_indexes() {
+    let dir = tmp("full");
+    let files = write_report(&dir, &inputs(true)).unwrap();
+    assert!(files.skipped.is_empty(), "{:?}", files.skipped);
+    let svgs = svg_files(&dir);
+    assert!(svgs.len() >= 8, "{svgs:?}");
+    assert_eq!(svgs.len(), files.figures.len());
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    for f in &files.figures {
+        let svg = std::fs::read_to_string(dir.join(&f.file)).unwrap();
+        let head = svg.trim_start();
+        assert!(head.starts_with("<svg") || head.starts_with("<?xml"), "{}", f.file);
+        assert!(svg.trim_end().ends_with("</svg>"), "{}", f.file);
+        assert_eq!(svg.matches("<svg").count(), 1, "{}", f.file);
+        assert!(svg.contains("<text"), "{}", f.file);
+        // the title is drawn as text (the SVG backend escapes only &, <, >)
+        let first_words: String = f.title.split(' ').take(2).collect::<Vec<_>>().join(" ");
+        assert!(svg.contains(&first_words), "{}: no '{first_words}'", f.file);
+        assert!(html.contains(&format!("<img src=\"{}\"", f.file)), "{} not in index.html", f.file);
+        assert!(md.contains(&format!("]({})", f.file)), "{} not in index.md", f.file);
+        assert!(!f.caption.is_empty());
+    }
+    // the paper's figures are all there
+    for name in [
+        "fig_snapshots.svg",
+        "fig_trajectory_plane.svg",
+        "fig_tracking_error.svg",
+        "fig_tensions_1_3.svg",
+        "fig_tensions_2_4_8.svg",
+        "fig_performance_profile.svg",
+        "fig_solve_time_sphere3.svg",
+        "fig_solve_time_paper-ellipse.svg",
+        "fig_iterations.svg",
+        "fig_gap.svg",
+        "fig_margin_trajectory.svg",
+        "fig_contact_margins.svg",
+        "fig_growth.svg",
+    ] {
+        assert!(svgs.contains(&name.to_string()), "missing {name}: {svgs:?}");
+    }
+    // the title is escaped, configuration/versions/machine are shown
+    assert!(html.contains("synthetic &lt;report&gt; &amp; test"));
+    assert!(html.contains("paper.json") && html.contains("0.1.0") && html.contains("2 cores, test machine"));
+    assert!(md.contains("| hand | paper.json |"));
+    // the opening paragraph: newton-tr takes half of newton-ls's median on sphere3
+    // (medians 12.5 and 6.25 us, by construction), and the violated / failed answers
+    let found = files.findings.join(" ");
+    assert!(found.contains("On sphere3, newton-tr is fastest"), "{found}");
+    assert!(found.contains("0.5x the median of newton-ls (12.5 us)"), "{found}");
+    assert!(found.contains("newton-tr: 1 violated, worst violation 0.25 N"), "{found}");
+    assert!(found.contains("clarabel-socp: 1 numerical_error"), "{found}");
+    // on paper-ellipse only newton-ls answered every instance; newton-tr (0.8x) is faster
+    // but has a violated answer
+    assert!(found.contains("On paper-ellipse, newton-ls is fastest"), "{found}");
+    assert!(found.contains("without an answer on every instance: newton-tr (0.8x)"), "{found}");
+    // exact solvers: worst relative difference 1e-10 (newton-tr on sphere3) < 1e-6
+    assert!(found.contains("agree on all"), "{found}");
+    assert!(html.contains(&files.findings[0]), "{}", files.findings[0]);
+    assert!(files.findings[0].contains("48 (solver, instance) results"), "{}", files.findings[0]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_output_is_deterministic() {
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    write_report(&a, &inputs(true)).unwrap();
+    write_report(&b, &inputs(true)).unwrap();
+    let names = svg_files(&a);
+    assert_eq!(names, svg_files(&b));
+    for n in names.iter().map(String::as_str).chain(["index.html", "index.md"]) {
+        assert_eq!(std::fs::read(a.join(n)).unwrap(), std::fs::read(b.join(n)).unwrap(), "{n} differs");
+    }
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}
+
+#[test]
+fn missing_trajectory_is_skipped_and_said() {
+    let dir = tmp("notraj");
+    let mut inp = inputs(false);
+    inp.solver_margins = None;
+    let files = write_report(&dir, &inp).unwrap();
+    let svgs = svg_files(&dir);
+    assert!(!svgs.iter().any(|n| n.contains("snapshots") || n.contains("tensions") || n.contains("margin")));
+    assert!(svgs.contains(&"fig_performance_profile.svg".to_string()));
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(html.contains("Not drawn"));
+    for s in &files.skipped {
+        assert!(html.contains(&s.title.replace('\'', "&#39;")), "{} not listed", s.title);
+    }
+    let titles: Vec<&str> = files.skipped.iter().map(|s| s.title.as_str()).collect();
+    assert!(titles.iter().any(|t| t.contains("Fig. 3")) && titles.iter().any(|t| t.contains("Fig. 5")));
+    assert!(titles.iter().any(|t| t.contains("margin per solver")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn nothing_at_all_still_writes_an_index() {
+    let dir = tmp("empty");
+    let files = write_report(&dir, &ReportInputs::default()).unwrap();
+    assert!(files.figures.is_empty());
+    assert!(files.index_html.exists() && files.index_md.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn timed(set: &str, index: usize, solver: &str, status: &str, seconds: f64) -> BenchRecord {
+    let mut r = rec(set, index, 4, solver, status, 0.0, 1.0, 1);
+    r.solve_seconds = seconds;
+    r
+}
+
+#[test]
+fn performance_profile_by_hand() {
+    // A: 1, 2, 4 s; B: 2, 1 s, failed. Best: 1, 1, 4.
+    // ratios A: 1, 2, 1 -> rho_A(1) = 2/3, rho_A(2) = 1
+    // ratios B: 2, 1, inf -> rho_B(1) = 1/3, rho_B(2) = 2/3, never more
+    let r = vec![
+        timed("s", 0, "A", "optimal", 1.0),
+        timed("s", 0, "B", "optimal", 2.0),
+        timed("s", 1, "A", "optimal", 2.0),
+        timed("s", 1, "B", "optimal", 1.0),
+        timed("s", 2, "A", "optimal", 4.0),
+        timed("s", 2, "B", "max_iterations", 0.5),
+    ];
+    let p = PerformanceProfile::from_records(&r, 1e-9);
+    let (a, b) = (p.solver_index("A").unwrap(), p.solver_index("B").unwrap());
+    let close = |x: f64, y: f64| (x - y).abs() < 1e-12;
+    assert!(close(p.rho(a, 1.0), 2.0 / 3.0));
+    assert!(close(p.rho(a, 1.999), 2.0 / 3.0));
+    assert!(close(p.rho(a, 2.0), 1.0));
+    assert!(close(p.rho(b, 1.0), 1.0 / 3.0));
+    assert!(close(p.rho(b, 2.0), 2.0 / 3.0));
+    assert!(close(p.rho(b, 1e300), 2.0 / 3.0));
+    assert!(close(p.rho(b, f64::INFINITY), 2.0 / 3.0), "a failed solve is never within tau");
+    assert!(p.ratios[b][2].is_infinite());
+    assert_eq!(p.max_finite_ratio(), 2.0);
+    assert_eq!(p.unsolved_instances(), 0);
+    // the step curve ends at the fraction solved
+    assert_eq!(p.curve(b, 4.0).last().copied(), Some((4.0, 2.0 / 3.0)));
+    assert_eq!(p.curve(a, 4.0)[0], (1.0, 2.0 / 3.0));
+}
+
+#[test]
+fn certificates_count_only_when_not_contradicted() {
+    // instance 0: A certifies infeasible, B finds an optimum -> A failed.
+    // instance 1: both certify infeasible -> both succeed, A faster.
+    // instance 2: every solver fails -> unsolved, counts against everyone.
+    let r = vec![
+        timed("s", 0, "A", "infeasible", 1.0),
+        timed("s", 0, "B", "optimal", 3.0),
+        timed("s", 1, "A", "infeasible", 1.0),
+        timed("s", 1, "B", "infeasible", 4.0),
+        timed("s", 2, "A", "numerical_error", 1.0),
+        timed("s", 2, "B", "violated", 1.0),
+    ];
+    let p = PerformanceProfile::from_records(&r, 1e-9);
+    let (a, b) = (p.solver_index("A").unwrap(), p.solver_index("B").unwrap());
+    assert_eq!(p.ratios[a], vec![f64::INFINITY, 1.0, f64::INFINITY]);
+    assert_eq!(p.ratios[b], vec![1.0, 4.0, f64::INFINITY]);
+    assert_eq!(p.unsolved_instances(), 1);
+    assert!((p.rho(b, 10.0) - 2.0 / 3.0).abs() < 1e-12);
+}
+
+#[test]
+fn zero_times_use_the_floor() {
+    let r = vec![timed("s", 0, "A", "optimal", 0.0), timed("s", 0, "B", "optimal", 2e-9)];
+    let p = PerformanceProfile::from_records(&r, 1e-9);
+    assert_eq!(p.ratios[0][0], 1.0);
+    assert!((p.ratios[1][0] - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn log_axes_take_zero_negative_and_nan_without_panicking() {
+    let mut c = XyChart::new("log-log with bad values", Axis::log10("x [1]", 1e-3), Axis::log10("y [s]", 1e-16));
+    c.lines.push(Line::new(
+        "bad",
+        RGBColor(0, 0, 0),
+        vec![(0.0, 0.0), (-1.0, 5.0), (1.0, -2.0), (f64::NAN, 1.0), (2.0, f64::INFINITY), (10.0, 1e-3), (100.0, 1.0)],
+    ));
+    let (svg, clamps) = render_xy(&c, (400, 300), "test").unwrap();
+    assert!(svg.contains("<text"));
+    assert_eq!(clamps.x.clamped, 2, "0 and -1 on x");
+    assert_eq!(clamps.y.clamped, 2, "0 and -2 on y");
+    assert_eq!(clamps.x.dropped + clamps.y.dropped, 2, "NaN and inf");
+    assert!(clamps.note("sizes", "times").contains("drawn at"));
+    // only non-positive values at all
+    let mut c = XyChart::new("all zero", Axis::linear("x [1]"), Axis::log10("y [s]", 1e-9));
+    c.lines.push(Line::new("zeros", RGBColor(0, 0, 0), vec![(0.0, 0.0), (1.0, -1.0)]));
+    render_xy(&c, (400, 300), "test").unwrap();
+    // empty lines
+    let mut c = XyChart::new("empty", Axis::log2("tau", 1.0), Axis::log10("y", 1e-9));
+    c.lines.push(Line::new("none", RGBColor(0, 0, 0), Vec::new()));
+    render_xy(&c, (400, 300), "test").unwrap();
+    // boxes of zeros on a log axis
+    let b = BoxChart {
+        title: "gaps".into(),
+        categories: vec!["a".into(), "b".into()],
+        x_label: "set".into(),
+        y: Axis::log10("gap", 1e-16),
+        groups: vec![BoxGroup {
+            label: "s".into(),
+            color: RGBColor(0, 0, 0),
+            values: vec![vec![0.0, 0.0, -1.0], vec![]],
+        }],
+    };
+    let (svg, clamp) = render_boxes(&b, (400, 300), "test").unwrap();
+    assert!(svg.contains("<text"));
+    assert_eq!(clamp.clamped, 3);
+}
+
+#[test]
+fn report_with_zero_times_and_gaps_says_so() {
+    let dir = tmp("zeros");
+    let mut inp = inputs(false);
+    for r in inp.records.iter_mut() {
+        r.solve_seconds = 0.0;
+    }
+    inp.summary.clear(); // recomputed from the records
+    let files = write_report(&dir, &inp).unwrap();
+    let gap = files.figures.iter().find(|f| f.file == "fig_gap.svg").unwrap();
+    assert!(gap.caption.contains("drawn at 1.00e-16"), "{}", gap.caption);
+    let t = files.figures.iter().find(|f| f.file == "fig_solve_time_sphere3.svg").unwrap();
+    assert!(t.caption.contains("drawn at"), "{}", t.caption);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn inconsistent_trajectory_is_a_typed_error() {
+    let mut inp = inputs(true);
+    inp.trajectory.as_mut().unwrap().tensions[2].tension_n.pop();
+    match write_report(&tmp("bad"), &inp) {
+        Err(ReportError::Input { field, .. }) => assert!(field.contains("tensions[2]"), "{field}"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+#[test]
+fn margins_follow_instance_order_and_times() {
+    let mut r = records();
+    r.reverse();
+    let times: Vec<f64> = (0..10).map(|k| 0.1 * k as f64).collect();
+    let m = solver_margins_from_records(&r, "paper-ellipse", Some(&times)).unwrap();
+    assert_eq!(m.x_axis, TickAxis::TimeS);
+    let tr = m.series.iter().find(|s| s.solver == "newton-tr").unwrap();
+    assert_eq!(tr.x, times);
+    assert_eq!(tr.min_margin_n[4], -0.25);
+    assert!((tr.min_margin_n[9] - 0.19).abs() < 1e-12);
+    // too few times: indices
+    let m = solver_margins_from_records(&r, "paper-ellipse", Some(&times[..3])).unwrap();
+    assert_eq!(m.x_axis, TickAxis::Index);
+    assert_eq!(m.series[0].x[9], 9.0);
+    assert!(solver_margins_from_records(&r, "nope", None).is_none());
+}
