@@ -14,14 +14,17 @@ pub mod distribution;
 pub mod dynamics;
 pub mod error;
 pub mod geometry;
+pub mod hand;
 pub mod instance;
 pub mod mechanism;
 pub mod problem;
 pub mod rolling;
 pub mod sets;
+pub mod simulation;
 pub mod solver;
 pub mod surface;
 pub mod synthetic;
+pub mod task;
 pub mod tendon;
 
 pub use error::ProblemError;

@@ -1,0 +1,170 @@
+//! The paper's hand end to end with the real `newton-ls` solver: the nominal problem, the
+//! tendon wrenches, Montana's update against geometry, the differential IK, computed
+//! torque at rest, and a short closed-loop run.
+
+use handforce_problems::dynamics::RigidBody;
+use handforce_problems::geometry::{displace_body, Vec3, Vec6};
+use handforce_problems::hand::{Hand, HandState};
+use handforce_problems::rolling::{contact_point, NewtonOptions};
+use handforce_problems::simulation::{simulate, SimulationOptions};
+use handforce_problems::surface::Surface;
+use handforce_problems::task::{computed_torque, constraint_velocity, differential_ik, reference_trajectory, Ellipse};
+use handforce_problems::{ForceSolver, Status};
+use handforce_solvers::newton::NewtonLineSearch;
+use nalgebra::DVector;
+
+fn hand() -> Hand {
+    Hand::paper().expect("the embedded paper hand loads")
+}
+
+#[test]
+fn nominal_grasp_is_feasible_with_newton_ls() {
+    let h = hand();
+    let mech = h.mechanism(&h.nominal).unwrap();
+    let asm = mech.assemble().unwrap();
+    let wrench = mech.gravity_wrench(&h.gravity);
+    let p = asm.problem("paper/nominal", &wrench, &h.settings).unwrap();
+    let sol = NewtonLineSearch::default().solve(&p, None);
+    assert_eq!(sol.status, Status::Optimal, "{sol:?}");
+    assert_eq!(sol.max_violation, 0.0);
+    assert!(sol.min_margin > h.settings.kappa);
+    // Gbar fbar = F^B
+    let r = asm.distribution.grasp_matrix() * &sol.fbar - &wrench;
+    assert!(r.norm() < 1e-9 * (1.0 + wrench.norm()), "{}", r.norm());
+}
+
+#[test]
+fn tendon_wrenches_match_finite_differences_of_length() {
+    // T_ij^{B_i} = -dL_j / d(dx_i) for body twists dx_i (tendon module convention)
+    let h = hand();
+    let poses = h.nominal.poses_with_ground();
+    let dirs = [Vec6::new(0.3, -0.2, 0.5, 1.0, -0.7, 0.4), Vec6::new(-0.4, 0.1, 0.2, -0.3, 0.8, 0.6)];
+    for name in ["finger3/t1", "finger3/t5", "finger3/t6", "finger2/t7", "finger1/t8"] {
+        let tendon = &h.tendons[h.tendon_index(name).unwrap()];
+        let mut bodies: Vec<usize> = tendon.route.iter().map(|p| p.body).filter(|&b| b > 0).collect();
+        bodies.dedup();
+        for &b in &bodies {
+            for d in &dirs {
+                let eps = 1e-7;
+                let mut plus = poses.clone();
+                plus[b] = displace_body(&poses[b], d, eps);
+                let mut minus = poses.clone();
+                minus[b] = displace_body(&poses[b], d, -eps);
+                let fd = (tendon.length(&plus) - tendon.length(&minus)) / (2.0 * eps);
+                let w = tendon.wrench_body(b, &poses);
+                assert!((fd + w.dot(d)).abs() < 1e-6 * (1.0 + fd.abs()), "{name} body {b}: {fd} vs {}", -w.dot(d));
+            }
+        }
+    }
+}
+
+#[test]
+fn montana_update_follows_the_geometric_contact_on_the_saddle_and_cylinders() {
+    // integrate the reference (poses by eq. 33, contact coordinates by Montana's equations)
+    // for 0.6 s; then re-find every contact geometrically from the poses alone
+    let h = hand();
+    let e = Ellipse::new(&h.task, &h.nominal.poses[h.object - 1]);
+    let r = reference_trajectory(&h, &e, 300, 0.002).unwrap();
+    let last = r.states.last().unwrap();
+    let poses = last.poses_with_ground();
+    let mut moved = 0.0f64;
+    for (c, conn) in h.connections.iter().enumerate() {
+        let cc = last.contacts[c];
+        moved = moved.max((cc.alpha_k - h.nominal.contacts[c].alpha_k).norm());
+        let g = contact_point(
+            &poses[conn.body],
+            &conn.surface_body,
+            &poses[conn.other],
+            &conn.surface_other,
+            &cc.alpha_i,
+            &cc.alpha_k,
+            &NewtonOptions::default(),
+        )
+        .unwrap();
+        // the surfaces still touch where Montana put the contact
+        assert!(g.gap.abs() < 2e-7, "{}: gap {:e}", conn.name, g.gap);
+        let pi = poses[conn.body] * nalgebra::Point3::from(conn.surface_body.point(&cc.alpha_i));
+        let pk = poses[conn.other] * nalgebra::Point3::from(conn.surface_other.point(&cc.alpha_k));
+        assert!((pi - pk).norm() < 2e-7, "{}: Montana's points are {:e} m apart", conn.name, (pi - pk).norm());
+        assert!((g.point_k - pk.coords).norm() < 2e-6, "{}", conn.name);
+    }
+    assert!(moved > 1e-3, "the contacts did not roll ({moved})");
+}
+
+#[test]
+fn differential_ik_keeps_every_constraint_velocity_at_zero() {
+    let h = hand();
+    let e = Ellipse::new(&h.task, &h.nominal.poses[h.object - 1]);
+    let r = reference_trajectory(&h, &e, 100, 0.005).unwrap();
+    for k in [0usize, 40, 99] {
+        let state = &r.states[k];
+        let vo = Vec6::new(0.01, -0.02, 0.03, 0.2, -0.1, 0.3);
+        for gain in [0.0, 5.0] {
+            let v = differential_ik(&h, state, &vo, gain).unwrap();
+            let gtv = constraint_velocity(&h, state, &v).unwrap();
+            assert!(gtv.norm() < 1e-10 * (1.0 + v.norm()), "tick {k}: |G^T V| = {:e}", gtv.norm());
+            // the object moves as asked
+            let o = 6 * (h.object - 1);
+            assert!((v.fixed_rows::<6>(o) - vo).norm() == 0.0);
+        }
+        // and the hand is not simply frozen: moving the object moves the fingers
+        let v = differential_ik(&h, state, &vo, 0.0).unwrap();
+        assert!(v.rows(0, 6 * (h.object - 1)).norm() > 1e-3);
+    }
+}
+
+#[test]
+fn computed_torque_at_rest_is_the_gravity_hold() {
+    // zero error, zero velocity, zero reference acceleration: eq. (34) reduces to F = N,
+    // which the mechanism computes independently as minus the weights
+    let h = hand();
+    let bodies: Vec<RigidBody> = h.rigid_bodies();
+    let state: HandState = h.nominal.clone();
+    let f = computed_torque(&h, &bodies, &state, &state, &DVector::zeros(6 * h.num_bodies())).unwrap();
+    let mech = h.mechanism(&state).unwrap();
+    let n = mech.gravity_wrench(&h.gravity);
+    assert!((f - n).norm() < 1e-12);
+    // a position error produces a restoring term -M Kp e
+    let mut displaced = state.clone();
+    let o = h.object - 1;
+    displaced.poses[o].translation.vector += Vec3::new(1e-3, 0.0, 0.0);
+    let f = computed_torque(&h, &bodies, &displaced, &state, &DVector::zeros(6 * h.num_bodies())).unwrap();
+    let m = bodies[o].mass();
+    let dx = displaced.poses[o].rotation.inverse() * Vec3::new(1e-3, 0.0, 0.0);
+    let expect = mech.gravity_wrench(&h.gravity)[6 * o] - m * h.control.kp * dx.x;
+    assert!((f[6 * o] - expect).abs() < 1e-12);
+}
+
+#[test]
+fn short_closed_loop_run_tracks_and_keeps_every_constraint() {
+    let h = hand();
+    let mut opts = SimulationOptions::from_hand(&h);
+    opts.duration = 0.1;
+    opts.keep_problems = true;
+    let mut solver = NewtonLineSearch::default();
+    let mut calls = 0;
+    let rec = simulate(&h, &mut solver, &opts, &mut |k, total| {
+        calls += 1;
+        assert!(k <= total);
+    })
+    .unwrap();
+    assert_eq!(rec.ticks.len(), 50);
+    assert_eq!(calls, 50);
+    assert_eq!(rec.problems.len(), 50);
+    let s = rec.summary(&h);
+    assert_eq!(s.optimal_ticks, 50, "{s:?}");
+    assert_eq!(s.max_violation, 0.0);
+    assert!(s.min_tension_n >= 0.1, "{s:?}");
+    assert_eq!(s.lost_contacts, 0, "{s:?}");
+    assert!(s.tracking_max_m < 0.1 * h.task.semi_axes[1], "{s:?}");
+    // the object moved along the ellipse (it is not the reference copied)
+    let last = rec.ticks.last().unwrap();
+    let start = h.nominal.poses[h.object - 1].translation.vector;
+    assert!((last.reference_object - start).norm() > 1e-6);
+    assert!((last.state.poses[h.object - 1].translation.vector - last.reference_object).norm() > 0.0);
+    // the springs carry what the distribution planned, to within the dynamics of one tick
+    let rel = (&last.contact_forces - &last.planned_contact_forces).norm() / last.planned_contact_forces.norm();
+    assert!(rel < 0.05, "actual vs planned contact forces differ by {rel}");
+    // third finger: flexors 1 and 3 well above the antagonists (the paper's Figs. 5-6)
+    assert!(s.flexor_ratio_finger3 >= 5.0, "{s:?}");
+}
