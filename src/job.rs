@@ -29,7 +29,11 @@ pub struct ReportJob {
 pub fn machine_description() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown CPU".into());
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     format!("{cpu}, {cores} logical cores, {} {}", std::env::consts::OS, std::env::consts::ARCH)
@@ -80,8 +84,8 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
         solver_margins,
         ..Default::default()
     };
-    let files = write_report(&job.out, &inputs)
-        .map_err(|e| CliError { message: format!("report: {e}"), code: EXIT_USAGE })?;
+    let files =
+        write_report(&job.out, &inputs).map_err(|e| CliError { message: format!("report: {e}"), code: EXIT_USAGE })?;
     Ok(files.index_html)
 }
 

@@ -319,7 +319,9 @@ fn performance_profile_by_hand() {
 fn certificates_count_only_when_not_contradicted() {
     // instance 0: A certifies infeasible, B finds an optimum -> A failed.
     // instance 1: both certify infeasible -> both succeed, A faster.
-    // instance 2: every solver fails -> unsolved, counts against everyone.
+    // instance 2: nobody finds a feasible y; B returns V's minimiser (violated) -> B succeeds.
+    // instance 3: A returns violated while B finds an optimum -> A failed.
+    // instance 4: every solver fails -> unsolved, counts against everyone.
     let r = vec![
         timed("s", 0, "A", "infeasible", 1.0),
         timed("s", 0, "B", "optimal", 3.0),
@@ -327,13 +329,17 @@ fn certificates_count_only_when_not_contradicted() {
         timed("s", 1, "B", "infeasible", 4.0),
         timed("s", 2, "A", "numerical_error", 1.0),
         timed("s", 2, "B", "violated", 1.0),
+        timed("s", 3, "A", "violated", 1.0),
+        timed("s", 3, "B", "optimal", 2.0),
+        timed("s", 4, "A", "numerical_error", 1.0),
+        timed("s", 4, "B", "max_iterations", 1.0),
     ];
     let p = PerformanceProfile::from_records(&r, 1e-9);
     let (a, b) = (p.solver_index("A").unwrap(), p.solver_index("B").unwrap());
-    assert_eq!(p.ratios[a], vec![f64::INFINITY, 1.0, f64::INFINITY]);
-    assert_eq!(p.ratios[b], vec![1.0, 4.0, f64::INFINITY]);
+    assert_eq!(p.ratios[a], vec![f64::INFINITY, 1.0, f64::INFINITY, f64::INFINITY, f64::INFINITY]);
+    assert_eq!(p.ratios[b], vec![1.0, 4.0, 1.0, 1.0, f64::INFINITY]);
     assert_eq!(p.unsolved_instances(), 1);
-    assert!((p.rho(b, 10.0) - 2.0 / 3.0).abs() < 1e-12);
+    assert!((p.rho(b, 10.0) - 4.0 / 5.0).abs() < 1e-12);
 }
 
 #[test]

@@ -410,8 +410,8 @@ fn solver_figures(
     let caption = format!(
         "Dolan-More performance profile over all {} instances of all sets: rho_s(tau) is the fraction of \
          instances on which solver s succeeded within a factor tau of the fastest successful solver. A \
-         success is status optimal, or a certified infeasible on an instance where no solver returned \
-         optimal; any other outcome counts as infinitely slow (never within tau). Fraction fastest \
+         success is status optimal, or, on an instance where no solver returned optimal, a certified \
+         infeasible or the minimiser of V (violated); any other outcome counts as infinitely slow (never within tau). Fraction fastest \
          (rho at tau = 1): {}. Fraction solved (rho at tau -> infinity): {}. {} instances were solved by \
          no solver. Times below {} s are raised to it before the ratios.",
         prof.instances.len(),

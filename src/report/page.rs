@@ -53,10 +53,22 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
     for set in set_order {
         let rows: Vec<&SummaryRow> =
             summary.iter().filter(|r| r.set == set && r.median_solve_seconds.is_finite()).collect();
+        // a solver is complete on a set when every answer is a success by the rule of the
+        // performance profile (optimal; or infeasible / violated where nobody found a feasible y)
+        let feasible_found = |instance: &str| {
+            inputs.records.iter().any(|q| q.set == set && q.instance == instance && q.status == "optimal")
+        };
+        let complete_solver = |solver: &str| {
+            inputs
+                .records
+                .iter()
+                .filter(|q| q.set == set && q.solver == solver)
+                .all(|q| crate::report::profile::is_success(&q.status, feasible_found(&q.instance)))
+        };
         let complete: Vec<&SummaryRow> =
-            rows.iter().copied().filter(|r| r.solved + r.infeasible == r.instances && r.instances > 0).collect();
+            rows.iter().copied().filter(|r| r.instances > 0 && complete_solver(&r.solver)).collect();
         let (mut cand, note) = if complete.is_empty() {
-            (rows.clone(), " (no solver returned optimal or infeasible on every instance, so all are ranked)")
+            (rows.clone(), " (no solver converged on every instance, so all are ranked)")
         } else {
             (complete, "")
         };
@@ -92,7 +104,7 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
             tail.push_str(&format!("; faster, but without an answer on every instance: {}", faster.join(", ")));
         }
         out.push(format!(
-            "On {set}, {} is fastest by median solve time among the solvers that answered every instance{note}: {}{tail}.",
+            "On {set}, {} is fastest by median solve time among the solvers that answered every instance (optimal, or infeasible/violated where no y is feasible){note}: {}{tail}.",
             best.solver,
             us(best)
         ));

@@ -8,10 +8,11 @@
 //! fraction of instances on which s was fastest and rho_s(tau) for large tau the fraction it
 //! solved at all.
 //!
-//! **Success** (decided here, stated in the report's caption): status `optimal`, or status
-//! `infeasible` (a certificate) on an instance where no solver returned `optimal`. A
-//! certificate contradicted by another solver's feasible optimum is not a success;
-//! `violated`, `max_iterations`, `numerical_error` (and any unknown status) never are. A
+//! **Success** (decided here, stated in the report's caption): status `optimal`, or, on an
+//! instance where no solver returned `optimal`, status `infeasible` (a certificate) or
+//! `violated` (the minimiser of V, which is the right answer of a V-minimiser there). A
+//! certificate or a violated answer contradicted by another solver's feasible optimum is not
+//! a success; `max_iterations`, `numerical_error` (and any unknown status) never are. A
 //! solver without a record for an instance counts as failed on it. Instances are identified
 //! by (set, instance name, index); times below a floor (the timer's resolution) are raised to
 //! it so that a ratio is never 0/0.
@@ -24,7 +25,7 @@ use crate::bench::BenchRecord;
 /// Whether a record with `status` is a success, given whether any solver found a feasible
 /// optimum (`optimal`) on the same instance. See the module documentation.
 pub fn is_success(status: &str, feasible_found: bool) -> bool {
-    status == "optimal" || (status == "infeasible" && !feasible_found)
+    status == "optimal" || ((status == "infeasible" || status == "violated") && !feasible_found)
 }
 
 /// Performance ratios r_{p,s} of every solver on every instance.
@@ -146,7 +147,10 @@ mod tests {
         assert!(is_success("optimal", true));
         assert!(is_success("infeasible", false));
         assert!(!is_success("infeasible", true));
-        for s in ["violated", "max_iterations", "numerical_error", "whatever"] {
+        // on an instance nobody solved feasibly, V's minimiser (violated) is the right answer
+        assert!(is_success("violated", false));
+        assert!(!is_success("violated", true));
+        for s in ["max_iterations", "numerical_error", "whatever"] {
             assert!(!is_success(s, false));
         }
     }
