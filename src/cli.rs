@@ -12,6 +12,7 @@ use handforce_problems::{sets, ProblemError};
 use handforce_solvers::registry;
 
 use crate::bench::{records_csv, run_set, summarise, summary_table, BenchConfig};
+use crate::export;
 use crate::output::solution_json;
 use crate::select::{file_stem, load_targets};
 
@@ -29,6 +30,10 @@ struct Cli {
 enum ExportFormat {
     /// The documented handforce instance JSON.
     Json,
+    /// The exact conic form of min V in the Conic Benchmark Format (CBF, VER 3).
+    Cbf,
+    /// The same conic form in the file format of Clarabel's `save_to_file`.
+    ClarabelJson,
 }
 
 #[derive(Debug, Subcommand)]
@@ -126,6 +131,10 @@ impl From<registry::UnknownSolver> for CliError {
     }
 }
 
+fn export_error(e: export::ExportError) -> CliError {
+    CliError { message: e.to_string(), code: EXIT_USAGE }
+}
+
 fn io_error(path: &Path, e: std::io::Error) -> CliError {
     CliError { message: format!("{}: {e}", path.display()), code: EXIT_USAGE }
 }
@@ -192,6 +201,14 @@ fn dispatch(cmd: Command) -> Result<(), CliError> {
                     ExportFormat::Json => {
                         let path = dir.join(format!("{}.json", file_stem(p.name())));
                         write_instance(p, &path)?;
+                    }
+                    ExportFormat::Cbf => {
+                        let path = dir.join(format!("{}.{}", file_stem(p.name()), export::CBF_EXTENSION));
+                        export::write_cbf(p, &path).map_err(export_error)?;
+                    }
+                    ExportFormat::ClarabelJson => {
+                        let path = dir.join(format!("{}.{}", file_stem(p.name()), export::CLARABEL_JSON_EXTENSION));
+                        export::write_clarabel_json(p, &path).map_err(export_error)?;
                     }
                 }
             }

@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod cli;
+pub mod export;
 pub mod job;
 pub mod output;
 pub mod report;

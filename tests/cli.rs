@@ -199,3 +199,25 @@ fn bad_values_name_the_field() {
         "rank",
     );
 }
+
+#[test]
+fn export_conic_formats_one_file_per_instance() {
+    for (format, ext) in [("cbf", "cbf"), ("clarabel-json", "clarabel.json")] {
+        let dir = tmpdir(format);
+        let o = bin()
+            .args(["export", reference().to_str().unwrap(), "--format", format, "--out", dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{format}: {}", stderr(&o));
+        let file = dir.join(format!("reference_sphere3.{ext}"));
+        let text = std::fs::read_to_string(&file).unwrap();
+        match format {
+            "cbf" => assert!(text.starts_with("VER\n3\n"), "{text:.40}"),
+            _ => assert!(serde_json::from_str::<Value>(&text).is_ok()),
+        }
+    }
+    // clap's own usage errors: exit code 2 and the offending value named
+    let o = bin().args(["export", reference().to_str().unwrap(), "--format", "mps", "--out", "/tmp"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("mps"), "{}", stderr(&o));
+}

@@ -1,0 +1,358 @@
+//! Exporters of the exact conic form of `min_y V(y)` (eq. 30): the Conic Benchmark Format
+//! (CBF, version 3) and Clarabel's own JSON problem file.
+//!
+//! Both write the one conic program built by [`handforce_problems::conic::ConicForm`]
+//! (model notes, section 3): with the barrier of eqs. (28)-(29) and the Table-I rows of
+//! eq. (25) written through epigraph variables and rotated cones, its optimal value *equals*
+//! min V of handforce's barrier cost, and its `y` variables are the minimiser. No second
+//! copy of the problem is built here.
+//!
+//! # Scaling ([`Scaling`])
+//!
+//! Every barrier term of the form carries two positive scales (`TermScale` in
+//! `handforce_problems::conic`) that leave the optimum and the minimiser unchanged but
+//! decide the conditioning. With the uniform scale kappa, terms far inside Omega sit where
+//! the standard-cone forms of the rotated cones lose digits to cancellation: measured with
+//! Clarabel 0.11.1 on the 100 regular `finger` instances, the uniform form ends `Solved`
+//! with its objective up to 9.5e-4 (relative) away from min V with default settings, and
+//! 2.3e-4 (`AlmostSolved`/`NumericalError`) with tolerances 1e-10. The form balanced at
+//! newton-ls's minimiser ([`Scaling::AtMinimiser`], the default: `TermScale::at_sigma` of
+//! every sigma) solves to
+//! 2e-7 with Clarabel's defaults and 2e-9 with tight tolerances on the same instances
+//! (`sphere3`: 1.5e-7 and 1e-9). So the exporters write the balanced form unless told
+//! otherwise; the files say which scaling they carry. Building it runs handforce's
+//! `newton-ls` once (milliseconds). Known limit (as for `clarabel-socp`): on the grossly
+//! overloaded `finger/infeasible-*` instances (V ~ 5e9) Clarabel solves neither form
+//! accurately: the uniform one ends `InsufficientProgress`/`NumericalError` 2e-5..7e-4 off,
+//! the balanced one `AlmostPrimalInfeasible`.
+//!
+//! # CBF (`.cbf`)
+//!
+//! Clarabel's `min q'x + c  s.t.  A x + s = b, s in K` is written as CBF's
+//! `min q'x + c  s.t.  A' x + b' in K'` with `A' = -A`, `b' = b` and the cones mapped
+//! Zero -> `L=`, Nonnegative -> `L+`, SecondOrder -> `Q` (CBF's quadratic cone is
+//! `{x : x_1 >= ||(x_2, .., x_d)||}`, the bound first, as in Clarabel). All variables are
+//! free (`VAR n 1` / `F n`). Zero coefficients are omitted, and so is `OBJBCOORD` when the
+//! constant is 0 (some readers, e.g. SCIP-SDP's, reject it). `#` comment lines after `VER`
+//! give the instance name, the statement that the optimal value equals min V, the scaling,
+//! newton-ls's V as a reference, the indices of y in x, and every variable's name. Numbers
+//! are written in the shortest round-trip scientific notation.
+//!
+//! # Clarabel JSON (`.clarabel.json`)
+//!
+//! The file of Clarabel's `DefaultSolver::save_to_file` (serde feature of clarabel 0.11.1):
+//! `P` (zero), `q`, `A`, `b`, `cones` and Clarabel's settings, loadable with
+//! `DefaultSolver::load_from_file` in Rust or `clarabel.load_from_file` in Python. The
+//! settings stored are those of handforce's `clarabel-socp` tight passes
+//! ([`ClarabelSettings::default`]: gap and feasibility tolerances 1e-10, step fraction 0.95),
+//! used by the loader unless it is given other settings. Clarabel's format has no objective
+//! constant; the min-V form has none (a form with one gives [`ExportError::Constant`]).
+
+#![allow(non_snake_case)]
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use clarabel::solver::SolverJSONReadWrite;
+use handforce_problems::conic::{ConeKind, ConicForm};
+use handforce_problems::{ForceSolver, InternalForceProblem, ProblemError};
+use handforce_solvers::clarabel_socp::{ClarabelData, ClarabelSettings};
+use handforce_solvers::newton::NewtonLineSearch;
+use thiserror::Error;
+
+/// File extension of CBF exports (without the dot).
+pub const CBF_EXTENSION: &str = "cbf";
+
+/// File extension of Clarabel-JSON exports (without the leading dot).
+pub const CLARABEL_JSON_EXTENSION: &str = "clarabel.json";
+
+/// What [`ExportError`] names as the file when the export goes to a string ([`cbf_string`]).
+pub const IN_MEMORY: &str = "(in memory)";
+
+/// Why an export failed. Every message is one line and starts with the file.
+#[derive(Debug, Error)]
+pub enum ExportError {
+    /// The conic form of the instance could not be built.
+    #[error("{}: cannot build the conic form of {instance}: {source}", file.display())]
+    Form {
+        /// The file being written.
+        file: PathBuf,
+        /// Instance name.
+        instance: String,
+        /// What the builder said.
+        #[source]
+        source: ProblemError,
+    },
+    /// A coefficient of the form is NaN or infinite (no file format can carry it).
+    #[error("{}: non-finite {what} ({value}) in the conic form of {instance}", file.display())]
+    NonFinite {
+        /// The file being written.
+        file: PathBuf,
+        /// Instance name.
+        instance: String,
+        /// Which coefficient, e.g. `A[3, 7]`.
+        what: String,
+        /// The value.
+        value: f64,
+    },
+    /// The form has an objective constant, which Clarabel's file format cannot hold.
+    #[error("{}: Clarabel's JSON has no objective constant, the form of {instance} has {constant}", file.display())]
+    Constant {
+        /// The file being written.
+        file: PathBuf,
+        /// Instance name.
+        instance: String,
+        /// The constant.
+        constant: f64,
+    },
+    /// Clarabel refused the data (dimensions or settings).
+    #[error("{}: Clarabel rejected the data of {instance}: {message}", file.display())]
+    Clarabel {
+        /// The file being written.
+        file: PathBuf,
+        /// Instance name.
+        instance: String,
+        /// Clarabel's message.
+        message: String,
+    },
+    /// Creating or writing the file failed.
+    #[error("{}: cannot write: {source}", file.display())]
+    Io {
+        /// The file.
+        file: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Which barrier-term scales the exported form carries (module docs). The optimal value
+/// and the minimiser are the same for both; only the conditioning differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scaling {
+    /// `c = d = kappa` for every term ([`ConicForm::min_v`]).
+    Uniform,
+    /// Balanced at newton-ls's minimiser y*: `TermScale::at_sigma(sigma_i(y*))` for every
+    /// term ([`ConicForm::min_v_scaled`] with [`ConicForm::term_scales_at`]). Falls back to
+    /// the uniform scales if newton-ls returns a non-finite y.
+    #[default]
+    AtMinimiser,
+}
+
+impl Scaling {
+    /// One line for the files' comments.
+    fn describe(self) -> &'static str {
+        match self {
+            Scaling::Uniform => "uniform barrier-term scales c = d = kappa (ConicForm::min_v)",
+            Scaling::AtMinimiser => {
+                "barrier-term scales balanced at newton-ls's minimiser (TermScale::at_sigma); \
+                 any positive scales give the same optimum"
+            }
+        }
+    }
+}
+
+/// The form an export writes, with what its comments say.
+struct Exported {
+    form: ConicForm,
+    /// The scaling actually used (AtMinimiser falls back to Uniform).
+    scaling: Scaling,
+    /// newton-ls's V, when it was run.
+    reference_value: Option<f64>,
+}
+
+fn exported(problem: &InternalForceProblem, scaling: Scaling) -> Result<Exported, ProblemError> {
+    if scaling == Scaling::AtMinimiser && problem.num_constraints() > 0 {
+        let sol = NewtonLineSearch::default().solve(problem, None);
+        if sol.y.iter().all(|v| v.is_finite()) {
+            let scales = ConicForm::term_scales_at(problem, &sol.y)?;
+            let form = ConicForm::min_v_scaled(problem, &scales)?;
+            return Ok(Exported { form, scaling, reference_value: Some(sol.objective) });
+        }
+    }
+    Ok(Exported { form: ConicForm::min_v(problem)?, scaling: Scaling::Uniform, reference_value: None })
+}
+
+/// The exact conic form of `min_y V(y)` (eq. 30) that the exporters write with `scaling`:
+/// the same data a [`write_cbf_with`] or [`write_clarabel_json_with`] file holds (for
+/// reading y back with [`ConicForm::extract_y`], or a feasible point with
+/// [`ConicForm::lift`]).
+pub fn conic_form(problem: &InternalForceProblem, scaling: Scaling) -> Result<ConicForm, ProblemError> {
+    exported(problem, scaling).map(|e| e.form)
+}
+
+fn check_finite(form: &ConicForm, file: &Path, instance: &str) -> Result<(), ExportError> {
+    let bad = |what: String, value: f64| ExportError::NonFinite {
+        file: file.to_path_buf(),
+        instance: instance.to_string(),
+        what,
+        value,
+    };
+    if !form.constant.is_finite() {
+        return Err(bad("objective constant".into(), form.constant));
+    }
+    if let Some((j, &v)) = form.q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(bad(format!("q[{j}]"), v));
+    }
+    if let Some((i, &v)) = form.b.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(bad(format!("b[{i}]"), v));
+    }
+    if let Some((i, j, v)) = form.A.triplets().find(|t| !t.2.is_finite()) {
+        return Err(bad(format!("A[{i}, {j}]"), v));
+    }
+    Ok(())
+}
+
+fn cbf_cone(kind: ConeKind) -> &'static str {
+    match kind {
+        ConeKind::Zero => "L=",
+        ConeKind::Nonnegative => "L+",
+        ConeKind::SecondOrder => "Q",
+    }
+}
+
+/// The CBF text of `ex` (module docs), after the finiteness check.
+fn cbf_text(problem: &InternalForceProblem, ex: &Exported, file: &Path) -> Result<String, ExportError> {
+    let form = &ex.form;
+    check_finite(form, file, problem.name())?;
+    let (n, m) = (form.num_vars(), form.num_rows());
+    let mut s = String::new();
+    // `write!` into a String cannot fail.
+    let mut line = |text: std::fmt::Arguments| {
+        let _ = s.write_fmt(text);
+        s.push('\n');
+    };
+    line(format_args!("VER"));
+    line(format_args!("3"));
+    line(format_args!(""));
+    line(format_args!("# handforce instance {}", problem.name().replace(['\n', '\r'], " ")));
+    line(format_args!("# exact conic form of min_y V(y) (handforce's barrier cost, eq. 30 of Gabiccini et al.):"));
+    line(format_args!("# the optimal value of this program equals min V, its y variables are the minimiser"));
+    line(format_args!("# {}", ex.scaling.describe()));
+    if let Some(v) = ex.reference_value {
+        line(format_args!("# reference: newton-ls V = {v:e}"));
+    }
+    line(format_args!("# {n} variables, {m} constraint rows, dim(y) = {}", form.y_indices.len()));
+    let ys: Vec<String> = form.y_indices.iter().map(|i| i.to_string()).collect();
+    line(format_args!("# y indices (0-based, x[y_indices[j]] = y[j]): {}", ys.join(" ")));
+    for (j, v) in form.variables.iter().enumerate() {
+        line(format_args!("# x[{j}] {}", v.name.replace(['\n', '\r'], " ")));
+    }
+    line(format_args!(""));
+    line(format_args!("OBJSENSE"));
+    line(format_args!("MIN"));
+    line(format_args!(""));
+    line(format_args!("VAR"));
+    line(format_args!("{n} 1"));
+    line(format_args!("F {n}"));
+    line(format_args!(""));
+    let cones: Vec<_> = form.cones.iter().filter(|c| c.dim > 0).collect();
+    if !cones.is_empty() {
+        line(format_args!("CON"));
+        line(format_args!("{m} {}", cones.len()));
+        for c in &cones {
+            line(format_args!("{} {}", cbf_cone(c.kind), c.dim));
+        }
+        line(format_args!(""));
+    }
+    let obj: Vec<(usize, f64)> = form.q.iter().copied().enumerate().filter(|(_, v)| *v != 0.0).collect();
+    if !obj.is_empty() {
+        line(format_args!("OBJACOORD"));
+        line(format_args!("{}", obj.len()));
+        for (j, v) in obj {
+            line(format_args!("{j} {v:e}"));
+        }
+        line(format_args!(""));
+    }
+    if form.constant != 0.0 {
+        line(format_args!("OBJBCOORD"));
+        line(format_args!("{:e}", form.constant));
+        line(format_args!(""));
+    }
+    let a: Vec<(usize, usize, f64)> = form.A.triplets().filter(|t| t.2 != 0.0).collect();
+    if !a.is_empty() {
+        line(format_args!("ACOORD"));
+        line(format_args!("{}", a.len()));
+        for (i, j, v) in a {
+            line(format_args!("{i} {j} {:e}", -v));
+        }
+        line(format_args!(""));
+    }
+    let b: Vec<(usize, f64)> = form.b.iter().copied().enumerate().filter(|(_, v)| *v != 0.0).collect();
+    if !b.is_empty() {
+        line(format_args!("BCOORD"));
+        line(format_args!("{}", b.len()));
+        for (i, v) in b {
+            line(format_args!("{i} {v:e}"));
+        }
+        line(format_args!(""));
+    }
+    Ok(s)
+}
+
+fn form_error(file: &Path, problem: &InternalForceProblem, source: ProblemError) -> ExportError {
+    ExportError::Form { file: file.to_path_buf(), instance: problem.name().to_string(), source }
+}
+
+/// The CBF (version 3) text of the exact conic form of `min_y V(y)` (eq. 30) with
+/// `scaling` (module docs). Errors name the file [`IN_MEMORY`].
+pub fn cbf_string_with(problem: &InternalForceProblem, scaling: Scaling) -> Result<String, ExportError> {
+    let file = Path::new(IN_MEMORY);
+    let ex = exported(problem, scaling).map_err(|e| form_error(file, problem, e))?;
+    cbf_text(problem, &ex, file)
+}
+
+/// [`cbf_string_with`] with the default [`Scaling::AtMinimiser`].
+pub fn cbf_string(problem: &InternalForceProblem) -> Result<String, ExportError> {
+    cbf_string_with(problem, Scaling::default())
+}
+
+/// Write the CBF file of `problem` (see [`cbf_string_with`]) to `path`.
+pub fn write_cbf_with(problem: &InternalForceProblem, path: &Path, scaling: Scaling) -> Result<(), ExportError> {
+    let ex = exported(problem, scaling).map_err(|e| form_error(path, problem, e))?;
+    let text = cbf_text(problem, &ex, path)?;
+    std::fs::write(path, text).map_err(|source| ExportError::Io { file: path.to_path_buf(), source })
+}
+
+/// [`write_cbf_with`] with the default [`Scaling::AtMinimiser`].
+pub fn write_cbf(problem: &InternalForceProblem, path: &Path) -> Result<(), ExportError> {
+    write_cbf_with(problem, path, Scaling::default())
+}
+
+/// Write the exact conic form of `min_y V(y)` (eq. 30) with `scaling` as the JSON file of
+/// Clarabel's `DefaultSolver::save_to_file` (module docs), with handforce's tight Clarabel
+/// settings ([`ClarabelSettings::default`]) stored in it.
+pub fn write_clarabel_json_with(
+    problem: &InternalForceProblem,
+    path: &Path,
+    scaling: Scaling,
+) -> Result<(), ExportError> {
+    let ex = exported(problem, scaling).map_err(|e| form_error(path, problem, e))?;
+    let form = &ex.form;
+    check_finite(form, path, problem.name())?;
+    if form.constant != 0.0 {
+        return Err(ExportError::Constant {
+            file: path.to_path_buf(),
+            instance: problem.name().to_string(),
+            constant: form.constant,
+        });
+    }
+    let solver = ClarabelData::new(form).solver(ClarabelSettings::default().to_clarabel()).map_err(|e| {
+        ExportError::Clarabel {
+            file: path.to_path_buf(),
+            instance: problem.name().to_string(),
+            message: e.to_string().replace('\n', " "),
+        }
+    })?;
+    let io = |source| ExportError::Io { file: path.to_path_buf(), source };
+    let mut file = File::create(path).map_err(io)?;
+    solver.save_to_file(&mut file).map_err(io)?;
+    file.flush().map_err(io)
+}
+
+/// [`write_clarabel_json_with`] with the default [`Scaling::AtMinimiser`].
+pub fn write_clarabel_json(problem: &InternalForceProblem, path: &Path) -> Result<(), ExportError> {
+    write_clarabel_json_with(problem, path, Scaling::default())
+}

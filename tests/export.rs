@@ -1,0 +1,443 @@
+//! Acceptance of the exporters (issue 4): export, read back (Clarabel's own loader for
+//! Clarabel JSON, the small CBF reader below for CBF, which shares no code with the
+//! writer), solve with Clarabel, and find newton-ls's optimum to 1e-6 relative; the CBF
+//! objective at a lifted point is V(y) computed by handforce's own evaluator.
+
+#![allow(non_snake_case)]
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverJSONReadWrite, SolverStatus, SupportedConeT,
+};
+use handforce::export::{self, ExportError, Scaling};
+use handforce_problems::conic::ConeKind;
+use handforce_problems::instance::read_instance;
+use handforce_problems::{sets, ForceSolver, InternalForceProblem};
+use handforce_solvers::newton::NewtonLineSearch;
+use nalgebra::DVector;
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1.0)
+}
+
+/// The first three regular instances of sphere3 and finger, and the two golden files.
+fn instances() -> Vec<InternalForceProblem> {
+    let mut out = Vec::new();
+    for set in ["sphere3", "finger"] {
+        out.extend(sets::load(set).unwrap().into_iter().filter(|p| !p.name().contains("infeasible")).take(3));
+    }
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tests/data");
+    let mut golden: Vec<PathBuf> = std::fs::read_dir(&data)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().to_string();
+            n.starts_with("reference-") && n.ends_with(".json")
+        })
+        .collect();
+    golden.sort();
+    assert_eq!(golden.len(), 2, "the two golden files");
+    out.extend(golden.iter().map(|p| read_instance(p).unwrap().problem));
+    out
+}
+
+/// A fresh directory for one test.
+fn scratch(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("handforce-export-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn file_for(dir: &Path, p: &InternalForceProblem, ext: &str) -> PathBuf {
+    dir.join(format!("{}.{ext}", p.name().replace('/', "_")))
+}
+
+fn newton_v(p: &InternalForceProblem) -> f64 {
+    NewtonLineSearch::default().solve(p, None).objective
+}
+
+fn v_at(p: &InternalForceProblem, y: &DVector<f64>) -> f64 {
+    p.value(y, &mut p.workspace())
+}
+
+// ---------------------------------------------------------------- a small CBF reader
+
+/// What a CBF file says, read section by section.
+#[derive(Debug, Default)]
+struct Cbf {
+    version: Option<i64>,
+    sense: Option<String>,
+    nvar: usize,
+    var_cones: Vec<(String, usize)>,
+    ncon: usize,
+    con_cones: Vec<(String, usize)>,
+    obj_a: BTreeMap<usize, f64>,
+    obj_b: f64,
+    a: Vec<(usize, usize, f64)>,
+    b: BTreeMap<usize, f64>,
+    comments: Vec<String>,
+}
+
+/// Data lines (comments and blank lines dropped), read one at a time.
+struct Lines<'a> {
+    lines: Vec<&'a str>,
+    at: usize,
+}
+
+impl<'a> Lines<'a> {
+    fn next(&mut self, what: &str) -> Result<&'a str, String> {
+        let l = self.lines.get(self.at).copied().ok_or_else(|| format!("file ends inside {what}"))?;
+        self.at += 1;
+        Ok(l)
+    }
+
+    /// The next line split into exactly `k` fields.
+    fn fields(&mut self, k: usize, what: &str) -> Result<Vec<&'a str>, String> {
+        let l = self.next(what)?;
+        let f: Vec<&str> = l.split_whitespace().collect();
+        if f.len() != k {
+            return Err(format!("{what}: expected {k} fields, found {l:?}"));
+        }
+        Ok(f)
+    }
+}
+
+fn num<T: std::str::FromStr>(s: &str, what: &str) -> Result<T, String> {
+    s.parse().map_err(|_| format!("{what}: cannot parse {s:?}"))
+}
+
+/// `total k` then k lines `NAME dim`.
+fn cone_list(l: &mut Lines, what: &str) -> Result<(usize, Vec<(String, usize)>), String> {
+    let h = l.fields(2, what)?;
+    let (total, k): (usize, usize) = (num(h[0], what)?, num(h[1], what)?);
+    let mut cones = Vec::new();
+    for _ in 0..k {
+        let c = l.fields(2, what)?;
+        cones.push((c[0].to_string(), num(c[1], what)?));
+    }
+    if cones.iter().map(|c| c.1).sum::<usize>() != total {
+        return Err(format!("{what}: cone dims do not sum to {total}"));
+    }
+    Ok((total, cones))
+}
+
+fn parse_cbf(text: &str) -> Result<Cbf, String> {
+    let mut cbf = Cbf::default();
+    let mut lines = Vec::new();
+    for l in text.lines() {
+        let t = l.trim();
+        if let Some(c) = t.strip_prefix('#') {
+            cbf.comments.push(c.trim().to_string());
+        } else if !t.is_empty() {
+            lines.push(t);
+        }
+    }
+    let mut l = Lines { lines, at: 0 };
+    while l.at < l.lines.len() {
+        let key = l.next("")?;
+        match key {
+            "VER" => cbf.version = Some(num(l.next(key)?, key)?),
+            "OBJSENSE" => cbf.sense = Some(l.next(key)?.to_string()),
+            "VAR" => (cbf.nvar, cbf.var_cones) = cone_list(&mut l, key)?,
+            "CON" => (cbf.ncon, cbf.con_cones) = cone_list(&mut l, key)?,
+            "OBJACOORD" => {
+                let k: usize = num(l.next(key)?, key)?;
+                for _ in 0..k {
+                    let t = l.fields(2, key)?;
+                    let j: usize = num(t[0], key)?;
+                    if cbf.obj_a.insert(j, num(t[1], key)?).is_some() {
+                        return Err(format!("OBJACOORD: duplicate {j}"));
+                    }
+                }
+            }
+            "OBJBCOORD" => cbf.obj_b = num(l.next(key)?, key)?,
+            "ACOORD" => {
+                let k: usize = num(l.next(key)?, key)?;
+                for _ in 0..k {
+                    let t = l.fields(3, key)?;
+                    cbf.a.push((num(t[0], key)?, num(t[1], key)?, num(t[2], key)?));
+                }
+            }
+            "BCOORD" => {
+                let k: usize = num(l.next(key)?, key)?;
+                for _ in 0..k {
+                    let t = l.fields(2, key)?;
+                    let i: usize = num(t[0], key)?;
+                    if cbf.b.insert(i, num(t[1], key)?).is_some() {
+                        return Err(format!("BCOORD: duplicate {i}"));
+                    }
+                }
+            }
+            other => return Err(format!("unknown keyword {other:?}")),
+        }
+    }
+    let (n, m) = (cbf.nvar, cbf.ncon);
+    if cbf.a.iter().any(|&(i, j, _)| i >= m || j >= n)
+        || cbf.b.keys().any(|&i| i >= m)
+        || cbf.obj_a.keys().any(|&j| j >= n)
+    {
+        return Err("an index out of range".into());
+    }
+    Ok(cbf)
+}
+
+impl Cbf {
+    /// The y indices from the comment `y indices (...): i0 i1 ...`.
+    fn y_indices(&self) -> Vec<usize> {
+        let c = self.comments.iter().find(|c| c.starts_with("y indices")).expect("a y-indices comment");
+        c.split(':').nth(1).unwrap().split_whitespace().map(|s| s.parse().unwrap()).collect()
+    }
+
+    /// `c'x + c0` from the file.
+    fn objective(&self, x: &[f64]) -> f64 {
+        self.obj_a.iter().map(|(&j, v)| v * x[j]).sum::<f64>() + self.obj_b
+    }
+
+    /// `g = A' x + b'`.
+    fn rows(&self, x: &[f64]) -> Vec<f64> {
+        let mut g = vec![0.0; self.ncon];
+        for (&i, v) in &self.b {
+            g[i] += v;
+        }
+        for &(i, j, v) in &self.a {
+            g[i] += v * x[j];
+        }
+        g
+    }
+
+    /// Largest violation of `A' x + b' in K'` (CBF's cones).
+    fn violation(&self, x: &[f64]) -> f64 {
+        let g = self.rows(x);
+        let mut k = 0;
+        let mut worst: f64 = 0.0;
+        for (name, d) in &self.con_cones {
+            let s = &g[k..k + d];
+            worst = worst.max(match name.as_str() {
+                "L=" => s.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+                "L+" => s.iter().fold(0.0f64, |m, v| m.max(-v)),
+                "Q" => s[1..].iter().map(|v| v * v).sum::<f64>().sqrt() - s[0],
+                other => panic!("unexpected cone {other}"),
+            });
+            k += d;
+        }
+        worst
+    }
+
+    /// A Clarabel solver for `min c'x s.t. A x + s = b, s in K` with `A = -A'`, `b = b'`.
+    fn solver(&self, settings: DefaultSettings<f64>) -> DefaultSolver<f64> {
+        let n = self.nvar;
+        let mut q = vec![0.0; n];
+        for (&j, &v) in &self.obj_a {
+            q[j] = v;
+        }
+        let mut t = self.a.clone();
+        t.sort_by_key(|&(i, j, _)| (j, i));
+        let mut col_ptr = vec![0usize; n + 1];
+        for &(_, j, _) in &t {
+            col_ptr[j + 1] += 1;
+        }
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let A =
+            CscMatrix::new(self.ncon, n, col_ptr, t.iter().map(|x| x.0).collect(), t.iter().map(|x| -x.2).collect());
+        let mut b = vec![0.0; self.ncon];
+        for (&i, &v) in &self.b {
+            b[i] = v;
+        }
+        let cones: Vec<SupportedConeT<f64>> = self
+            .con_cones
+            .iter()
+            .map(|(name, d)| match name.as_str() {
+                "L=" => SupportedConeT::ZeroConeT(*d),
+                "L+" => SupportedConeT::NonnegativeConeT(*d),
+                "Q" => SupportedConeT::SecondOrderConeT(*d),
+                other => panic!("unexpected cone {other}"),
+            })
+            .collect();
+        DefaultSolver::new(&CscMatrix::zeros((n, n)), &q, &A, &b, &cones, settings)
+            .expect("Clarabel accepts the parsed data")
+    }
+}
+
+fn tight() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .max_step_fraction(0.95)
+        .max_iter(200)
+        .build()
+        .unwrap()
+}
+
+// ---------------------------------------------------------------- tests
+
+#[test]
+fn cbf_export_parses_and_solves_to_newton_optimum() {
+    let dir = scratch("cbf");
+    for p in instances() {
+        let path = file_for(&dir, &p, export::CBF_EXTENSION);
+        export::write_cbf(&p, &path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("VER\n3\n"), "VER first");
+        let cbf = parse_cbf(&text).unwrap_or_else(|e| panic!("{}: {e}", p.name()));
+        // structure against the form it was written from
+        let form = export::conic_form(&p, Scaling::AtMinimiser).unwrap();
+        assert_eq!(cbf.version, Some(3));
+        assert_eq!(cbf.sense.as_deref(), Some("MIN"));
+        assert_eq!(cbf.nvar, form.num_vars());
+        assert_eq!(cbf.var_cones, vec![("F".to_string(), form.num_vars())]);
+        assert_eq!(cbf.ncon, form.num_rows());
+        let want: Vec<(String, usize)> = form
+            .cones
+            .iter()
+            .map(|c| {
+                let k = match c.kind {
+                    ConeKind::Zero => "L=",
+                    ConeKind::Nonnegative => "L+",
+                    ConeKind::SecondOrder => "Q",
+                };
+                (k.to_string(), c.dim)
+            })
+            .collect();
+        assert_eq!(cbf.con_cones, want);
+        assert_eq!(cbf.a.len(), form.A.nnz());
+        assert!(cbf.a.iter().all(|t| t.2 != 0.0) && cbf.b.values().all(|v| *v != 0.0));
+        assert!(cbf.obj_a.values().all(|v| *v != 0.0));
+        assert_eq!(cbf.y_indices(), form.y_indices);
+        assert!(cbf.comments.iter().any(|c| c.contains(p.name())), "instance name in a comment");
+        assert!(cbf.comments.iter().any(|c| c.contains("equals min V")));
+        // solve the parsed program with Clarabel directly
+        let mut solver = cbf.solver(tight());
+        solver.solve();
+        let sol = &solver.solution;
+        let v = newton_v(&p);
+        let obj = sol.obj_val + cbf.obj_b;
+        let y = DVector::from_iterator(p.dim(), cbf.y_indices().iter().map(|&i| sol.x[i]));
+        println!(
+            "cbf {:<28} {:?} iterations {} |obj - V_newton|/V {:.1e}  |V(y) - V_newton|/V {:.1e}",
+            p.name(),
+            sol.status,
+            sol.iterations,
+            rel(obj, v),
+            rel(v_at(&p, &y), v)
+        );
+        assert!(rel(obj, v) <= 1e-6, "{}: Clarabel on the CBF file {obj} vs newton-ls {v}", p.name());
+        assert!(rel(v_at(&p, &y), v) <= 1e-6, "{}: V at the file's y", p.name());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn clarabel_json_loads_and_solves_to_newton_optimum() {
+    let dir = scratch("clarabel");
+    for p in instances() {
+        let path = file_for(&dir, &p, export::CLARABEL_JSON_EXTENSION);
+        export::write_clarabel_json(&p, &path).unwrap();
+        let form = export::conic_form(&p, Scaling::AtMinimiser).unwrap();
+        // the file is JSON with the data and the tight settings the solver will use
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(json["A"]["m"].as_u64(), Some(form.num_rows() as u64));
+        assert_eq!(json["A"]["n"].as_u64(), Some(form.num_vars() as u64));
+        assert_eq!(json["q"].as_array().unwrap().len(), form.num_vars());
+        assert_eq!(json["settings"]["tol_gap_rel"].as_f64(), Some(1e-10));
+        // save_to_file undoes Clarabel's equilibration: the data are the form's up to rounding
+        let close = |file: &serde_json::Value, ours: &[f64], what: &str| {
+            let file: Vec<f64> = file.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            assert_eq!(file.len(), ours.len(), "{what}");
+            for (a, b) in file.iter().zip(ours) {
+                assert!((a - b).abs() <= 1e-13 * b.abs().max(1e-300), "{}: {what} {a} vs {b}", p.name());
+            }
+        };
+        close(&json["q"], &form.q, "q");
+        close(&json["b"], &form.b, "b");
+        close(&json["A"]["nzval"], &form.A.values, "A");
+        let ints = |v: &serde_json::Value| -> Vec<usize> {
+            v.as_array().unwrap().iter().map(|x| x.as_u64().unwrap() as usize).collect()
+        };
+        assert_eq!(ints(&json["A"]["colptr"]), form.A.col_ptr);
+        assert_eq!(ints(&json["A"]["rowval"]), form.A.row_idx);
+        // Clarabel's own loader, with the settings stored in the file
+        let mut solver = DefaultSolver::<f64>::load_from_file(&mut File::open(&path).unwrap(), None).unwrap();
+        solver.solve();
+        let sol = &solver.solution;
+        let v = newton_v(&p);
+        // Clarabel's format has no objective constant; the min-V form has none
+        assert_eq!(form.constant, 0.0);
+        let y = form.extract_y(&sol.x);
+        println!(
+            "clarabel-json {:<28} {:?} iterations {} |obj - V_newton|/V {:.1e}  |V(y) - V_newton|/V {:.1e}",
+            p.name(),
+            sol.status,
+            sol.iterations,
+            rel(sol.obj_val, v),
+            rel(v_at(&p, &y), v)
+        );
+        assert!(
+            matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+            "{}: {:?}",
+            p.name(),
+            sol.status
+        );
+        assert!(rel(sol.obj_val, v) <= 1e-6, "{}: loaded file {} vs newton-ls {v}", p.name(), sol.obj_val);
+        assert!(rel(v_at(&p, &y), v) <= 1e-6, "{}: V at the loaded solution's y", p.name());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn uniform_scaling_exports_the_same_program_value_on_sphere3() {
+    // The uniform form solves well on sphere3 (module docs of handforce::export): same optimum.
+    for p in sets::load("sphere3").unwrap().into_iter().filter(|p| !p.name().contains("infeasible")).take(2) {
+        let text = export::cbf_string_with(&p, Scaling::Uniform).unwrap();
+        let cbf = parse_cbf(&text).unwrap();
+        assert!(cbf.comments.iter().any(|c| c.contains("uniform")));
+        let mut solver = cbf.solver(tight());
+        solver.solve();
+        let v = newton_v(&p);
+        assert!(rel(solver.solution.obj_val, v) <= 1e-6, "{}: {} vs {v}", p.name(), solver.solution.obj_val);
+    }
+}
+
+#[test]
+fn cbf_objective_at_a_lifted_point_is_v() {
+    for p in instances().into_iter().take(4) {
+        for scaling in [Scaling::Uniform, Scaling::AtMinimiser] {
+            let cbf = parse_cbf(&export::cbf_string_with(&p, scaling).unwrap()).unwrap();
+            let form = export::conic_form(&p, scaling).unwrap();
+            let ystar = NewtonLineSearch::default().solve(&p, None).y;
+            let wiggle = DVector::from_fn(p.dim(), |i, _| 0.3 * ((i as f64) * 1.7).sin());
+            for y in [DVector::zeros(p.dim()), ystar.clone(), &ystar + wiggle] {
+                let x = form.lift(&p, &y).unwrap();
+                let v = v_at(&p, &y);
+                let obj = cbf.objective(&x);
+                assert!(rel(obj, v) <= 1e-12, "{} {scaling:?}: file objective {obj} vs V(y) {v}", p.name());
+                let viol = cbf.violation(&x);
+                assert!(viol <= 1e-9 * x.iter().fold(1.0f64, |m, v| m.max(v.abs())), "{}: violation {viol}", p.name());
+                // the file's y indices pick y out of the lifted x
+                for (j, &i) in cbf.y_indices().iter().enumerate() {
+                    assert_eq!(x[i], y[j]);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn errors_name_the_file_on_one_line() {
+    let p = sets::load("sphere3").unwrap().remove(0);
+    let path = Path::new("/nonexistent-handforce-dir/sub/x.cbf");
+    let e = export::write_cbf(&p, path).unwrap_err();
+    assert!(matches!(e, ExportError::Io { .. }), "{e:?}");
+    let msg = e.to_string();
+    assert!(msg.starts_with("/nonexistent-handforce-dir/sub/x.cbf: "), "{msg}");
+    assert!(!msg.contains('\n'));
+    let e = export::write_clarabel_json(&p, &path.with_extension("clarabel.json")).unwrap_err();
+    assert!(e.to_string().contains("x.clarabel.json") && !e.to_string().contains('\n'), "{e}");
+}
