@@ -88,7 +88,13 @@ fn check_set(name: &str) {
                 feasible_certified += 1;
             }
             // the margin solver maximises the smallest margin: nobody beats it
-            assert!(margin.min_margin >= ls.min_margin - 1e-6, "{}: margin {} < ls {}", p.name(), margin.min_margin, ls.min_margin);
+            assert!(
+                margin.min_margin >= ls.min_margin - 1e-6,
+                "{}: margin {} < ls {}",
+                p.name(),
+                margin.min_margin,
+                ls.min_margin
+            );
         }
     }
     assert!(

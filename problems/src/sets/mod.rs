@@ -18,10 +18,7 @@ pub struct SetInfo {
 
 /// Every built-in set, in listing order.
 pub const SETS: &[SetInfo] = &[
-    SetInfo {
-        name: "sphere3",
-        description: "a sphere held by three soft-finger contacts, seeded random loads",
-    },
+    SetInfo { name: "sphere3", description: "a sphere held by three soft-finger contacts, seeded random loads" },
     SetInfo {
         name: "finger",
         description: "one three-phalanx, eight-tendon finger with rolling joints pressing on a fixed surface",
@@ -38,9 +35,6 @@ pub fn load(name: &str) -> Result<Vec<InternalForceProblem>, ProblemError> {
     match name {
         "sphere3" => sphere3::instances(),
         "finger" => finger::instances(),
-        _ => Err(ProblemError::invalid(
-            "set",
-            format!("unknown problem set {name:?} (known: {})", names().join(", ")),
-        )),
+        _ => Err(ProblemError::invalid("set", format!("unknown problem set {name:?} (known: {})", names().join(", ")))),
     }
 }

@@ -3,9 +3,9 @@
 
 use nalgebra::DVector;
 
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::InternalForceProblem;
 
-use super::{decrement_small, solve_with, NewtonReport, NewtonWorkspace};
+use super::{impl_force_solver, iterate, NewtonReport, NewtonWorkspace, Step};
 
 /// Settings of [`NewtonFlow`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,39 +61,12 @@ impl NewtonFlow {
         problem: &InternalForceProblem,
         y: &mut DVector<f64>,
     ) -> NewtonReport {
-        let mut last =
-            NewtonReport { outcome: Outcome::MaxIterations, iterations: 0, value: f64::NAN, lambda2: f64::NAN };
-        for k in 0..=settings.max_iterations {
-            let Some(p) = ws.newton_point(problem, y) else {
-                return NewtonReport {
-                    outcome: Outcome::NumericalError,
-                    iterations: k,
-                    value: f64::NAN,
-                    lambda2: f64::NAN,
-                };
-            };
-            last = NewtonReport { outcome: Outcome::MaxIterations, iterations: k, value: p.value, lambda2: p.lambda2 };
-            if decrement_small(p.lambda2, p.value, settings.tolerance) {
-                last.outcome = Outcome::Converged;
-                return last;
-            }
-            if k == settings.max_iterations {
-                break;
-            }
-            y.axpy(settings.zeta, &ws.d, 1.0);
-        }
-        last
-    }
-}
-
-impl ForceSolver for NewtonFlow {
-    fn name(&self) -> &str {
-        Self::NAME
-    }
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
-        let settings = self.settings;
-        solve_with(Self::NAME, &mut self.workspace, problem, start, |ws, p, y| {
-            Self::solve_in_place(&settings, ws, p, y)
+        let zeta = settings.zeta;
+        iterate(settings.tolerance, settings.max_iterations, ws, problem, y, |ws, y, _| {
+            y.axpy(zeta, &ws.d, 1.0);
+            Step::Taken
         })
     }
 }
+
+impl_force_solver!(NewtonFlow);

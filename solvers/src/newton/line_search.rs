@@ -2,9 +2,9 @@
 
 use nalgebra::DVector;
 
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::{InternalForceProblem, Outcome};
 
-use super::{decrement_small, solve_with, NewtonReport, NewtonWorkspace};
+use super::{decrement_small, impl_force_solver, iterate, NewtonReport, NewtonWorkspace, Step};
 
 /// Settings of [`NewtonLineSearch`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,63 +54,30 @@ impl NewtonLineSearch {
         problem: &InternalForceProblem,
         y: &mut DVector<f64>,
     ) -> NewtonReport {
-        let mut last =
-            NewtonReport { outcome: Outcome::MaxIterations, iterations: 0, value: f64::NAN, lambda2: f64::NAN };
-        for k in 0..=settings.max_iterations {
-            let Some(p) = ws.newton_point(problem, y) else {
-                return NewtonReport {
-                    outcome: Outcome::NumericalError,
-                    iterations: k,
-                    value: f64::NAN,
-                    lambda2: f64::NAN,
-                };
-            };
-            last = NewtonReport { outcome: Outcome::MaxIterations, iterations: k, value: p.value, lambda2: p.lambda2 };
-            if decrement_small(p.lambda2, p.value, settings.tolerance) {
-                last.outcome = Outcome::Converged;
-                return last;
-            }
-            if k == settings.max_iterations {
-                break;
-            }
+        iterate(settings.tolerance, settings.max_iterations, ws, problem, y, |ws, y, p| {
             let mut t = 1.0;
-            let accepted = loop {
+            loop {
                 ws.trial.copy_from(y);
                 ws.trial.axpy(t, &ws.d, 1.0);
                 let v = problem.value(&ws.trial, &mut ws.cost);
                 if v.is_finite() && v <= p.value - settings.armijo * t * p.lambda2 {
-                    break true;
+                    y.copy_from(&ws.trial);
+                    return Step::Taken;
                 }
                 t *= settings.backtrack;
                 if t < settings.min_step {
-                    break false;
+                    // No decrease is measurable any more: the floating-point floor of V.
+                    // Converged only if the decrement is already small in a looser sense;
+                    // otherwise the direction is bad (numerical trouble).
+                    return Step::Stop(if decrement_small(p.lambda2, p.value, 1e-8) {
+                        Outcome::Converged
+                    } else {
+                        Outcome::NumericalError
+                    });
                 }
-            };
-            if !accepted {
-                // No decrease is measurable any more: we are at the floating-point floor of V.
-                // Accept the point as converged only if the decrement is already small in a
-                // looser sense; otherwise the direction is bad (numerical trouble).
-                last.outcome = if decrement_small(p.lambda2, p.value, 1e-8) {
-                    Outcome::Converged
-                } else {
-                    Outcome::NumericalError
-                };
-                return last;
             }
-            y.copy_from(&ws.trial);
-        }
-        last
-    }
-}
-
-impl ForceSolver for NewtonLineSearch {
-    fn name(&self) -> &str {
-        Self::NAME
-    }
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
-        let settings = self.settings;
-        solve_with(Self::NAME, &mut self.workspace, problem, start, |ws, p, y| {
-            Self::solve_in_place(&settings, ws, p, y)
         })
     }
 }
+
+impl_force_solver!(NewtonLineSearch);

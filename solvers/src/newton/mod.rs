@@ -43,6 +43,73 @@ pub struct NewtonReport {
     pub lambda2: f64,
 }
 
+impl NewtonReport {
+    /// A numerical failure after `iterations` iterations.
+    pub(crate) fn failed(iterations: usize) -> Self {
+        Self { outcome: Outcome::NumericalError, iterations, value: f64::NAN, lambda2: f64::NAN }
+    }
+}
+
+/// What a step rule did with the Newton direction `ws.d` at the current point.
+pub(crate) enum Step {
+    /// `y` was moved; evaluate again.
+    Taken,
+    /// Stop here with this outcome.
+    Stop(Outcome),
+}
+
+/// The loop shared by the step-size variants: evaluate V, g, H and the Newton direction,
+/// stop on the decrement test or the iteration limit, otherwise let `step` move `y`.
+pub(crate) fn iterate(
+    tolerance: f64,
+    max_iterations: usize,
+    ws: &mut NewtonWorkspace,
+    problem: &InternalForceProblem,
+    y: &mut DVector<f64>,
+    mut step: impl FnMut(&mut NewtonWorkspace, &mut DVector<f64>, workspace::NewtonPoint) -> Step,
+) -> NewtonReport {
+    let mut k = 0;
+    loop {
+        let Some(p) = ws.newton_point(problem, y) else {
+            return NewtonReport::failed(k);
+        };
+        let report = |outcome| NewtonReport { outcome, iterations: k, value: p.value, lambda2: p.lambda2 };
+        if decrement_small(p.lambda2, p.value, tolerance) {
+            return report(Outcome::Converged);
+        }
+        if k == max_iterations {
+            return report(Outcome::MaxIterations);
+        }
+        if let Step::Stop(outcome) = step(ws, y, p) {
+            return report(outcome);
+        }
+        k += 1;
+    }
+}
+
+/// The [`handforce_problems::ForceSolver`] impl of a Newton variant `$ty` with a `settings`
+/// field, a `workspace: Option<NewtonWorkspace>` field, `NAME` and `solve_in_place`.
+macro_rules! impl_force_solver {
+    ($ty:ty) => {
+        impl handforce_problems::ForceSolver for $ty {
+            fn name(&self) -> &str {
+                Self::NAME
+            }
+            fn solve(
+                &mut self,
+                problem: &handforce_problems::InternalForceProblem,
+                start: Option<&nalgebra::DVector<f64>>,
+            ) -> handforce_problems::Solution {
+                let settings = self.settings;
+                super::solve_with(Self::NAME, &mut self.workspace, problem, start, |ws, p, y| {
+                    Self::solve_in_place(&settings, ws, p, y)
+                })
+            }
+        }
+    };
+}
+pub(crate) use impl_force_solver;
+
 /// The decrement stopping test shared by the family.
 #[inline]
 pub(crate) fn decrement_small(lambda2: f64, value: f64, tolerance: f64) -> bool {

@@ -2,10 +2,10 @@
 
 use nalgebra::DVector;
 
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::{InternalForceProblem, Outcome};
 
 use super::linalg::quadratic_form;
-use super::{decrement_small, solve_with, NewtonReport, NewtonWorkspace};
+use super::{decrement_small, impl_force_solver, NewtonReport, NewtonWorkspace};
 
 /// Settings of [`NewtonTrustRegion`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -85,8 +85,7 @@ impl NewtonTrustRegion {
         problem: &InternalForceProblem,
         y: &mut DVector<f64>,
     ) -> NewtonReport {
-        let fail =
-            |k| NewtonReport { outcome: Outcome::NumericalError, iterations: k, value: f64::NAN, lambda2: f64::NAN };
+        let fail = NewtonReport::failed;
         let Some(mut pt) = ws.newton_point(problem, y) else {
             return fail(0);
         };
@@ -132,14 +131,4 @@ impl NewtonTrustRegion {
     }
 }
 
-impl ForceSolver for NewtonTrustRegion {
-    fn name(&self) -> &str {
-        Self::NAME
-    }
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
-        let settings = self.settings;
-        solve_with(Self::NAME, &mut self.workspace, problem, start, |ws, p, y| {
-            Self::solve_in_place(&settings, ws, p, y)
-        })
-    }
-}
+impl_force_solver!(NewtonTrustRegion);
