@@ -130,6 +130,15 @@ mod tests {
     }
 
     #[test]
+    fn pose_keeps_half_turns() {
+        // nalgebra's iterative UnitQuaternion::from_matrix returns the identity for this one
+        let r = Mat3::from_diagonal(&Vec3::new(-1.0, 1.0, -1.0));
+        let g = pose(&r, &Vec3::new(0.1, 0.2, 0.3));
+        assert!((g.rotation.to_rotation_matrix().into_inner() - r).norm() < 1e-14);
+        assert!((g.translation.vector - Vec3::new(0.1, 0.2, 0.3)).norm() < 1e-15);
+    }
+
+    #[test]
     fn hat_vee_roundtrip_and_cross_product() {
         let a = Vec3::new(0.3, -1.2, 2.0);
         let b = Vec3::new(-0.5, 0.1, 0.7);
