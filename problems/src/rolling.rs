@@ -229,6 +229,33 @@ pub fn contact_rates(
     coords: &ContactCoordinates,
     twist: &Vec6,
 ) -> Result<ContactRates, RollingError> {
+    rates(surface_i, surface_k, coords, twist, false)
+}
+
+/// [`contact_rates`] for a *line* contact (the connections of kind `line-contact`): the
+/// direction of the smaller relative curvature is the line itself and is never resolved,
+/// however the two surfaces tilt. For two parallel cylinders a small relative tilt `d psi`
+/// leaves an eigenvalue of order `kappa d psi^2` in `K_k + K~_i`, and resolving it would
+/// send the contact point along the axes at a rate of order `1 / (kappa d psi)` (the rigid
+/// crossed-cylinder solution; in the closed loop it ran a PIP contact point metres along
+/// its axis within 0.4 s): physically the joint keeps bearing on its whole width,
+/// which the line-contact wrench basis (moment about the tangent normal) already models.
+pub fn line_contact_rates(
+    surface_i: &dyn Surface,
+    surface_k: &dyn Surface,
+    coords: &ContactCoordinates,
+    twist: &Vec6,
+) -> Result<ContactRates, RollingError> {
+    rates(surface_i, surface_k, coords, twist, true)
+}
+
+fn rates(
+    surface_i: &dyn Surface,
+    surface_k: &dyn Surface,
+    coords: &ContactCoordinates,
+    twist: &Vec6,
+    line: bool,
+) -> Result<ContactRates, RollingError> {
     coords.check()?;
     if !twist.iter().all(|x| x.is_finite()) {
         return Err(RollingError::NonFinite { what: "twist" });
@@ -246,11 +273,12 @@ pub fn contact_rates(
     let eig = SymmetricEigen::new(S);
     let mut a_tilde = Vec2::zeros();
     let mut unresolved2 = 0.0;
+    let weakest = if eig.eigenvalues[0].abs() <= eig.eigenvalues[1].abs() { 0 } else { 1 };
     for j in 0..2 {
         let q = eig.eigenvectors.column(j).into_owned();
         let lambda = eig.eigenvalues[j];
         let proj = q.dot(&rhs);
-        if lambda.abs() > CURVATURE_TOLERANCE * scale && scale > 0.0 {
+        if lambda.abs() > CURVATURE_TOLERANCE * scale && scale > 0.0 && !(line && j == weakest) {
             a_tilde += q * (proj / lambda);
         } else {
             unresolved2 += proj * proj;

@@ -54,7 +54,6 @@ use crate::error::ProblemError;
 use crate::geometry::{wrench_transform, Vec6};
 use crate::hand::{Hand, HandState};
 use crate::problem::{ConstraintKind, InternalForceProblem, Provenance};
-use crate::rolling::contact_rates;
 use crate::solver::{ForceSolver, Outcome, Solution, Status};
 use crate::task::{computed_torque, pack_coords, reference_trajectory, unpack_coords, Ellipse, Reference};
 
@@ -462,8 +461,7 @@ fn evaluate(
         if !rates {
             continue;
         }
-        let r = contact_rates(&conn.surface_body, &conn.surface_other, &st.contacts[c], &vs)
-            .map_err(|e| ProblemError::invalid(format!("connections[{c}] ({})", conn.name), e.to_string()))?;
+        let r = conn.contact_rates(c, &st.contacts[c], &vs)?;
         let b = lay.coords + 5 * c;
         x_dot[b] = r.alpha_i_dot[0];
         x_dot[b + 1] = r.alpha_i_dot[1];

@@ -6,8 +6,10 @@
 //!
 //! The object's barycenter runs once around an ellipse in the plane spanned by
 //! `axis_a`, `axis_b` (the hand file's `[task]`), starting and ending at its nominal
-//! position `p0` with constant orientation:
-//! `p(t) = p0 + a (cos phi - 1) e_a + b sin phi e_b`, `phi = 2 pi s(t / T)`, where
+//! position `p0` (its top: the object swings `a` either way along `e_a` and dips `2 b`
+//! along `-e_b`, so no finger has to reach more than `a` beyond its nominal grasp) with
+//! constant orientation:
+//! `p(t) = p0 + a sin phi e_a + b (cos phi - 1) e_b`, `phi = 2 pi s(t / T)`, where
 //! `s(x) = 10 x^3 - 15 x^4 + 6 x^5` is the quintic smoothstep (zero velocity and acceleration
 //! at both ends, so the hand starts and ends at rest; the paper does not say how its ellipse
 //! is timed).
@@ -58,7 +60,7 @@ use crate::dynamics::{inverse_dynamics, lie_rk4_step, BodyState, LieRate, LieSta
 use crate::error::ProblemError;
 use crate::geometry::{adjoint, Pose, Vec3, Vec6};
 use crate::hand::{Hand, HandState, TaskSettings};
-use crate::rolling::{contact_rates, ContactCoordinates};
+use crate::rolling::ContactCoordinates;
 use crate::surface::Vec2;
 
 /// The reference ellipse of the object's barycenter (see the module documentation).
@@ -107,22 +109,22 @@ impl Ellipse {
     pub fn position(&self, t: f64) -> Vec3 {
         let (phi, _, _) = self.phase(t);
         let [a, b] = self.semi_axes;
-        self.start + self.axis_a * (a * (phi.cos() - 1.0)) + self.axis_b * (b * phi.sin())
+        self.start + self.axis_a * (a * phi.sin()) + self.axis_b * (b * (phi.cos() - 1.0))
     }
 
     /// `p_dot(t)`.
     pub fn velocity(&self, t: f64) -> Vec3 {
         let (phi, dphi, _) = self.phase(t);
         let [a, b] = self.semi_axes;
-        (self.axis_a * (-a * phi.sin()) + self.axis_b * (b * phi.cos())) * dphi
+        (self.axis_a * (a * phi.cos()) + self.axis_b * (-b * phi.sin())) * dphi
     }
 
     /// `p_ddot(t)`.
     pub fn acceleration(&self, t: f64) -> Vec3 {
         let (phi, dphi, ddphi) = self.phase(t);
         let [a, b] = self.semi_axes;
-        let tangent = self.axis_a * (-a * phi.sin()) + self.axis_b * (b * phi.cos());
-        let normal = self.axis_a * (-a * phi.cos()) + self.axis_b * (-b * phi.sin());
+        let tangent = self.axis_a * (a * phi.cos()) + self.axis_b * (-b * phi.sin());
+        let normal = self.axis_a * (-a * phi.sin()) + self.axis_b * (-b * phi.cos());
         tangent * ddphi + normal * (dphi * dphi)
     }
 
@@ -232,8 +234,7 @@ pub(crate) fn coordinate_rates(hand: &Hand, state: &HandState) -> Result<DVector
     for (c, conn) in hand.connections.iter().enumerate() {
         let fr = hand.connection_frame(c, &state.contacts[c])?;
         let (vs, _) = hand.connection_twist(c, &poses, &twists, &fr);
-        let r = contact_rates(&conn.surface_body, &conn.surface_other, &state.contacts[c], &vs)
-            .map_err(|e| ProblemError::invalid(format!("connections[{c}] ({})", conn.name), e.to_string()))?;
+        let r = conn.contact_rates(c, &state.contacts[c], &vs)?;
         out.fixed_rows_mut::<5>(5 * c).copy_from_slice(&[
             r.alpha_i_dot[0],
             r.alpha_i_dot[1],

@@ -675,3 +675,33 @@ fn pose_from_rotation_is_exact_for_half_turns() {
         assert!((back - r).norm() < 1e-14, "psi {psi}: {back}");
     }
 }
+
+/// Two parallel cylinders, tilted by a small `d psi`: the relative curvature keeps an
+/// eigenvalue of order `kappa d psi^2` whose eigenvector leans by `d psi / 2` towards the
+/// rolling, and resolving it (plain `contact_rates`) sends the contact point along the axes
+/// at a rate of order `1 / (kappa d psi)` (m per rad of rolling: 0.5 m at 0.01 rad here). A line contact holds
+/// the axial coordinate and follows the rolling exactly as the untilted pair does.
+#[test]
+fn line_contact_rates_hold_the_point_on_the_line_under_a_small_tilt() {
+    use handforce_problems::rolling::line_contact_rates;
+    let si = Cylinder::new(0.005, Side::Convex).unwrap();
+    let sk = Cylinder::new(0.005, Side::Convex).unwrap();
+    let roll = Vec6::new(0.0, 0.0, 0.0, 0.0, -1.0, 0.0);
+    let straight = ContactCoordinates::new(Vec2::new(0.0, 0.0), Vec2::new(0.0, 0.0), PI);
+    let exact = line_contact_rates(&si, &sk, &straight, &roll).unwrap();
+    // rolling about the axis moves both contact points round the circumference only
+    assert!(exact.alpha_i_dot[1].abs() < 1e-12 && exact.alpha_k_dot[1].abs() < 1e-12);
+    assert!(exact.alpha_k_dot[0].abs() > 0.1);
+    for tilt in [1e-2, 1e-3, 1e-4] {
+        let c = ContactCoordinates::new(Vec2::new(0.0, 0.0), Vec2::new(0.0, 0.0), PI + tilt);
+        let plain = contact_rates(&si, &sk, &c, &roll).unwrap();
+        let line = line_contact_rates(&si, &sk, &c, &roll).unwrap();
+        // plain Montana resolves the near-null direction: the axial rate explodes as tilt -> 0
+        assert!(plain.alpha_k_dot[1].abs() > 0.25 / (200.0 * tilt), "tilt {tilt}: {plain:?}");
+        // the line contact keeps the point on the line and rolls as the untilted pair does
+        // (what is left is the lean of the eigenvector, tilt / 800 here: 4e4 times smaller)
+        assert!(line.alpha_k_dot[1].abs() < 1e-2 * tilt, "tilt {tilt}: {line:?}");
+        assert!((line.alpha_k_dot[0] - exact.alpha_k_dot[0]).abs() < 1e-2 * exact.alpha_k_dot[0].abs());
+        assert!(line.unresolved.is_finite());
+    }
+}

@@ -117,6 +117,26 @@ pub struct HandConnection {
     pub rolling: Vec<Vec2>,
 }
 
+impl HandConnection {
+    /// Montana's rates of this connection's contact coordinates under the relative twist
+    /// `twist` (in its contact frame): [`crate::rolling::line_contact_rates`] for a line
+    /// contact (the contact point never runs along the line), else
+    /// [`crate::rolling::contact_rates`]. `index` only names the connection in errors.
+    pub fn contact_rates(
+        &self,
+        index: usize,
+        coords: &crate::rolling::ContactCoordinates,
+        twist: &crate::geometry::Vec6,
+    ) -> Result<crate::rolling::ContactRates, ProblemError> {
+        let rates = match self.kind {
+            ConnectionKind::LineContact => crate::rolling::line_contact_rates,
+            _ => crate::rolling::contact_rates,
+        };
+        rates(&self.surface_body, &self.surface_other, coords, twist)
+            .map_err(|e| ProblemError::invalid(format!("connections[{index}] ({})", self.name), e.to_string()))
+    }
+}
+
 /// One finger: the indices of its bodies, connections and tendons.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Finger {
