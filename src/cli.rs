@@ -66,6 +66,27 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run the closed loop (the paper's task by default) and write the recorded hand states.
+    Record {
+        /// Hand file (TOML, see the README); default: the paper's hand.
+        #[arg(long)]
+        hand: Option<PathBuf>,
+        /// Simulated seconds (default: the hand file's task duration).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Control rate in Hz (default: the hand file's).
+        #[arg(long)]
+        rate: Option<f64>,
+        /// Force-distribution solver, warm-started from the previous tick.
+        #[arg(long, default_value = "newton-ls")]
+        solver: String,
+        /// Output folder: layout.json, states.jsonl, summary.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the summary JSON here.
+        #[arg(long)]
+        summary_json: Option<PathBuf>,
+    },
     /// The main job: benchmark every solver on every set and write the report (SVG + index.html).
     Report {
         /// Output folder.
@@ -249,6 +270,13 @@ fn dispatch(cmd: Command) -> Result<(), CliError> {
                 }
             }
         }
+        Command::Record { hand, duration, rate, solver, out: dir, summary_json } => {
+            let opts =
+                crate::record::RecordOptions { hand, duration, rate_hz: rate, solver, out: dir.clone(), summary_json };
+            let summary = crate::record::run_record(&opts)?;
+            w(&mut out, serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
+            eprintln!("recorded {} ticks in {:.1} s to {}", summary.ticks, summary.wall_seconds, dir.display());
+        }
         Command::Report { out: dir, sets: set_names, solvers, repeat, limit } => {
             let names = registry::resolve(&solvers)?;
             let set_names = set_names.unwrap_or_else(|| sets::names().into_iter().map(String::from).collect());
@@ -265,7 +293,7 @@ fn dispatch(cmd: Command) -> Result<(), CliError> {
                 repeat,
                 limit,
             };
-            let index = crate::job::run_report(&job, None)?;
+            let index = crate::job::run_report(&job, Some(crate::job::default_trajectory()?))?;
             w(&mut out, format!("report written: {}", index.display()))?;
         }
         Command::Bench { sets: set_names, solvers, repeat, limit, warm, json, out: dir } => {

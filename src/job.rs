@@ -89,6 +89,13 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
     Ok(files.index_html)
 }
 
+/// The trajectory figures of the default run (the recording behind the `paper-ellipse`
+/// set, simulated once per process), with four snapshots as in the paper's Fig. 3.
+pub fn default_trajectory() -> Result<TrajectoryData, CliError> {
+    let (hand, rec) = handforce_problems::sets::paper_ellipse::recording()?;
+    Ok(crate::record::trajectory_data(hand, rec, 4))
+}
+
 /// Whether `dir` can be written (created if missing).
 pub fn check_writable(dir: &Path) -> Result<(), CliError> {
     crate::cli::ensure_dir(dir)

@@ -10,6 +10,7 @@ pub mod cli;
 pub mod export;
 pub mod job;
 pub mod output;
+pub mod record;
 pub mod report;
 pub mod select;
 

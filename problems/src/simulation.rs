@@ -123,6 +123,8 @@ pub struct TickRecord {
     pub min_margin: f64,
     /// Smallest margin over the contact constraints (Table I) only.
     pub contact_margin: f64,
+    /// The smallest Table I margin of each connection (hand order), N.
+    pub connection_margins: Vec<f64>,
 }
 
 /// Separation and slip events of one connection.
@@ -543,19 +545,18 @@ fn contact_events(hand: &Hand, lay: &Layout, y: &mut LieState, time: f64, events
     }
 }
 
-fn contact_margin(problem: &InternalForceProblem, y: &DVector<f64>) -> f64 {
+/// The smallest Table I margin (-sigma, N) of each connection at `y`.
+fn connection_margins(problem: &InternalForceProblem, y: &DVector<f64>) -> Vec<f64> {
     let mut ws = problem.workspace();
     let mut out = vec![0.0; problem.num_constraints()];
     problem.constraint_values(y, &mut ws, &mut out);
-    problem
-        .constraint_kinds()
-        .iter()
-        .zip(&out)
-        .filter(|((k, _), _)| {
-            matches!(k, ConstraintKind::MaxForce | ConstraintKind::MinNormal | ConstraintKind::Friction)
-        })
-        .map(|(_, s)| -s)
-        .fold(f64::INFINITY, f64::min)
+    let mut margins = vec![f64::INFINITY; problem.data().contacts.len()];
+    for ((kind, c), s) in problem.constraint_kinds().iter().zip(&out) {
+        if matches!(kind, ConstraintKind::MaxForce | ConstraintKind::MinNormal | ConstraintKind::Friction) {
+            margins[*c] = margins[*c].min(-s);
+        }
+    }
+    margins
 }
 
 /// Run the closed loop (module documentation) for `options.ticks()` ticks with `solver`,
@@ -642,7 +643,8 @@ pub fn simulate(
         let drive = Drive::new(hand, tensions.clone(), &state.poses_with_ground());
         let (actual, _) = evaluate(hand, &bodies, &lay, &drive, &y, false)?;
         let motor_forces = mech.gamma() * &tensions;
-        let cm = contact_margin(&problem, &sol.y);
+        let margins = connection_margins(&problem, &sol.y);
+        let cm = margins.iter().cloned().fold(f64::INFINITY, f64::min);
         records.push(TickRecord {
             tick: k,
             time,
@@ -659,6 +661,7 @@ pub fn simulate(
             max_violation: sol.max_violation,
             min_margin: sol.min_margin,
             contact_margin: cm,
+            connection_margins: margins,
         });
         previous = Some(sol.fbar.clone());
         if options.keep_problems {

@@ -5,6 +5,7 @@ use crate::error::ProblemError;
 use crate::problem::InternalForceProblem;
 
 pub mod finger;
+pub mod paper_ellipse;
 pub mod sphere3;
 
 /// A built-in set: its name and a one-line description.
@@ -23,6 +24,10 @@ pub const SETS: &[SetInfo] = &[
         name: "finger",
         description: "one three-phalanx, eight-tendon finger with rolling joints pressing on a fixed surface",
     },
+    SetInfo {
+        name: "paper-ellipse",
+        description: "every control tick of the paper's hand moving the sphere round the ellipse (3 s, 500 Hz)",
+    },
 ];
 
 /// The names of the built-in sets.
@@ -35,6 +40,7 @@ pub fn load(name: &str) -> Result<Vec<InternalForceProblem>, ProblemError> {
     match name {
         "sphere3" => sphere3::instances(),
         "finger" => finger::instances(),
+        paper_ellipse::NAME => paper_ellipse::instances(),
         _ => Err(ProblemError::invalid("set", format!("unknown problem set {name:?} (known: {})", names().join(", ")))),
     }
 }

@@ -1,0 +1,60 @@
+//! `paper-ellipse`: the internal-force problem of every control tick of the default closed
+//! loop run of section VI (the paper's hand, [`Hand::paper`], holding the sphere while its
+//! barycenter runs once round the reference ellipse in 3 s; [`crate::simulation`]).
+//!
+//! Tick k is the instance `paper-ellipse/t<kkkk>` (k = 0..1499 at 500 Hz): the problem the
+//! controller solved at that tick, `fbar = G_K^R F^B + E y` with F^B from eq. (34) at the
+//! *simulated* state. The run uses [`DampedNewton`] (the same algorithm and stopping rule as
+//! `newton-ls`, in this crate so that the set needs no solver crate), warm-started from the
+//! previous tick. Everything is deterministic (sequential floating point, no randomness): the
+//! instances are the same bytes on every run and every machine with IEEE 754 doubles.
+//!
+//! The run takes a few seconds in a release build; it is done once per process and cached
+//! ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
+//! [`crate::simulation::RunSummary`]; ticks where the closed loop left the feasible set are
+//! kept, so the set also holds instances with no strictly feasible point.
+
+use std::sync::OnceLock;
+
+use crate::error::ProblemError;
+use crate::hand::Hand;
+use crate::problem::{InternalForceProblem, ProblemData};
+use crate::simulation::{simulate, DampedNewton, Recording, SimulationOptions};
+
+/// The set's name.
+pub const NAME: &str = "paper-ellipse";
+
+static RUN: OnceLock<Result<(Hand, Recording), String>> = OnceLock::new();
+
+/// The default run (hand and recording with every tick's problem), computed on first use
+/// and cached for the process.
+///
+/// ```
+/// let (hand, rec) = handforce_problems::sets::paper_ellipse::recording().unwrap();
+/// assert_eq!(rec.ticks.len(), rec.problems.len());
+/// assert_eq!(hand.name, "paper");
+/// ```
+pub fn recording() -> Result<&'static (Hand, Recording), ProblemError> {
+    RUN.get_or_init(|| {
+        let run = || -> Result<(Hand, Recording), ProblemError> {
+            let hand = Hand::paper()?;
+            let mut options = SimulationOptions::from_hand(&hand);
+            options.keep_problems = true;
+            let rec = simulate(&hand, &mut DampedNewton::default(), &options, &mut |_, _| {})?;
+            Ok((hand, rec))
+        };
+        run().map_err(|e| e.to_string())
+    })
+    .as_ref()
+    .map_err(|e| ProblemError::invalid(NAME, format!("the default closed-loop run failed: {e}")))
+}
+
+/// The instances, one per tick, named `paper-ellipse/t0000`, ...
+pub fn instances() -> Result<Vec<InternalForceProblem>, ProblemError> {
+    let (_, rec) = recording()?;
+    rec.problems
+        .iter()
+        .enumerate()
+        .map(|(k, p)| InternalForceProblem::new(ProblemData { name: format!("{NAME}/t{k:04}"), ..p.data().clone() }))
+        .collect()
+}

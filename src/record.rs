@@ -1,0 +1,281 @@
+//! `handforce record`: run the closed loop of section V on a hand file and write the
+//! recorded states, and the trajectory data of the report (Figs. 3-6 of the paper).
+//!
+//! # Output folder
+//!
+//! - `layout.json`: what the columns of the states are: `bodies` (names, in state order),
+//!   `connections` (name, kind, number of force components c), `tendons` (names, in motor
+//!   order), `dt_s` (tick), `integration_step_s`, `solver`.
+//! - `states.jsonl`: one JSON object per control tick, in tick order, with the keys
+//!   - `tick`, `time_s`;
+//!   - `poses`: per body `[x, y, z, qw, qx, qy, qz]` (palm frame, m; unit quaternion);
+//!   - `twists`: per body the body twist `[vx, vy, vz, wx, wy, wz]` (m/s, rad/s);
+//!   - `contacts`: per connection `[u_i, v_i, u_k, v_k, psi]` (the contact coordinates of
+//!     Montana's equations, eqs. 14-15);
+//!   - `reference_object_m`: the reference barycenter `[x, y, z]`;
+//!   - `wrench`: F^B of eq. (34) (6 per body, body frames);
+//!   - `tensions_n`: the commanded tensions t (eq. 35), `motor_forces_n`: tau = Gamma t (eq. 36);
+//!   - `planned_contact_forces`: the connection part of fbar (eq. 35), `contact_forces`: what
+//!     the simulator's springs carry at that state (eq. 9), both c per connection in
+//!     `layout.json` order;
+//!   - `status`, `iterations`, `objective`, `max_violation`, `min_margin`,
+//!     `connection_margins_n` (the smallest Table I margin -sigma of each connection).
+//! - `summary.json`: [`RunSummary`] (also written to `--summary-json` when given).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use handforce_problems::hand::Hand;
+use handforce_problems::simulation::{simulate, Recording, RunSummary, SimulationOptions, TickRecord};
+use handforce_problems::surface::Surface;
+use handforce_solvers::registry;
+use serde_json::{json, Value};
+
+use crate::cli::{ensure_dir, progress_bar, CliError, EXIT_USAGE};
+use crate::report::{
+    NamedSeries, Plane, Segment, SegmentKind, Snapshot, Sphere, SphereKind, TendonSeries, TrajectoryData,
+};
+
+/// Options of `handforce record`.
+#[derive(Debug, Clone)]
+pub struct RecordOptions {
+    /// Hand file; `None`: the paper's hand ([`Hand::paper`]).
+    pub hand: Option<PathBuf>,
+    /// Simulated seconds; `None`: the hand file's task duration.
+    pub duration: Option<f64>,
+    /// Control rate (Hz); `None`: the hand file's.
+    pub rate_hz: Option<f64>,
+    /// Force-distribution solver (a registry name).
+    pub solver: String,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Where to write a copy of the summary.
+    pub summary_json: Option<PathBuf>,
+}
+
+/// Load the hand of `path` (or the paper's).
+pub fn load_hand(path: Option<&Path>) -> Result<Hand, CliError> {
+    Ok(match path {
+        Some(p) => Hand::from_path(p)?,
+        None => Hand::paper()?,
+    })
+}
+
+/// Run the closed loop with a progress bar; the hand and its recording.
+pub fn simulate_with_progress(hand: &Hand, options: &SimulationOptions, solver: &str) -> Result<Recording, CliError> {
+    let mut solver = registry::create(solver)?;
+    let bar = progress_bar(options.ticks() as u64, "closed loop");
+    let rec = simulate(hand, solver.as_mut(), options, &mut |k, _| bar.set_position(k as u64))?;
+    bar.finish_and_clear();
+    Ok(rec)
+}
+
+/// `handforce record`: simulate, write the folder of the module documentation, return the
+/// summary.
+pub fn run_record(opts: &RecordOptions) -> Result<RunSummary, CliError> {
+    let hand = load_hand(opts.hand.as_deref())?;
+    let mut options = SimulationOptions::from_hand(&hand);
+    if let Some(d) = opts.duration {
+        options.duration = d;
+    }
+    if let Some(r) = opts.rate_hz {
+        options.rate_hz = r;
+    }
+    registry::create(&opts.solver)?;
+    ensure_dir(&opts.out)?;
+    let rec = simulate_with_progress(&hand, &options, &opts.solver)?;
+    let summary = rec.summary(&hand);
+    let io =
+        |path: &Path, e: std::io::Error| CliError { message: format!("{}: {e}", path.display()), code: EXIT_USAGE };
+    let write = |path: &Path, text: String| std::fs::write(path, text).map_err(|e| io(path, e));
+    write(&opts.out.join("layout.json"), serde_json::to_string_pretty(&layout(&hand, &rec)).expect("json"))?;
+    let states = opts.out.join("states.jsonl");
+    let file = std::fs::File::create(&states).map_err(|e| io(&states, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    for t in &rec.ticks {
+        writeln!(w, "{}", tick_json(t)).map_err(|e| io(&states, e))?;
+    }
+    w.flush().map_err(|e| io(&states, e))?;
+    let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
+    write(&opts.out.join("summary.json"), text.clone())?;
+    if let Some(p) = &opts.summary_json {
+        if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            ensure_dir(dir)?;
+        }
+        write(p, text)?;
+    }
+    Ok(summary)
+}
+
+fn layout(hand: &Hand, rec: &Recording) -> Value {
+    json!({
+        "format": "handforce.states",
+        "version": 1,
+        "hand": hand.name,
+        "solver": rec.solver,
+        "dt_s": rec.dt,
+        "integration_step_s": rec.step,
+        "bodies": hand.bodies.iter().map(|b| b.name.clone()).collect::<Vec<_>>(),
+        "connections": hand.connections.iter().map(|c| json!({
+            "name": c.name,
+            "kind": format!("{:?}", c.kind),
+            "components": c.kind.components(),
+        })).collect::<Vec<_>>(),
+        "tendons": hand.tendons.iter().map(|t| t.name.clone()).collect::<Vec<_>>(),
+    })
+}
+
+fn vec_of(v: &nalgebra::DVector<f64>) -> Vec<f64> {
+    v.iter().copied().collect()
+}
+
+/// One line of `states.jsonl` (module documentation).
+pub fn tick_json(t: &TickRecord) -> Value {
+    let poses: Vec<[f64; 7]> = t
+        .state
+        .poses
+        .iter()
+        .map(|p| {
+            let (v, q) = (p.translation.vector, p.rotation.quaternion());
+            [v.x, v.y, v.z, q.w, q.i, q.j, q.k]
+        })
+        .collect();
+    let twists: Vec<Vec<f64>> = t.state.twists.iter().map(|w| w.iter().copied().collect()).collect();
+    let contacts: Vec<[f64; 5]> =
+        t.state.contacts.iter().map(|c| [c.alpha_i[0], c.alpha_i[1], c.alpha_k[0], c.alpha_k[1], c.psi]).collect();
+    let r = t.reference_object;
+    json!({
+        "tick": t.tick,
+        "time_s": t.time,
+        "poses": poses,
+        "twists": twists,
+        "contacts": contacts,
+        "reference_object_m": [r.x, r.y, r.z],
+        "wrench": vec_of(&t.wrench),
+        "tensions_n": vec_of(&t.tensions),
+        "motor_forces_n": vec_of(&t.motor_forces),
+        "planned_contact_forces": vec_of(&t.planned_contact_forces),
+        "contact_forces": vec_of(&t.contact_forces),
+        "status": t.status.as_str(),
+        "iterations": t.iterations,
+        "objective": t.objective,
+        "max_violation": t.max_violation,
+        "min_margin": t.min_margin,
+        "connection_margins_n": t.connection_margins,
+    })
+}
+
+/// The report's trajectory figures from a recording: the barycenter in the ellipse plane,
+/// the tensions of `finger3` (or the last finger), the contact margins, and `frames`
+/// snapshots of the hand evenly spread over the motion (the paper's Fig. 3 shows four).
+pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> TrajectoryData {
+    let o = hand.object - 1;
+    let arr = |v: &nalgebra::Vector3<f64>| [v.x, v.y, v.z];
+    let finger = hand.finger("finger3").or(hand.fingers.last());
+    let tensions = finger
+        .map(|f| {
+            f.tendons
+                .iter()
+                .enumerate()
+                .map(|(j, &ti)| TendonSeries {
+                    tendon: hand.tendons[ti].name.rsplit_once("/t").and_then(|(_, n)| n.parse().ok()).unwrap_or(j + 1),
+                    tension_n: rec.ticks.iter().map(|t| t.tensions[ti]).collect(),
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let contact_margins_n = hand
+        .connections
+        .iter()
+        .enumerate()
+        .map(|(c, conn)| NamedSeries {
+            name: conn.name.clone(),
+            values: rec.ticks.iter().map(|t| t.connection_margins[c]).collect(),
+        })
+        .collect();
+    let e = &rec.ellipse;
+    let n = rec.ticks.len();
+    let snapshots = if n == 0 || frames == 0 {
+        Vec::new()
+    } else {
+        (0..frames)
+            .map(|f| if frames == 1 { 0 } else { f * (n - 1) / (frames - 1) })
+            .map(|k| snapshot(hand, &rec.ticks[k]))
+            .collect()
+    };
+    TrajectoryData {
+        time_s: rec.ticks.iter().map(|t| t.time).collect(),
+        reference_m: rec.ticks.iter().map(|t| arr(&t.reference_object)).collect(),
+        actual_m: rec.ticks.iter().map(|t| arr(&t.state.poses[o].translation.vector)).collect(),
+        plane: Some(Plane {
+            origin_m: arr(&e.start),
+            u: arr(&e.axis_a),
+            v: arr(&e.axis_b),
+            u_label: axis_label(&e.axis_a),
+            v_label: axis_label(&e.axis_b),
+        }),
+        tension_finger: finger.map(|f| f.name.clone()).unwrap_or_default(),
+        tensions,
+        tension_min_n: hand.tendons.iter().map(|t| t.bounds.t_min).reduce(f64::min),
+        contact_margins_n,
+        snapshots,
+        ..Default::default()
+    }
+}
+
+fn axis_label(a: &nalgebra::Vector3<f64>) -> String {
+    let names = ["x", "y", "z"];
+    match (0..3).find(|&i| (a[i].abs() - 1.0).abs() < 1e-9) {
+        Some(i) => names[i].to_string(),
+        None => format!("({:.2}, {:.2}, {:.2})", a.x, a.y, a.z),
+    }
+}
+
+/// The hand at one tick: each finger as the polyline through its connections' contact
+/// points (palm -> MCP -> PIP -> DIP -> pad), the tendon paths, the object and the pads.
+fn snapshot(hand: &Hand, t: &TickRecord) -> Snapshot {
+    let poses = t.state.poses_with_ground();
+    let point = |c: usize| -> Option<[f64; 3]> {
+        let conn = &hand.connections[c];
+        let g = conn.surface_other.geometry(&t.state.contacts[c].alpha_k).ok()?.pose();
+        let p = (poses[conn.other] * g).translation.vector;
+        Some([p.x, p.y, p.z])
+    };
+    let mut segments = Vec::new();
+    let mut spheres = Vec::new();
+    for f in &hand.fingers {
+        let pts: Vec<[f64; 3]> = f.connections.iter().filter_map(|&c| point(c)).collect();
+        for w in pts.windows(2) {
+            segments.push(Segment { a_m: w[0], b_m: w[1], kind: SegmentKind::Link });
+        }
+        for &ti in &f.tendons {
+            let route: Vec<[f64; 3]> = hand.tendons[ti]
+                .route
+                .iter()
+                .map(|rp| {
+                    let p = poses[rp.body] * nalgebra::Point3::from(rp.point);
+                    [p.x, p.y, p.z]
+                })
+                .collect();
+            for w in route.windows(2) {
+                segments.push(Segment { a_m: w[0], b_m: w[1], kind: SegmentKind::Tendon });
+            }
+        }
+        if let Some(&pad) = f.connections.last() {
+            let conn = &hand.connections[pad];
+            let centre = (poses[conn.body] * conn.surface_body.pose).translation.vector;
+            let radius = match &conn.surface_body.surface {
+                handforce_problems::surface::AnySurface::Sphere(s) => s.radius,
+                _ => 0.0,
+            };
+            spheres.push(Sphere {
+                center_m: [centre.x, centre.y, centre.z],
+                radius_m: radius,
+                kind: SphereKind::Fingerpad,
+            });
+        }
+    }
+    let c = poses[hand.object].translation.vector;
+    spheres.push(Sphere { center_m: [c.x, c.y, c.z], radius_m: hand.object_radius, kind: SphereKind::Object });
+    Snapshot { time_s: t.time, segments, spheres }
+}
