@@ -166,50 +166,79 @@ pub fn differential_ik(
     object_twist: &Vec6,
     posture_gain: f64,
 ) -> Result<DVector<f64>, ProblemError> {
-    let n = hand.num_bodies();
-    let o = hand.object - 1;
-    let mech = hand.mechanism(state)?;
-    let G = mech.connection_matrix();
-    let s = G.ncols();
-    let nh = 6 * (n - 1);
-    // rows of the hand's bodies (all but the object) and of the object
-    let hand_rows: Vec<usize> = (0..6 * n).filter(|r| r / 6 != o).collect();
-    let Gh = DMatrix::from_fn(nh, s, |r, c| G[(hand_rows[r], c)]);
-    let Go = G.rows(6 * o, 6).into_owned();
-    let full_minv = {
-        let mut m = DMatrix::zeros(nh, nh);
-        let mut row = 0;
-        for i in (0..n).filter(|&i| i != o) {
+    Embedding::new(hand, state)?.twists(hand, state, object_twist, posture_gain)
+}
+
+/// The matrix `B` of eq. (33) at one state, factored once: the hand rows and the object rows
+/// of the connection matrix G and the inverse mass matrix of the hand's bodies.
+struct Embedding {
+    n: usize,
+    o: usize,
+    hand_rows: Vec<usize>,
+    Go: DMatrix<f64>,
+    Gh: DMatrix<f64>,
+    MiGh: DMatrix<f64>,
+    A: DMatrix<f64>,
+}
+
+impl Embedding {
+    fn new(hand: &Hand, state: &HandState) -> Result<Self, ProblemError> {
+        let n = hand.num_bodies();
+        let o = hand.object - 1;
+        let mech = hand.mechanism(state)?;
+        let G = mech.connection_matrix();
+        let s = G.ncols();
+        let nh = 6 * (n - 1);
+        // rows of the hand's bodies (all but the object) and of the object
+        let hand_rows: Vec<usize> = (0..6 * n).filter(|r| r / 6 != o).collect();
+        let Gh = DMatrix::from_fn(nh, s, |r, c| G[(hand_rows[r], c)]);
+        let Go = G.rows(6 * o, 6).into_owned();
+        let mut full_minv = DMatrix::zeros(nh, nh);
+        for (row, i) in (0..n).filter(|&i| i != o).enumerate() {
             let mi = hand.bodies[i].rigid.mass_matrix_inverse();
-            m.view_mut((row, row), (6, 6)).copy_from(&mi);
-            row += 6;
+            full_minv.view_mut((6 * row, 6 * row), (6, 6)).copy_from(&mi);
         }
-        m
-    };
-    let MiGh = &full_minv * &Gh;
-    let A = Gh.transpose() * &MiGh;
-    // the null-space posture term V_pref = -posture_gain e_h (error to the nominal poses)
-    let mut Vpref = DVector::zeros(nh);
-    if posture_gain > 0.0 {
-        let mut row = 0;
-        for i in (0..n).filter(|&i| i != o) {
-            let e = pose_error(&state.poses[i], &hand.nominal.poses[i]);
-            Vpref.fixed_rows_mut::<6>(row).copy_from(&(e * -posture_gain));
-            row += 6;
+        let MiGh = &full_minv * &Gh;
+        let A = Gh.transpose() * &MiGh;
+        Ok(Self { n, o, hand_rows, Go, Gh, MiGh, A })
+    }
+
+    /// `V = (V_h, object_twist)` with `V_h = V_pref - M_h^-1 G_h (G_h^T M_h^-1 G_h)^+
+    /// (G_o^T V_o + G_h^T V_pref)`, `V_pref = -posture_gain e_h` (module documentation).
+    /// Linear in `object_twist` when `posture_gain = 0` (then it maps accelerations too).
+    fn twists(
+        &self,
+        hand: &Hand,
+        state: &HandState,
+        object_twist: &Vec6,
+        posture_gain: f64,
+    ) -> Result<DVector<f64>, ProblemError> {
+        let nh = self.hand_rows.len();
+        let mut Vpref = DVector::zeros(nh);
+        if posture_gain > 0.0 {
+            for (row, i) in (0..self.n).filter(|&i| i != self.o).enumerate() {
+                let e = pose_error(&state.poses[i], &hand.nominal.poses[i]);
+                Vpref.fixed_rows_mut::<6>(6 * row).copy_from(&(e * -posture_gain));
+            }
         }
+        let rhs = -(self.Go.transpose() * object_twist) - self.Gh.transpose() * &Vpref;
+        let lambda = match self.A.clone().cholesky() {
+            Some(ch) => ch.solve(&rhs),
+            None => self
+                .A
+                .clone()
+                .svd(true, true)
+                .solve(&rhs, 1e-12)
+                .map_err(|e| ProblemError::invalid("differential_ik", e))?,
+        };
+        let Vh = &self.MiGh * lambda + Vpref;
+        let mut V = DVector::zeros(6 * self.n);
+        for (r, &hr) in self.hand_rows.iter().enumerate() {
+            V[hr] = Vh[r];
+        }
+        V.rows_mut(6 * self.o, 6).copy_from(object_twist);
+        Ok(V)
     }
-    let rhs = -(Go.transpose() * object_twist) - Gh.transpose() * &Vpref;
-    let lambda = match A.clone().cholesky() {
-        Some(ch) => ch.solve(&rhs),
-        None => A.svd(true, true).solve(&rhs, 1e-12).map_err(|e| ProblemError::invalid("differential_ik", e))?,
-    };
-    let Vh = MiGh * lambda + Vpref;
-    let mut V = DVector::zeros(6 * n);
-    for (r, &hr) in hand_rows.iter().enumerate() {
-        V[hr] = Vh[r];
-    }
-    V.rows_mut(6 * o, 6).copy_from(object_twist);
-    Ok(V)
 }
 
 /// The overall reference trajectory sampled at the control ticks.
