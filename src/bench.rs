@@ -93,8 +93,8 @@ pub fn run_set(
         // interleaved: every solver once per round, so machine noise hits all alike
         for _ in 0..repeat {
             for (k, s) in solvers.iter_mut().enumerate() {
-                let start = if config.warm { previous[k].as_ref() } else { None };
-                let sol = s.solve(p, start);
+                let start = if config.warm { previous[k].as_ref().and_then(|f| p.warm_start_from(f)) } else { None };
+                let sol = s.solve(p, start.as_ref());
                 times[k].push((sol.setup_seconds, sol.solve_seconds));
                 last[k] = Some(sol);
             }
@@ -126,7 +126,7 @@ pub fn run_set(
                 solve_seconds: median(&solve),
                 y: sol.y.iter().cloned().collect(),
             });
-            previous[k] = if sol.y.iter().all(|v| v.is_finite()) { Some(sol.y.clone()) } else { None };
+            previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
         }
         progress(index + 1);
     }

@@ -119,7 +119,8 @@ enum Command {
         /// Only the first K instances of each set.
         #[arg(long)]
         limit: Option<usize>,
-        /// Warm start each solve from the same solver's answer on the previous instance.
+        /// Warm start each solve from the same solver's forces on the previous instance (projected
+        /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
         #[arg(long)]
         warm: bool,
         /// One JSON object per (solver, instance), the keys of `solve --json` plus `gap`.

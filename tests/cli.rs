@@ -221,3 +221,48 @@ fn export_conic_formats_one_file_per_instance() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("mps"), "{}", stderr(&o));
 }
+
+/// The main job on a small configuration: index.html and index.md reference at least 8 SVG
+/// plots, every one of which exists (the trajectory figures come from the default run).
+#[test]
+fn report_on_a_small_configuration_writes_every_plot_the_index_references() {
+    let dir = tmpdir("report");
+    let o = bin()
+        .args(["report", "--sets", "sphere3,finger,paper-ellipse", "--limit", "6", "--repeat", "1"])
+        .args(["--solvers", "newton-ls,newton-tr,clarabel-socp", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("index.html"));
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    let svgs: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".svg"))
+        .collect();
+    assert!(svgs.len() >= 8, "{svgs:?}");
+    for s in &svgs {
+        assert!(html.contains(s.as_str()) && md.contains(s.as_str()), "{s} is not referenced");
+        let text = std::fs::read_to_string(dir.join(s)).unwrap();
+        assert!(text.starts_with("<svg") || text.starts_with("<?xml"), "{s}");
+    }
+    // the paper's trajectory figures are there
+    for f in ["fig_trajectory_plane.svg", "fig_tensions_1_3.svg", "fig_tensions_2_4_8.svg", "fig_snapshots.svg"] {
+        assert!(svgs.iter().any(|s| s == f), "{f} missing from {svgs:?}");
+    }
+}
+
+#[test]
+fn report_bad_arguments_exit_with_code_2() {
+    let dir = tmpdir("report-bad");
+    let o = bin().args(["report", "--sets", "nosuchset", "--out"]).arg(&dir).output().unwrap();
+    assert_usage_error(&o, "nosuchset");
+    let o = bin().args(["report", "--solvers", "simplex", "--out"]).arg(&dir).output().unwrap();
+    assert_usage_error(&o, "simplex");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let o = bin().args(["report", "--out"]).arg(&file).output().unwrap();
+    assert_usage_error(&o, "a-file");
+}

@@ -420,6 +420,30 @@ impl InternalForceProblem {
         }
     }
 
+    /// The warm start for this problem from the forces `fbar_prev` (N) of a neighbouring
+    /// one, e.g. the previous control tick: the least-squares `y0` of `E y0 = fbar_prev - f_p`
+    /// (eq. 35). Its basis `E` may differ from the neighbour's (an SVD basis can rotate or
+    /// flip sign from one state to the next), so passing the neighbour's `y` itself would
+    /// start anywhere. `None` when the sizes differ or `E^T E` is singular.
+    ///
+    /// ```
+    /// use handforce_problems::synthetic::{synthetic_problem, SyntheticShape};
+    /// let shape = SyntheticShape { contacts: 3, moments: 1, tendons: 0, free: 4, norm_smoothing: 1e-3 };
+    /// let p = synthetic_problem(3, shape);
+    /// let y = nalgebra::DVector::from_element(p.dim(), 0.3);
+    /// let y0 = p.warm_start_from(&p.fbar(&y)).unwrap();
+    /// assert!((y0 - y).norm() < 1e-9);
+    /// ```
+    pub fn warm_start_from(&self, fbar_prev: &DVector<f64>) -> Option<DVector<f64>> {
+        let e = &self.data.internal_basis;
+        if fbar_prev.len() != e.nrows() {
+            return None;
+        }
+        let rhs = e.transpose() * (fbar_prev - &self.data.particular);
+        let y = (e.transpose() * e).cholesky()?.solve(&rhs);
+        y.iter().all(|v| v.is_finite()).then_some(y)
+    }
+
     /// fbar(y) = f_p + E y (eq. 24).
     pub fn fbar(&self, y: &DVector<f64>) -> DVector<f64> {
         let mut f = self.data.particular.clone();

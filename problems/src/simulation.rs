@@ -37,8 +37,9 @@
 //! Measure the state; build the [`crate::mechanism::Mechanism`] there
 //! ([`Hand::mechanism`]) and assemble it; `F^B` by eq. (34) ([`computed_torque`]); the
 //! problem `fbar = G_K^R F^B + E y` (eq. 35) solved by the given solver, warm-started from
-//! the previous tick's forces projected on the new basis (`y0 = E^T (fbar_prev - f_p)`, E
-//! orthonormal, since the basis itself changes from tick to tick); tensions `t` = the tendon
+//! the previous tick's forces projected on the new basis
+//! ([`InternalForceProblem::warm_start_from`], since the basis itself changes from tick to
+//! tick); tensions `t` = the tendon
 //! part of fbar (clamped at 0: a tendon cannot push) and motor forces `tau = Gamma t`
 //! (eq. 36; Gamma = identity in the paper's hand). At tick 0 the spring states are set to
 //! the planned contact forces, `s = f / K`, so the loop starts in equilibrium.
@@ -628,7 +629,7 @@ pub fn simulate(
                 ..data
             })?;
         }
-        let start = previous.as_ref().map(|fb| problem.internal_basis().transpose() * (fb - problem.particular()));
+        let start = previous.as_ref().and_then(|fb| problem.warm_start_from(fb));
         let sol = solver.solve(&problem, start.as_ref());
         let tensions = DVector::from_iterator(r, (0..r).map(|j| sol.fbar[s + j].max(0.0)));
         let planned = sol.fbar.rows(0, s).into_owned();
