@@ -121,3 +121,40 @@ fn registry_knows_every_solver() {
     assert_eq!(registry::resolve("all").unwrap(), registry::names());
     assert!(registry::resolve("newton-ls,bogus").is_err());
 }
+
+/// Along the recorded trajectory (every 10th tick of `paper-ellipse`, 150 instances): the
+/// max-margin SOCP answers every instance (`optimal` or `infeasible`, Clarabel stalls
+/// `AlmostSolved` on many and the certificate must accept those), its margin bounds the
+/// margin of newton-ls's answer from above, and the two agree on which ticks are feasible.
+#[test]
+fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
+    let all = sets::load("paper-ellipse").unwrap();
+    let (mut feasible, mut infeasible) = (0, 0);
+    for p in all.iter().step_by(10) {
+        let s = solve_all(p, &["newton-ls", "clarabel-margin"]);
+        let (ls, margin) = (&s[0], &s[1]);
+        assert!(
+            matches!(margin.status, Status::Optimal | Status::Infeasible),
+            "{}: clarabel-margin {:?}",
+            p.name(),
+            margin.status
+        );
+        assert!(margin.min_margin >= ls.min_margin - 1e-6, "{}: {} < {}", p.name(), margin.min_margin, ls.min_margin);
+        match margin.status {
+            Status::Optimal => {
+                feasible += 1;
+                // a strictly feasible y exists: newton-ls finds one unless the margin is
+                // below the barrier's kappa (there V's quadratic extension may win)
+                if margin.min_margin > 2.0 * p.kappa() {
+                    assert_eq!(ls.status, Status::Optimal, "{}: margin {}", p.name(), margin.min_margin);
+                }
+            }
+            _ => {
+                infeasible += 1;
+                assert_ne!(ls.status, Status::Optimal, "{}: optimal on a certified-infeasible tick", p.name());
+            }
+        }
+    }
+    // the recorded run holds both kinds of tick (the closed loop leaves the feasible set)
+    assert!(feasible > 10 && infeasible > 10, "{feasible} feasible, {infeasible} infeasible");
+}

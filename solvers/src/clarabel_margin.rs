@@ -30,16 +30,26 @@ use crate::clarabel_socp::{run_clarabel, ClarabelReport, ClarabelSettings};
 /// Settings of [`ClarabelMargin`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClarabelMarginSettings {
-    /// Clarabel's tolerances and the certificate (the defaults of `clarabel-socp`).
+    /// Clarabel's tolerances (those of `clarabel-socp`) and the certificate: the margin the
+    /// returned y achieves (checked on the true constraints) and Clarabel's dual bound on the
+    /// best margin must agree to `certificate_gap` (1e-4 N below 1 N, relative above), with
+    /// a dual residual below `certificate_dual_residual` (1e-7). Looser than `clarabel-socp`'s
+    /// 1e-8 / 1e-10 because Clarabel stalls `AlmostSolved` on many trajectory instances
+    /// (on 463 of the 1500 `paper-ellipse` ticks with the tight certificate; the worst
+    /// bound gap seen is 1e-5 N, with dual residuals up to 2e-8, at Clarabel's own default
+    /// tolerances too): a margin in newtons known to 0.1 mN is what users need of it.
     pub clarabel: ClarabelSettings,
     /// `s* < -infeasibility_tolerance` (N) is reported as [`Outcome::Infeasible`].
     pub infeasibility_tolerance: f64,
 }
 
 impl Default for ClarabelMarginSettings {
-    /// `clarabel-socp`'s tolerances; infeasible below `s* = -1e-8` N.
+    /// `clarabel-socp`'s tolerances, the margin certificate above; infeasible below
+    /// `s* = -1e-8` N.
     fn default() -> Self {
-        Self { clarabel: ClarabelSettings::default(), infeasibility_tolerance: 1e-8 }
+        let clarabel =
+            ClarabelSettings { certificate_gap: 1e-4, certificate_dual_residual: 1e-7, ..ClarabelSettings::default() };
+        Self { clarabel, infeasibility_tolerance: 1e-8 }
     }
 }
 
