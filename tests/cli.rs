@@ -2,27 +2,15 @@
 //! must exit with code 2 and one line naming the field, never a panic.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::Value;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_handforce"))
-}
+mod common;
+use common::{bin, stderr, tmpdir};
 
 fn reference() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tests/data/reference-sphere3.json")
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("handforce-cli-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
 }
 
 /// Write a mutated copy of the reference instance and run `solve` on it.
@@ -36,11 +24,7 @@ fn solve_mutated(tag: &str, mutate: impl FnOnce(&mut Value)) -> Output {
 }
 
 fn assert_usage_error(o: &Output, needle: &str) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "exit code; stderr: {err}");
-    assert!(err.contains(needle), "stderr should name {needle:?}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
+    common::assert_usage_error(o, &[needle]);
 }
 
 #[test]

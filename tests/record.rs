@@ -2,39 +2,14 @@
 //! bad hand files and arguments (exit code 2, one line naming the field), and the set's
 //! reproducibility.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
 use handforce_problems::hand::{Hand, PAPER_TOML};
 use handforce_problems::instance::to_json;
 use handforce_problems::sets;
 use handforce_problems::simulation::{simulate, DampedNewton, SimulationOptions};
 use serde_json::Value;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_handforce"))
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("handforce-record-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn assert_usage_error(o: &Output, needles: &[&str]) {
-    let err = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "exit code; stderr: {err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr should name {n:?}: {err}");
-    }
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-}
+mod common;
+use common::{assert_usage_error, bin, stderr, tmpdir};
 
 #[test]
 fn record_writes_the_documented_files_and_keys() {
