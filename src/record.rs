@@ -184,7 +184,7 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
                 .collect()
         })
         .unwrap_or_default();
-    let contact_margins_n = hand
+    let mut contact_margins_n: Vec<NamedSeries> = hand
         .connections
         .iter()
         .enumerate()
@@ -193,6 +193,13 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
             values: rec.ticks.iter().map(|t| t.connection_margins[c]).collect(),
         })
         .collect();
+    // what any controller could do at best: the distribution along the reference motion
+    if rec.reference.len() == rec.ticks.len() && !rec.reference.is_empty() {
+        contact_margins_n.push(NamedSeries {
+            name: "reference motion (best, all limits)".into(),
+            values: rec.reference.iter().map(|r| r.min_margin).collect(),
+        });
+    }
     let e = &rec.ellipse;
     let n = rec.ticks.len();
     let snapshots = if n == 0 || frames == 0 {

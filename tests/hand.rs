@@ -167,4 +167,13 @@ fn short_closed_loop_run_tracks_and_keeps_every_constraint() {
     assert!(rel < 0.05, "actual vs planned contact forces differ by {rel}");
     // third finger: flexors 1 and 3 well above the antagonists (the paper's Figs. 5-6)
     assert!(s.flexor_ratio_finger3 >= 5.0, "{s:?}");
+    // the reference motion admits a distribution at every tick, and while the loop tracks
+    // it that closely its margin is the run's own (same problem, up to the tracking error)
+    assert_eq!(rec.reference.len(), 50);
+    assert_eq!(s.reference_optimal_ticks, Some(50), "{s:?}");
+    assert_eq!(s.reference_first_infeasible_s, None);
+    for (t, r) in rec.ticks.iter().zip(&rec.reference) {
+        assert_eq!(t.time, r.time);
+        assert!((t.min_margin - r.min_margin).abs() < 0.01, "t = {}: {} vs {}", t.time, t.min_margin, r.min_margin);
+    }
 }

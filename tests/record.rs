@@ -57,9 +57,15 @@ fn record_writes_the_documented_files_and_keys() {
         assert!((t["time_s"].as_f64().unwrap() - k as f64 * 0.002).abs() < 1e-12);
     }
     let summary: Value = serde_json::from_str(&std::fs::read_to_string(&summary_path).unwrap()).unwrap();
-    for key in
-        ["ticks", "ellipse_semi_axes_m", "tracking_rms_m", "tracking_max_m", "min_tension_n", "min_contact_margin_n"]
-    {
+    for key in [
+        "ticks",
+        "ellipse_semi_axes_m",
+        "tracking_rms_m",
+        "tracking_max_m",
+        "min_tension_n",
+        "min_contact_margin_n",
+        "reference_min_margin_n",
+    ] {
         assert!(!summary[key].is_null(), "summary has no {key}");
     }
     assert_eq!(summary["ticks"], 25);

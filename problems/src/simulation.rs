@@ -71,6 +71,10 @@ pub struct SimulationOptions {
     pub keep_problems: bool,
     /// Keep Gbar in the problems' provenance (36 kB per tick for the paper's hand).
     pub keep_grasp_matrix: bool,
+    /// Also solve the problem of every *reference* state (F^B of eq. 34 with zero error):
+    /// [`Recording::reference`]. It tells a task that no distribution can hold from a
+    /// controller that failed.
+    pub check_reference: bool,
 }
 
 impl SimulationOptions {
@@ -82,6 +86,7 @@ impl SimulationOptions {
             substeps: hand.control.substeps,
             keep_problems: false,
             keep_grasp_matrix: false,
+            check_reference: true,
         }
     }
 
@@ -162,8 +167,24 @@ pub struct Recording {
     pub events: Vec<ContactEvents>,
     /// Solver name.
     pub solver: String,
+    /// The distribution along the reference motion, one per tick (when
+    /// [`SimulationOptions::check_reference`]).
+    pub reference: Vec<ReferenceTick>,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
+}
+
+/// The best distribution at one state of the reference motion: the problem of the reference
+/// state with its feedforward wrench (eq. 34 with `e = edot = 0`), solved by the run's
+/// solver. If it is not `optimal`, no controller can keep every limit there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceTick {
+    /// Time (s).
+    pub time: f64,
+    /// Solver status.
+    pub status: Status,
+    /// Smallest margin over all constraints (N); negative: some limit is violated.
+    pub min_margin: f64,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -214,6 +235,13 @@ pub struct RunSummary {
     pub lost_contacts: usize,
     /// Per-connection events (only those with events).
     pub contact_events: Vec<ContactEvents>,
+    /// Reference states whose best distribution holds every limit (of `ticks`; `None`
+    /// without [`SimulationOptions::check_reference`]).
+    pub reference_optimal_ticks: Option<usize>,
+    /// Smallest margin of the best distribution along the reference motion (N).
+    pub reference_min_margin_n: Option<f64>,
+    /// First time the reference motion has no distribution holding every limit (s).
+    pub reference_first_infeasible_s: Option<f64>,
     /// Median over ticks of mean(t1, t3) / mean(t2, t4..t8) of the third finger (or of the
     /// last finger if there is no `finger3`; NaN without tendons named t1..t8).
     pub flexor_ratio_finger3: f64,
@@ -275,6 +303,10 @@ impl Recording {
             optimal_ticks: self.ticks.iter().filter(|t| t.status == Status::Optimal).count(),
             lost_contacts: events.len(),
             contact_events: events,
+            reference_optimal_ticks: (!self.reference.is_empty())
+                .then(|| self.reference.iter().filter(|r| r.status == Status::Optimal).count()),
+            reference_min_margin_n: self.reference.iter().map(|r| r.min_margin).reduce(f64::min),
+            reference_first_infeasible_s: self.reference.iter().find(|r| r.status != Status::Optimal).map(|r| r.time),
             flexor_ratio_finger3: ratio,
             mean_iterations: self.ticks.iter().map(|t| t.iterations as f64).sum::<f64>() / n,
             wall_seconds: self.wall_seconds,
@@ -679,6 +711,11 @@ pub fn simulate(
         }
         progress(k + 1, ticks);
     }
+    let reference_ticks = if options.check_reference {
+        reference_distribution(hand, &bodies, &reference, solver, dt)?
+    } else {
+        Vec::new()
+    };
     Ok(Recording {
         hand: hand.name.clone(),
         dt,
@@ -688,6 +725,29 @@ pub fn simulate(
         problems,
         events,
         solver: solver.name().to_string(),
+        reference: reference_ticks,
         wall_seconds: t_start.elapsed().as_secs_f64(),
     })
+}
+
+/// [`ReferenceTick`] for every state of `reference`, warm-started from tick to tick.
+fn reference_distribution(
+    hand: &Hand,
+    bodies: &[RigidBody],
+    reference: &Reference,
+    solver: &mut dyn ForceSolver,
+    dt: f64,
+) -> Result<Vec<ReferenceTick>, ProblemError> {
+    let mut out = Vec::with_capacity(reference.states.len());
+    let mut previous: Option<DVector<f64>> = None;
+    for (k, (state, accel)) in reference.states.iter().zip(&reference.accels).enumerate() {
+        let asm = hand.mechanism(state)?.assemble()?;
+        let wrench = computed_torque(hand, bodies, state, state, accel)?;
+        let problem = asm.problem(format!("{}/reference/{k:04}", hand.name), &wrench, &hand.settings)?;
+        let start = previous.as_ref().and_then(|f| problem.warm_start_from(f));
+        let sol = solver.solve(&problem, start.as_ref());
+        out.push(ReferenceTick { time: k as f64 * dt, status: sol.status, min_margin: sol.min_margin });
+        previous = Some(sol.fbar);
+    }
+    Ok(out)
 }
