@@ -184,7 +184,7 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
                 .collect()
         })
         .unwrap_or_default();
-    let mut contact_margins_n: Vec<NamedSeries> = hand
+    let contact_margins_n = hand
         .connections
         .iter()
         .enumerate()
@@ -194,12 +194,11 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
         })
         .collect();
     // what any controller could do at best: the distribution along the reference motion
-    if rec.reference.len() == rec.ticks.len() && !rec.reference.is_empty() {
-        contact_margins_n.push(NamedSeries {
-            name: "reference motion (best, all limits)".into(),
-            values: rec.reference.iter().map(|r| r.min_margin).collect(),
-        });
-    }
+    let reference_margin_n = if rec.reference.len() == rec.ticks.len() {
+        rec.reference.iter().map(|r| r.min_margin).collect()
+    } else {
+        Vec::new()
+    };
     let e = &rec.ellipse;
     let n = rec.ticks.len();
     let snapshots = if n == 0 || frames == 0 {
@@ -225,6 +224,7 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
         tensions,
         tension_min_n: hand.tendons.iter().map(|t| t.bounds.t_min).reduce(f64::min),
         contact_margins_n,
+        reference_margin_n,
         snapshots,
         ..Default::default()
     }

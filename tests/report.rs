@@ -123,7 +123,10 @@ fn trajectory() -> TrajectoryData {
             Snapshot { time_s: t, segments, spheres }
         })
         .collect();
+    // the reference motion: feasible, then below zero after t = 5/3 s
+    let reference_margin_n = time_s.iter().map(|t| 0.5 - 0.3 * t).collect();
     TrajectoryData {
+        reference_margin_n,
         time_s,
         reference_m,
         actual_m,
@@ -413,6 +416,24 @@ fn inconsistent_trajectory_is_a_typed_error() {
         Err(ReportError::Input { field, .. }) => assert!(field.contains("tensions[2]"), "{field}"),
         other => panic!("expected an input error, got {other:?}"),
     }
+    let mut inp = inputs(true);
+    inp.trajectory.as_mut().unwrap().reference_margin_n.pop();
+    match write_report(&tmp("bad-reference"), &inp) {
+        Err(ReportError::Input { field, .. }) => assert_eq!(field, "trajectory.reference_margin_n"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+/// The contact-margin caption says where the reference motion itself becomes infeasible.
+#[test]
+fn contact_margin_caption_names_where_the_reference_fails() {
+    let dir = tmp("reference-caption");
+    let files = write_report(&dir, &inputs(true)).unwrap();
+    let f = files.figures.iter().find(|f| f.file == "fig_contact_margins.svg").unwrap();
+    // 0.5 - 0.3 t < 0 from t = 5/3 s; the first tick past it is 66/39 = 1.692 s
+    assert!(f.caption.contains("no controller"), "{}", f.caption);
+    assert!(f.caption.contains("t = 1.69 s"), "{}", f.caption);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -101,6 +101,9 @@ pub struct TrajectoryData {
     pub tension_min_n: Option<f64>,
     /// Contact margins over time (smallest margin -sigma of each contact or joint), newtons.
     pub contact_margins_n: Vec<NamedSeries>,
+    /// Smallest margin over every limit of the best distribution along the *reference*
+    /// motion, per tick, newtons (what any controller could do at best); empty: not drawn.
+    pub reference_margin_n: Vec<f64>,
     /// Frames of the hand and the object to draw (the paper's Fig. 3 shows four).
     pub snapshots: Vec<Snapshot>,
     /// Direction of the oblique projection of the snapshots.

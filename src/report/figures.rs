@@ -88,6 +88,9 @@ pub(crate) fn validate(t: &TrajectoryData) -> Result<(), ReportError> {
             return Err(bad(format!("trajectory.contact_margins_n[{k}] ({})", s.name), s.values.len()));
         }
     }
+    if !t.reference_margin_n.is_empty() && t.reference_margin_n.len() != n {
+        return Err(bad("trajectory.reference_margin_n".into(), t.reference_margin_n.len()));
+    }
     if let Some(p) = &t.plane {
         let norm = |a: &[f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
         let d = p.u[0] * p.v[0] + p.u[1] * p.v[1] + p.u[2] * p.v[2];
@@ -342,6 +345,16 @@ fn trajectory_figures(t: Option<&TrajectoryData>, size: (u32, u32), out: &mut Fi
                 .width(1),
             );
         }
+        if !t.reference_margin_n.is_empty() {
+            c.lines.push(
+                Line::new(
+                    "reference motion: best distribution, all limits",
+                    plotters::style::BLACK,
+                    time.iter().copied().zip(t.reference_margin_n.iter().copied()).collect(),
+                )
+                .width(3),
+            );
+        }
         c.hlines.push(HLine { y: 0.0, label: "limit (margin 0)".into(), color: plotters::style::BLACK });
         let (svg, _) = render_xy(&c, size, "contact margins")?;
         let worst = t
@@ -357,9 +370,21 @@ fn trajectory_figures(t: Option<&TrajectoryData>, size: (u32, u32), out: &mut Fi
             Some((v, k, name)) => format!(" Smallest: {} N ({name}, t = {} s).", fmt_sig(v), fmt_sig(time[k])),
             None => String::new(),
         };
+        let reference = match t.reference_margin_n.iter().position(|&m| m < 0.0) {
+            _ if t.reference_margin_n.is_empty() => String::new(),
+            Some(k) => format!(
+                " Thick black: the best distribution along the reference motion itself (any controller's \
+                 best), over every limit; it first falls below zero at t = {} s, so from there no \
+                 controller can keep every limit on this task.",
+                fmt_sig(time[k])
+            ),
+            None => " Thick black: the best distribution along the reference motion itself (any controller's \
+                      best), over every limit; it stays positive."
+                .to_string(),
+        };
         let caption = format!(
             "Smallest margin -sigma of each contact and joint along the motion, newtons: positive means \
-             every friction, force and torsion limit of that contact holds.{worst}"
+             every friction, force and torsion limit of that contact holds.{worst}{reference}"
         );
         out.figures.push(figure("fig_contact_margins.svg", Section::Feasibility, T_CONTACT, caption, svg));
     }
