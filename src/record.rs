@@ -28,6 +28,7 @@ use std::path::{Path, PathBuf};
 use handforce_problems::hand::Hand;
 use handforce_problems::simulation::{simulate, Recording, RunSummary, SimulationOptions, TickRecord};
 use handforce_problems::surface::Surface;
+use handforce_problems::ForceSolver;
 use handforce_solvers::registry;
 use serde_json::{json, Value};
 
@@ -61,11 +62,14 @@ pub fn load_hand(path: Option<&Path>) -> Result<Hand, CliError> {
     })
 }
 
-/// Run the closed loop with a progress bar; the hand and its recording.
-pub fn simulate_with_progress(hand: &Hand, options: &SimulationOptions, solver: &str) -> Result<Recording, CliError> {
-    let mut solver = registry::create(solver)?;
+/// Run the closed loop with `solver` and a progress bar.
+pub fn simulate_with_progress(
+    hand: &Hand,
+    options: &SimulationOptions,
+    solver: &mut dyn ForceSolver,
+) -> Result<Recording, CliError> {
     let bar = progress_bar(options.ticks() as u64, "closed loop");
-    let rec = simulate(hand, solver.as_mut(), options, &mut |k, _| bar.set_position(k as u64))?;
+    let rec = simulate(hand, solver, options, &mut |k, _| bar.set_position(k as u64))?;
     bar.finish_and_clear();
     Ok(rec)
 }
@@ -81,9 +85,10 @@ pub fn run_record(opts: &RecordOptions) -> Result<RunSummary, CliError> {
     if let Some(r) = opts.rate_hz {
         options.rate_hz = r;
     }
-    registry::create(&opts.solver)?;
+    // an unknown solver is an error before anything is written
+    let mut solver = registry::create(&opts.solver)?;
     ensure_dir(&opts.out)?;
-    let rec = simulate_with_progress(&hand, &options, &opts.solver)?;
+    let rec = simulate_with_progress(&hand, &options, solver.as_mut())?;
     let summary = rec.summary(&hand);
     let io =
         |path: &Path, e: std::io::Error| CliError { message: format!("{}: {e}", path.display()), code: EXIT_USAGE };

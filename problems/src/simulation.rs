@@ -127,10 +127,16 @@ pub struct TickRecord {
     pub max_violation: f64,
     /// Smallest margin over all constraints.
     pub min_margin: f64,
-    /// Smallest margin over the contact constraints (Table I) only.
-    pub contact_margin: f64,
     /// The smallest Table I margin of each connection (hand order), N.
     pub connection_margins: Vec<f64>,
+}
+
+impl TickRecord {
+    /// Smallest margin over the contact constraints (Table I) only: the smallest of
+    /// [`TickRecord::connection_margins`] (infinite without connections).
+    pub fn contact_margin(&self) -> f64 {
+        self.connection_margins.iter().copied().fold(f64::INFINITY, f64::min)
+    }
 }
 
 /// Separation and slip events of one connection.
@@ -298,7 +304,7 @@ impl Recording {
             tracking_max_m: errs.iter().cloned().fold(0.0, f64::max),
             min_tension_n: min_tension,
             max_tension_n: max_tension,
-            min_contact_margin_n: fmin(&mut self.ticks.iter().map(|t| t.contact_margin)),
+            min_contact_margin_n: fmin(&mut self.ticks.iter().map(|t| t.contact_margin())),
             max_violation: self.ticks.iter().map(|t| t.max_violation).fold(0.0, f64::max),
             optimal_ticks: self.ticks.iter().filter(|t| t.status == Status::Optimal).count(),
             lost_contacts: events.len(),
@@ -677,7 +683,6 @@ pub fn simulate(
         let (actual, _) = evaluate(hand, &bodies, &lay, &drive, &y, false)?;
         let motor_forces = mech.gamma() * &tensions;
         let margins = connection_margins(&problem, &sol.y);
-        let cm = margins.iter().cloned().fold(f64::INFINITY, f64::min);
         records.push(TickRecord {
             tick: k,
             time,
@@ -693,7 +698,6 @@ pub fn simulate(
             objective: sol.objective,
             max_violation: sol.max_violation,
             min_margin: sol.min_margin,
-            contact_margin: cm,
             connection_margins: margins,
         });
         previous = Some(sol.fbar.clone());
