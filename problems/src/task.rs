@@ -350,7 +350,8 @@ pub fn pose_error(actual: &Pose, reference: &Pose) -> Vec6 {
 
 /// Eq. (34): `F^B = M (Vdot^r - K_v edot - K_p e) + C(V) V + N(g)` (6n) for the actual
 /// state `actual`, the reference state `reference` with accelerations `reference_accel`,
-/// and the gains of `hand.control`.
+/// and the gains of `hand.control`: `kp`, `kv` on the object, `kp_hand`, `kv_hand` on every
+/// other body (block-diagonal K_p, K_v).
 pub fn computed_torque(
     hand: &Hand,
     bodies: &[RigidBody],
@@ -359,7 +360,7 @@ pub fn computed_torque(
     reference_accel: &DVector<f64>,
 ) -> Result<DVector<f64>, ProblemError> {
     let n = hand.num_bodies();
-    let (kp, kv) = (hand.control.kp, hand.control.kv);
+    let c = &hand.control;
     let mut a = DVector::zeros(6 * n);
     let mut states = Vec::with_capacity(n);
     for i in 0..n {
@@ -367,6 +368,7 @@ pub fn computed_torque(
         let gr = reference.poses[i];
         let e = pose_error(&g, &gr);
         let edot = actual.twists[i] - adjoint(&(g.inverse() * gr)) * reference.twists[i];
+        let (kp, kv) = if i + 1 == hand.object { (c.kp, c.kv) } else { (c.kp_hand, c.kv_hand) };
         let ai = reference_accel.fixed_rows::<6>(6 * i) - edot * kv - e * kp;
         a.fixed_rows_mut::<6>(6 * i).copy_from(&ai);
         states.push(BodyState { pose: g, twist: actual.twists[i] });

@@ -61,10 +61,16 @@ pub struct ControlSpec {
     pub rate_hz: f64,
     /// Integration steps per control tick (step = 1 / (rate_hz substeps)).
     pub substeps: usize,
-    /// Proportional gain Kp (1/s^2) of eq. (34), the same for every body coordinate.
+    /// Proportional gain Kp (1/s^2) of eq. (34) on the object's pose error.
     pub kp: f64,
-    /// Derivative gain Kv (1/s) of eq. (34).
+    /// Derivative gain Kv (1/s) of eq. (34) on the object's twist error.
     pub kv: f64,
+    /// Kp (1/s^2) on the pose errors of the hand's bodies (default: `kp`).
+    #[serde(default)]
+    pub kp_hand: Option<f64>,
+    /// Kv (1/s) on the twist errors of the hand's bodies (default: `kv`).
+    #[serde(default)]
+    pub kv_hand: Option<f64>,
     /// Gain (1/s) of the null-space posture term of the differential IK (>= 0).
     pub posture_gain: f64,
 }

@@ -38,7 +38,7 @@
 //! | top | `format = "handforce.hand"`, `version = 1`, `name`, `description` |
 //! | `[world]` | `gravity` (palm frame) |
 //! | `[problem]` | `kappa` (> 0), `norm_smoothing` (>= 0) |
-//! | `[control]` | `rate_hz`, `substeps` (integration steps per tick), `kp`, `kv` (eq. 34), `posture_gain` (differential IK) |
+//! | `[control]` | `rate_hz`, `substeps` (integration steps per tick), `kp`, `kv` (eq. 34, on the object), `kp_hand`, `kv_hand` (optional, on the hand's bodies; default `kp`, `kv`), `posture_gain` (differential IK) |
 //! | `[task]` | `duration_s`, `semi_axes_m = [a, b]`, `axis_a`, `axis_b` (the ellipse plane) |
 //! | `[object]` | `name`, `mass`, `radius`, `inertia` (optional principal moments), `centre`, `rpy_deg` |
 //! | `[finger_types.X]` | `phalanges = [{name, mass, inertia}]`, `joints = [...]`, `pad = {...}`, `tendons = [...]` |
@@ -161,10 +161,16 @@ pub struct Control {
     pub rate_hz: f64,
     /// Integration steps per tick.
     pub substeps: usize,
-    /// Kp (1/s^2).
+    /// Kp (1/s^2) on the object's pose error (eq. 34).
     pub kp: f64,
-    /// Kv (1/s).
+    /// Kv (1/s) on the object's twist error.
     pub kv: f64,
+    /// Kp (1/s^2) on the hand's bodies. Lower than `kp` in the paper's hand: the rolling
+    /// contacts do not return the fingers to the reference posture when the object returns to
+    /// its reference (nonholonomy), so stiff hand gains fight the object's.
+    pub kp_hand: f64,
+    /// Kv (1/s) on the hand's bodies.
+    pub kv_hand: f64,
     /// Gain (1/s) of the null-space posture term of the differential IK
     /// ([`crate::task::differential_ik`]).
     pub posture_gain: f64,

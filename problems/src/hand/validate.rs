@@ -190,6 +190,12 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
     }
     positive("control.kp", c.kp)?;
     positive("control.kv", c.kv)?;
+    if let Some(k) = c.kp_hand {
+        positive("control.kp_hand", k)?;
+    }
+    if let Some(k) = c.kv_hand {
+        positive("control.kv_hand", k)?;
+    }
     finite("control.posture_gain", c.posture_gain)?;
     if c.posture_gain < 0.0 {
         return Err(inv("control.posture_gain", format!("must be >= 0, found {}", c.posture_gain)));
@@ -461,7 +467,15 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
         object,
         object_radius: o.radius,
         fingers,
-        control: Control { rate_hz: c.rate_hz, substeps: c.substeps, kp: c.kp, kv: c.kv, posture_gain: c.posture_gain },
+        control: Control {
+            rate_hz: c.rate_hz,
+            substeps: c.substeps,
+            kp: c.kp,
+            kv: c.kv,
+            kp_hand: c.kp_hand.unwrap_or(c.kp),
+            kv_hand: c.kv_hand.unwrap_or(c.kv),
+            posture_gain: c.posture_gain,
+        },
         task: TaskSettings { duration: t.duration_s, semi_axes: t.semi_axes_m, axis_a, axis_b },
         nominal: super::HandState::default(),
         object_centre: centre,
