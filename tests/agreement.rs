@@ -125,7 +125,8 @@ fn registry_knows_every_solver() {
 /// Along the recorded trajectory (every 10th tick of `paper-ellipse`, 150 instances): the
 /// max-margin SOCP answers every instance (`optimal` or `infeasible`, Clarabel stalls
 /// `AlmostSolved` on many and the certificate must accept those), its margin bounds the
-/// margin of newton-ls's answer from above, and the two agree on which ticks are feasible.
+/// margin of newton-ls's answer from above, the two agree on which ticks are feasible, and
+/// every one is.
 #[test]
 fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
     let all = sets::load("paper-ellipse").unwrap();
@@ -155,6 +156,7 @@ fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
             }
         }
     }
-    // the recorded run holds both kinds of tick (the closed loop leaves the feasible set)
-    assert!(feasible > 10 && infeasible > 10, "{feasible} feasible, {infeasible} infeasible");
+    // the default run keeps a feasible distribution at every tick (issue 3); the certified
+    // infeasible side of this test runs on the synthetic sets' infeasible instances
+    assert_eq!((feasible, infeasible), (150, 0), "{feasible} feasible, {infeasible} infeasible");
 }

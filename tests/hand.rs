@@ -3,7 +3,7 @@
 //! torque at rest, and a short closed-loop run.
 
 use handforce_problems::dynamics::RigidBody;
-use handforce_problems::geometry::{displace_body, Vec3, Vec6};
+use handforce_problems::geometry::{displace_body, exp_twist, Vec3, Vec6};
 use handforce_problems::hand::{Hand, HandState};
 use handforce_problems::rolling::{contact_point, NewtonOptions};
 use handforce_problems::simulation::{simulate, SimulationOptions};
@@ -176,4 +176,107 @@ fn short_closed_loop_run_tracks_and_keeps_every_constraint() {
         assert_eq!(t.time, r.time);
         assert!((t.min_margin - r.min_margin).abs() < 0.01, "t = {}: {} vs {}", t.time, t.min_margin, r.min_margin);
     }
+}
+
+/// Moment arms `r = -dL/dtheta` (m) of every tendon of `finger` at the nominal grasp, about
+/// the finger's five joint coordinates: the MCP's spin, flexion and abduction (about p1's
+/// x, y, z through the MCP contact point), then PIP and DIP flexion (about p2's and p3's
+/// y through their contact points). Central differences of the route length.
+fn moment_arms(h: &Hand, finger: usize) -> Vec<[f64; 5]> {
+    let f = &h.fingers[finger];
+    let poses = h.nominal.poses_with_ground();
+    let contact_point = |c: usize| {
+        let fr = h.connection_frame(c, &h.nominal.contacts[c]).unwrap();
+        (poses[h.connections[c].other] * fr.surface_frame).translation.vector
+    };
+    let axis = |b: usize, v: Vec3| poses[b].rotation * v;
+    let (b, c) = (&f.bodies, &f.connections);
+    let dofs = [
+        (axis(b[0], Vec3::x()), contact_point(c[0]), &b[..]),
+        (axis(b[0], Vec3::y()), contact_point(c[0]), &b[..]),
+        (axis(b[0], Vec3::z()), contact_point(c[0]), &b[..]),
+        (axis(b[1], Vec3::y()), contact_point(c[1]), &b[1..]),
+        (axis(b[2], Vec3::y()), contact_point(c[2]), &b[2..]),
+    ];
+    f.tendons
+        .iter()
+        .map(|&t| {
+            let tendon = &h.tendons[t];
+            let mut r = [0.0; 5];
+            for (d, (w, q, moved)) in dofs.iter().enumerate() {
+                let v = -w.cross(q);
+                let xi = Vec6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+                let length = |th: f64| {
+                    let mut ps = poses.clone();
+                    for &m in moved.iter() {
+                        ps[m] = exp_twist(&xi, th) * ps[m];
+                    }
+                    tendon.length(&ps)
+                };
+                let e = 1e-6;
+                r[d] = -(length(e) - length(-e)) / (2.0 * e);
+            }
+            r
+        })
+        .collect()
+}
+
+/// The MCP point contact leaves the finger's spin free, so the tendon net must pull both ways
+/// about all five joint coordinates, spin included (0.5 mm is a tenth of a typical arm):
+/// with 7 and 8 alone both turned the finger the same way and the nominal margin halved.
+#[test]
+fn every_finger_pulls_both_ways_about_each_joint_coordinate() {
+    let h = hand();
+    for (k, f) in h.fingers.iter().enumerate() {
+        let arms = moment_arms(&h, k);
+        assert_eq!(arms.len(), 8);
+        for d in 0..5 {
+            let most = arms.iter().map(|r| r[d]).fold(f64::NEG_INFINITY, f64::max);
+            let least = arms.iter().map(|r| r[d]).fold(f64::INFINITY, f64::min);
+            assert!(most > 5e-4 && least < -5e-4, "{} coordinate {d}: arms {least} .. {most} m", f.name);
+        }
+        let m = nalgebra::DMatrix::from_fn(5, 8, |d, t| arms[t][d]);
+        assert_eq!(handforce_problems::problem::numerical_rank(&m), 5, "{}", f.name);
+    }
+}
+
+/// Issue 3's acceptance on the default run, from the `paper-ellipse` instances themselves
+/// (each solved again here with newton-ls, warm-started from the previous tick) and from the
+/// recording behind them: tracking RMS under 10% of the smaller semi-axis, every tension at
+/// or above the paper's t_min = 0.1 N, every Table I and II constraint holding at every tick,
+/// flexors 1 and 3 of the third finger at least 5 times the others (median), no contact lost.
+#[test]
+fn default_run_reproduces_the_papers_results() {
+    use handforce_problems::sets::paper_ellipse;
+    let (h, rec) = paper_ellipse::recording().unwrap();
+    let s = rec.summary(h);
+    let smaller = h.task.semi_axes[0].min(h.task.semi_axes[1]);
+    assert!(s.tracking_rms_m < 0.1 * smaller, "{s:?}");
+    assert_eq!(s.lost_contacts, 0, "{s:?}");
+    let problems = paper_ellipse::instances().unwrap();
+    assert!(problems.len() >= 1000);
+    let mut solver = NewtonLineSearch::default();
+    let mut previous: Option<DVector<f64>> = None;
+    let mut ratios = Vec::with_capacity(problems.len());
+    for p in &problems {
+        let start = previous.as_ref().and_then(|f| p.warm_start_from(f));
+        let sol = solver.solve(p, start.as_ref());
+        assert_eq!(sol.status, Status::Optimal, "{}", p.name());
+        assert_eq!(sol.max_violation, 0.0, "{}", p.name());
+        assert!(sol.min_margin > 0.0, "{}", p.name());
+        for t in p.tendons() {
+            assert!(sol.fbar[t.index] >= 0.1, "{} {}: {}", p.name(), t.name, sol.fbar[t.index]);
+        }
+        let tension = |j: usize| {
+            let t = p.tendons().iter().find(|t| t.name == format!("finger3/t{j}")).expect("finger3 tendons");
+            sol.fbar[t.index]
+        };
+        let flexors = (tension(1) + tension(3)) / 2.0;
+        let others = [2, 4, 5, 6, 7, 8].iter().map(|&j| tension(j)).sum::<f64>() / 6.0;
+        ratios.push(flexors / others);
+        previous = Some(sol.fbar.clone());
+    }
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    assert!(median >= 5.0, "median flexor ratio {median}");
 }

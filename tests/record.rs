@@ -70,7 +70,8 @@ fn record_writes_the_documented_files_and_keys() {
     }
     assert_eq!(summary["ticks"], 25);
     assert_eq!(summary["lost_contacts"], 0, "{summary}");
-    assert_eq!(summary["ellipse_semi_axes_m"], serde_json::json!([0.01, 0.006]));
+    let paper = Hand::paper().unwrap();
+    assert_eq!(summary["ellipse_semi_axes_m"], serde_json::json!(paper.task.semi_axes));
     // the copy is the folder's summary
     assert_eq!(
         std::fs::read_to_string(dir.join("run/summary.json")).unwrap(),

@@ -154,6 +154,11 @@ fn bad_files_name_the_field_and_the_body_or_tendon() {
         r#"{ body = "p1", point = [-0.006, 0.0, -0.010] } ]"#,
         &["tendons[0] (finger1/t1).route[1].body", "palm"],
     );
+    // non-positive hand gains; without them the hand's bodies take the object's gains
+    expect_error("kp_hand = 1000.0 ", "kp_hand = 0.0 ", &["control.kp_hand", "> 0"]);
+    expect_error("kv_hand = 63.2 ", "kv_hand = -1.0 ", &["control.kv_hand", "> 0"]);
+    let same = load_with("kp_hand = 1000.0 ", "").unwrap();
+    assert_eq!(same.control.kp_hand, same.control.kp);
     // format, version, unknown keys, bad TOML
     expect_error("format = \"handforce.hand\"", "format = \"hand\"", &["format"]);
     expect_error("version = 1", "version = 2", &["version"]);
