@@ -348,7 +348,7 @@ fn trajectory_figures(t: Option<&TrajectoryData>, size: (u32, u32), out: &mut Fi
         if !t.reference_margin_n.is_empty() {
             c.lines.push(
                 Line::new(
-                    "reference motion: best distribution, all limits",
+                    "reference motion (best possible)",
                     plotters::style::BLACK,
                     time.iter().copied().zip(t.reference_margin_n.iter().copied()).collect(),
                 )

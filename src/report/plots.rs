@@ -73,8 +73,9 @@ const EXTRA_COLOURS: [RGBColor; 6] = [
     RGBColor(148, 103, 189),
     RGBColor(23, 190, 207),
 ];
-/// Colours of unnamed series (tendons, contacts), cycled (Tableau 10).
-const SERIES_COLOURS: [RGBColor; 10] = [
+/// Colours of unnamed series (tendons, contacts), cycled: Tableau 10 and two darker hues, so
+/// that the twelve connections of the paper's hand all differ.
+const SERIES_COLOURS: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -85,6 +86,8 @@ const SERIES_COLOURS: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(57, 59, 121),
+    RGBColor(140, 109, 49),
 ];
 
 impl Palette {
@@ -664,6 +667,44 @@ fn titled<'a>(root: &Area<'a>, title: &str, figure: &str) -> Result<Area<'a>, Re
     root.titled(title, (FONT, TITLE_SIZE)).map_err(plot_err(figure))
 }
 
+/// A chart with more legend entries than this (and no fixed legend position) gets its legend
+/// in a column beside the plot: no corner of the plot can hold it without hiding data.
+const SIDE_LEGEND_MIN: usize = 7;
+
+/// One entry of a legend drawn beside the chart: label, colour, stroke width, dashed.
+type LegendEntry<'c> = (&'c str, RGBColor, u32, bool);
+
+/// The legend entries of `c` in the order plotters draws them (reference lines first).
+fn legend_entries(c: &XyChart) -> Vec<LegendEntry<'_>> {
+    c.hlines
+        .iter()
+        .map(|h| (h.label.as_str(), h.color, 1, true))
+        .chain(c.lines.iter().filter_map(|l| l.label.as_deref().map(|t| (t, l.color, l.width, l.dashed))))
+        .collect()
+}
+
+/// Width (px) of the side legend column for these entries.
+fn side_legend_width(entries: &[LegendEntry]) -> u32 {
+    let longest = entries.iter().map(|e| e.0.chars().count()).max().unwrap_or(0) as f64;
+    (longest * 7.5 + 56.0).ceil() as u32
+}
+
+/// The legend as a column of samples and labels at the top of `area`.
+fn side_legend(area: &Area, entries: &[LegendEntry], figure: &str) -> Result<(), ReportError> {
+    for (k, &(label, color, width, dashed)) in entries.iter().enumerate() {
+        let y = (MARGIN + 14) as i32 + 20 * k as i32;
+        let style = color.stroke_width(width);
+        let sample = vec![(6, y), (32, y)];
+        if dashed {
+            area.draw(&DashedPathElement::new(sample, 5, 3, style)).map_err(plot_err(figure))?;
+        } else {
+            area.draw(&PathElement::new(sample, style)).map_err(plot_err(figure))?;
+        }
+        area.draw(&Text::new(label.to_string(), (38, y - 8), (FONT, 14))).map_err(plot_err(figure))?;
+    }
+    Ok(())
+}
+
 /// Render an [`XyChart`] into `area`.
 pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, ReportError> {
     let mut clamps = Clamps { x: LogClamp::new(c.x.scale.floor()), y: LogClamp::new(c.y.scale.floor()) };
@@ -675,6 +716,14 @@ pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, 
     let mut yr =
         axis_range(line_runs.iter().flatten().flatten().map(|p| p.1).chain(hl.iter().flatten().copied()), &c.y);
     let inner = titled(area, &c.title, figure)?;
+    let entries = legend_entries(c);
+    let (inner, beside) = if c.legend.is_none() && entries.len() >= SIDE_LEGEND_MIN {
+        let w = inner.dim_in_pixel().0;
+        let (plot, legend) = inner.split_horizontally(w.saturating_sub(side_legend_width(&entries).min(w / 2)));
+        (plot, Some(legend))
+    } else {
+        (inner, None)
+    };
     let (w, h) = inner.dim_in_pixel();
     let px = (w.saturating_sub(2 * MARGIN + Y_LABEL_AREA), h.saturating_sub(2 * MARGIN + X_LABEL_AREA));
     let plot_area = (px.0.max(1) as f64, px.1.max(1) as f64);
@@ -719,18 +768,15 @@ pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, 
     for (line, r) in c.lines.iter().zip(&line_runs) {
         draw_line(&mut chart, r, line, figure)?;
     }
-    if c.lines.iter().any(|l| l.label.is_some()) || !c.hlines.is_empty() {
+    if let Some(legend) = beside {
+        side_legend(&legend, &entries, figure)?;
+    } else if !entries.is_empty() {
         let pos = match &c.legend {
             Some(p) => p.clone(),
             None => {
                 let mut polys: Vec<Vec<(f64, f64)>> = line_runs.iter().flatten().cloned().collect();
                 polys.extend(hl.iter().flatten().map(|&y| vec![(xr.0, y), (xr.1, y)]));
-                let labels: Vec<&str> = c
-                    .hlines
-                    .iter()
-                    .map(|h| h.label.as_str())
-                    .chain(c.lines.iter().filter_map(|l| l.label.as_deref()))
-                    .collect();
+                let labels: Vec<&str> = entries.iter().map(|e| e.0).collect();
                 auto_legend(&polys, xr, yr, &labels, plot_area)
             }
         };
@@ -938,6 +984,33 @@ mod tests {
         let t = Ticked::new(Scale::Log2 { floor: 1.0 }, (0.0, 3.1));
         assert!(close(&t.major, &[0.0, 1.0, 2.0, 3.0]), "{:?}", t.major);
         assert!(Ticked::new(Scale::Linear, (f64::NAN, 1.0)).major.is_empty());
+    }
+
+    #[test]
+    fn a_long_legend_goes_beside_the_plot() {
+        let mut c = XyChart::new("many", Axis::linear("x"), Axis::linear("y"));
+        for k in 0..8 {
+            c.lines.push(Line::new(format!("series {k}"), series_colour(k), vec![(0.0, k as f64), (1.0, 1.0)]));
+        }
+        c.hlines.push(HLine { y: 0.0, label: "zero".into(), color: BLACK });
+        assert_eq!(legend_entries(&c).len(), 9);
+        let (svg, _) = render_xy(&c, (700, 400), "many").unwrap();
+        for k in 0..8 {
+            assert!(svg.contains(&format!("series {k}")), "label {k} missing");
+        }
+        // the labels start right of the plot: 700 px wide less the legend column
+        let column = 700 - side_legend_width(&legend_entries(&c));
+        let x_of = |label: &str| -> u32 {
+            let at = svg.find(label).expect(label);
+            let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+            let x = tag.split("x=\"").nth(1).unwrap().split('"').next().unwrap();
+            x.parse::<f64>().unwrap() as u32
+        };
+        assert!(x_of("series 0") > column, "{} <= {column}", x_of("series 0"));
+        // a short legend stays inside
+        c.lines.truncate(2);
+        let (svg, _) = render_xy(&c, (700, 400), "few").unwrap();
+        assert!(svg.contains("series 1"));
     }
 
     #[test]
