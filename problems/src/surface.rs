@@ -312,6 +312,12 @@ impl<S: Surface + ?Sized> Surface for Arc<S> {
     }
 }
 
+/// `surface` if it passes [`Surface::validate`] (the constructors' common tail).
+fn validated<S: Surface>(surface: S) -> Result<S, SurfaceError> {
+    surface.validate()?;
+    Ok(surface)
+}
+
 fn positive(surface: &'static str, name: &'static str, value: f64) -> Result<(), SurfaceError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
@@ -339,9 +345,7 @@ pub struct Sphere {
 impl Sphere {
     /// A sphere; an error unless `radius` is positive and finite.
     pub fn new(radius: f64, side: Side) -> Result<Self, SurfaceError> {
-        let s = Self { radius, side };
-        s.validate()?;
-        Ok(s)
+        validated(Self { radius, side })
     }
 }
 
@@ -391,9 +395,7 @@ pub struct Cylinder {
 impl Cylinder {
     /// A cylinder; an error unless `radius` is positive and finite.
     pub fn new(radius: f64, side: Side) -> Result<Self, SurfaceError> {
-        let s = Self { radius, side };
-        s.validate()?;
-        Ok(s)
+        validated(Self { radius, side })
     }
 }
 
@@ -446,9 +448,7 @@ pub struct Hyperboloid {
 impl Hyperboloid {
     /// A hyperboloid of one sheet; an error unless `a` and `b` are positive and finite.
     pub fn new(a: f64, b: f64, side: Side) -> Result<Self, SurfaceError> {
-        let s = Self { a, b, side };
-        s.validate()?;
-        Ok(s)
+        validated(Self { a, b, side })
     }
 }
 
@@ -497,9 +497,7 @@ pub struct QuadricPatch {
 impl QuadricPatch {
     /// A quadric patch; an error unless both curvatures are finite.
     pub fn new(kx: f64, ky: f64) -> Result<Self, SurfaceError> {
-        let s = Self { kx, ky };
-        s.validate()?;
-        Ok(s)
+        validated(Self { kx, ky })
     }
 }
 

@@ -9,6 +9,7 @@
 
 use std::fmt::Display;
 
+use plotters::chart::MeshStyle;
 use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -540,7 +541,9 @@ impl Ranged for Ticked {
 }
 
 /// Widen the narrower range so that one data unit spans the same pixels on both axes.
-fn equalise(xr: &mut (f64, f64), yr: &mut (f64, f64), px: (u32, u32)) {
+/// Widen `xr` or `yr` about its centre so that one data unit spans as many pixels on both
+/// axes of a plot area of `px` pixels (a plane plot).
+pub(crate) fn equalise(xr: &mut (f64, f64), yr: &mut (f64, f64), px: (u32, u32)) {
     let (w, h) = (px.0.max(1) as f64, px.1.max(1) as f64);
     let (dx, dy) = (xr.1 - xr.0, yr.1 - yr.0);
     let sx = dx / w;
@@ -662,6 +665,31 @@ fn auto_legend(
     best.1
 }
 
+/// The house style of a chart's mesh: a tick label at each key point of the [`Ticked`] axes
+/// (the caller sets the formatters), fonts, faint grid lines; `small` for the panels of a
+/// multi-panel figure.
+pub(crate) fn house_mesh<'m, 'a, 'b, X, Y, DB>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+    x_desc: &str,
+    y_desc: &str,
+    small: bool,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB>
+where
+    X: Ranged,
+    Y: Ranged,
+    DB: DrawingBackend,
+{
+    let (label, desc, light, bold) = if small { (12, 13, 0.03, 0.08) } else { (14, 16, 0.04, 0.12) };
+    mesh.x_desc(x_desc)
+        .y_desc(y_desc)
+        .x_labels(100)
+        .y_labels(100)
+        .label_style((FONT, label))
+        .axis_desc_style((FONT, desc))
+        .light_line_style(BLACK.mix(light))
+        .bold_line_style(BLACK.mix(bold))
+}
+
 /// Title on top of `root`; the chart area below it and its size.
 fn titled<'a>(root: &Area<'a>, title: &str, figure: &str) -> Result<Area<'a>, ReportError> {
     root.titled(title, (FONT, TITLE_SIZE)).map_err(plot_err(figure))
@@ -739,18 +767,9 @@ pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, 
     let (xs, ys) = (c.x.scale, c.y.scale);
     let xf = move |v: &f64| xs.label(*v);
     let yf = move |v: &f64| ys.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc(c.x.label.as_str())
-        .y_desc(c.y.label.as_str())
-        .x_labels(100)
-        .y_labels(100)
+    house_mesh(&mut chart.configure_mesh(), &c.x.label, &c.y.label, false)
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 16))
-        .light_line_style(BLACK.mix(0.04))
-        .bold_line_style(BLACK.mix(0.12))
         .draw()
         .map_err(plot_err(figure))?;
     for (h, y) in c.hlines.iter().zip(&hl) {
@@ -864,19 +883,9 @@ pub fn render_boxes(c: &BoxChart, size: (u32, u32), figure: &str) -> Result<(Str
             }
         };
         let yf = move |v: &f64| ys.label(*v);
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_desc(c.x_label.as_str())
-            .y_desc(c.y.label.as_str())
-            .x_labels(100)
-            .y_labels(100)
+        house_mesh(chart.configure_mesh().disable_x_mesh(), &c.x_label, &c.y.label, false)
             .x_label_formatter(&xf)
             .y_label_formatter(&yf)
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
-            .light_line_style(BLACK.mix(0.04))
-            .bold_line_style(BLACK.mix(0.12))
             .draw()
             .map_err(plot_err(figure))?;
         let g_count = c.groups.len().max(1) as f64;

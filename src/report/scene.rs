@@ -5,7 +5,7 @@
 use plotters::prelude::*;
 
 use super::data::{SegmentKind, Snapshot, SphereKind, ViewAngles};
-use super::plots::{plot_err, svg_document, Scale, Ticked, FONT};
+use super::plots::{equalise, house_mesh, plot_err, svg_document, Scale, Ticked, FONT};
 use super::stats::fmt_sig;
 use super::ReportError;
 
@@ -140,16 +140,7 @@ pub fn render_snapshots(
                 panel.titled(&format!("t = {} s", fmt_sig(snaps[k].time_s)), (FONT, 16)).map_err(plot_err(figure))?;
             let (w, h) = area.dim_in_pixel();
             let (mut xr, mut yr) = (bx, by);
-            let px = (w.saturating_sub(8 * 2 + 56), h.saturating_sub(8 * 2 + 40));
-            let (pw, ph) = (px.0.max(1) as f64, px.1.max(1) as f64);
-            let (sx, sy) = ((xr.1 - xr.0) / pw, (yr.1 - yr.0) / ph);
-            if sx > sy {
-                let e = sx * ph - (yr.1 - yr.0);
-                yr = (yr.0 - e / 2.0, yr.1 + e / 2.0);
-            } else {
-                let e = sy * pw - (xr.1 - xr.0);
-                xr = (xr.0 - e / 2.0, xr.1 + e / 2.0);
-            }
+            equalise(&mut xr, &mut yr, (w.saturating_sub(8 * 2 + 56), h.saturating_sub(8 * 2 + 40)));
             let mut chart = ChartBuilder::on(&area)
                 .margin(8)
                 .x_label_area_size(40)
@@ -157,18 +148,9 @@ pub fn render_snapshots(
                 .build_cartesian_2d(Ticked::new(Scale::Linear, xr), Ticked::new(Scale::Linear, yr))
                 .map_err(plot_err(figure))?;
             let fmt = |v: &f64| Scale::Linear.label(*v);
-            chart
-                .configure_mesh()
-                .x_desc("screen x [mm]")
-                .y_desc("screen y [mm]")
-                .x_labels(100)
-                .y_labels(100)
+            house_mesh(&mut chart.configure_mesh(), "screen x [mm]", "screen y [mm]", true)
                 .x_label_formatter(&fmt)
                 .y_label_formatter(&fmt)
-                .label_style((FONT, 12))
-                .axis_desc_style((FONT, 13))
-                .light_line_style(BLACK.mix(0.03))
-                .bold_line_style(BLACK.mix(0.08))
                 .draw()
                 .map_err(plot_err(figure))?;
             for it in its {
