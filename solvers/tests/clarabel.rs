@@ -16,9 +16,7 @@ use std::path::PathBuf;
 use clarabel::solver::IPSolver;
 use handforce_problems::conic::{ConicForm, TermScale};
 use handforce_problems::instance::read_instance;
-use handforce_problems::{
-    ContactLimits, ForceSolver, InternalForceProblem, ProblemData, Provenance, Status, TendonLimits,
-};
+use handforce_problems::{ContactLimits, ForceSolver, InternalForceProblem, Status, TendonLimits};
 use handforce_solvers::clarabel_margin::ClarabelMargin;
 use handforce_solvers::clarabel_socp::{ClarabelData, ClarabelSettings, ClarabelSocp, ClarabelSocpSettings};
 use nalgebra::{DMatrix, DVector};
@@ -29,7 +27,7 @@ fn data(name: &str) -> PathBuf {
 
 #[path = "../../problems/tests/support/random_problem.rs"]
 mod random_problem;
-use random_problem::{random_problem, Rng};
+use random_problem::{problem, random_problem, Rng};
 
 /// Damped Newton on V with backtracking (Armijo), Cholesky with a diagonal shift if needed:
 /// an independent exact solver for the comparison (stops when the decrement is ~1e-14 V).
@@ -67,27 +65,6 @@ fn newton(p: &InternalForceProblem, y0: DVector<f64>) -> DVector<f64> {
         }
     }
     y
-}
-
-fn problem(
-    name: &str,
-    fp: DVector<f64>,
-    E: DMatrix<f64>,
-    eps: f64,
-    contacts: Vec<ContactLimits>,
-    tendons: Vec<TendonLimits>,
-) -> InternalForceProblem {
-    InternalForceProblem::new(ProblemData {
-        name: name.into(),
-        particular: fp,
-        internal_basis: E,
-        kappa: 0.05,
-        norm_smoothing: eps,
-        contacts,
-        tendons,
-        provenance: Provenance::default(),
-    })
-    .expect("valid problem")
 }
 
 fn tendon(name: &str, index: usize, t_min: f64, t_max: f64, weights: [f64; 2]) -> TendonLimits {

@@ -42,23 +42,11 @@ fn reference_with_optimum(name: &str) -> (InternalForceProblem, DVector<f64>) {
     (inst.problem, y)
 }
 
-/// xorshift64*: a tiny deterministic generator, so the tests need no extra dependency.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.uniform()
-    }
-    fn vector(&mut self, n: usize, scale: f64) -> DVector<f64> {
-        DVector::from_fn(n, |_, _| self.range(-scale, scale))
-    }
-}
+/// The generator and problem builder shared with the conic-form and Clarabel tests (this
+/// file keeps its own random family: its ranges suit the polyhedral approximations).
+#[path = "../../problems/tests/support/random_problem.rs"]
+mod support;
+use support::Rng;
 
 /// A random problem: `contacts` contacts with 3 forces and `moments` moments each, `tendons`
 /// tendons, E with orthonormal columns, f_p around a comfortable grasp.
@@ -103,17 +91,7 @@ fn random_problem(
     }
     let raw = DMatrix::from_fn(n, e, |_, _| rng.range(-1.0, 1.0));
     let E = raw.qr().q().columns(0, e).into_owned();
-    InternalForceProblem::new(ProblemData {
-        name: format!("random/{seed}"),
-        particular: fp,
-        internal_basis: E,
-        kappa: 0.05,
-        norm_smoothing: eps,
-        contacts: cl,
-        tendons: tl,
-        provenance: Provenance::default(),
-    })
-    .unwrap()
+    support::problem(&format!("random/{seed}"), fp, E, eps, cl, tl)
 }
 
 /// Like [`random_problem`] but with E = I (every component of fbar free), so that the
@@ -158,6 +136,21 @@ fn problem(
         provenance: Provenance::default(),
     })
     .unwrap()
+}
+
+/// One point contact on fbar[0..3] (normal fbar[2]), f_max = 10 N, unit weights.
+fn point_contact(mu: f64, f_min: f64) -> ContactLimits {
+    ContactLimits {
+        name: "c".into(),
+        force: vec![0, 1, 2],
+        moment: vec![],
+        normal: 2,
+        mu,
+        torsion_mu: None,
+        f_min,
+        f_max: 10.0,
+        weights: [1.0; 3],
+    }
 }
 
 fn tendon(index: usize, t_min: f64, t_max: f64) -> TendonLimits {
@@ -328,17 +321,7 @@ fn pyramid_friction_rows_are_the_classical_inscribed_pyramid() {
     // |fx| + |fy| <= mu fz - kappa / (alpha s) and the max-force rows fz + s(|fx|+|fy|) <= f_max - kappa.
     let mu: f64 = 0.8;
     let kappa = 0.05;
-    let c = ContactLimits {
-        name: "c".into(),
-        force: vec![0, 1, 2],
-        moment: vec![],
-        normal: 2,
-        mu,
-        torsion_mu: None,
-        f_min: 0.1,
-        f_max: 10.0,
-        weights: [1.0; 3],
-    };
+    let c = point_contact(mu, 0.1);
     let p = problem(vec![0.0; 3], DMatrix::identity(3, 3), kappa, vec![c], vec![]);
     let qp = PolyhedralQp::build(&p, &QpFormulation { regularization: 0.0, ..Default::default() }).unwrap();
     assert_eq!(qp.num_rows(), 4 + 4 + 1 + 4);
@@ -448,17 +431,7 @@ fn single_free_contact_matches_its_closed_form() {
     // the min-normal row f_z >= f_min + kappa; so f* = (0, 0, max(f_min + kappa, kappa / (1 - alpha))).
     for (mu, f_min) in [(0.8, 0.1), (0.3, 0.1), (0.8, 0.5)] {
         let kappa = 0.05;
-        let c = ContactLimits {
-            name: "c".into(),
-            force: vec![0, 1, 2],
-            moment: vec![],
-            normal: 2,
-            mu,
-            torsion_mu: None,
-            f_min,
-            f_max: 10.0,
-            weights: [1.0; 3],
-        };
+        let c = point_contact(mu, f_min);
         let p = problem(vec![0.2, -0.1, 3.0], DMatrix::identity(3, 3), kappa, vec![c], vec![]);
         let alpha = 1.0 / (1.0f64 + mu * mu).sqrt();
         let fz = (f_min + kappa).max(kappa / (1.0 - alpha));

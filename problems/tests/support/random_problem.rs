@@ -18,6 +18,10 @@ impl Rng {
     pub fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.next()
     }
+    /// n numbers uniform in (-scale, scale).
+    pub fn vector(&mut self, n: usize, scale: f64) -> DVector<f64> {
+        DVector::from_fn(n, |_, _| self.range(-scale, scale))
+    }
 }
 
 /// `n_contacts` soft-finger (or point, without moments) contacts and `n_tendons` tendons,
@@ -68,8 +72,20 @@ pub fn random_problem(
         });
     }
     let E = DMatrix::from_fn(n, e, |_, _| rng.range(-0.5, 0.5));
+    problem(&format!("random/{seed}"), fp, E, eps, contacts, tendons)
+}
+
+/// A problem from its parts with kappa = 0.05 (the margin of every test instance here).
+pub fn problem(
+    name: &str,
+    fp: DVector<f64>,
+    E: DMatrix<f64>,
+    eps: f64,
+    contacts: Vec<ContactLimits>,
+    tendons: Vec<TendonLimits>,
+) -> InternalForceProblem {
     InternalForceProblem::new(ProblemData {
-        name: format!("random/{seed}"),
+        name: name.into(),
         particular: fp,
         internal_basis: E,
         kappa: 0.05,
@@ -78,5 +94,5 @@ pub fn random_problem(
         tendons,
         provenance: Provenance::default(),
     })
-    .expect("valid random problem")
+    .expect("valid problem")
 }
