@@ -655,11 +655,10 @@ pub fn simulate(
             other => other,
         };
         let state = lay.state(&y);
-        let mech = hand.mechanism(&state).map_err(at)?;
-        let asm = mech.assemble().map_err(at)?;
-        let s = mech.num_connection_components();
-        let wrench = computed_torque(hand, &bodies, &state, &reference.states[k], &reference.accels[k]).map_err(at)?;
-        let mut problem = asm.problem(format!("{}/{k:04}", hand.name), &wrench, &hand.settings)?;
+        let (reference_state, accel) = (&reference.states[k], &reference.accels[k]);
+        let name = format!("{}/{k:04}", hand.name);
+        let Distribution { mech, wrench, mut problem, sol } =
+            distribute(hand, &bodies, &state, reference_state, accel, name, solver, previous.as_ref()).map_err(at)?;
         if !options.keep_grasp_matrix {
             let data = problem.data().clone();
             problem = InternalForceProblem::new(crate::problem::ProblemData {
@@ -667,8 +666,7 @@ pub fn simulate(
                 ..data
             })?;
         }
-        let start = previous.as_ref().and_then(|fb| problem.warm_start_from(fb));
-        let sol = solver.solve(&problem, start.as_ref());
+        let s = mech.num_connection_components();
         let tensions = DVector::from_iterator(r, (0..r).map(|j| sol.fbar[s + j].max(0.0)));
         let planned = sol.fbar.rows(0, s).into_owned();
         if k == 0 {
@@ -734,7 +732,40 @@ pub fn simulate(
     })
 }
 
-/// [`ReferenceTick`] for every state of `reference`, warm-started from tick to tick.
+/// One control tick's force distribution, what [`distribute`] returns.
+struct Distribution {
+    mech: crate::mechanism::Mechanism,
+    wrench: DVector<f64>,
+    problem: InternalForceProblem,
+    sol: Solution,
+}
+
+/// Eqs. (34)-(35) at one state: the mechanism at `state`, F^B by computed torque towards
+/// `reference` (`accel` its accelerations), the internal-force problem `name`, and its
+/// solution warm-started from the previous tick's forces `previous` (projected on this
+/// tick's basis E). The closed loop and the reference check both take this path.
+#[allow(clippy::too_many_arguments)]
+fn distribute(
+    hand: &Hand,
+    bodies: &[RigidBody],
+    state: &HandState,
+    reference: &HandState,
+    accel: &DVector<f64>,
+    name: String,
+    solver: &mut dyn ForceSolver,
+    previous: Option<&DVector<f64>>,
+) -> Result<Distribution, ProblemError> {
+    let mech = hand.mechanism(state)?;
+    let asm = mech.assemble()?;
+    let wrench = computed_torque(hand, bodies, state, reference, accel)?;
+    let problem = asm.problem(name, &wrench, &hand.settings)?;
+    let start = previous.and_then(|f| problem.warm_start_from(f));
+    let sol = solver.solve(&problem, start.as_ref());
+    Ok(Distribution { mech, wrench, problem, sol })
+}
+
+/// [`ReferenceTick`] for every state of `reference` (zero tracking error: the feed-forward
+/// wrench only), warm-started from tick to tick.
 fn reference_distribution(
     hand: &Hand,
     bodies: &[RigidBody],
@@ -745,11 +776,8 @@ fn reference_distribution(
     let mut out = Vec::with_capacity(reference.states.len());
     let mut previous: Option<DVector<f64>> = None;
     for (k, (state, accel)) in reference.states.iter().zip(&reference.accels).enumerate() {
-        let asm = hand.mechanism(state)?.assemble()?;
-        let wrench = computed_torque(hand, bodies, state, state, accel)?;
-        let problem = asm.problem(format!("{}/reference/{k:04}", hand.name), &wrench, &hand.settings)?;
-        let start = previous.as_ref().and_then(|f| problem.warm_start_from(f));
-        let sol = solver.solve(&problem, start.as_ref());
+        let name = format!("{}/reference/{k:04}", hand.name);
+        let sol = distribute(hand, bodies, state, state, accel, name, solver, previous.as_ref())?.sol;
         out.push(ReferenceTick { time: k as f64 * dt, status: sol.status, min_margin: sol.min_margin });
         previous = Some(sol.fbar);
     }
