@@ -5,6 +5,9 @@
 
 #![allow(non_snake_case)]
 
+mod common;
+use common::tmpdir;
+
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -43,13 +46,6 @@ fn instances() -> Vec<InternalForceProblem> {
     assert_eq!(golden.len(), 2, "the two golden files");
     out.extend(golden.iter().map(|p| read_instance(p).unwrap().problem));
     out
-}
-
-/// A fresh directory for one test.
-fn scratch(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("handforce-export-{}-{test}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn file_for(dir: &Path, p: &InternalForceProblem, ext: &str) -> PathBuf {
@@ -280,7 +276,7 @@ fn tight() -> DefaultSettings<f64> {
 
 #[test]
 fn cbf_export_parses_and_solves_to_newton_optimum() {
-    let dir = scratch("cbf");
+    let dir = tmpdir("export-cbf");
     for p in instances() {
         let path = file_for(&dir, &p, export::CBF_EXTENSION);
         export::write_cbf(&p, &path).unwrap();
@@ -336,7 +332,7 @@ fn cbf_export_parses_and_solves_to_newton_optimum() {
 
 #[test]
 fn clarabel_json_loads_and_solves_to_newton_optimum() {
-    let dir = scratch("clarabel");
+    let dir = tmpdir("export-clarabel");
     for p in instances() {
         let path = file_for(&dir, &p, export::CLARABEL_JSON_EXTENSION);
         export::write_clarabel_json(&p, &path).unwrap();

@@ -1,8 +1,11 @@
 //! The generated report on small synthetic inputs: files, references, determinism, the
 //! performance-profile arithmetic, and log axes fed zeros and negatives.
 
+mod common;
+use common::tmpdir;
+
 use std::f64::consts::TAU;
-use std::path::PathBuf;
+use std::path::Path;
 
 use handforce::bench::{summarise, BenchRecord};
 use handforce::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, Line, XyChart};
@@ -158,13 +161,7 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
     }
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("handforce-report-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn svg_files(dir: &PathBuf) -> Vec<String> {
+fn svg_files(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
@@ -176,7 +173,7 @@ fn svg_files(dir: &PathBuf) -> Vec<String> {
 
 #[test]
 fn writes_every_figure_referenced_by_both_indexes() {
-    let dir = tmp("full");
+    let dir = tmpdir("report-full");
     let files = write_report(&dir, &inputs(true)).unwrap();
     assert!(files.skipped.is_empty(), "{:?}", files.skipped);
     let svgs = svg_files(&dir);
@@ -240,7 +237,7 @@ fn writes_every_figure_referenced_by_both_indexes() {
 
 #[test]
 fn the_output_is_deterministic() {
-    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    let (a, b) = (tmpdir("report-det-a"), tmpdir("report-det-b"));
     write_report(&a, &inputs(true)).unwrap();
     write_report(&b, &inputs(true)).unwrap();
     let names = svg_files(&a);
@@ -254,7 +251,7 @@ fn the_output_is_deterministic() {
 
 #[test]
 fn missing_trajectory_is_skipped_and_said() {
-    let dir = tmp("notraj");
+    let dir = tmpdir("report-notraj");
     let mut inp = inputs(false);
     inp.solver_margins = None;
     let files = write_report(&dir, &inp).unwrap();
@@ -274,7 +271,7 @@ fn missing_trajectory_is_skipped_and_said() {
 
 #[test]
 fn nothing_at_all_still_writes_an_index() {
-    let dir = tmp("empty");
+    let dir = tmpdir("report-empty");
     let files = write_report(&dir, &ReportInputs::default()).unwrap();
     assert!(files.figures.is_empty());
     assert!(files.index_html.exists() && files.index_md.exists());
@@ -394,7 +391,7 @@ fn log_axes_take_zero_negative_and_nan_without_panicking() {
 
 #[test]
 fn report_with_zero_times_and_gaps_says_so() {
-    let dir = tmp("zeros");
+    let dir = tmpdir("report-zeros");
     let mut inp = inputs(false);
     for r in inp.records.iter_mut() {
         r.solve_seconds = 0.0;
@@ -412,13 +409,13 @@ fn report_with_zero_times_and_gaps_says_so() {
 fn inconsistent_trajectory_is_a_typed_error() {
     let mut inp = inputs(true);
     inp.trajectory.as_mut().unwrap().tensions[2].tension_n.pop();
-    match write_report(&tmp("bad"), &inp) {
+    match write_report(&tmpdir("report-bad"), &inp) {
         Err(ReportError::Input { field, .. }) => assert!(field.contains("tensions[2]"), "{field}"),
         other => panic!("expected an input error, got {other:?}"),
     }
     let mut inp = inputs(true);
     inp.trajectory.as_mut().unwrap().reference_margin_n.pop();
-    match write_report(&tmp("bad-reference"), &inp) {
+    match write_report(&tmpdir("report-bad-reference"), &inp) {
         Err(ReportError::Input { field, .. }) => assert_eq!(field, "trajectory.reference_margin_n"),
         other => panic!("expected an input error, got {other:?}"),
     }
@@ -427,7 +424,7 @@ fn inconsistent_trajectory_is_a_typed_error() {
 /// The contact-margin caption says where the reference motion itself becomes infeasible.
 #[test]
 fn contact_margin_caption_names_where_the_reference_fails() {
-    let dir = tmp("reference-caption");
+    let dir = tmpdir("report-reference-caption");
     let files = write_report(&dir, &inputs(true)).unwrap();
     let f = files.figures.iter().find(|f| f.file == "fig_contact_margins.svg").unwrap();
     // 0.5 - 0.3 t < 0 from t = 5/3 s; the first tick past it is 66/39 = 1.692 s

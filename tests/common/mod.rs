@@ -1,7 +1,7 @@
 //! Helpers shared by the command-line tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The `handforce` binary of this build.
@@ -9,12 +9,43 @@ pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_handforce"))
 }
 
-/// A fresh, empty temporary folder for one test.
-pub fn tmpdir(tag: &str) -> PathBuf {
+/// A fresh, empty temporary folder for one test, removed when dropped unless the test is
+/// panicking (then it stays, with what the test wrote, for a look).
+pub struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TempDir {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A [`TempDir`] named after the process and `tag` (unique per test).
+pub fn tmpdir(tag: &str) -> TempDir {
     let d = std::env::temp_dir().join(format!("handforce-test-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    TempDir(d)
 }
 
 /// Standard error as text.
