@@ -175,7 +175,17 @@ fn short_closed_loop_run_tracks_and_keeps_every_constraint() {
     for (t, r) in rec.ticks.iter().zip(&rec.reference) {
         assert_eq!(t.time, r.time);
         assert!((t.min_margin - r.min_margin).abs() < 0.01, "t = {}: {} vs {}", t.time, t.min_margin, r.min_margin);
+        // the tightest limits start at the distribution's own smallest margin, in order
+        assert_eq!(r.tightest.len(), 5);
+        assert!((r.tightest[0].margin_n - r.min_margin).abs() < 1e-9, "{:?} vs {}", r.tightest[0], r.min_margin);
+        assert!(r.tightest.windows(2).all(|w| w[0].margin_n <= w[1].margin_n));
     }
+    // the summary names them at the reference state with the smallest margin
+    let worst = rec.reference.iter().map(|r| r.min_margin).fold(f64::INFINITY, f64::min);
+    let at = s.reference_tightest_s.expect("reference checked");
+    let there = rec.reference.iter().find(|r| r.time == at).unwrap();
+    assert_eq!(there.min_margin, worst);
+    assert_eq!(s.reference_tightest_limits, there.tightest);
 }
 
 /// Moment arms `r = -dL/dtheta` (m) of every tendon of `finger` at the nominal grasp, about

@@ -120,6 +120,29 @@ pub enum ConstraintKind {
     MinTension,
 }
 
+impl ConstraintKind {
+    /// A short lowercase name: `max force`, `min normal force`, `friction`, `max tension`,
+    /// `min tension`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::MaxForce => "max force",
+            Self::MinNormal => "min normal force",
+            Self::Friction => "friction",
+            Self::MaxTension => "max tension",
+            Self::MinTension => "min tension",
+        }
+    }
+}
+
+/// One constraint and its margin at some y: which limit binds first.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TightLimit {
+    /// The contact or tendon and the row, e.g. `finger3/pad friction`.
+    pub limit: String,
+    /// Its margin `-sigma` (or `-nu`), N: negative when the limit is violated.
+    pub margin_n: f64,
+}
+
 /// Stiffness of the provenance record: Kbar, full or as its diagonal.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Stiffness {
@@ -480,6 +503,28 @@ impl InternalForceProblem {
                 k += 1;
             }
         }
+    }
+
+    /// The `count` constraints with the smallest margins at `y`, tightest first (ties in
+    /// the order of [`Self::constraint_kinds`]).
+    pub fn tightest(&self, y: &DVector<f64>, count: usize) -> Vec<TightLimit> {
+        let mut ws = self.workspace();
+        let mut sigma = vec![0.0; self.num_constraints()];
+        self.constraint_values(y, &mut ws, &mut sigma);
+        let mut rows: Vec<(f64, usize)> = sigma.iter().enumerate().map(|(k, s)| (-s, k)).collect();
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let kinds = self.constraint_kinds();
+        rows.iter()
+            .take(count)
+            .map(|&(margin_n, k)| {
+                let (kind, owner) = kinds[k];
+                let name = match kind {
+                    ConstraintKind::MaxTension | ConstraintKind::MinTension => &self.data.tendons[owner].name,
+                    _ => &self.data.contacts[owner].name,
+                };
+                TightLimit { limit: format!("{name} {}", kind.label()), margin_n }
+            })
+            .collect()
     }
 
     /// V(y), eq. (30).

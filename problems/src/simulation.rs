@@ -54,7 +54,7 @@ use crate::dynamics::{forward_dynamics, lie_rk4_step, BodyState, LieRate, LieSta
 use crate::error::ProblemError;
 use crate::geometry::{wrench_transform, Vec6};
 use crate::hand::{Hand, HandState};
-use crate::problem::{ConstraintKind, InternalForceProblem, Provenance};
+use crate::problem::{ConstraintKind, InternalForceProblem, Provenance, TightLimit};
 use crate::solver::{ForceSolver, Outcome, Solution, Status};
 use crate::task::{computed_torque, pack_coords, reference_trajectory, unpack_coords, Ellipse, Reference};
 
@@ -183,7 +183,7 @@ pub struct Recording {
 /// The best distribution at one state of the reference motion: the problem of the reference
 /// state with its feedforward wrench (eq. 34 with `e = edot = 0`), solved by the run's
 /// solver. If it is not `optimal`, no controller can keep every limit there.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ReferenceTick {
     /// Time (s).
     pub time: f64,
@@ -191,7 +191,13 @@ pub struct ReferenceTick {
     pub status: Status,
     /// Smallest margin over all constraints (N); negative: some limit is violated.
     pub min_margin: f64,
+    /// The [`REFERENCE_TIGHTEST`] tightest limits of that distribution: what a hand designer
+    /// must relax where the reference is tight or infeasible.
+    pub tightest: Vec<TightLimit>,
 }
+
+/// How many of the tightest limits [`ReferenceTick`] keeps.
+pub const REFERENCE_TIGHTEST: usize = 5;
 
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
@@ -248,6 +254,10 @@ pub struct RunSummary {
     pub reference_min_margin_n: Option<f64>,
     /// First time the reference motion has no distribution holding every limit (s).
     pub reference_first_infeasible_s: Option<f64>,
+    /// Time of the reference state with the smallest margin (s).
+    pub reference_tightest_s: Option<f64>,
+    /// The tightest limits there, tightest first (empty without the reference check).
+    pub reference_tightest_limits: Vec<TightLimit>,
     /// Median over ticks of mean(t1, t3) / mean(t2, t4..t8) of the third finger (or of the
     /// last finger if there is no `finger3`; NaN without tendons named t1..t8).
     pub flexor_ratio_finger3: f64,
@@ -274,6 +284,7 @@ impl Recording {
         let idx = |j: usize| hand.tendon_index(&format!("{finger}/t{j}"));
         let flex: Vec<usize> = [1, 3].iter().filter_map(|&j| idx(j)).collect();
         let anta: Vec<usize> = [2, 4, 5, 6, 7, 8].iter().filter_map(|&j| idx(j)).collect();
+        let tightest_reference = self.reference.iter().min_by(|a, b| a.min_margin.total_cmp(&b.min_margin));
         // t5 is a flexor but the paper plots it with the low tensions (Fig. 6): the issue's
         // criterion compares 1 and 3 with 2 and 4..8
         let ratio = if flex.len() == 2 && anta.len() == 6 {
@@ -313,6 +324,8 @@ impl Recording {
                 .then(|| self.reference.iter().filter(|r| r.status == Status::Optimal).count()),
             reference_min_margin_n: self.reference.iter().map(|r| r.min_margin).reduce(f64::min),
             reference_first_infeasible_s: self.reference.iter().find(|r| r.status != Status::Optimal).map(|r| r.time),
+            reference_tightest_s: tightest_reference.map(|r| r.time),
+            reference_tightest_limits: tightest_reference.map(|r| r.tightest.clone()).unwrap_or_default(),
             flexor_ratio_finger3: ratio,
             mean_iterations: self.ticks.iter().map(|t| t.iterations as f64).sum::<f64>() / n,
             wall_seconds: self.wall_seconds,
@@ -777,8 +790,14 @@ fn reference_distribution(
     let mut previous: Option<DVector<f64>> = None;
     for (k, (state, accel)) in reference.states.iter().zip(&reference.accels).enumerate() {
         let name = format!("{}/reference/{k:04}", hand.name);
-        let sol = distribute(hand, bodies, state, state, accel, name, solver, previous.as_ref())?.sol;
-        out.push(ReferenceTick { time: k as f64 * dt, status: sol.status, min_margin: sol.min_margin });
+        let Distribution { problem, sol, .. } =
+            distribute(hand, bodies, state, state, accel, name, solver, previous.as_ref())?;
+        out.push(ReferenceTick {
+            time: k as f64 * dt,
+            status: sol.status,
+            min_margin: sol.min_margin,
+            tightest: problem.tightest(&sol.y, REFERENCE_TIGHTEST),
+        });
         previous = Some(sol.fbar);
     }
     Ok(out)

@@ -103,3 +103,46 @@ proptest! {
         check_derivatives(&p, &y);
     }
 }
+
+/// `tightest` names the rows with the smallest margins, computed here by hand for one point
+/// contact at f = (0.3, 0, 2) N and one tendon at 1 N.
+#[test]
+fn tightest_limits_are_named_and_ordered() {
+    use handforce_problems::{ContactLimits, ProblemData, Provenance, TendonLimits};
+    let contact = ContactLimits {
+        name: "pad".into(),
+        force: vec![0, 1, 2],
+        moment: vec![],
+        normal: 2,
+        mu: 0.5,
+        torsion_mu: None,
+        f_min: 1.0,
+        f_max: 10.0,
+        weights: [1.0; 3],
+    };
+    let tendon = TendonLimits { name: "t1".into(), index: 3, t_min: 0.1, t_max: 1.5, weights: [1.0; 2] };
+    let p = InternalForceProblem::new(ProblemData {
+        name: "tight".into(),
+        particular: DVector::from_vec(vec![0.3, 0.0, 2.0, 1.0]),
+        internal_basis: DMatrix::from_column_slice(4, 1, &[0.0, 0.0, 0.0, 1.0]),
+        kappa: 0.01,
+        norm_smoothing: 0.0,
+        contacts: vec![contact],
+        tendons: vec![tendon],
+        provenance: Provenance::default(),
+    })
+    .unwrap();
+    let y = DVector::zeros(1);
+    let norm = (0.3f64 * 0.3 + 4.0).sqrt();
+    // margins: friction fz - |f| / sqrt(1 + mu^2), max tension 0.5, min tension 0.9,
+    // min normal 1.0, max force 10 - |f|
+    let friction = 2.0 - norm / (1.0f64 + 0.25).sqrt();
+    let t = p.tightest(&y, 3);
+    let names: Vec<&str> = t.iter().map(|l| l.limit.as_str()).collect();
+    assert_eq!(names, ["pad friction", "t1 max tension", "t1 min tension"]);
+    assert!((t[0].margin_n - friction).abs() < 1e-12, "{}", t[0].margin_n);
+    assert!((t[1].margin_n - 0.5).abs() < 1e-12);
+    assert!((t[2].margin_n - 0.9).abs() < 1e-12);
+    assert_eq!(p.tightest(&y, 99).len(), 5);
+    assert!((p.tightest(&y, 5)[4].margin_n - (10.0 - norm)).abs() < 1e-12);
+}
