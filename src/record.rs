@@ -199,10 +199,13 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
         })
         .collect();
     // what any controller could do at best: the distribution along the reference motion
-    let reference_margin_n = if rec.reference.len() == rec.ticks.len() {
-        rec.reference.iter().map(|r| r.min_margin).collect()
+    let (reference_margin_n, reference_limit) = if rec.reference.len() == rec.ticks.len() {
+        rec.reference
+            .iter()
+            .map(|r| (r.min_margin, r.tightest.first().map(|l| l.limit.clone()).unwrap_or_default()))
+            .unzip()
     } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
     let e = &rec.ellipse;
     let n = rec.ticks.len();
@@ -230,6 +233,7 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
         tension_min_n: hand.tendons.iter().map(|t| t.bounds.t_min).reduce(f64::min),
         contact_margins_n,
         reference_margin_n,
+        reference_limit,
         snapshots,
         ..Default::default()
     }

@@ -327,7 +327,6 @@ fn cbf_export_parses_and_solves_to_newton_optimum() {
         assert!(rel(obj, v) <= 1e-6, "{}: Clarabel on the CBF file {obj} vs newton-ls {v}", p.name());
         assert!(rel(v_at(&p, &y), v) <= 1e-6, "{}: V at the file's y", p.name());
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -384,7 +383,6 @@ fn clarabel_json_loads_and_solves_to_newton_optimum() {
         assert!(rel(sol.obj_val, v) <= 1e-6, "{}: loaded file {} vs newton-ls {v}", p.name(), sol.obj_val);
         assert!(rel(v_at(&p, &y), v) <= 1e-6, "{}: V at the loaded solution's y", p.name());
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

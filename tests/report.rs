@@ -127,9 +127,12 @@ fn trajectory() -> TrajectoryData {
         })
         .collect();
     // the reference motion: feasible, then below zero after t = 5/3 s
-    let reference_margin_n = time_s.iter().map(|t| 0.5 - 0.3 * t).collect();
+    let reference_margin_n: Vec<f64> = time_s.iter().map(|t| 0.5 - 0.3 * t).collect();
+    let reference_limit =
+        reference_margin_n.iter().map(|&m| if m > 0.2 { "pad friction" } else { "t7 min tension" }.into()).collect();
     TrajectoryData {
         reference_margin_n,
+        reference_limit,
         time_s,
         reference_m,
         actual_m,
@@ -232,7 +235,6 @@ fn writes_every_figure_referenced_by_both_indexes() {
     assert!(found.contains("agree on all"), "{found}");
     assert!(html.contains(&files.findings[0]), "{}", files.findings[0]);
     assert!(files.findings[0].contains("48 (solver, instance) results"), "{}", files.findings[0]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -266,7 +268,6 @@ fn missing_trajectory_is_skipped_and_said() {
     let titles: Vec<&str> = files.skipped.iter().map(|s| s.title.as_str()).collect();
     assert!(titles.iter().any(|t| t.contains("Fig. 3")) && titles.iter().any(|t| t.contains("Fig. 5")));
     assert!(titles.iter().any(|t| t.contains("margin per solver")));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -275,7 +276,6 @@ fn nothing_at_all_still_writes_an_index() {
     let files = write_report(&dir, &ReportInputs::default()).unwrap();
     assert!(files.figures.is_empty());
     assert!(files.index_html.exists() && files.index_md.exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn timed(set: &str, index: usize, solver: &str, status: &str, seconds: f64) -> BenchRecord {
@@ -402,7 +402,6 @@ fn report_with_zero_times_and_gaps_says_so() {
     assert!(gap.caption.contains("drawn at 1.00e-16"), "{}", gap.caption);
     let t = files.figures.iter().find(|f| f.file == "fig_solve_time_sphere3.svg").unwrap();
     assert!(t.caption.contains("drawn at"), "{}", t.caption);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -419,6 +418,32 @@ fn inconsistent_trajectory_is_a_typed_error() {
         Err(ReportError::Input { field, .. }) => assert_eq!(field, "trajectory.reference_margin_n"),
         other => panic!("expected an input error, got {other:?}"),
     }
+    let mut inp = inputs(true);
+    inp.trajectory.as_mut().unwrap().reference_limit.pop();
+    match write_report(&tmpdir("report-bad-limit"), &inp) {
+        Err(ReportError::Input { field, .. }) => assert_eq!(field, "trajectory.reference_limit"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+/// Where the reference motion stays feasible, the caption gives its lowest margin and the
+/// limit that sets it.
+#[test]
+fn contact_margin_caption_names_the_tightest_reference_limit() {
+    let dir = tmpdir("report-reference-tight");
+    let mut inp = inputs(true);
+    let t = inp.trajectory.as_mut().unwrap();
+    let k = 7;
+    for (j, m) in t.reference_margin_n.iter_mut().enumerate() {
+        *m = if j == k { 0.125 } else { 0.5 };
+    }
+    t.reference_limit[k] = "finger2/pad friction".into();
+    let at = t.time_s[k];
+    let files = write_report(&dir, &inp).unwrap();
+    let f = files.figures.iter().find(|f| f.file == "fig_contact_margins.svg").unwrap();
+    let expect = format!("lowest 0.125 N at t = {} s (finger2/pad friction)", handforce::report::stats::fmt_sig(at));
+    assert!(f.caption.contains("stays positive"), "{}", f.caption);
+    assert!(f.caption.contains(&expect), "{} / {expect}", f.caption);
 }
 
 /// The contact-margin caption says where the reference motion itself becomes infeasible.
@@ -429,8 +454,7 @@ fn contact_margin_caption_names_where_the_reference_fails() {
     let f = files.figures.iter().find(|f| f.file == "fig_contact_margins.svg").unwrap();
     // 0.5 - 0.3 t < 0 from t = 5/3 s; the first tick past it is 66/39 = 1.692 s
     assert!(f.caption.contains("no controller"), "{}", f.caption);
-    assert!(f.caption.contains("t = 1.69 s"), "{}", f.caption);
-    let _ = std::fs::remove_dir_all(&dir);
+    assert!(f.caption.contains("t = 1.69 s (t7 min tension)"), "{}", f.caption);
 }
 
 #[test]

@@ -104,6 +104,9 @@ pub struct TrajectoryData {
     /// Smallest margin over every limit of the best distribution along the *reference*
     /// motion, per tick, newtons (what any controller could do at best); empty: not drawn.
     pub reference_margin_n: Vec<f64>,
+    /// The tightest limit of that distribution per tick (e.g. `finger2/pad friction`), as
+    /// long as `reference_margin_n` or empty: named in the caption.
+    pub reference_limit: Vec<String>,
     /// Frames of the hand and the object to draw (the paper's Fig. 3 shows four).
     pub snapshots: Vec<Snapshot>,
     /// Direction of the oblique projection of the snapshots.

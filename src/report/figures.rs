@@ -91,6 +91,9 @@ pub(crate) fn validate(t: &TrajectoryData) -> Result<(), ReportError> {
     if !t.reference_margin_n.is_empty() && t.reference_margin_n.len() != n {
         return Err(bad("trajectory.reference_margin_n".into(), t.reference_margin_n.len()));
     }
+    if !t.reference_limit.is_empty() && t.reference_limit.len() != t.reference_margin_n.len() {
+        return Err(bad("trajectory.reference_limit".into(), t.reference_limit.len()));
+    }
     if let Some(p) = &t.plane {
         let norm = |a: &[f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
         let d = p.u[0] * p.v[0] + p.u[1] * p.v[1] + p.u[2] * p.v[2];
@@ -370,17 +373,34 @@ fn trajectory_figures(t: Option<&TrajectoryData>, size: (u32, u32), out: &mut Fi
             Some((v, k, name)) => format!(" Smallest: {} N ({name}, t = {} s).", fmt_sig(v), fmt_sig(time[k])),
             None => String::new(),
         };
-        let reference = match t.reference_margin_n.iter().position(|&m| m < 0.0) {
+        let limit_at = |k: usize| match t.reference_limit.get(k) {
+            Some(name) if !name.is_empty() => format!(" ({name})"),
+            _ => String::new(),
+        };
+        let lowest = t.reference_margin_n.iter().enumerate().filter(|p| p.1.is_finite()).fold(
+            None::<(usize, f64)>,
+            |a, (k, &v)| match a {
+                Some(b) if b.1 <= v => Some(b),
+                _ => Some((k, v)),
+            },
+        );
+        let reference = match (t.reference_margin_n.iter().position(|&m| m < 0.0), lowest) {
             _ if t.reference_margin_n.is_empty() => String::new(),
-            Some(k) => format!(
+            (Some(k), _) => format!(
                 " Thick black: the best distribution along the reference motion itself (any controller's \
-                 best), over every limit; it first falls below zero at t = {} s, so from there no \
+                 best), over every limit; it first falls below zero at t = {} s{}, so from there no \
                  controller can keep every limit on this task.",
-                fmt_sig(time[k])
+                fmt_sig(time[k]),
+                limit_at(k)
             ),
-            None => " Thick black: the best distribution along the reference motion itself (any controller's \
-                      best), over every limit; it stays positive."
-                .to_string(),
+            (None, Some((k, v))) => format!(
+                " Thick black: the best distribution along the reference motion itself (any controller's \
+                 best), over every limit; it stays positive, lowest {} N at t = {} s{}.",
+                fmt_sig(v),
+                fmt_sig(time[k]),
+                limit_at(k)
+            ),
+            (None, None) => String::new(),
         };
         let caption = format!(
             "Smallest margin -sigma of each contact and joint along the motion, newtons: positive means \
