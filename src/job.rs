@@ -25,6 +25,12 @@ pub struct ReportJob {
     pub limit: Option<usize>,
 }
 
+/// The set whose consecutive ticks get a warm-started pass (the controller's view).
+pub const WARM_SET: &str = handforce_problems::sets::paper_ellipse::NAME;
+
+/// How many of its first ticks the warm pass solves (bounded by the job's `limit`).
+pub const WARM_TICKS: usize = 300;
+
 /// One line about the machine: CPU model and logical cores.
 pub fn machine_description() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
@@ -52,6 +58,17 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
         records.extend(run_set(name, &problems, &config, |i| bar.set_position(i as u64))?);
         bar.finish_and_clear();
     }
+    // the controller's view: the same solvers, warm-started from tick to tick
+    let mut warm_records = Vec::new();
+    let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
+    if job.sets.iter().any(|s| s == WARM_SET) && warm_ticks > 0 {
+        let mut problems = sets::load(WARM_SET)?;
+        problems.truncate(warm_ticks);
+        let warm = BenchConfig { warm: true, ..config.clone() };
+        let bar = progress_bar(problems.len() as u64, &format!("{WARM_SET} (warm)"));
+        warm_records = run_set(WARM_SET, &problems, &warm, |i| bar.set_position(i as u64))?;
+        bar.finish_and_clear();
+    }
     let summary = summarise(&records);
     let solver_margins = trajectory
         .as_ref()
@@ -68,6 +85,16 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
             ("newton-flow".into(), "zeta = 0.1, stop at lambda^2/2 <= 1e-9 max(1, |V|)".into()),
             ("clarabel-socp".into(), "gap/feasibility 1e-10, per-term rescaling passes".into()),
             ("timing".into(), "solve only; setup (workspace, conic data) reported separately".into()),
+            (
+                "warm pass".into(),
+                if warm_records.is_empty() {
+                    "none (the set is not in the run)".into()
+                } else {
+                    format!(
+                        "first {warm_ticks} ticks of {WARM_SET}, each solve started from the same solver's previous forces"
+                    )
+                },
+            ),
         ],
         versions: vec![
             ("handforce".into(), env!("CARGO_PKG_VERSION").into()),
@@ -82,6 +109,7 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
         summary,
         trajectory,
         solver_margins,
+        warm_records,
         ..Default::default()
     };
     let files =

@@ -84,6 +84,19 @@ fn records() -> Vec<BenchRecord> {
     with_gaps(r)
 }
 
+/// A warm pass over the first 9 paper-ellipse ticks: newton-ls ten times faster than cold,
+/// newton-tr over the 1 kHz budget, clarabel-socp failing once.
+fn warm_records() -> Vec<BenchRecord> {
+    let mut r = Vec::new();
+    for i in 0..9 {
+        r.push(rec("paper-ellipse", i, 12, "newton-ls", "optimal", 3.0 + 0.1 * i as f64, 5.0, 2));
+        r.push(rec("paper-ellipse", i, 12, "newton-tr", "optimal", 2000.0 + i as f64, 5.0, 3));
+        let st = if i == 2 { "numerical_error" } else { "optimal" };
+        r.push(rec("paper-ellipse", i, 12, "clarabel-socp", st, 50.0, 5.0, 16));
+    }
+    r
+}
+
 fn trajectory() -> TrajectoryData {
     let n = 40;
     let time_s: Vec<f64> = (0..n).map(|k| 3.0 * k as f64 / (n - 1) as f64).collect();
@@ -159,6 +172,7 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         summary: summarise(&records),
         solver_margins: solver_margins_from_records(&records, "paper-ellipse", Some(&times)),
         records,
+        warm_records: warm_records(),
         trajectory,
         options: Default::default(),
     }
@@ -383,6 +397,7 @@ fn log_axes_take_zero_negative_and_nan_without_panicking() {
             color: RGBColor(0, 0, 0),
             values: vec![vec![0.0, 0.0, -1.0], vec![]],
         }],
+        hlines: Vec::new(),
     };
     let (svg, clamp) = render_boxes(&b, (400, 300), "test").unwrap();
     assert!(svg.contains("<text"));
@@ -455,6 +470,31 @@ fn contact_margin_caption_names_where_the_reference_fails() {
     // 0.5 - 0.3 t < 0 from t = 5/3 s; the first tick past it is 66/39 = 1.692 s
     assert!(f.caption.contains("no controller"), "{}", f.caption);
     assert!(f.caption.contains("t = 1.69 s (t7 min tension)"), "{}", f.caption);
+}
+
+/// The controller's view: cold against warm medians on the warm pass's ticks, and which
+/// solvers fit a 1 kHz period, in the caption and in the opening paragraph.
+#[test]
+fn warm_start_figure_compares_with_the_cold_run_and_the_budget() {
+    let dir = tmpdir("report-warm");
+    let files = write_report(&dir, &inputs(true)).unwrap();
+    let f = files.figures.iter().find(|f| f.file == "fig_warm_start.svg").expect("warm figure");
+    let svg = std::fs::read_to_string(dir.join("fig_warm_start.svg")).unwrap();
+    assert!(svg.contains("1 kHz period (1000 us)"), "the budget line is in the legend");
+    // 9 ticks: cold newton-ls 30..38 us (median 34, 7 iterations), warm 3.0..3.8 (median 3.4, 2)
+    assert!(f.caption.contains("first 9 consecutive ticks of paper-ellipse"), "{}", f.caption);
+    assert!(f.caption.contains("newton-ls 34 -> 3.4 us (7 -> 2 iterations)"), "{}", f.caption);
+    assert!(f.caption.contains("optimal on every tick: newton-ls ("), "{}", f.caption);
+    assert!(!f.caption.contains("every tick: newton-ls (3.8 us), newton-tr"), "{}", f.caption);
+    let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    assert!(md.contains("newton-ls is fastest among the solvers optimal on every tick: median 3.4 us"), "{md}");
+    assert!(md.contains("at the 95th percentile: newton-ls."), "{md}");
+    // without a warm pass the figure is listed as not drawn
+    let mut inp = inputs(true);
+    inp.warm_records.clear();
+    let files = write_report(&tmpdir("report-no-warm"), &inp).unwrap();
+    assert!(files.figures.iter().all(|f| f.file != "fig_warm_start.svg"));
+    assert!(files.skipped.iter().any(|s| s.reason.contains("warm")), "{:?}", files.skipped);
 }
 
 #[test]

@@ -26,6 +26,10 @@ pub struct ReportInputs {
     /// Per-(set, solver) summary, usually `bench::summarise(&records)`. When empty the report
     /// computes it from `records`.
     pub summary: Vec<SummaryRow>,
+    /// Warm-started solves on consecutive ticks of one set (`BenchConfig::warm`): what a
+    /// controller pays per tick, compared with `records` on the same instances
+    /// ([`crate::report::warm`]). Empty skips that figure.
+    pub warm_records: Vec<BenchRecord>,
     /// The simulated motion (Figs. 3-6 of the paper); `None` skips those plots.
     pub trajectory: Option<TrajectoryData>,
     /// Smallest margin per solver along the trajectory (feasibility plot); `None` skips it.

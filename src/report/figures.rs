@@ -9,6 +9,7 @@ use super::plots::{render_boxes, render_xy, series_colour, Axis, BoxChart, BoxGr
 use super::profile::PerformanceProfile;
 use super::scene::render_snapshots;
 use super::stats::{ecdf, fmt_sig};
+use super::warm::{warm_rows, CONTROL_BUDGET_US};
 use super::{FigureInfo, ReportError, Section, Skipped};
 use crate::bench::{median, BenchRecord};
 
@@ -162,6 +163,7 @@ pub(crate) fn build(inputs: &ReportInputs) -> Result<FigureSet, ReportError> {
     let mut out = FigureSet { figures: Vec::new(), skipped: Vec::new() };
     trajectory_figures(inputs.trajectory.as_ref(), size, &mut out)?;
     solver_figures(inputs, &solvers, &sets, &palette, size, &mut out)?;
+    warm_figure(inputs, &solvers, &palette, size, &mut out)?;
     feasibility_figures(inputs, &palette, size, &mut out)?;
     Ok(out)
 }
@@ -411,6 +413,79 @@ fn trajectory_figures(t: Option<&TrajectoryData>, size: (u32, u32), out: &mut Fi
     Ok(())
 }
 
+const T_WARM: &str = "Cold and warm starts along the trajectory";
+
+/// Box plots of cold and warm solve times per solver on the warm pass's ticks.
+fn warm_figure(
+    inputs: &ReportInputs,
+    solvers: &[String],
+    palette: &Palette,
+    size: (u32, u32),
+    out: &mut FigureSet,
+) -> Result<(), ReportError> {
+    let Some((set, rows)) = warm_rows(&inputs.records, &inputs.warm_records, solvers) else {
+        out.skipped.push(skip(Section::Solvers, T_WARM, "no warm-started bench records"));
+        return Ok(());
+    };
+    let ticks = rows.iter().map(|r| r.warm_us.len()).max().unwrap_or(0);
+    let c = BoxChart {
+        title: format!("{T_WARM}, set {set}"),
+        categories: vec!["cold start (y = 0)".into(), "warm start (previous tick)".into()],
+        x_label: format!("start of each solve, {ticks} consecutive ticks"),
+        y: Axis::log10("solve time [us] (log scale)", inputs.options.time_floor_s * 1e6),
+        groups: rows
+            .iter()
+            .map(|r| BoxGroup {
+                label: r.solver.clone(),
+                color: palette.color(&r.solver),
+                values: vec![r.cold_us.clone(), r.warm_us.clone()],
+            })
+            .collect(),
+        hlines: vec![HLine {
+            y: CONTROL_BUDGET_US,
+            label: "1 kHz period (1000 us)".into(),
+            color: plotters::style::BLACK,
+        }],
+    };
+    let (svg, _) = render_boxes(&c, size, "warm starts")?;
+    let per: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            format!(
+                "{} {} -> {} us ({} -> {} iterations)",
+                r.solver,
+                fmt_sig(median(&r.cold_us)),
+                fmt_sig(r.warm_median_us()),
+                fmt_sig(median(&r.cold_iterations)),
+                fmt_sig(median(&r.warm_iterations))
+            )
+        })
+        .collect();
+    let within: Vec<String> = rows
+        .iter()
+        .filter(|r| r.fits_budget())
+        .map(|r| format!("{} ({} us)", r.solver, fmt_sig(r.warm_p95_us())))
+        .collect();
+    let budget = if within.is_empty() {
+        format!(" No solver's 95th percentile fits a 1 kHz control period ({} us).", fmt_sig(CONTROL_BUDGET_US))
+    } else {
+        format!(
+            " Within a 1 kHz control period ({} us) at the 95th percentile, optimal on every tick: {}.",
+            fmt_sig(CONTROL_BUDGET_US),
+            within.join(", ")
+        )
+    };
+    let caption = format!(
+        "Solve time per tick on the first {ticks} consecutive ticks of {set}, started cold (y = 0, the \
+         bench above) and warm (from the same solver's forces at the previous tick, projected on this \
+         tick's basis E), microseconds on a log axis (boxes as in the iterations plot). Medians cold -> \
+         warm: {}.{budget}",
+        per.join(", ")
+    );
+    out.figures.push(figure("fig_warm_start.svg", Section::Solvers, &c.title, caption, svg));
+    Ok(())
+}
+
 const T_PROFILE: &str = "Performance profile of solve time";
 const T_TIME: &str = "Solve-time distribution";
 const T_ITER: &str = "Iterations per solver and set";
@@ -524,6 +599,7 @@ fn solver_figures(
         x_label: "problem set".into(),
         y: Axis::linear("iterations of the main loop").including(0.0),
         groups: group(&|r| r.iterations as f64),
+        hlines: Vec::new(),
     };
     let (svg, _) = render_boxes(&c, size, "iterations")?;
     let caption = "Iterations of each solver's main loop per set (Newton steps, interior-point iterations): box from \
@@ -538,6 +614,7 @@ fn solver_figures(
         x_label: "problem set".into(),
         y: Axis::log10("relative gap (V - V_best) / max(1, |V_best|) (log scale)", opt.gap_floor),
         groups: group(&|r| r.gap),
+        hlines: Vec::new(),
     };
     let (svg, clamp) = render_boxes(&c, size, "gap")?;
     let caption = format!(

@@ -12,6 +12,8 @@
 //! 6. iterations and optimality gap per solver and set (box plots, the gap on a log axis);
 //! 7. feasibility: the smallest margin per solver along the trajectory, contact margins;
 //! 8. the cost of growth: median solve time vs problem size, log-log;
+//! 9. the controller's view: cold against warm-started solve times on consecutive ticks of
+//!    the trajectory, with the 1 kHz budget ([`warm`]);
 //!
 //! and an index (HTML and Markdown) that opens with what was run and what it found, then the
 //! summary tables, the figures with captions, the plots that could not be drawn and why, and
@@ -29,6 +31,7 @@ pub mod plots;
 pub mod profile;
 pub mod scene;
 pub mod stats;
+pub mod warm;
 
 use std::path::{Path, PathBuf};
 

@@ -8,6 +8,7 @@ use super::data::ReportInputs;
 use super::figures::order;
 use super::plots::Palette;
 use super::stats::fmt_sig;
+use super::warm::{warm_rows, CONTROL_BUDGET_US};
 use super::{FigureInfo, Section, Skipped};
 use crate::bench::SummaryRow;
 
@@ -199,6 +200,29 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
             out.push("Every solve returned optimal: no violated limit, no failure.".to_string());
         } else {
             out.push(format!("Answers other than optimal: {}.", parts.join("; ")));
+        }
+    }
+
+    // the controller's view
+    if let Some((set, rows)) = warm_rows(records, &inputs.warm_records, &solvers) {
+        let best = rows
+            .iter()
+            .filter(|r| r.warm_optimal == r.warm_us.len() && !r.warm_us.is_empty())
+            .min_by(|a, b| a.warm_median_us().total_cmp(&b.warm_median_us()));
+        if let Some(b) = best {
+            let fit: Vec<&str> = rows.iter().filter(|r| r.fits_budget()).map(|r| r.solver.as_str()).collect();
+            out.push(format!(
+                "Warm-started from tick to tick on the first {} ticks of {set}, as a controller would run it, \
+                 {} is fastest among the solvers optimal on every tick: median {} us, 95th percentile {} us \
+                 ({} us cold). Within a 1 kHz period ({} us) at the 95th percentile: {}.",
+                b.warm_us.len(),
+                b.solver,
+                fmt_sig(b.warm_median_us()),
+                fmt_sig(b.warm_p95_us()),
+                fmt_sig(crate::bench::median(&b.cold_us)),
+                fmt_sig(CONTROL_BUDGET_US),
+                if fit.is_empty() { "none".to_string() } else { fit.join(", ") }
+            ));
         }
     }
 

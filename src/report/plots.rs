@@ -839,6 +839,8 @@ pub struct BoxChart {
     pub y: Axis,
     /// Groups.
     pub groups: Vec<BoxGroup>,
+    /// Dashed horizontal reference lines (a budget, a limit), in the legend.
+    pub hlines: Vec<HLine>,
 }
 
 /// Render a [`BoxChart`]: box from the first to the third quartile, a thick line at the
@@ -863,7 +865,12 @@ pub fn render_boxes(c: &BoxChart, size: (u32, u32), figure: &str) -> Result<(Str
                 .collect()
         })
         .collect();
-    let yr = axis_range(stats.iter().flatten().flatten().flat_map(|b| [b.min, b.max]), &c.y);
+    let mut hl_clamp = LogClamp::new(ys.floor());
+    let hl: Vec<Option<f64>> = c.hlines.iter().map(|h| ys.forward(h.y, &mut hl_clamp)).collect();
+    let yr = axis_range(
+        stats.iter().flatten().flatten().flat_map(|b| [b.min, b.max]).chain(hl.iter().flatten().copied()),
+        &c.y,
+    );
     let n = c.categories.len().max(1);
     let svg = svg_document(figure, size, |root| {
         let inner = titled(root, &c.title, figure)?;
@@ -922,7 +929,21 @@ pub fn render_boxes(c: &BoxChart, size: (u32, u32), figure: &str) -> Result<(Str
                     .map_err(plot_err(figure))?;
             }
         }
+        let xr = (-0.5, n as f64 - 0.5);
         let mut polys: Vec<Vec<(f64, f64)>> = Vec::new();
+        for (h, y) in c.hlines.iter().zip(&hl) {
+            let Some(y) = *y else { continue };
+            let line = Line {
+                label: Some(h.label.clone()),
+                color: h.color,
+                width: 1,
+                dashed: true,
+                markers: false,
+                points: Vec::new(),
+            };
+            draw_line(&mut chart, &[vec![(xr.0, y), (xr.1, y)]], &line, figure)?;
+            polys.push(vec![(xr.0, y), (xr.1, y)]);
+        }
         for (g, st) in stats.iter().enumerate() {
             for (k, b) in st.iter().enumerate() {
                 if let Some(b) = b {
@@ -933,8 +954,9 @@ pub fn render_boxes(c: &BoxChart, size: (u32, u32), figure: &str) -> Result<(Str
                 }
             }
         }
-        let labels: Vec<&str> = c.groups.iter().map(|g| g.label.as_str()).collect();
-        let pos = auto_legend(&polys, (-0.5, n as f64 - 0.5), yr, &labels, plot_pixels(size));
+        let labels: Vec<&str> =
+            c.hlines.iter().map(|h| h.label.as_str()).chain(c.groups.iter().map(|g| g.label.as_str())).collect();
+        let pos = auto_legend(&polys, xr, yr, &labels, plot_pixels(size));
         legend_box(&mut chart, pos, figure)
     })?;
     Ok((svg, clamp))

@@ -1,0 +1,77 @@
+//! The controller's view: cold against warm-started solves on the same consecutive ticks of
+//! a trajectory. A controller solves one problem per tick and can start each solve from the
+//! previous tick's forces (`BenchConfig::warm`); what it pays per tick is the warm time,
+//! against a budget of one control period.
+
+use crate::bench::{median, percentile, BenchRecord};
+
+/// One control period at 1 kHz, microseconds: the budget the report compares warm solve
+/// times with.
+pub const CONTROL_BUDGET_US: f64 = 1000.0;
+
+/// One solver's cold and warm solves on the ticks of the warm pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmRow {
+    /// Solver name.
+    pub solver: String,
+    /// Cold solve times (us) on the warm pass's instances, from the main bench run.
+    pub cold_us: Vec<f64>,
+    /// Warm solve times (us).
+    pub warm_us: Vec<f64>,
+    /// Iterations, cold and warm.
+    pub cold_iterations: Vec<f64>,
+    /// Iterations of the warm solves.
+    pub warm_iterations: Vec<f64>,
+    /// Warm solves that ended `optimal`.
+    pub warm_optimal: usize,
+}
+
+impl WarmRow {
+    /// Median warm time (us).
+    pub fn warm_median_us(&self) -> f64 {
+        median(&self.warm_us)
+    }
+
+    /// 95th-percentile warm time (us).
+    pub fn warm_p95_us(&self) -> f64 {
+        percentile(&self.warm_us, 95.0)
+    }
+
+    /// Warm solves optimal on every tick with the 95th percentile inside
+    /// [`CONTROL_BUDGET_US`].
+    pub fn fits_budget(&self) -> bool {
+        !self.warm_us.is_empty() && self.warm_optimal == self.warm_us.len() && self.warm_p95_us() < CONTROL_BUDGET_US
+    }
+}
+
+/// The comparison: the set of the warm pass, and one row per solver (in `solvers` order) that
+/// has warm records; cold times are taken from `records` on the same instances of that set.
+/// `None` when there are no warm records.
+pub fn warm_rows(records: &[BenchRecord], warm: &[BenchRecord], solvers: &[String]) -> Option<(String, Vec<WarmRow>)> {
+    let set = warm.first()?.set.clone();
+    let mut order: Vec<String> = solvers.iter().filter(|s| warm.iter().any(|w| &w.solver == *s)).cloned().collect();
+    for w in warm {
+        if !order.contains(&w.solver) {
+            order.push(w.solver.clone());
+        }
+    }
+    let rows = order
+        .into_iter()
+        .map(|solver| {
+            let mine: Vec<&BenchRecord> = warm.iter().filter(|w| w.set == set && w.solver == solver).collect();
+            let cold: Vec<&BenchRecord> = records
+                .iter()
+                .filter(|r| r.set == set && r.solver == solver && mine.iter().any(|w| w.instance == r.instance))
+                .collect();
+            WarmRow {
+                cold_us: cold.iter().map(|r| r.solve_seconds * 1e6).collect(),
+                warm_us: mine.iter().map(|r| r.solve_seconds * 1e6).collect(),
+                cold_iterations: cold.iter().map(|r| r.iterations as f64).collect(),
+                warm_iterations: mine.iter().map(|r| r.iterations as f64).collect(),
+                warm_optimal: mine.iter().filter(|r| r.status == "optimal").count(),
+                solver,
+            }
+        })
+        .collect();
+    Some((set, rows))
+}
