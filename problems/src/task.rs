@@ -39,15 +39,21 @@
 //! `V_h = V_pref - M_h^-1 G_h (G_h^T M_h^-1 G_h)^+ (G_o^T V_o + G_h^T V_pref)`, which still
 //! satisfies `G_h^T V_h + G_o^T V_o = 0` exactly (`posture_gain = 0` gives the pure
 //! least-energy solution). The
-//! kinetic-energy metric makes the choice over the hand's redundancy (for the paper's hand:
-//! the axial spin of each proximal phalanx, left free by the MCP point contact) independent
-//! of the frames. The contact coordinates follow by Montana's equations
+//! kinetic-energy metric makes the choice over the hand's redundancy independent of the
+//! frames. That choice is narrow: in the paper's hand the constraints leave each finger one
+//! self-motion (rolling the pad along the object in the flexion plane), while the finger's
+//! axial spin, left free by the MCP point contact, is set by the object's motion. So a
+//! closed object path does not bring the fingers back (about 20 degrees of spin on a
+//! 10 x 6 mm ellipse), whatever the posture gain (0, 50 and 200 1/s give the same reference
+//! to within a degree). The contact coordinates follow by Montana's equations
 //! ([`crate::rolling::contact_rates`]); [`reference_trajectory`] integrates both with
 //! [`crate::dynamics::lie_rk4_step`], one step per control tick.
 //!
 //! # Computed torque (eq. 34)
 //!
-//! `F^B = M (Vdot^r - K_v edot - K_p e) + C(V) V + N(g)` per body, with the configuration
+//! `F^B = M (Vdot^r - K_v edot - K_p e) + C(V) V + N(g)` per body, with `K_p, K_v` = `kp`,
+//! `kv` on the object and `kp_hand`, `kv_hand` on the hand's bodies (lower: for the reason
+//! above the fingers' errors to their reference fight the object's), the configuration
 //! error `e = (R^T (p - p^r), log(R^{r T} R))` (body frame) and
 //! `edot = V - Ad_{g^{-1} g^r} V^r`. `Vdot^r` is the object's analytic acceleration and, for
 //! the hand's bodies, the central difference of the reference twists between ticks.

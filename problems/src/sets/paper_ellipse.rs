@@ -11,8 +11,9 @@
 //!
 //! The run takes a few seconds in a release build; it is done once per process and cached
 //! ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
-//! [`crate::simulation::RunSummary`]; ticks where the closed loop left the feasible set are
-//! kept, so the set also holds instances with no strictly feasible point.
+//! [`crate::simulation::RunSummary`]. With the paper's hand file every tick has a strictly
+//! feasible point (smallest margin about 0.47 N); a run of another hand file may leave the
+//! feasible set, and such ticks would be kept as they are.
 
 use std::sync::OnceLock;
 
