@@ -1,5 +1,5 @@
 //! Rigid-body geometry on SE(3) in the conventions of Murray, Li and Sastry (the paper's
-//! ref. [16]): twists are `(v, w)`, wrenches are `(f, m)`, both as 6-vectors; poses are
+//! ref. \[16\]): twists are `(v, w)`, wrenches are `(f, m)`, both as 6-vectors; poses are
 //! `nalgebra::Isometry3`.
 
 use nalgebra::{Isometry3, Matrix3, Matrix6, Translation3, UnitQuaternion, Vector3, Vector6};

@@ -27,7 +27,7 @@ impl Default for LineSearchSettings {
     }
 }
 
-/// Damped Newton (Nocedal and Wright, the paper's ref. [20], alg. 3.1 with Newton
+/// Damped Newton (Nocedal and Wright, the paper's ref. \[20\], alg. 3.1 with Newton
 /// directions): `y+ = y + t d`, `d = -H^-1 g`, t the first of 1, b, b^2, ... with
 /// `V(y + t d) <= V(y) - c1 t lambda^2`. V is convex and C2, so this converges globally,
 /// and quadratically once full steps are accepted.
