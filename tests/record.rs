@@ -105,6 +105,29 @@ fn bad_hand_files_and_arguments_exit_with_code_2() {
         let o = bin().args(["record", "--out"]).arg(dir.join("out")).arg("--hand").arg(&path).output().unwrap();
         assert_usage_error(&o, needles);
     }
+    // a valid hand that cannot follow the task: with a soft-finger MCP the fingers have 4
+    // DoF and, with soft-finger pads, leave the object 3 mobile DoF; the reference motion
+    // runs a pad contact off its coordinates, and the error says where it happened
+    let mut four_dof = PAPER_TOML.to_string();
+    for (from, to) in [
+        ("kind = \"point-contact\"", "kind = \"soft-finger\""),
+        ("stiffness = [2.0e4, 2.0e4, 2.0e4]  ", "stiffness = [2.0e4, 2.0e4, 2.0e4, 2.0]  "),
+        ("damping = [10.0, 10.0, 10.0]  ", "damping = [10.0, 10.0, 10.0, 5e-4]  "),
+        ("limits = { mu = 0.5, f_min = 0.2,", "limits = { mu = 0.5, torsion_mu = 0.004, f_min = 0.2,"),
+    ] {
+        assert!(four_dof.contains(from), "{from}");
+        four_dof = four_dof.replacen(from, to, 1);
+    }
+    let path = dir.join("four-dof.toml");
+    std::fs::write(&path, four_dof).unwrap();
+    let o = bin()
+        .args(["record", "--duration", "2", "--out"])
+        .arg(dir.join("out"))
+        .arg("--hand")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_usage_error(&o, &["/pad)", "reference motion, tick", "t = "]);
     let o = bin().args(["record", "--rate", "0", "--out"]).arg(dir.join("out")).output().unwrap();
     assert_usage_error(&o, &["rate_hz"]);
     let o = bin().args(["record", "--solver", "simplex", "--out"]).arg(dir.join("out")).output().unwrap();

@@ -88,4 +88,19 @@ impl ProblemError {
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
         Self::Invalid { field: field.into(), reason: reason.into() }
     }
+
+    /// The same error with `context` (e.g. `closed loop, tick 12, t = 0.0240 s`) appended to
+    /// its reason: geometry and rank failures deep in a run then say where they happened. A
+    /// rank deficiency becomes [`ProblemError::Invalid`] (its numbers kept in the text); other
+    /// kinds are returned unchanged.
+    pub fn in_context(self, context: &str) -> Self {
+        match self {
+            Self::Invalid { field, reason } => Self::Invalid { field, reason: format!("{reason} ({context})") },
+            Self::RankDeficient { field, rank, expected, tolerance } => Self::Invalid {
+                field,
+                reason: format!("rank {rank} < {expected} (tolerance {tolerance:e}) ({context})"),
+            },
+            other => other,
+        }
+    }
 }

@@ -655,18 +655,7 @@ pub fn simulate(
     let r = hand.tendons.len();
     for k in 0..ticks {
         let time = k as f64 * dt;
-        let at = |e: ProblemError| match e {
-            ProblemError::Invalid { field, reason } => {
-                ProblemError::Invalid { field, reason: format!("{reason} (closed loop, tick {k}, t = {time:.4} s)") }
-            }
-            ProblemError::RankDeficient { field, rank, expected, tolerance } => ProblemError::Invalid {
-                field,
-                reason: format!(
-                    "rank {rank} < {expected} (tolerance {tolerance:e}) (closed loop, tick {k}, t = {time:.4} s)"
-                ),
-            },
-            other => other,
-        };
+        let at = |e: ProblemError| e.in_context(&format!("closed loop, tick {k}, t = {time:.4} s"));
         let state = lay.state(&y);
         let (reference_state, accel) = (&reference.states[k], &reference.accels[k]);
         let name = format!("{}/{k:04}", hand.name);

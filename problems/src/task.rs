@@ -320,7 +320,8 @@ pub fn reference_trajectory(hand: &Hand, ellipse: &Ellipse, ticks: usize, dt: f6
     let mut states = Vec::with_capacity(ticks + 1);
     for k in 0..=ticks {
         let t = k as f64 * dt;
-        states.push(state_of(&y, t)?);
+        let at = |e: ProblemError| e.in_context(&format!("reference motion, tick {k}, t = {t:.4} s"));
+        states.push(state_of(&y, t).map_err(at)?);
         if k == ticks {
             break;
         }
@@ -328,7 +329,8 @@ pub fn reference_trajectory(hand: &Hand, ellipse: &Ellipse, ticks: usize, dt: f6
             let st = state_of(y, t)?;
             let x_dot = coordinate_rates(hand, &st)?;
             Ok(LieRate { twists: st.twists, x_dot })
-        })?;
+        })
+        .map_err(at)?;
     }
     let n = hand.num_bodies();
     let o = hand.object - 1;
