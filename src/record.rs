@@ -234,6 +234,7 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
         contact_margins_n,
         reference_margin_n,
         reference_limit,
+        flexor_ratio: Some(rec.summary(hand).flexor_ratio_finger3),
         snapshots,
         ..Default::default()
     }

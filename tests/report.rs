@@ -153,6 +153,7 @@ fn trajectory() -> TrajectoryData {
         tension_finger: "third finger".into(),
         tensions,
         tension_min_n: Some(0.1),
+        flexor_ratio: Some(9.5),
         contact_margins_n,
         snapshots,
         view: Default::default(),
@@ -489,6 +490,8 @@ fn warm_start_figure_compares_with_the_cold_run_and_the_budget() {
     let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
     assert!(md.contains("newton-ls is fastest among the solvers optimal on every tick: median 3.4 us"), "{md}");
     assert!(md.contains("at the 95th percentile: newton-ls."), "{md}");
+    // the paper's flexor claim, as the run measured it
+    assert!(md.contains("tendons 1 and 3 of the third finger carry a median 9.5 times"), "{md}");
     // without a warm pass the figure is listed as not drawn
     let mut inp = inputs(true);
     inp.warm_records.clear();

@@ -269,6 +269,14 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         if cmin.is_finite() {
             s.push_str(&format!("; smallest contact margin {} N", fmt_sig(cmin)));
         }
+        if let Some(r) = t.flexor_ratio.filter(|r| r.is_finite()) {
+            s.push_str(&format!(
+                "; tendons 1 and 3 of the {} carry a median {} times the mean of tendons 2 and 4-8 \
+                 (the paper: about an order of magnitude)",
+                t.tension_finger,
+                fmt_sig(r)
+            ));
+        }
         s.push('.');
         out.push(s);
     }
