@@ -491,7 +491,10 @@ fn warm_start_figure_compares_with_the_cold_run_and_the_budget() {
     assert!(md.contains("newton-ls is fastest among the solvers optimal on every tick: median 3.4 us"), "{md}");
     assert!(md.contains("at the 95th percentile: newton-ls."), "{md}");
     // the paper's flexor claim, as the run measured it
-    assert!(md.contains("tendons 1 and 3 of the third finger carry a median 9.5 times"), "{md}");
+    assert!(
+        md.contains("tendons 1 and 3 carry a median 9.5 times the mean of tendons 2 and 4-8 (third finger;"),
+        "{md}"
+    );
     // without a warm pass the figure is listed as not drawn
     let mut inp = inputs(true);
     inp.warm_records.clear();

@@ -271,10 +271,10 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         }
         if let Some(r) = t.flexor_ratio.filter(|r| r.is_finite()) {
             s.push_str(&format!(
-                "; tendons 1 and 3 of the {} carry a median {} times the mean of tendons 2 and 4-8 \
-                 (the paper: about an order of magnitude)",
-                t.tension_finger,
-                fmt_sig(r)
+                "; tendons 1 and 3 carry a median {} times the mean of tendons 2 and 4-8 ({}; the \
+                 paper: about an order of magnitude)",
+                fmt_sig(r),
+                t.tension_finger
             ));
         }
         s.push('.');
