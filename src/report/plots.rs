@@ -609,6 +609,30 @@ fn draw_line<'a, 'b: 'a>(
     Ok(())
 }
 
+/// Draw the dashed reference lines `hlines` across `xr` at their transformed heights `y`
+/// (`None`: not drawable on this axis, skipped), each with its legend entry.
+fn draw_hlines<'a, 'b: 'a>(
+    chart: &mut Chart2d<'a, 'b>,
+    hlines: &[HLine],
+    y: &[Option<f64>],
+    xr: (f64, f64),
+    figure: &str,
+) -> Result<(), ReportError> {
+    for (h, y) in hlines.iter().zip(y) {
+        let Some(y) = *y else { continue };
+        let line = Line {
+            label: Some(h.label.clone()),
+            color: h.color,
+            width: 1,
+            dashed: true,
+            markers: false,
+            points: Vec::new(),
+        };
+        draw_line(chart, &[vec![(xr.0, y), (xr.1, y)]], &line, figure)?;
+    }
+    Ok(())
+}
+
 /// Plot-area pixels of a chart drawn on `size` (title, margins and label areas removed).
 fn plot_pixels(size: (u32, u32)) -> (f64, f64) {
     (
@@ -772,18 +796,7 @@ pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, 
         .y_label_formatter(&yf)
         .draw()
         .map_err(plot_err(figure))?;
-    for (h, y) in c.hlines.iter().zip(&hl) {
-        let Some(y) = *y else { continue };
-        let line = Line {
-            label: Some(h.label.clone()),
-            color: h.color,
-            width: 1,
-            dashed: true,
-            markers: false,
-            points: Vec::new(),
-        };
-        draw_line(&mut chart, &[vec![(xr.0, y), (xr.1, y)]], &line, figure)?;
-    }
+    draw_hlines(&mut chart, &c.hlines, &hl, xr, figure)?;
     for (line, r) in c.lines.iter().zip(&line_runs) {
         draw_line(&mut chart, r, line, figure)?;
     }
@@ -931,19 +944,8 @@ pub fn render_boxes(c: &BoxChart, size: (u32, u32), figure: &str) -> Result<(Str
         }
         let xr = (-0.5, n as f64 - 0.5);
         let mut polys: Vec<Vec<(f64, f64)>> = Vec::new();
-        for (h, y) in c.hlines.iter().zip(&hl) {
-            let Some(y) = *y else { continue };
-            let line = Line {
-                label: Some(h.label.clone()),
-                color: h.color,
-                width: 1,
-                dashed: true,
-                markers: false,
-                points: Vec::new(),
-            };
-            draw_line(&mut chart, &[vec![(xr.0, y), (xr.1, y)]], &line, figure)?;
-            polys.push(vec![(xr.0, y), (xr.1, y)]);
-        }
+        draw_hlines(&mut chart, &c.hlines, &hl, xr, figure)?;
+        polys.extend(hl.iter().flatten().map(|&y| vec![(xr.0, y), (xr.1, y)]));
         for (g, st) in stats.iter().enumerate() {
             for (k, b) in st.iter().enumerate() {
                 if let Some(b) = b {
