@@ -157,7 +157,8 @@ fn export_error(e: export::ExportError) -> CliError {
     CliError { message: e.to_string(), code: EXIT_USAGE }
 }
 
-fn io_error(path: &Path, e: std::io::Error) -> CliError {
+/// An I/O failure on `path`: exit code 2 with the path named.
+pub(crate) fn io_error(path: &Path, e: std::io::Error) -> CliError {
     CliError { message: format!("{}: {e}", path.display()), code: EXIT_USAGE }
 }
 

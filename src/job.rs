@@ -49,6 +49,8 @@ pub fn machine_description() -> String {
 pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result<PathBuf, CliError> {
     let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, warm: false };
     let mut records: Vec<BenchRecord> = Vec::new();
+    let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
+    let mut warm_problems = Vec::new();
     for name in &job.sets {
         let mut problems = sets::load(name)?;
         if let Some(k) = job.limit {
@@ -57,13 +59,15 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
         let bar = progress_bar(problems.len() as u64, name);
         records.extend(run_set(name, &problems, &config, |i| bar.set_position(i as u64))?);
         bar.finish_and_clear();
+        if name == WARM_SET {
+            problems.truncate(warm_ticks);
+            warm_problems = problems;
+        }
     }
-    // the controller's view: the same solvers, warm-started from tick to tick
+    // the controller's view: the same solvers on the same ticks, warm-started from tick to tick
     let mut warm_records = Vec::new();
-    let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
-    if job.sets.iter().any(|s| s == WARM_SET) && warm_ticks > 0 {
-        let mut problems = sets::load(WARM_SET)?;
-        problems.truncate(warm_ticks);
+    if !warm_problems.is_empty() {
+        let problems = warm_problems;
         let warm = BenchConfig { warm: true, ..config.clone() };
         let bar = progress_bar(problems.len() as u64, &format!("{WARM_SET} (warm)"));
         warm_records = run_set(WARM_SET, &problems, &warm, |i| bar.set_position(i as u64))?;

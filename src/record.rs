@@ -32,7 +32,7 @@ use handforce_problems::ForceSolver;
 use handforce_solvers::registry;
 use serde_json::{json, Value};
 
-use crate::cli::{ensure_dir, progress_bar, CliError, EXIT_USAGE};
+use crate::cli::{ensure_dir, io_error, progress_bar, CliError};
 use crate::report::{
     NamedSeries, Plane, Segment, SegmentKind, Snapshot, Sphere, SphereKind, TendonSeries, TrajectoryData,
 };
@@ -90,17 +90,15 @@ pub fn run_record(opts: &RecordOptions) -> Result<RunSummary, CliError> {
     ensure_dir(&opts.out)?;
     let rec = simulate_with_progress(&hand, &options, solver.as_mut())?;
     let summary = rec.summary(&hand);
-    let io =
-        |path: &Path, e: std::io::Error| CliError { message: format!("{}: {e}", path.display()), code: EXIT_USAGE };
-    let write = |path: &Path, text: String| std::fs::write(path, text).map_err(|e| io(path, e));
+    let write = |path: &Path, text: String| std::fs::write(path, text).map_err(|e| io_error(path, e));
     write(&opts.out.join("layout.json"), serde_json::to_string_pretty(&layout(&hand, &rec)).expect("json"))?;
     let states = opts.out.join("states.jsonl");
-    let file = std::fs::File::create(&states).map_err(|e| io(&states, e))?;
+    let file = std::fs::File::create(&states).map_err(|e| io_error(&states, e))?;
     let mut w = std::io::BufWriter::new(file);
     for t in &rec.ticks {
-        writeln!(w, "{}", tick_json(t)).map_err(|e| io(&states, e))?;
+        writeln!(w, "{}", tick_json(t)).map_err(|e| io_error(&states, e))?;
     }
-    w.flush().map_err(|e| io(&states, e))?;
+    w.flush().map_err(|e| io_error(&states, e))?;
     let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
     write(&opts.out.join("summary.json"), text.clone())?;
     if let Some(p) = &opts.summary_json {
