@@ -8,7 +8,7 @@ use super::data::{Plane, ReportInputs, SizeAxis, TickAxis, TrajectoryData};
 use super::plots::{render_boxes, render_xy, series_colour, Axis, BoxChart, BoxGroup, HLine, Line, Palette, XyChart};
 use super::profile::PerformanceProfile;
 use super::scene::render_snapshots;
-use super::stats::{ecdf, fmt_sig};
+use super::stats::{ecdf, first_min, fmt_sig};
 use super::warm::{warm_rows, CONTROL_BUDGET_US};
 use super::{FigureInfo, ReportError, Section, Skipped};
 use crate::bench::{median, BenchRecord};
@@ -362,30 +362,20 @@ fn trajectory_figures(t: Option<&TrajectoryData>, size: (u32, u32), out: &mut Fi
         }
         c.hlines.push(HLine { y: 0.0, label: "limit (margin 0)".into(), color: plotters::style::BLACK });
         let (svg, _) = render_xy(&c, size, "contact margins")?;
-        let worst = t
-            .contact_margins_n
-            .iter()
-            .flat_map(|s| s.values.iter().enumerate().map(move |(k, &v)| (v, k, s.name.as_str())))
-            .filter(|p| p.0.is_finite())
-            .fold(None::<(f64, usize, &str)>, |a, p| match a {
-                Some(b) if b.0 <= p.0 => Some(b),
-                _ => Some(p),
-            });
+        let worst = first_min(
+            t.contact_margins_n
+                .iter()
+                .flat_map(|s| s.values.iter().enumerate().map(move |(k, &v)| (v, (k, s.name.as_str())))),
+        );
         let worst = match worst {
-            Some((v, k, name)) => format!(" Smallest: {} N ({name}, t = {} s).", fmt_sig(v), fmt_sig(time[k])),
+            Some((v, (k, name))) => format!(" Smallest: {} N ({name}, t = {} s).", fmt_sig(v), fmt_sig(time[k])),
             None => String::new(),
         };
         let limit_at = |k: usize| match t.reference_limit.get(k) {
             Some(name) if !name.is_empty() => format!(" ({name})"),
             _ => String::new(),
         };
-        let lowest = t.reference_margin_n.iter().enumerate().filter(|p| p.1.is_finite()).fold(
-            None::<(usize, f64)>,
-            |a, (k, &v)| match a {
-                Some(b) if b.1 <= v => Some(b),
-                _ => Some((k, v)),
-            },
-        );
+        let lowest = first_min(t.reference_margin_n.iter().enumerate().map(|(k, &v)| (v, k)));
         let reference = match (t.reference_margin_n.iter().position(|&m| m < 0.0), lowest) {
             _ if t.reference_margin_n.is_empty() => String::new(),
             (Some(k), _) => format!(
@@ -395,7 +385,7 @@ fn trajectory_figures(t: Option<&TrajectoryData>, size: (u32, u32), out: &mut Fi
                 fmt_sig(time[k]),
                 limit_at(k)
             ),
-            (None, Some((k, v))) => format!(
+            (None, Some((v, k))) => format!(
                 " Thick black: the best distribution along the reference motion itself (any controller's \
                  best), over every limit; it stays positive, lowest {} N at t = {} s{}.",
                 fmt_sig(v),

@@ -205,10 +205,8 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
 
     // the controller's view
     if let Some((set, rows)) = warm_rows(records, &inputs.warm_records, &solvers) {
-        let best = rows
-            .iter()
-            .filter(|r| r.warm_optimal == r.warm_us.len() && !r.warm_us.is_empty())
-            .min_by(|a, b| a.warm_median_us().total_cmp(&b.warm_median_us()));
+        let best =
+            rows.iter().filter(|r| r.all_optimal()).min_by(|a, b| a.warm_median_us().total_cmp(&b.warm_median_us()));
         if let Some(b) = best {
             let fit: Vec<&str> = rows.iter().filter(|r| r.fits_budget()).map(|r| r.solver.as_str()).collect();
             out.push(format!(

@@ -109,6 +109,15 @@ impl LogClamp {
     }
 }
 
+/// The item with the smallest finite value (the first of equal ones), `None` if none is
+/// finite.
+pub fn first_min<T>(items: impl IntoIterator<Item = (f64, T)>) -> Option<(f64, T)> {
+    items.into_iter().filter(|p| p.0.is_finite()).fold(None, |best, p| match best {
+        Some(b) if b.0 <= p.0 => Some(b),
+        _ => Some(p),
+    })
+}
+
 /// A number with 3 significant digits, plain for 0.01 <= |v| < 1e5, scientific otherwise.
 pub fn fmt_sig(v: f64) -> String {
     if !v.is_finite() {

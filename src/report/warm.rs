@@ -37,10 +37,14 @@ impl WarmRow {
         percentile(&self.warm_us, 95.0)
     }
 
-    /// Warm solves optimal on every tick with the 95th percentile inside
-    /// [`CONTROL_BUDGET_US`].
+    /// At least one warm solve, and every one ended `optimal`.
+    pub fn all_optimal(&self) -> bool {
+        !self.warm_us.is_empty() && self.warm_optimal == self.warm_us.len()
+    }
+
+    /// [`Self::all_optimal`] with the 95th percentile inside [`CONTROL_BUDGET_US`].
     pub fn fits_budget(&self) -> bool {
-        !self.warm_us.is_empty() && self.warm_optimal == self.warm_us.len() && self.warm_p95_us() < CONTROL_BUDGET_US
+        self.all_optimal() && self.warm_p95_us() < CONTROL_BUDGET_US
     }
 }
 
