@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use handforce_problems::instance::write_instance;
+use handforce_problems::problem::instance::write_instance;
 use handforce_problems::{sets, ProblemError};
 use handforce_solvers::registry;
 

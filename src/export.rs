@@ -1,7 +1,7 @@
 //! Exporters of the exact conic form of `min_y V(y)` (eq. 30): the Conic Benchmark Format
 //! (CBF, version 3) and Clarabel's own JSON problem file.
 //!
-//! Both write the one conic program built by [`handforce_problems::conic::ConicForm`]
+//! Both write the one conic program built by [`handforce_problems::problem::conic::ConicForm`]
 //! (model notes, section 3): with the barrier of eqs. (28)-(29) and the Table-I rows of
 //! eq. (25) written through epigraph variables and rotated cones, its optimal value *equals*
 //! min V of handforce's barrier cost, and its `y` variables are the minimiser. No second
@@ -10,7 +10,7 @@
 //! # Scaling ([`Scaling`])
 //!
 //! Every barrier term of the form carries two positive scales (`TermScale` in
-//! `handforce_problems::conic`) that leave the optimum and the minimiser unchanged but
+//! `handforce_problems::problem::conic`) that leave the optimum and the minimiser unchanged but
 //! decide the conditioning. With the uniform scale kappa, terms far inside Omega sit where
 //! the standard-cone forms of the rotated cones lose digits to cancellation: measured with
 //! Clarabel 0.11.1 on the 100 regular `finger` instances, the uniform form ends `Solved`
@@ -56,7 +56,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use clarabel::solver::SolverJSONReadWrite;
-use handforce_problems::conic::{ConeKind, ConicForm};
+use handforce_problems::problem::conic::{ConeKind, ConicForm};
 use handforce_problems::{ForceSolver, InternalForceProblem, ProblemError};
 use handforce_solvers::clarabel_socp::{ClarabelData, ClarabelSettings};
 use handforce_solvers::newton::NewtonLineSearch;

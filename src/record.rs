@@ -26,8 +26,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use handforce_problems::hand::Hand;
-use handforce_problems::simulation::{simulate, Recording, RunSummary, SimulationOptions, TickRecord};
-use handforce_problems::surface::Surface;
+use handforce_problems::mechanics::surface::Surface;
+use handforce_problems::sim::{simulate, Recording, RunSummary, SimulationOptions, TickRecord};
 use handforce_problems::ForceSolver;
 use handforce_solvers::registry;
 use serde_json::{json, Value};
@@ -280,7 +280,7 @@ fn snapshot(hand: &Hand, t: &TickRecord) -> Snapshot {
             let conn = &hand.connections[pad];
             let centre = (poses[conn.body] * conn.surface_body.pose).translation.vector;
             let radius = match &conn.surface_body.surface {
-                handforce_problems::surface::AnySurface::Sphere(s) => s.radius,
+                handforce_problems::mechanics::surface::AnySurface::Sphere(s) => s.radius,
                 _ => 0.0,
             };
             spheres.push(Sphere {

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use handforce_problems::instance::read_instance;
+use handforce_problems::problem::instance::read_instance;
 use handforce_problems::{sets, InternalForceProblem, ProblemError};
 
 /// Load every instance named by `targets`: each is a built-in set name, one instance of a

@@ -17,8 +17,8 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverJSONReadWrite, SolverStatus, SupportedConeT,
 };
 use handforce::export::{self, ExportError, Scaling};
-use handforce_problems::conic::ConeKind;
-use handforce_problems::instance::read_instance;
+use handforce_problems::problem::conic::ConeKind;
+use handforce_problems::problem::instance::read_instance;
 use handforce_problems::{sets, ForceSolver, InternalForceProblem};
 use handforce_solvers::newton::NewtonLineSearch;
 use nalgebra::DVector;

@@ -2,13 +2,15 @@
 //! tendon wrenches, Montana's update against geometry, the differential IK, computed
 //! torque at rest, and a short closed-loop run.
 
-use handforce_problems::dynamics::RigidBody;
-use handforce_problems::geometry::{displace_body, exp_twist, Vec3, Vec6};
 use handforce_problems::hand::{Hand, HandState};
-use handforce_problems::rolling::{contact_point, NewtonOptions};
-use handforce_problems::simulation::{simulate, SimulationOptions};
-use handforce_problems::surface::Surface;
-use handforce_problems::task::{computed_torque, constraint_velocity, differential_ik, reference_trajectory, Ellipse};
+use handforce_problems::mechanics::dynamics::RigidBody;
+use handforce_problems::mechanics::geometry::{displace_body, exp_twist, Vec3, Vec6};
+use handforce_problems::mechanics::rolling::{contact_point, NewtonOptions};
+use handforce_problems::mechanics::surface::Surface;
+use handforce_problems::sim::task::{
+    computed_torque, constraint_velocity, differential_ik, reference_trajectory, Ellipse,
+};
+use handforce_problems::sim::{simulate, SimulationOptions};
 use handforce_problems::{ForceSolver, Status};
 use handforce_solvers::newton::NewtonLineSearch;
 use nalgebra::DVector;

@@ -3,9 +3,9 @@
 //! reproducibility.
 
 use handforce_problems::hand::{Hand, PAPER_TOML};
-use handforce_problems::instance::to_json;
+use handforce_problems::problem::instance::to_json;
 use handforce_problems::sets;
-use handforce_problems::simulation::{simulate, DampedNewton, SimulationOptions};
+use handforce_problems::sim::{simulate, DampedNewton, SimulationOptions};
 use serde_json::Value;
 
 mod common;

@@ -11,7 +11,9 @@
 
 #![allow(non_snake_case)]
 
-use handforce_problems::conic::{BarrierPart, ConeKind, ConicForm, ConicKind, SparseMatrix, TermScale, VariableRole};
+use handforce_problems::problem::conic::{
+    BarrierPart, ConeKind, ConicForm, ConicKind, SparseMatrix, TermScale, VariableRole,
+};
 use handforce_problems::{InternalForceProblem, ProblemData, Provenance};
 use nalgebra::{DMatrix, DVector};
 

@@ -1,8 +1,8 @@
 //! The cost evaluator against finite differences and against an independent evaluation of
 //! eqs. (25)-(30) written from the paper's tables.
 
-use handforce_problems::instance::read_instance;
-use handforce_problems::synthetic::{synthetic_problem, SyntheticShape};
+use handforce_problems::problem::instance::read_instance;
+use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
 use handforce_problems::InternalForceProblem;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;

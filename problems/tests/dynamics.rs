@@ -5,11 +5,11 @@
 
 #![allow(non_snake_case)]
 
-use handforce_problems::dynamics::{
+use handforce_problems::mechanics::dynamics::{
     coriolis_matrix, forward_dynamics, gravity_vector, inverse_dynamics, kinetic_energy, lie_rk4_step, mass_matrix,
     rk4_step, semi_implicit_euler_step, stack_twists, BodyState, DynamicsError, LieRate, LieState, RigidBody,
 };
-use handforce_problems::geometry::{exp_twist, hat, vee, wrench_transform, Mat3, Mat6, Pose, Vec3, Vec6};
+use handforce_problems::mechanics::geometry::{exp_twist, hat, vee, wrench_transform, Mat3, Mat6, Pose, Vec3, Vec6};
 use nalgebra::{DVector, Matrix4};
 
 fn tumbling_body() -> RigidBody {

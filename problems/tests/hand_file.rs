@@ -1,9 +1,9 @@
 //! The hand file: the paper's hand loads and is geometrically consistent; bad files give
 //! errors that name the field and the body or tendon.
 
-use handforce_problems::connection::ConnectionKind;
 use handforce_problems::hand::{Hand, PAPER_TOML};
-use handforce_problems::rolling::{contact_point, NewtonOptions};
+use handforce_problems::mechanics::connection::ConnectionKind;
+use handforce_problems::mechanics::rolling::{contact_point, NewtonOptions};
 use handforce_problems::ProblemError;
 
 fn load_with(from: &str, to: &str) -> Result<Hand, ProblemError> {
@@ -72,8 +72,8 @@ fn nominal_grasp_touches_at_every_connection() {
     let poses = h.nominal.poses_with_ground();
     for (c, conn) in h.connections.iter().enumerate() {
         let cc = h.nominal.contacts[c];
-        let guess_i = cc.alpha_i + handforce_problems::surface::Vec2::new(0.02, -0.01);
-        let guess_k = cc.alpha_k + handforce_problems::surface::Vec2::new(-0.01, 0.02);
+        let guess_i = cc.alpha_i + handforce_problems::mechanics::surface::Vec2::new(0.02, -0.01);
+        let guess_k = cc.alpha_k + handforce_problems::mechanics::surface::Vec2::new(-0.01, 0.02);
         let g = contact_point(
             &poses[conn.body],
             &conn.surface_body,

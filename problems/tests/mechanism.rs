@@ -3,15 +3,15 @@
 
 #![allow(non_snake_case)]
 
-use handforce_problems::connection::{Connection, ConnectionKind, ConnectionLimits, ContactFrames};
-use handforce_problems::distribution::{
+use handforce_problems::mechanics::connection::{Connection, ConnectionKind, ConnectionLimits, ContactFrames};
+use handforce_problems::mechanics::distribution::{
     internal_basis_closed_form, internal_basis_null_space, null_space, weighted_right_inverse, Distribution,
 };
-use handforce_problems::geometry::{displace_body, frame_from_normal, Mat3, Pose, Vec3, Vec6};
-use handforce_problems::mechanism::{Body, Mechanism};
+use handforce_problems::mechanics::geometry::{displace_body, frame_from_normal, Mat3, Pose, Vec3, Vec6};
+use handforce_problems::mechanics::mechanism::{Body, Mechanism};
+use handforce_problems::mechanics::tendon::{RoutePoint, Tendon, TendonBounds};
 use handforce_problems::problem::{numerical_rank, RANK_TOLERANCE};
 use handforce_problems::sets::{finger, sphere3};
-use handforce_problems::tendon::{RoutePoint, Tendon, TendonBounds};
 use handforce_problems::ProblemError;
 use nalgebra::{DMatrix, DVector, Point3, UnitQuaternion, Vector3};
 use proptest::prelude::*;

@@ -6,13 +6,13 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use handforce_problems::dynamics::{lie_rk4_step, DynamicsError, LieRate, LieState};
-use handforce_problems::geometry::{adjoint, exp_twist, vee, Mat3, Pose, Vec3, Vec6};
-use handforce_problems::rolling::{
+use handforce_problems::mechanics::dynamics::{lie_rk4_step, DynamicsError, LieRate, LieState};
+use handforce_problems::mechanics::geometry::{adjoint, exp_twist, vee, Mat3, Pose, Vec3, Vec6};
+use handforce_problems::mechanics::rolling::{
     contact_point, contact_pose, contact_rates, contact_rates_from_bodies, relative_curvature, relative_twist,
     rolling_rates, ContactCoordinates, NewtonOptions, RollingError,
 };
-use handforce_problems::surface::{
+use handforce_problems::mechanics::surface::{
     AnySurface, Cylinder, Hyperboloid, Mat2, Placed, Plane, QuadricPatch, Side, Sphere, Surface, Vec2,
 };
 use nalgebra::{DVector, Matrix4};
@@ -68,7 +68,7 @@ fn fd_forms(s: &dyn Surface, a: &Vec2) -> FdForms {
 }
 
 /// Check frame, M, K, T of `s` at `a` against finite differences; returns the geometry.
-fn check_forms(label: &str, s: &dyn Surface, a: &Vec2) -> handforce_problems::surface::SurfaceGeometry {
+fn check_forms(label: &str, s: &dyn Surface, a: &Vec2) -> handforce_problems::mechanics::surface::SurfaceGeometry {
     let g = s.geometry(a).unwrap_or_else(|e| panic!("{label}: {e}"));
     let fd = fd_forms(s, a);
     let scale_k = 1.0 + g.K.norm();
@@ -666,8 +666,8 @@ fn rolling_integration_converges_at_fourth_order() {
 /// `psi = pi`), which an iterative polar decomposition started at the identity does not.
 #[test]
 fn pose_from_rotation_is_exact_for_half_turns() {
-    use handforce_problems::rolling::contact_frame_rotation;
-    use handforce_problems::surface::pose_from_rotation;
+    use handforce_problems::mechanics::rolling::contact_frame_rotation;
+    use handforce_problems::mechanics::surface::pose_from_rotation;
     for psi in [PI, PI - 1e-3, 0.0, 2.0] {
         let r = contact_frame_rotation(psi);
         let g = pose_from_rotation(&r, &Vec3::new(1.0, 2.0, 3.0));
@@ -683,7 +683,7 @@ fn pose_from_rotation_is_exact_for_half_turns() {
 /// the axial coordinate and follows the rolling exactly as the untilted pair does.
 #[test]
 fn line_contact_rates_hold_the_point_on_the_line_under_a_small_tilt() {
-    use handforce_problems::rolling::line_contact_rates;
+    use handforce_problems::mechanics::rolling::line_contact_rates;
     let si = Cylinder::new(0.005, Side::Convex).unwrap();
     let sk = Cylinder::new(0.005, Side::Convex).unwrap();
     let roll = Vec6::new(0.0, 0.0, 0.0, 0.0, -1.0, 0.0);

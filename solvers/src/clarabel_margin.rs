@@ -6,7 +6,7 @@
 //! ```
 //!
 //! with the same smoothed norms `||x||_eps` as V (built by
-//! [`handforce_problems::conic::ConicForm::max_margin`], sharing the norm cones of the min-V
+//! [`handforce_problems::problem::conic::ConicForm::max_margin`], sharing the norm cones of the min-V
 //! form). Its optimum `s*` is the largest margin any y achieves: `s* > 0` certifies that the
 //! true constraints hold with margin `s*` at the returned y, `s* <= kappa` that Omega (the
 //! barrier's region of eq. 28) is empty, and `s* < 0` that no y satisfies the constraints.
@@ -22,7 +22,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use handforce_problems::conic::ConicForm;
+use handforce_problems::problem::conic::ConicForm;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
 use crate::clarabel_socp::{run_clarabel, ClarabelReport, ClarabelSettings};

@@ -1,13 +1,13 @@
 //! `clarabel-socp`: the exact conic form of `min_y V(y)` (eq. 30; model notes, section 3)
 //! solved by Clarabel's interior-point method.
 //!
-//! The program is built by [`handforce_problems::conic::ConicForm`], the same data the CBF
+//! The program is built by [`handforce_problems::problem::conic::ConicForm`], the same data the CBF
 //! and Clarabel-JSON exporters write, and its optimal value *is* `min V`, so this solver is an
 //! exact referee for the barrier (Newton) solvers rather than one more heuristic.
 //!
 //! # Passes
 //!
-//! The barrier terms of the form carry scales (`TermScale`, see `handforce_problems::conic`)
+//! The barrier terms of the form carry scales (`TermScale`, see `handforce_problems::problem::conic`)
 //! that change nothing in the optimum but everything in the conditioning: with the uniform
 //! scale kappa, terms far inside Omega (|sigma| up to 2000 kappa on the finger) sit where
 //! the standard-cone forms of the rotated cones lose digits to cancellation, and Clarabel
@@ -56,7 +56,7 @@ use clarabel::solver::{
 };
 use nalgebra::DVector;
 
-use handforce_problems::conic::{ConeKind, ConicForm, TermScale};
+use handforce_problems::problem::conic::{ConeKind, ConicForm, TermScale};
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
 /// Clarabel's tolerances and handforce's certificate, shared by `clarabel-socp` and

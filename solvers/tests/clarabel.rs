@@ -14,8 +14,8 @@
 use std::path::PathBuf;
 
 use clarabel::solver::IPSolver;
-use handforce_problems::conic::{ConicForm, TermScale};
-use handforce_problems::instance::read_instance;
+use handforce_problems::problem::conic::{ConicForm, TermScale};
+use handforce_problems::problem::instance::read_instance;
 use handforce_problems::{ContactLimits, ForceSolver, InternalForceProblem, Status, TendonLimits};
 use handforce_solvers::clarabel_margin::ClarabelMargin;
 use handforce_solvers::clarabel_socp::{ClarabelData, ClarabelSettings, ClarabelSocp, ClarabelSocpSettings};

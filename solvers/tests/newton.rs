@@ -2,8 +2,8 @@
 //! exact variants agree with each other and with the outside optimum; the flow reaches its
 //! documented neighbourhood; statuses are honest.
 
-use handforce_problems::instance::read_instance;
-use handforce_problems::synthetic::{synthetic_problem, SyntheticShape};
+use handforce_problems::problem::instance::read_instance;
+use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
 use handforce_problems::{ForceSolver, Status};
 use handforce_solvers::newton::{FlowSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
 use nalgebra::DVector;

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 
 use nalgebra::{DMatrix, DVector};
 
-use handforce_problems::instance::read_instance;
+use handforce_problems::problem::instance::read_instance;
 use handforce_problems::problem::ConstraintKind;
 use handforce_problems::{
     ContactLimits, ForceSolver, InternalForceProblem, ProblemData, Provenance, Status, TendonLimits,

@@ -4,12 +4,14 @@
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector5};
 
 use super::Hand;
-use crate::connection::{Connection, ConnectionKind, ContactFrames};
 use crate::error::ProblemError;
-use crate::geometry::{adjoint, Pose, Vec3, Vec6};
-use crate::mechanism::{Body, Mechanism};
-use crate::rolling::{contact_point, contact_pose, relative_twist, rolling_rates, ContactCoordinates, NewtonOptions};
-use crate::surface::{Surface, Vec2};
+use crate::mechanics::connection::{Connection, ConnectionKind, ContactFrames};
+use crate::mechanics::geometry::{adjoint, Pose, Vec3, Vec6};
+use crate::mechanics::mechanism::{Body, Mechanism};
+use crate::mechanics::rolling::{
+    contact_point, contact_pose, relative_twist, rolling_rates, ContactCoordinates, NewtonOptions,
+};
+use crate::mechanics::surface::{Surface, Vec2};
 
 /// The state of every body and contact: poses `g_PBi`, body twists, and the contact
 /// coordinates of every connection.
@@ -24,7 +26,7 @@ pub struct HandState {
 }
 
 impl HandState {
-    /// `[identity (the palm), g_PB1, ..., g_PBn]`, the slice of [`crate::mechanism`].
+    /// `[identity (the palm), g_PB1, ..., g_PBn]`, the slice of [`crate::mechanics::mechanism`].
     pub fn poses_with_ground(&self) -> Vec<Pose> {
         let mut p = Vec::with_capacity(self.poses.len() + 1);
         p.push(Pose::identity());
@@ -102,7 +104,7 @@ impl Hand {
     }
 
     /// The relative twist of `k` with respect to `i` at connection `c`, in the surface frame
-    /// `C_{k,i}` ([`crate::rolling::relative_twist`], eq. 15 done right) and in the force
+    /// `C_{k,i}` ([`crate::mechanics::rolling::relative_twist`], eq. 15 done right) and in the force
     /// frame (what eq. 8 constrains): `(surface, force)`.
     pub fn connection_twist(&self, c: usize, poses: &[Pose], twists: &[Vec6], frame: &ConnectionFrame) -> (Vec6, Vec6) {
         let conn = &self.connections[c];
@@ -175,7 +177,7 @@ impl Hand {
         f: usize,
         poses: &[Pose],
         g_obj: &Pose,
-    ) -> Result<crate::rolling::GeometricContact, ProblemError> {
+    ) -> Result<crate::mechanics::rolling::GeometricContact, ProblemError> {
         let finger = &self.fingers[f];
         let c = *finger.connections.last().expect("a finger has a pad");
         let conn = &self.connections[c];

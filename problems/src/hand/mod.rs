@@ -16,20 +16,20 @@
 //!   Palm-side surfaces and palm route points of the template are in F coordinates.
 //! - Joint j of a finger joins phalanx j (the connection's `body` i, distal) to phalanx j-1
 //!   (`other` k; the palm for j = 0). The force `f` is the one of the proximal body on the
-//!   distal one, in the frame `C_{k,i}` on the proximal surface (see [`crate::connection`]).
+//!   distal one, in the frame `C_{k,i}` on the proximal surface (see [`crate::mechanics::connection`]).
 //!   The pad joins the last phalanx (i) and the object (k): `f` is the force of the object
 //!   on the pad, in the frame on the object's surface. f_z > 0 is compressive.
-//! - Every connection carries two surfaces ([`crate::surface`]); the contact point is given
-//!   by the contact coordinates `(alpha_i, alpha_k, psi)` ([`crate::rolling`]). The force
+//! - Every connection carries two surfaces ([`crate::mechanics::surface`]); the contact point is given
+//!   by the contact coordinates `(alpha_i, alpha_k, psi)` ([`crate::mechanics::rolling`]). The force
 //!   frame `C_{k,i}` is the Gauss frame of the proximal (k) surface at `alpha_k`; for a line
 //!   contact it is turned by +90 degrees about z so that x runs along the contact line (the
-//!   Gauss frame's y, the axial direction of a cylinder), as [`crate::connection`] requires.
+//!   Gauss frame's y, the axial direction of a cylinder), as [`crate::mechanics::connection`] requires.
 //! - A joint's nominal configuration is reached from its *home* (both surfaces touching at
 //!   `alpha = 0` with angle `home_psi_deg`) by pure rolling: Montana's eq. (14)
-//!   ([`crate::rolling::rolling_rates`]) integrated with the rolling velocity
+//!   ([`crate::mechanics::rolling::rolling_rates`]) integrated with the rolling velocity
 //!   `sum_d angle_d * rolling_d` over unit time. The nominal grasp closes each finger along
 //!   its `grip` direction in angle space until the pad touches the object (1-D Newton on the
-//!   pad-centre distance), then finds the pad contact with [`crate::rolling::contact_point`].
+//!   pad-centre distance), then finds the pad contact with [`crate::mechanics::rolling::contact_point`].
 //!
 //! # Fields (all lengths in metres, masses kg, forces N, angles degrees)
 //!
@@ -58,7 +58,7 @@
 //! `tendons[13] (finger2/t6).route[1].body: unknown body "finger2/p4"`,
 //! `bodies[4] (finger2/p2).mass: must be > 0`, `connections[2] (finger1/dip).limits.mu`.
 //! Then the nominal grasp is built and the mechanism there is validated by
-//! [`crate::mechanism::Mechanism::new`] and assembled (rank of Gbar, basis E).
+//! [`crate::mechanics::mechanism::Mechanism::new`] and assembled (rank of Gbar, basis E).
 
 #![allow(non_snake_case)]
 
@@ -70,13 +70,13 @@ pub use build::{ConnectionFrame, HandState};
 
 use nalgebra::UnitQuaternion;
 
-use crate::connection::{ConnectionKind, ConnectionLimits};
-use crate::dynamics::RigidBody;
 use crate::error::ProblemError;
-use crate::geometry::Vec3;
-use crate::mechanism::ProblemSettings;
-use crate::surface::{AnySurface, Placed, Vec2};
-use crate::tendon::Tendon;
+use crate::mechanics::connection::{ConnectionKind, ConnectionLimits};
+use crate::mechanics::dynamics::RigidBody;
+use crate::mechanics::geometry::Vec3;
+use crate::mechanics::mechanism::ProblemSettings;
+use crate::mechanics::surface::{AnySurface, Placed, Vec2};
+use crate::mechanics::tendon::Tendon;
 
 /// The paper's hand file (`problems/hands/paper.toml`), embedded.
 pub const PAPER_TOML: &str = include_str!("../../hands/paper.toml");
@@ -119,18 +119,18 @@ pub struct HandConnection {
 
 impl HandConnection {
     /// Montana's rates of this connection's contact coordinates under the relative twist
-    /// `twist` (in its contact frame): [`crate::rolling::line_contact_rates`] for a line
+    /// `twist` (in its contact frame): [`crate::mechanics::rolling::line_contact_rates`] for a line
     /// contact (the contact point never runs along the line), else
-    /// [`crate::rolling::contact_rates`]. `index` only names the connection in errors.
+    /// [`crate::mechanics::rolling::contact_rates`]. `index` only names the connection in errors.
     pub fn contact_rates(
         &self,
         index: usize,
-        coords: &crate::rolling::ContactCoordinates,
-        twist: &crate::geometry::Vec6,
-    ) -> Result<crate::rolling::ContactRates, ProblemError> {
+        coords: &crate::mechanics::rolling::ContactCoordinates,
+        twist: &crate::mechanics::geometry::Vec6,
+    ) -> Result<crate::mechanics::rolling::ContactRates, ProblemError> {
         let rates = match self.kind {
-            ConnectionKind::LineContact => crate::rolling::line_contact_rates,
-            _ => crate::rolling::contact_rates,
+            ConnectionKind::LineContact => crate::mechanics::rolling::line_contact_rates,
+            _ => crate::mechanics::rolling::contact_rates,
         };
         rates(&self.surface_body, &self.surface_other, coords, twist)
             .map_err(|e| ProblemError::invalid(format!("connections[{index}] ({})", self.name), e.to_string()))
@@ -172,7 +172,7 @@ pub struct Control {
     /// Kv (1/s) on the hand's bodies.
     pub kv_hand: f64,
     /// Gain (1/s) of the null-space posture term of the differential IK
-    /// ([`crate::task::differential_ik`]).
+    /// ([`crate::sim::task::differential_ik`]).
     pub posture_gain: f64,
 }
 
@@ -252,7 +252,7 @@ impl Hand {
         self.bodies.len()
     }
 
-    /// The rigid bodies (mass, inertia) in body order, for [`crate::dynamics`].
+    /// The rigid bodies (mass, inertia) in body order, for [`crate::mechanics::dynamics`].
     pub fn rigid_bodies(&self) -> Vec<RigidBody> {
         self.bodies.iter().map(|b| b.rigid.clone()).collect()
     }

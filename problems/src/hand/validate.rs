@@ -6,13 +6,15 @@ use nalgebra::{Point3, Rotation3, UnitQuaternion};
 
 use super::file::{HandFile, LimitsSpec, SurfaceSpec};
 use super::{Control, Finger, Hand, HandBody, HandConnection, TaskSettings};
-use crate::connection::{ConnectionKind, ConnectionLimits};
-use crate::dynamics::RigidBody;
 use crate::error::ProblemError;
-use crate::geometry::{Mat3, Pose, Vec3};
-use crate::mechanism::ProblemSettings;
-use crate::surface::{pose_from_rotation, AnySurface, Cylinder, Hyperboloid, Placed, Side, Sphere, Surface, Vec2};
-use crate::tendon::{RoutePoint, Tendon, TendonBounds};
+use crate::mechanics::connection::{ConnectionKind, ConnectionLimits};
+use crate::mechanics::dynamics::RigidBody;
+use crate::mechanics::geometry::{Mat3, Pose, Vec3};
+use crate::mechanics::mechanism::ProblemSettings;
+use crate::mechanics::surface::{
+    pose_from_rotation, AnySurface, Cylinder, Hyperboloid, Placed, Side, Sphere, Surface, Vec2,
+};
+use crate::mechanics::tendon::{RoutePoint, Tendon, TendonBounds};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 

@@ -67,12 +67,12 @@ use nalgebra::{DVector, Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::connection::{Connection, ConnectionKind, ConnectionLimits, ContactFrames};
 use crate::error::ProblemError;
-use crate::geometry::{frame_from_normal, Mat3, Pose, Vec3};
-use crate::mechanism::{Body, Mechanism, ProblemSettings};
+use crate::mechanics::connection::{Connection, ConnectionKind, ConnectionLimits, ContactFrames};
+use crate::mechanics::geometry::{frame_from_normal, Mat3, Pose, Vec3};
+use crate::mechanics::mechanism::{Body, Mechanism, ProblemSettings};
+use crate::mechanics::tendon::{RoutePoint, Tendon, TendonBounds};
 use crate::problem::InternalForceProblem;
-use crate::tendon::{RoutePoint, Tendon, TendonBounds};
 
 /// Phalanx lengths (m): proximal, middle, distal.
 pub const LENGTHS: [f64; 3] = [0.045, 0.025, 0.020];

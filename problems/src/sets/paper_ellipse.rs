@@ -1,6 +1,6 @@
 //! `paper-ellipse`: the internal-force problem of every control tick of the default closed
 //! loop run of section VI (the paper's hand, [`Hand::paper`], holding the sphere while its
-//! barycenter runs once round the reference ellipse in 3 s; [`crate::simulation`]).
+//! barycenter runs once round the reference ellipse in 3 s; [`crate::sim`]).
 //!
 //! Tick k is the instance `paper-ellipse/t<kkkk>` (k = 0..1499 at 500 Hz): the problem the
 //! controller solved at that tick, `fbar = G_K^R F^B + E y` with F^B from eq. (34) at the
@@ -11,7 +11,7 @@
 //!
 //! The run takes a few seconds in a release build; it is done once per process and cached
 //! ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
-//! [`crate::simulation::RunSummary`]. With the paper's hand file every tick has a strictly
+//! [`crate::sim::RunSummary`]. With the paper's hand file every tick has a strictly
 //! feasible point (smallest margin about 0.47 N); a run of another hand file may leave the
 //! feasible set, and such ticks would be kept as they are.
 
@@ -20,7 +20,7 @@ use std::sync::OnceLock;
 use crate::error::ProblemError;
 use crate::hand::Hand;
 use crate::problem::{InternalForceProblem, ProblemData};
-use crate::simulation::{simulate, DampedNewton, Recording, SimulationOptions};
+use crate::sim::{simulate, DampedNewton, Recording, SimulationOptions};
 
 /// The set's name.
 pub const NAME: &str = "paper-ellipse";

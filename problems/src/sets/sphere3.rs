@@ -32,10 +32,10 @@ use nalgebra::{DVector, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::connection::{Connection, ConnectionKind, ConnectionLimits, ContactFrames};
 use crate::error::ProblemError;
-use crate::geometry::{frame_from_normal, Mat3, Pose, Vec3};
-use crate::mechanism::{Body, Mechanism, ProblemSettings};
+use crate::mechanics::connection::{Connection, ConnectionKind, ConnectionLimits, ContactFrames};
+use crate::mechanics::geometry::{frame_from_normal, Mat3, Pose, Vec3};
+use crate::mechanics::mechanism::{Body, Mechanism, ProblemSettings};
 use crate::problem::InternalForceProblem;
 
 /// Sphere radius (m).

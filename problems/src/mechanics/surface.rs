@@ -19,7 +19,7 @@
 //!   `(x, y)` of the velocity of the point `c(alpha(t))`. For an orthogonal patch
 //!   `M = diag(|c_u|, |c_v|)` (Montana's definition); for a non-orthogonal patch it is upper
 //!   triangular `[[|c_u|, x.c_v], [0, y.c_v]]`. All formulas below and in
-//!   [`crate::rolling`] use `M` only through `M alpha_dot` and `M^{-1}`, so they are correct
+//!   [`crate::mechanics::rolling`] use `M` only through `M alpha_dot` and `M^{-1}`, so they are correct
 //!   for both cases (this is the exact generalisation of Montana's equations to
 //!   non-orthogonal coordinates, not an approximation).
 //! * **curvature form** `K` (2x2): `K M alpha_dot = [x y]^T z_dot`, the rate of the unit
@@ -48,7 +48,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::error::ProblemError;
-use crate::geometry::{Mat3, Pose, Vec3};
+use crate::mechanics::geometry::{Mat3, Pose, Vec3};
 
 /// A 2-vector (surface coordinates `alpha = (u, v)` and tangent components).
 pub type Vec2 = Vector2<f64>;
@@ -382,7 +382,7 @@ impl Surface for Sphere {
 /// `u` is the angle about the axis, `v` the axial coordinate (along `s z`). Orthogonal:
 /// `M = diag(R, 1)`, `K = diag(s / R, 0)`, `T = 0`; `x` is circumferential, `y` axial.
 /// Two cylinders with parallel axes are in line contact: their relative curvature is
-/// singular along the axis (see [`crate::rolling`]).
+/// singular along the axis (see [`crate::mechanics::rolling`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Cylinder {
     /// Radius `R > 0`.

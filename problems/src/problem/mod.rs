@@ -14,10 +14,16 @@
 
 #![allow(non_snake_case)]
 
+pub mod barrier;
+pub mod conic;
+pub mod instance;
+pub mod solver;
+pub mod synthetic;
+
 use nalgebra::{DMatrix, DVector};
 
-use crate::barrier::Barrier;
 use crate::error::ProblemError;
+use crate::problem::barrier::Barrier;
 
 /// Relative singular-value tolerance below which a basis or grasp matrix is rank deficient:
 /// a singular value `s_i` counts when `s_i > RANK_TOLERANCE * s_max`.
@@ -450,7 +456,7 @@ impl InternalForceProblem {
     /// start anywhere. `None` when the sizes differ or `E^T E` is singular.
     ///
     /// ```
-    /// use handforce_problems::synthetic::{synthetic_problem, SyntheticShape};
+    /// use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
     /// let shape = SyntheticShape { contacts: 3, moments: 1, tendons: 0, free: 4, norm_smoothing: 1e-3 };
     /// let p = synthetic_problem(3, shape);
     /// let y = nalgebra::DVector::from_element(p.dim(), 0.3);

@@ -31,7 +31,7 @@
 //! must.
 
 use crate::error::ProblemError;
-use crate::geometry::{wrench_transform, Pose, Vec3, Vec6};
+use crate::mechanics::geometry::{wrench_transform, Pose, Vec3, Vec6};
 use crate::problem::TendonLimits;
 
 /// One point of a tendon route.
@@ -82,7 +82,7 @@ pub struct Tendon {
 }
 
 impl Tendon {
-    /// A tendon (validated by [`crate::mechanism::Mechanism::new`]).
+    /// A tendon (validated by [`crate::mechanics::mechanism::Mechanism::new`]).
     pub fn new(
         name: impl Into<String>,
         route: Vec<RoutePoint>,

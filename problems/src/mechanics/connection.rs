@@ -32,14 +32,14 @@
 //!
 //! An `actuated` ground connection has its ground-side frame displaced by motors (a stiffly
 //! servoed finger tip): each of its c components gets a virtual motor in `Gammabar`
-//! (see [`crate::mechanism`]).
+//! (see [`crate::mechanics::mechanism`]).
 
 #![allow(non_snake_case)]
 
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::ProblemError;
-use crate::geometry::{adjoint, opposite_frame, wrench_transform, Pose, Vec3, Vec6};
+use crate::mechanics::geometry::{adjoint, opposite_frame, wrench_transform, Pose, Vec3, Vec6};
 use crate::problem::ContactLimits;
 
 /// The type of a connection: which relative motions it constrains.
@@ -175,7 +175,7 @@ fn pose_is_finite(g: &Pose) -> bool {
 }
 
 impl Connection {
-    /// A non-actuated connection (validated by [`crate::mechanism::Mechanism::new`]).
+    /// A non-actuated connection (validated by [`crate::mechanics::mechanism::Mechanism::new`]).
     pub fn new(
         name: impl Into<String>,
         kind: ConnectionKind,
@@ -365,6 +365,6 @@ impl Connection {
     }
 }
 
-fn to_dmatrix6(m: &crate::geometry::Mat6) -> DMatrix<f64> {
+fn to_dmatrix6(m: &crate::mechanics::geometry::Mat6) -> DMatrix<f64> {
     DMatrix::from_fn(6, 6, |r, c| m[(r, c)])
 }

@@ -18,7 +18,7 @@
 //!
 //! Every connection constrains the relative twist of its bodies: `B^T V_rel = 0` in its
 //! force frame, which for all connections together reads `G^T V = 0` with G the connection
-//! matrix of eq. (13) (see [`crate::connection::Connection::relative_displacement`]). Split
+//! matrix of eq. (13) (see [`crate::mechanics::connection::Connection::relative_displacement`]). Split
 //! `V = (V_h, V_o)` into the hand's bodies and the object. Given the object's twist `V_o`,
 //! [`differential_ik`] returns the hand twist of least kinetic energy that keeps every
 //! constraint velocity at zero:
@@ -46,8 +46,8 @@
 //! closed object path does not bring the fingers back (about 20 degrees of spin on a
 //! 10 x 6 mm ellipse), whatever the posture gain (0, 50 and 200 1/s give the same reference
 //! to within a degree). The contact coordinates follow by Montana's equations
-//! ([`crate::rolling::contact_rates`]); [`reference_trajectory`] integrates both with
-//! [`crate::dynamics::lie_rk4_step`], one step per control tick.
+//! ([`crate::mechanics::rolling::contact_rates`]); [`reference_trajectory`] integrates both with
+//! [`crate::mechanics::dynamics::lie_rk4_step`], one step per control tick.
 //!
 //! # Computed torque (eq. 34)
 //!
@@ -62,12 +62,12 @@
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion};
 
-use crate::dynamics::{inverse_dynamics, lie_rk4_step, BodyState, LieRate, LieState, RigidBody};
 use crate::error::ProblemError;
-use crate::geometry::{adjoint, Pose, Vec3, Vec6};
 use crate::hand::{Hand, HandState, TaskSettings};
-use crate::rolling::ContactCoordinates;
-use crate::surface::Vec2;
+use crate::mechanics::dynamics::{inverse_dynamics, lie_rk4_step, BodyState, LieRate, LieState, RigidBody};
+use crate::mechanics::geometry::{adjoint, Pose, Vec3, Vec6};
+use crate::mechanics::rolling::ContactCoordinates;
+use crate::mechanics::surface::Vec2;
 
 /// The reference ellipse of the object's barycenter (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,7 +153,7 @@ impl Ellipse {
 }
 
 /// `G^T V` at `state`: the constrained relative velocity of every connection (its rows,
-/// eq. 8 per unit time, with the sign of [`crate::connection`]: `-B^T V_rel`).
+/// eq. 8 per unit time, with the sign of [`crate::mechanics::connection`]: `-B^T V_rel`).
 pub fn constraint_velocity(
     hand: &Hand,
     state: &HandState,

@@ -43,7 +43,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::error::ProblemError;
-use crate::geometry::{exp_twist, hat, Mat3, Mat6, Pose, Vec3, Vec6};
+use crate::mechanics::geometry::{exp_twist, hat, Mat3, Mat6, Pose, Vec3, Vec6};
 
 /// What can go wrong in the dynamics layer.
 #[derive(Debug, Error, Clone, PartialEq)]

@@ -4,7 +4,7 @@
 //! # Setting and sign conventions
 //!
 //! Body `i` carries the surface `c_i(alpha_i)`, body `k` the surface `c_k(alpha_k)` (each in
-//! its own body frame, see [`crate::surface`]). At the contact the two normalized Gauss
+//! its own body frame, see [`crate::mechanics::surface`]). At the contact the two normalized Gauss
 //! frames `{C_{i,k}}` (on `i`, at `c_i(alpha_i)`) and `{C_{k,i}}` (on `k`, at `c_k(alpha_k)`)
 //! share their origin and have opposite normals, `z_k = -z_i`. The angle `psi` is the one of
 //! the paper: a CCW rotation by `psi` about `z_{k,i}` takes `x_{i,k}` onto `x_{k,i}`, i.e.
@@ -64,8 +64,8 @@ use nalgebra::{Matrix4, SymmetricEigen, Vector4};
 use thiserror::Error;
 
 use crate::error::ProblemError;
-use crate::geometry::{adjoint, Mat3, Pose, Vec3, Vec6};
-use crate::surface::{pose_from_rotation, Mat2, Surface, SurfaceError, SurfaceGeometry, Vec2};
+use crate::mechanics::geometry::{adjoint, Mat3, Pose, Vec3, Vec6};
+use crate::mechanics::surface::{pose_from_rotation, Mat2, Surface, SurfaceError, SurfaceGeometry, Vec2};
 
 /// What can go wrong in the contact kinematics.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -74,9 +74,9 @@ pub enum RollingError {
     #[error(transparent)]
     Surface(#[from] SurfaceError),
     /// An integrator step failed (when a rolling motion is integrated with
-    /// [`crate::dynamics::lie_rk4_step`]).
+    /// [`crate::mechanics::dynamics::lie_rk4_step`]).
     #[error(transparent)]
-    Dynamics(#[from] crate::dynamics::DynamicsError),
+    Dynamics(#[from] crate::mechanics::dynamics::DynamicsError),
     /// An input is NaN or infinite.
     #[error("rolling: `{what}` is not finite")]
     NonFinite {
@@ -513,7 +513,7 @@ pub fn contact_point(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::{Side, Sphere};
+    use crate::mechanics::surface::{Side, Sphere};
 
     #[test]
     fn r_psi_is_an_involution_and_matches_the_frame_rotation() {

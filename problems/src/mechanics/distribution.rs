@@ -20,7 +20,7 @@
 //!   thin and gives no null space of a wide matrix), run sequentially (`Par::Seq`).
 //! - Body-twist coordinates are used for displacements, so `J^B = I` in eq. (19):
 //!   `M = Kbar [Gbar^T, -Gammabar^T]`. The physically restoring law in our sign conventions
-//!   is `fbar = -M [dx; dq]` (see [`crate::connection`]); `N(Gbar M)` and `R(M B)` do not
+//!   is `fbar = -M [dx; dq]` (see [`crate::mechanics::connection`]); `N(Gbar M)` and `R(M B)` do not
 //!   change under `M -> -M`, so E is the same either way.
 
 #![allow(non_snake_case)]

@@ -7,7 +7,7 @@
 //! State on `SE(3)^n x R^m`: the body poses `g_PBi`, and the vector
 //! `[V (6n) | contact coordinates (5 per connection) | spring states s (c per connection)]`.
 //!
-//! - Bodies: eq. (17) per body, `Vdot = M^-1 (F - C V - N)` ([`crate::dynamics`]), with
+//! - Bodies: eq. (17) per body, `Vdot = M^-1 (F - C V - N)` ([`crate::mechanics::dynamics`]), with
 //!   `F = sum of the connections' penalty wrenches + T(g) t` (tendon wrenches of eqs. 2-4
 //!   and 37-38 at the current configuration) and gravity through `N`.
 //! - Motors and tendons (eqs. 6-7): the motors are position servos. At every tick each
@@ -17,7 +17,7 @@
 //!   `t_j = max(0, t_j^cmd + k_j (L_j(g) - L_j(g_tick)))`, `L_j` the route length. (Ideal
 //!   force sources instead would leave the hand's mobility without any stiffness but the
 //!   controller's: the tendon-loaded rolling joints then buckle within 0.2 s.)
-//! - Contact points: Montana's equations ([`crate::rolling::contact_rates`], eq. 14 with
+//! - Contact points: Montana's equations ([`crate::mechanics::rolling::contact_rates`], eq. 14 with
 //!   the full relative twist of eq. 15), integrated as part of the state (not re-found
 //!   geometrically; `tests/hand.rs` compares the two).
 //! - Penalty springs (eq. 9): `s_dot = B^T V_rel` (eq. 8 per unit time: the constrained
@@ -30,11 +30,11 @@
 //!   separation), and a connection whose elastic tangential force exceeds `mu K_z s_z` slips:
 //!   its tangential state is scaled back onto the cone (counted as a slip). Moments are not
 //!   limited.
-//! - Integrator: [`crate::dynamics::lie_rk4_step`] (CF4), step `1 / (rate_hz substeps)`.
+//! - Integrator: [`crate::mechanics::dynamics::lie_rk4_step`] (CF4), step `1 / (rate_hz substeps)`.
 //!
 //! # The controller, every tick
 //!
-//! Measure the state; build the [`crate::mechanism::Mechanism`] there
+//! Measure the state; build the [`crate::mechanics::mechanism::Mechanism`] there
 //! ([`Hand::mechanism`]) and assemble it; `F^B` by eq. (34) ([`computed_torque`]); the
 //! problem `fbar = G_K^R F^B + E y` (eq. 35) solved by the given solver, warm-started from
 //! the previous tick's forces projected on the new basis
@@ -50,13 +50,13 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::dynamics::{forward_dynamics, lie_rk4_step, BodyState, LieRate, LieState, RigidBody};
 use crate::error::ProblemError;
-use crate::geometry::{wrench_transform, Vec6};
 use crate::hand::{Hand, HandState};
+use crate::mechanics::dynamics::{forward_dynamics, lie_rk4_step, BodyState, LieRate, LieState, RigidBody};
+use crate::mechanics::geometry::{wrench_transform, Vec6};
+use crate::problem::solver::{ForceSolver, Outcome, Solution, Status};
 use crate::problem::{ConstraintKind, InternalForceProblem, Provenance, TightLimit};
-use crate::solver::{ForceSolver, Outcome, Solution, Status};
-use crate::task::{computed_torque, pack_coords, reference_trajectory, unpack_coords, Ellipse, Reference};
+use crate::sim::task::{computed_torque, pack_coords, reference_trajectory, unpack_coords, Ellipse, Reference};
 
 /// Options of one closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -473,12 +473,12 @@ struct Drive {
 }
 
 impl Drive {
-    fn new(hand: &Hand, command: DVector<f64>, poses: &[crate::geometry::Pose]) -> Self {
+    fn new(hand: &Hand, command: DVector<f64>, poses: &[crate::mechanics::geometry::Pose]) -> Self {
         Self { command, lengths: hand.tendons.iter().map(|t| t.length(poses)).collect() }
     }
 
     /// Eq. (7) with the motors held: `max(0, t^cmd + k (L - L_tick))`.
-    fn tension(&self, hand: &Hand, j: usize, poses: &[crate::geometry::Pose]) -> f64 {
+    fn tension(&self, hand: &Hand, j: usize, poses: &[crate::mechanics::geometry::Pose]) -> f64 {
         let t = &hand.tendons[j];
         (self.command[j] + t.stiffness * (t.length(poses) - self.lengths[j])).max(0.0)
     }
@@ -736,7 +736,7 @@ pub fn simulate(
 
 /// One control tick's force distribution, what [`distribute`] returns.
 struct Distribution {
-    mech: crate::mechanism::Mechanism,
+    mech: crate::mechanics::mechanism::Mechanism,
     wrench: DVector<f64>,
     problem: InternalForceProblem,
     sol: Solution,

@@ -16,7 +16,7 @@
 //!   under gravity it is minus its weight ([`Mechanism::gravity_wrench`]), and an external
 //!   load enters with a minus sign ([`Mechanism::load_wrench`]).
 //! - fbar = [f; t]: the connections' components first (connection by connection, each in the
-//!   order of [`crate::connection::ConnectionKind::selected_rows`]), then the r tendon
+//!   order of [`crate::mechanics::connection::ConnectionKind::selected_rows`]), then the r tendon
 //!   tensions (s + r = N).
 //! - Motors: tendon motors are rows 0..q_t of `Gammabar = [0 Gamma]` (eq. 5, 19), numbered
 //!   by [`Tendon::motor`]; then every component of every actuated ground connection gets a
@@ -29,12 +29,12 @@
 
 use nalgebra::{DMatrix, DVector, Point3};
 
-use crate::connection::Connection;
-use crate::distribution::Distribution;
 use crate::error::ProblemError;
-use crate::geometry::{Mat3, Mat6, Pose, Vec3, Vec6};
+use crate::mechanics::connection::Connection;
+use crate::mechanics::distribution::Distribution;
+use crate::mechanics::geometry::{Mat3, Mat6, Pose, Vec3, Vec6};
+use crate::mechanics::tendon::Tendon;
 use crate::problem::{ContactLimits, InternalForceProblem, ProblemData, Provenance, Stiffness, TendonLimits};
-use crate::tendon::Tendon;
 
 /// One rigid body.
 #[derive(Debug, Clone, PartialEq)]

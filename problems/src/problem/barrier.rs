@@ -26,7 +26,7 @@ pub struct BarrierValue {
 /// The barrier of eqs. (28)-(29) for one margin `kappa > 0` (newtons).
 ///
 /// ```
-/// use handforce_problems::barrier::Barrier;
+/// use handforce_problems::problem::barrier::Barrier;
 /// let phi = Barrier::new(0.1);
 /// // inside Omega the barrier is 1/(2 s^2)
 /// assert!((phi.eval(-1.0).value - 0.5).abs() < 1e-15);
