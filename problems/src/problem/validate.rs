@@ -1,0 +1,164 @@
+//! Validation of [`ProblemData`]: every field checked, errors that name it.
+
+use nalgebra::DMatrix;
+
+use super::{ContactLimits, InternalForceProblem, ProblemData, TendonLimits};
+use crate::error::ProblemError;
+
+/// Relative singular-value tolerance below which a basis or grasp matrix is rank deficient:
+/// a singular value `s_i` counts when `s_i > RANK_TOLERANCE * s_max`.
+pub const RANK_TOLERANCE: f64 = 1e-9;
+
+fn check_finite(field: &str, v: f64) -> Result<(), ProblemError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ProblemError::NonFinite { field: field.to_string(), value: v })
+    }
+}
+
+fn check_index(field: String, index: usize, len: usize) -> Result<(), ProblemError> {
+    if index < len {
+        Ok(())
+    } else {
+        Err(ProblemError::IndexOutOfRange { field, index, len })
+    }
+}
+
+/// Numerical rank of `a` with the relative tolerance [`RANK_TOLERANCE`].
+pub fn numerical_rank(a: &DMatrix<f64>) -> usize {
+    if a.nrows() == 0 || a.ncols() == 0 {
+        return 0;
+    }
+    let sv = if a.nrows() >= a.ncols() {
+        a.clone().svd(false, false).singular_values
+    } else {
+        a.transpose().svd(false, false).singular_values
+    };
+    let smax = sv.iter().cloned().fold(0.0, f64::max);
+    if smax == 0.0 {
+        return 0;
+    }
+    sv.iter().filter(|&&s| s > RANK_TOLERANCE * smax).count()
+}
+
+impl InternalForceProblem {
+    /// Validate `data` and build the evaluator.
+    ///
+    /// Errors name the offending field: non-finite numbers, indices outside fbar, a basis
+    /// whose row count differs from `particular`, `kappa <= 0`, `mu <= 0`, `f_min > f_max`,
+    /// non-positive weights, and an internal basis E without full column rank.
+    pub fn new(data: ProblemData) -> Result<Self, ProblemError> {
+        let n = data.particular.len();
+        for (i, v) in data.particular.iter().enumerate() {
+            check_finite(&format!("particular[{i}]"), *v)?;
+        }
+        if data.internal_basis.nrows() != n {
+            return Err(ProblemError::Dimension {
+                field: "internal_basis".into(),
+                expected: format!("{n} rows (the length of `particular`)"),
+                found: format!("{} rows", data.internal_basis.nrows()),
+            });
+        }
+        for i in 0..n {
+            for j in 0..data.internal_basis.ncols() {
+                check_finite(&format!("internal_basis[{i}][{j}]"), data.internal_basis[(i, j)])?;
+            }
+        }
+        check_finite("kappa", data.kappa)?;
+        if data.kappa <= 0.0 {
+            return Err(ProblemError::invalid("kappa", format!("must be > 0, found {}", data.kappa)));
+        }
+        check_finite("norm_smoothing", data.norm_smoothing)?;
+        if data.norm_smoothing < 0.0 {
+            return Err(ProblemError::invalid(
+                "norm_smoothing",
+                format!("must be >= 0, found {}", data.norm_smoothing),
+            ));
+        }
+        for (c, ct) in data.contacts.iter().enumerate() {
+            validate_contact(c, ct, n)?;
+        }
+        for (h, t) in data.tendons.iter().enumerate() {
+            validate_tendon(h, t, n)?;
+        }
+        let e = data.internal_basis.ncols();
+        if e > 0 {
+            let rank = numerical_rank(&data.internal_basis);
+            if rank < e {
+                return Err(ProblemError::RankDeficient {
+                    field: "internal_basis".into(),
+                    rank,
+                    expected: e,
+                    tolerance: RANK_TOLERANCE,
+                });
+            }
+        }
+        Ok(Self::build(data))
+    }
+}
+
+fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), ProblemError> {
+    let f = |name: &str| format!("contacts[{c}].{name}");
+    if ct.force.is_empty() {
+        return Err(ProblemError::invalid(f("force"), "must list at least one index"));
+    }
+    for (i, &ix) in ct.force.iter().enumerate() {
+        check_index(format!("contacts[{c}].force[{i}]"), ix, n)?;
+    }
+    for (i, &ix) in ct.moment.iter().enumerate() {
+        check_index(format!("contacts[{c}].moment[{i}]"), ix, n)?;
+    }
+    check_index(f("normal"), ct.normal, n)?;
+    if !ct.force.contains(&ct.normal) {
+        return Err(ProblemError::invalid(f("normal"), "must be one of the `force` indices"));
+    }
+    check_finite(&f("mu"), ct.mu)?;
+    if ct.mu <= 0.0 {
+        return Err(ProblemError::invalid(f("mu"), format!("must be > 0, found {}", ct.mu)));
+    }
+    match ct.torsion_mu {
+        Some(mt) => {
+            check_finite(&f("torsion_mu"), mt)?;
+            if mt <= 0.0 {
+                return Err(ProblemError::invalid(f("torsion_mu"), format!("must be > 0, found {mt}")));
+            }
+        }
+        None if !ct.moment.is_empty() => {
+            return Err(ProblemError::invalid(f("torsion_mu"), "required when `moment` is not empty"));
+        }
+        None => {}
+    }
+    check_finite(&f("f_min"), ct.f_min)?;
+    check_finite(&f("f_max"), ct.f_max)?;
+    if ct.f_min > ct.f_max {
+        return Err(ProblemError::invalid(f("f_min"), format!("f_min = {} exceeds f_max = {}", ct.f_min, ct.f_max)));
+    }
+    for (i, w) in ct.weights.iter().enumerate() {
+        check_finite(&format!("contacts[{c}].weights[{i}]"), *w)?;
+        if *w <= 0.0 {
+            return Err(ProblemError::invalid(
+                format!("contacts[{c}].weights[{i}]"),
+                format!("must be > 0, found {w}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn validate_tendon(h: usize, t: &TendonLimits, n: usize) -> Result<(), ProblemError> {
+    let f = |name: &str| format!("tendons[{h}].{name}");
+    check_index(f("index"), t.index, n)?;
+    check_finite(&f("t_min"), t.t_min)?;
+    check_finite(&f("t_max"), t.t_max)?;
+    if t.t_min > t.t_max {
+        return Err(ProblemError::invalid(f("t_min"), format!("t_min = {} exceeds t_max = {}", t.t_min, t.t_max)));
+    }
+    for (i, w) in t.weights.iter().enumerate() {
+        check_finite(&format!("tendons[{h}].weights[{i}]"), *w)?;
+        if *w <= 0.0 {
+            return Err(ProblemError::invalid(format!("tendons[{h}].weights[{i}]"), format!("must be > 0, found {w}")));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,246 @@
+//! What a closed-loop run records: every tick ([`TickRecord`]), the contact events, the
+//! best distribution along the reference motion ([`ReferenceTick`]), and the figures of
+//! merit of the run ([`RunSummary`], the `summary.json` of the `record` verb).
+
+use crate::hand::{Hand, HandState};
+use crate::problem::solver::Status;
+use crate::problem::{InternalForceProblem, TightLimit};
+use crate::sim::task::Ellipse;
+use nalgebra::DVector;
+
+/// What happened at one tick.
+#[derive(Debug, Clone)]
+pub struct TickRecord {
+    /// Tick index.
+    pub tick: usize,
+    /// Time (s).
+    pub time: f64,
+    /// The measured state (poses, twists, contact coordinates).
+    pub state: HandState,
+    /// The reference position of the object's barycenter.
+    pub reference_object: nalgebra::Vector3<f64>,
+    /// F^B of eq. (34).
+    pub wrench: DVector<f64>,
+    /// Commanded tensions t (r).
+    pub tensions: DVector<f64>,
+    /// Motor forces tau = Gamma t (q), eq. (36).
+    pub motor_forces: DVector<f64>,
+    /// Planned contact forces (s): the connection part of fbar, eq. (35).
+    pub planned_contact_forces: DVector<f64>,
+    /// Actual contact forces (s) of the simulator's springs at this state.
+    pub contact_forces: DVector<f64>,
+    /// Solver status.
+    pub status: Status,
+    /// Solver iterations.
+    pub iterations: usize,
+    /// V at the solution.
+    pub objective: f64,
+    /// Worst violation of the true constraints at the solution.
+    pub max_violation: f64,
+    /// Smallest margin over all constraints.
+    pub min_margin: f64,
+    /// The smallest Table I margin of each connection (hand order), N.
+    pub connection_margins: Vec<f64>,
+}
+
+impl TickRecord {
+    /// Smallest margin over the contact constraints (Table I) only: the smallest of
+    /// [`TickRecord::connection_margins`] (infinite without connections).
+    pub fn contact_margin(&self) -> f64 {
+        self.connection_margins.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Separation and slip events of one connection.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ContactEvents {
+    /// Connection name.
+    pub name: String,
+    /// Integration steps that ended separated.
+    pub separations: usize,
+    /// Time of the first separation (s).
+    pub first_separation_s: Option<f64>,
+    /// Integration steps that ended slipping.
+    pub slips: usize,
+    /// Time of the first slip (s).
+    pub first_slip_s: Option<f64>,
+}
+
+/// A closed-loop run.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// Hand name.
+    pub hand: String,
+    /// Tick period (s).
+    pub dt: f64,
+    /// Integration step (s).
+    pub step: f64,
+    /// The reference ellipse.
+    pub ellipse: Ellipse,
+    /// Every tick.
+    pub ticks: Vec<TickRecord>,
+    /// The problems of every tick (when [`SimulationOptions::keep_problems`]).
+    pub problems: Vec<InternalForceProblem>,
+    /// Contact events, per connection.
+    pub events: Vec<ContactEvents>,
+    /// Solver name.
+    pub solver: String,
+    /// The distribution along the reference motion, one per tick (when
+    /// [`SimulationOptions::check_reference`]).
+    pub reference: Vec<ReferenceTick>,
+    /// Wall-clock seconds of the run.
+    pub wall_seconds: f64,
+}
+
+/// The best distribution at one state of the reference motion: the problem of the reference
+/// state with its feedforward wrench (eq. 34 with `e = edot = 0`), solved by the run's
+/// solver. If it is not `optimal`, no controller can keep every limit there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceTick {
+    /// Time (s).
+    pub time: f64,
+    /// Solver status.
+    pub status: Status,
+    /// Smallest margin over all constraints (N); negative: some limit is violated.
+    pub min_margin: f64,
+    /// The [`REFERENCE_TIGHTEST`] tightest limits of that distribution: what a hand designer
+    /// must relax where the reference is tight or infeasible.
+    pub tightest: Vec<TightLimit>,
+}
+
+/// How many of the tightest limits [`ReferenceTick`] keeps.
+pub const REFERENCE_TIGHTEST: usize = 5;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+/// The figures of merit of a run (the `summary.json` of the `record` verb).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunSummary {
+    /// Hand name.
+    pub hand: String,
+    /// Solver.
+    pub solver: String,
+    /// Number of ticks.
+    pub ticks: usize,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Control rate (Hz).
+    pub control_rate_hz: f64,
+    /// Integration step (s).
+    pub integration_step_s: f64,
+    /// Semi-axes of the reference ellipse (m).
+    pub ellipse_semi_axes_m: [f64; 2],
+    /// RMS over ticks of |p_object - p_reference| (m).
+    pub tracking_rms_m: f64,
+    /// Max over ticks of the same (m).
+    pub tracking_max_m: f64,
+    /// Smallest commanded tension (N).
+    pub min_tension_n: f64,
+    /// Largest commanded tension (N).
+    pub max_tension_n: f64,
+    /// Smallest Table I margin (-sigma) of the planned forces over all ticks (N).
+    pub min_contact_margin_n: f64,
+    /// Largest max_violation of the solutions (0 when every constraint held).
+    pub max_violation: f64,
+    /// Ticks whose solve ended `optimal`.
+    pub optimal_ticks: usize,
+    /// Connections that separated or slipped at least once.
+    pub lost_contacts: usize,
+    /// Per-connection events (only those with events).
+    pub contact_events: Vec<ContactEvents>,
+    /// Reference states whose best distribution holds every limit (of `ticks`; `None`
+    /// without [`SimulationOptions::check_reference`]).
+    pub reference_optimal_ticks: Option<usize>,
+    /// Smallest margin of the best distribution along the reference motion (N).
+    pub reference_min_margin_n: Option<f64>,
+    /// First time the reference motion has no distribution holding every limit (s).
+    pub reference_first_infeasible_s: Option<f64>,
+    /// Time of the reference state with the smallest margin (s).
+    pub reference_tightest_s: Option<f64>,
+    /// The tightest limits there, tightest first (empty without the reference check).
+    pub reference_tightest_limits: Vec<TightLimit>,
+    /// Median over ticks of mean(t1, t3) / mean(t2, t4..t8) of the third finger (or of the
+    /// last finger if there is no `finger3`; NaN without tendons named t1..t8).
+    pub flexor_ratio_finger3: f64,
+    /// Mean solver iterations per tick.
+    pub mean_iterations: f64,
+    /// Wall-clock seconds of the run.
+    pub wall_seconds: f64,
+}
+
+impl Recording {
+    /// The summary of the run; `hand` is the simulated hand (for tendon names).
+    pub fn summary(&self, hand: &Hand) -> RunSummary {
+        let errs: Vec<f64> = self
+            .ticks
+            .iter()
+            .map(|t| (t.state.poses[hand.object - 1].translation.vector - t.reference_object).norm())
+            .collect();
+        let n = errs.len().max(1) as f64;
+        let rms = (errs.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+        let fmin = |it: &mut dyn Iterator<Item = f64>| it.fold(f64::INFINITY, f64::min);
+        let min_tension = fmin(&mut self.ticks.iter().map(|t| t.tensions.min()));
+        let max_tension = self.ticks.iter().map(|t| t.tensions.max()).fold(f64::NEG_INFINITY, f64::max);
+        let finger = hand.finger("finger3").or(hand.fingers.last()).map(|f| f.name.clone()).unwrap_or_default();
+        let idx = |j: usize| hand.tendon_index(&format!("{finger}/t{j}"));
+        let flex: Vec<usize> = [1, 3].iter().filter_map(|&j| idx(j)).collect();
+        let anta: Vec<usize> = [2, 4, 5, 6, 7, 8].iter().filter_map(|&j| idx(j)).collect();
+        let tightest_reference = self.reference.iter().min_by(|a, b| a.min_margin.total_cmp(&b.min_margin));
+        // t5 is a flexor but the paper plots it with the low tensions (Fig. 6): the issue's
+        // criterion compares 1 and 3 with 2 and 4..8
+        let ratio = if flex.len() == 2 && anta.len() == 6 {
+            median(
+                self.ticks
+                    .iter()
+                    .map(|t| {
+                        let f = flex.iter().map(|&j| t.tensions[j]).sum::<f64>() / 2.0;
+                        let a = anta.iter().map(|&j| t.tensions[j]).sum::<f64>() / 6.0;
+                        f / a
+                    })
+                    .collect(),
+            )
+        } else {
+            f64::NAN
+        };
+        let events: Vec<ContactEvents> =
+            self.events.iter().filter(|e| e.separations > 0 || e.slips > 0).cloned().collect();
+        RunSummary {
+            hand: self.hand.clone(),
+            solver: self.solver.clone(),
+            ticks: self.ticks.len(),
+            duration_s: self.ticks.len() as f64 * self.dt,
+            control_rate_hz: 1.0 / self.dt,
+            integration_step_s: self.step,
+            ellipse_semi_axes_m: self.ellipse.semi_axes,
+            tracking_rms_m: rms,
+            tracking_max_m: errs.iter().cloned().fold(0.0, f64::max),
+            min_tension_n: min_tension,
+            max_tension_n: max_tension,
+            min_contact_margin_n: fmin(&mut self.ticks.iter().map(|t| t.contact_margin())),
+            max_violation: self.ticks.iter().map(|t| t.max_violation).fold(0.0, f64::max),
+            optimal_ticks: self.ticks.iter().filter(|t| t.status == Status::Optimal).count(),
+            lost_contacts: events.len(),
+            contact_events: events,
+            reference_optimal_ticks: (!self.reference.is_empty())
+                .then(|| self.reference.iter().filter(|r| r.status == Status::Optimal).count()),
+            reference_min_margin_n: self.reference.iter().map(|r| r.min_margin).reduce(f64::min),
+            reference_first_infeasible_s: self.reference.iter().find(|r| r.status != Status::Optimal).map(|r| r.time),
+            reference_tightest_s: tightest_reference.map(|r| r.time),
+            reference_tightest_limits: tightest_reference.map(|r| r.tightest.clone()).unwrap_or_default(),
+            flexor_ratio_finger3: ratio,
+            mean_iterations: self.ticks.iter().map(|t| t.iterations as f64).sum::<f64>() / n,
+            wall_seconds: self.wall_seconds,
+        }
+    }
+}
