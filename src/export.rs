@@ -58,7 +58,7 @@ use std::path::{Path, PathBuf};
 use clarabel::solver::SolverJSONReadWrite;
 use handforce_problems::problem::conic::{ConeKind, ConicForm};
 use handforce_problems::{ForceSolver, InternalForceProblem, ProblemError};
-use handforce_solvers::clarabel_socp::{ClarabelData, ClarabelSettings};
+use handforce_solvers::clarabel::{ClarabelData, ClarabelSettings};
 use handforce_solvers::newton::NewtonLineSearch;
 use thiserror::Error;
 

@@ -5,9 +5,12 @@
 //! Newton), the exact conic form of min V and the max-margin SOCP in Clarabel, and (feature
 //! `osqp`) a classical QP baseline in OSQP. [`registry`] finds them by name.
 
-pub mod clarabel_margin;
-pub mod clarabel_socp;
+pub mod clarabel;
 pub mod newton;
-#[cfg(feature = "osqp")]
-pub mod osqp_qp;
+pub mod qp;
 pub mod registry;
+
+pub use clarabel::{ClarabelMargin, ClarabelSocp};
+pub use newton::{NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
+#[cfg(feature = "osqp")]
+pub use qp::osqp::OsqpQp;

@@ -3,11 +3,11 @@
 use handforce_problems::ForceSolver;
 use thiserror::Error;
 
-use crate::clarabel_margin::ClarabelMargin;
-use crate::clarabel_socp::ClarabelSocp;
+use crate::clarabel::ClarabelMargin;
+use crate::clarabel::ClarabelSocp;
 use crate::newton::{NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
 #[cfg(feature = "osqp")]
-use crate::osqp_qp::OsqpQp;
+use crate::qp::osqp::OsqpQp;
 
 /// One registered solver.
 #[derive(Debug, Clone, Copy)]

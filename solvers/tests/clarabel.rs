@@ -17,8 +17,8 @@ use clarabel::solver::IPSolver;
 use handforce_problems::problem::conic::{ConicForm, TermScale};
 use handforce_problems::problem::instance::read_instance;
 use handforce_problems::{ContactLimits, ForceSolver, InternalForceProblem, Status, TendonLimits};
-use handforce_solvers::clarabel_margin::ClarabelMargin;
-use handforce_solvers::clarabel_socp::{ClarabelData, ClarabelSettings, ClarabelSocp, ClarabelSocpSettings};
+use handforce_solvers::clarabel::ClarabelMargin;
+use handforce_solvers::clarabel::{ClarabelData, ClarabelSettings, ClarabelSocp, ClarabelSocpSettings};
 use nalgebra::{DMatrix, DVector};
 
 fn data(name: &str) -> PathBuf {

@@ -1,12 +1,8 @@
 //! Tests of the OSQP QP baseline (`osqp-qp`, feature `osqp`).
 //!
-//! What is checked, and against what:
-//! - the 1-norm rows with halved sign combinations define the same polyhedron as the full
-//!   2^nf expansion written out here from Table I (membership at random points);
+//! What is checked, and against what (the formulation alone: `qp_formulation.rs`):
 //! - every QP-feasible point, for both force bounds, keeps every true constraint with margin
 //!   kappa (the problem's own evaluator, `assess`), at random points around the optimum;
-//! - the chord slope against the norm at the pyramid vertex, and the classical friction
-//!   pyramid at m = 0;
 //! - optimality: a KKT certificate checked here (stationarity, signs, complementarity),
 //!   the QP objective against Clarabel on the same QP, closed forms for tendon-only problems;
 //! - statuses: a QP-infeasible instance whose true problem is feasible maps to
@@ -14,253 +10,23 @@
 #![cfg(feature = "osqp")]
 #![allow(non_snake_case)]
 
-use std::path::PathBuf;
-
 use nalgebra::{DMatrix, DVector};
 
-use handforce_problems::problem::instance::read_instance;
-use handforce_problems::problem::ConstraintKind;
-use handforce_problems::{
-    ContactLimits, ForceSolver, InternalForceProblem, ProblemData, Provenance, Status, TendonLimits,
-};
-use handforce_solvers::osqp_qp::{
-    chord_slope, ForceBound, OsqpQp, OsqpQpError, OsqpQpSettings, PolyhedralQp, QpFormulation, QpObjective, QpReport,
-    QpRowKind, QpStatus,
-};
+use handforce_problems::{ContactLimits, ForceSolver, InternalForceProblem, Status};
+use handforce_solvers::qp::osqp::{OsqpQp, OsqpQpError, OsqpQpSettings, QpReport, QpStatus};
+use handforce_solvers::qp::{ForceBound, PolyhedralQp, QpFormulation, QpObjective};
 
 // ---------------------------------------------------------------- helpers
 
-fn reference(name: &str) -> InternalForceProblem {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems/tests/data").join(name);
-    read_instance(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).problem
-}
-
-fn reference_with_optimum(name: &str) -> (InternalForceProblem, DVector<f64>) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems/tests/data").join(name);
-    let inst = read_instance(&path).unwrap();
-    let y = DVector::from_vec(inst.reference.expect("reference_optimum").y);
-    (inst.problem, y)
-}
-
-/// The generator and problem builder shared with the conic-form and Clarabel tests (this
-/// file keeps its own random family: its ranges suit the polyhedral approximations).
-#[path = "../../problems/tests/support/random_problem.rs"]
-mod support;
-use support::Rng;
-
-/// A random problem: `contacts` contacts with 3 forces and `moments` moments each, `tendons`
-/// tendons, E with orthonormal columns, f_p around a comfortable grasp.
-fn random_problem(
-    seed: u64,
-    contacts: usize,
-    moments: usize,
-    tendons: usize,
-    e: usize,
-    eps: f64,
-) -> InternalForceProblem {
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ seed.wrapping_mul(0x1000_0000_01B3));
-    let per = 3 + moments;
-    let n = contacts * per + tendons;
-    let mut fp = DVector::zeros(n);
-    let mut cl = Vec::new();
-    for c in 0..contacts {
-        let o = c * per;
-        fp[o] = rng.range(-0.3, 0.3);
-        fp[o + 1] = rng.range(-0.3, 0.3);
-        fp[o + 2] = rng.range(1.0, 3.0);
-        for k in 0..moments {
-            fp[o + 3 + k] = rng.range(-1e-3, 1e-3);
-        }
-        cl.push(ContactLimits {
-            name: format!("c{c}"),
-            force: vec![o, o + 1, o + 2],
-            moment: (o + 3..o + per).collect(),
-            normal: o + 2,
-            mu: rng.range(0.4, 1.0),
-            torsion_mu: (moments > 0).then(|| rng.range(0.005, 0.02)),
-            f_min: 0.1,
-            f_max: 10.0,
-            weights: [1.0, 1.0, 1.0],
-        });
-    }
-    let mut tl = Vec::new();
-    for h in 0..tendons {
-        let i = contacts * per + h;
-        fp[i] = rng.range(1.0, 5.0);
-        tl.push(TendonLimits { name: format!("t{h}"), index: i, t_min: 0.1, t_max: 20.0, weights: [1.0, 1.0] });
-    }
-    let raw = DMatrix::from_fn(n, e, |_, _| rng.range(-1.0, 1.0));
-    let E = raw.qr().q().columns(0, e).into_owned();
-    support::problem(&format!("random/{seed}"), fp, E, eps, cl, tl)
-}
-
-/// Like [`random_problem`] but with E = I (every component of fbar free), so that the
-/// polyhedra are large: `y = f - f_p` reaches any force.
-fn free_problem(seed: u64, contacts: usize, moments: usize, tendons: usize, eps: f64) -> InternalForceProblem {
-    let base = random_problem(seed, contacts, moments, tendons, 1, eps);
-    let mut data = base.data().clone();
-    data.internal_basis = DMatrix::identity(base.len(), base.len());
-    data.name = format!("free/{seed}");
-    InternalForceProblem::new(data).unwrap()
-}
-
-/// For a [`free_problem`]: the y giving every contact f = (0, 0, 5) with zero moments and
-/// every tendon t = 5, deep inside both polyhedra.
-fn free_interior(p: &InternalForceProblem) -> DVector<f64> {
-    let mut f = DVector::zeros(p.len());
-    for c in p.contacts() {
-        f[c.normal] = 5.0;
-    }
-    for t in p.tendons() {
-        f[t.index] = 5.0;
-    }
-    f - p.particular()
-}
-
-/// A problem from explicit data with unit weights.
-fn problem(
-    fp: Vec<f64>,
-    E: DMatrix<f64>,
-    kappa: f64,
-    contacts: Vec<ContactLimits>,
-    tendons: Vec<TendonLimits>,
-) -> InternalForceProblem {
-    InternalForceProblem::new(ProblemData {
-        name: "hand-built".into(),
-        particular: DVector::from_vec(fp),
-        internal_basis: E,
-        kappa,
-        norm_smoothing: 0.0,
-        contacts,
-        tendons,
-        provenance: Provenance::default(),
-    })
-    .unwrap()
-}
-
-/// One point contact on fbar[0..3] (normal fbar[2]), f_max = 10 N, unit weights.
-fn point_contact(mu: f64, f_min: f64) -> ContactLimits {
-    ContactLimits {
-        name: "c".into(),
-        force: vec![0, 1, 2],
-        moment: vec![],
-        normal: 2,
-        mu,
-        torsion_mu: None,
-        f_min,
-        f_max: 10.0,
-        weights: [1.0; 3],
-    }
-}
-
-fn tendon(index: usize, t_min: f64, t_max: f64) -> TendonLimits {
-    TendonLimits { name: format!("t{index}"), index, t_min, t_max, weights: [1.0, 1.0] }
-}
-
-/// The 1-norm rows written out in full from Table I: every sign of every force component
-/// (the normal one included) and every moment sign; true when all hold at y.
-fn full_one_norm_rows_hold(problem: &InternalForceProblem, y: &DVector<f64>, slack: f64) -> bool {
-    let f = problem.fbar(y);
-    let kappa = problem.kappa();
-    let eps = problem.norm_smoothing();
-    for c in problem.contacts() {
-        for row in c.table_one() {
-            let nf = if row.alpha != 0.0 { c.force.len() } else { 0 };
-            let nm = if row.beta != 0.0 { c.moment.len() } else { 0 };
-            for sf in 0..1usize << nf {
-                for sm in 0..1usize << nm {
-                    let sgn = |p: usize, j: usize| if (p >> j) & 1 == 1 { -1.0 } else { 1.0 };
-                    let mut v = row.gamma * f[c.normal] + row.delta;
-                    if nf > 0 {
-                        v += row.alpha * (eps + (0..nf).map(|j| sgn(sf, j) * f[c.force[j]]).sum::<f64>());
-                    }
-                    if nm > 0 {
-                        v += row.beta * (eps + (0..nm).map(|j| sgn(sm, j) * f[c.moment[j]]).sum::<f64>());
-                    }
-                    if v > -kappa + slack {
-                        return false;
-                    }
-                }
-            }
-        }
-    }
-    problem.tendons().iter().all(|t| {
-        let x = f[t.index];
-        x <= t.t_max - kappa + slack && x >= t.t_min + kappa - slack
-    })
-}
-
-/// Check a KKT certificate of `min 1/2 y'Py + q'y s.t. Ay <= u` at (y, lambda): primal and
-/// dual feasibility, stationarity `P y + q + A' lambda = 0`, complementarity.
-fn assert_kkt(qp: &PolyhedralQp, y: &DVector<f64>, lambda: &DVector<f64>, tol: f64) {
-    let excess = qp.row_excess(y);
-    let scale = 1.0 + lambda.amax();
-    assert!(excess.max() <= tol, "primal infeasible: max excess {}", excess.max());
-    assert!(lambda.min() >= -tol * scale, "negative multiplier {}", lambda.min());
-    let stationarity = &qp.P * y + &qp.q + qp.A.transpose() * lambda;
-    assert!(stationarity.amax() <= tol * scale, "stationarity residual {}", stationarity.amax());
-    for r in 0..qp.num_rows() {
-        let c = lambda[r].max(0.0) * excess[r].abs();
-        assert!(c <= tol * scale, "complementarity at row {r}: lambda {} excess {}", lambda[r], excess[r]);
-    }
-}
-
-/// The same QP solved by Clarabel (an interior-point method): status, y and J.
-fn clarabel_qp(qp: &PolyhedralQp) -> (clarabel::solver::SolverStatus, DVector<f64>, f64) {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
-    let rows =
-        |M: &DMatrix<f64>| -> Vec<Vec<f64>> { (0..M.nrows()).map(|i| M.row(i).iter().copied().collect()).collect() };
-    let P = CscMatrix::from(rows(&qp.P).iter().map(|r| r.iter())).to_triu();
-    let A = CscMatrix::from(rows(&qp.A).iter().map(|r| r.iter()));
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
-        .build()
-        .unwrap();
-    let cones = [SupportedConeT::NonnegativeConeT(qp.num_rows())];
-    let mut solver = DefaultSolver::new(&P, qp.q.as_slice(), &A, qp.u.as_slice(), &cones, settings).unwrap();
-    solver.solve();
-    let y = DVector::from_vec(solver.solution.x.clone());
-    let J = qp.objective(&y);
-    (solver.solution.status, y, J)
-}
+#[path = "support/qp_problems.rs"]
+mod qp_problems;
+use qp_problems::*;
 
 fn solve(settings: OsqpQpSettings, p: &InternalForceProblem) -> (handforce_problems::Solution, QpReport) {
     OsqpQp::new(settings).solve_with_report(p, None)
 }
 
 // ---------------------------------------------------------------- the polyhedron
-
-#[test]
-fn halved_one_norm_rows_define_the_full_expansion_polyhedron() {
-    let mut rng = Rng(7);
-    let (mut inside, mut outside) = (0, 0);
-    let formulation = QpFormulation { force_bound: ForceBound::OneNorm, ..Default::default() };
-    for p in [free_problem(1, 3, 1, 2, 1e-3), free_problem(2, 2, 0, 0, 0.0), free_problem(3, 2, 2, 1, 1e-3)] {
-        let qp = PolyhedralQp::build(&p, &formulation).unwrap();
-        let centre = free_interior(&p);
-        assert!(qp.row_excess(&centre).max() < 0.0);
-        for k in 0..3000 {
-            let r = [0.2, 0.5, 1.0, 3.0][k % 4];
-            let y = &centre + rng.vector(p.dim(), r);
-            let excess = qp.row_excess(&y).max();
-            if excess.abs() < 1e-9 {
-                continue; // on the boundary: rounding decides
-            }
-            let halved = excess < 0.0;
-            assert_eq!(halved, full_one_norm_rows_hold(&p, &y, 0.0), "{}: y = {y}", p.name());
-            if halved {
-                inside += 1;
-            } else {
-                outside += 1;
-            }
-        }
-    }
-    assert!(inside > 300 && outside > 300, "samples: {inside} inside, {outside} outside");
-}
 
 #[test]
 fn every_qp_feasible_point_keeps_the_true_margin() {
@@ -302,52 +68,6 @@ fn every_qp_feasible_point_keeps_the_true_margin() {
         }
         assert!(feasible > 500, "{force_bound:?}: only {feasible} QP-feasible samples");
     }
-}
-
-#[test]
-fn chord_slope_meets_the_norm_at_the_pyramid_vertex() {
-    for mu in [0.1, 0.5, 0.8, 1.0, 2.0] {
-        let s = chord_slope(mu);
-        // f = (mu fz, 0, fz): ||f|| = fz sqrt(1 + mu^2) = fz + s mu fz.
-        assert!((1.0 + s * mu - (1.0 + mu * mu).sqrt()).abs() < 1e-14, "mu = {mu}");
-        // and above the norm inside: at a = mu/2, fz = 1.
-        assert!(1.0 + s * mu / 2.0 >= (1.0 + mu * mu / 4.0).sqrt());
-    }
-}
-
-#[test]
-fn pyramid_friction_rows_are_the_classical_inscribed_pyramid() {
-    // One point contact, f = y (E = I), no moment, eps = 0: the friction rows must read
-    // |fx| + |fy| <= mu fz - kappa / (alpha s) and the max-force rows fz + s(|fx|+|fy|) <= f_max - kappa.
-    let mu: f64 = 0.8;
-    let kappa = 0.05;
-    let c = point_contact(mu, 0.1);
-    let p = problem(vec![0.0; 3], DMatrix::identity(3, 3), kappa, vec![c], vec![]);
-    let qp = PolyhedralQp::build(&p, &QpFormulation { regularization: 0.0, ..Default::default() }).unwrap();
-    assert_eq!(qp.num_rows(), 4 + 4 + 1 + 4);
-    let alpha = 1.0 / (1.0 + mu * mu).sqrt();
-    let s = (alpha.recip() - 1.0) / mu;
-    let fz = 3.0;
-    let edge = mu * fz - kappa / (alpha * s);
-    for (fx, fy) in [(edge, 0.0), (0.0, -edge), (0.5 * edge, -0.5 * edge)] {
-        let y = DVector::from_vec(vec![fx, fy, fz]);
-        let ex = qp.row_excess(&y);
-        let friction_max = (0..qp.num_rows())
-            .filter(|&r| qp.rows[r].kind == QpRowKind::Constraint(ConstraintKind::Friction))
-            .map(|r| ex[r])
-            .fold(f64::MIN, f64::max);
-        assert!(friction_max.abs() < 1e-12, "on the pyramid edge the friction rows are tight: {friction_max}");
-        let y_out = DVector::from_vec(vec![fx * 1.01 + 1e-3 * fx.signum(), fy * 1.01 + 1e-3 * fy.signum(), fz]);
-        assert!(qp.max_row_violation(&y_out) > 0.0);
-    }
-    // max-force row at the cone axis: fz <= f_max - kappa.
-    let top = DVector::from_vec(vec![0.0, 0.0, 10.0 - kappa]);
-    let ex = qp.row_excess(&top);
-    let max_force = (0..qp.num_rows())
-        .filter(|&r| qp.rows[r].kind == QpRowKind::Constraint(ConstraintKind::MaxForce))
-        .map(|r| ex[r])
-        .fold(f64::MIN, f64::max);
-    assert!(max_force.abs() < 1e-12);
 }
 
 // ---------------------------------------------------------------- optimality

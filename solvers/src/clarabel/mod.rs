@@ -1,52 +1,14 @@
-//! `clarabel-socp`: the exact conic form of `min_y V(y)` (eq. 30; model notes, section 3)
-//! solved by Clarabel's interior-point method.
-//!
-//! The program is built by [`handforce_problems::problem::conic::ConicForm`], the same data the CBF
-//! and Clarabel-JSON exporters write, and its optimal value *is* `min V`, so this solver is an
-//! exact referee for the barrier (Newton) solvers rather than one more heuristic.
-//!
-//! # Passes
-//!
-//! The barrier terms of the form carry scales (`TermScale`, see `handforce_problems::problem::conic`)
-//! that change nothing in the optimum but everything in the conditioning: with the uniform
-//! scale kappa, terms far inside Omega (|sigma| up to 2000 kappa on the finger) sit where
-//! the standard-cone forms of the rotated cones lose digits to cancellation, and Clarabel
-//! stalls with V right only to ~1e-8 and y to ~5e-5 (its own dual bound is then off by 1e-3).
-//! So the solve runs in passes:
-//!
-//! 1. the uniform form, to a loose tolerance ([`ClarabelSocpSettings::estimate_tolerance`],
-//!    1e-6): only an estimate of every sigma is needed;
-//! 2. the form rescaled at that estimate (`TermScale::at_sigma`: every term at the balanced
-//!    point of its cones), to the tight tolerances;
-//! 3. if that pass is not certified (below), rescale at its y and solve again, up to
-//!    [`ClarabelSocpSettings::max_rescales`] tight passes (default 2).
-//!
-//! The first certified tight pass ends the solve. If none is, the y with the lowest V
-//! among the passes is returned with that pass's status (`NumericalError` or
-//! `MaxIterations`). Known limit: on the three
-//! `finger/infeasible-*` instances (V ~ 5e9, violations of ~100 N against kappa = 0.05, term
-//! values spanning 1e-4..1e9) no pass is certified and the status is `numerical_error`
-//! with V about 1e-4 above Newton's; `clarabel-margin` certifies those infeasible.
-//!
-//! On the sphere3 and finger sets, pass 2 is certified on almost every instance (V to
-//! ~1e-12, y to ~1e-7 against Newton). Iterations, setup and solve times are summed over
-//! the passes; setup is building the forms and Clarabel's setup, solve is Clarabel's
-//! `solve`, both measured with `std::time::Instant`.
-//!
-//! # Convergence: a duality certificate
-//!
-//! Clarabel's status alone is not trusted (a badly scaled pass can end `Solved` with its
-//! primal objective 1e-3 away from V at its own y; a well-scaled one often ends
-//! `AlmostSolved` when the last digits stall although y is exact). A pass is converged when
-//! V at the returned y, recomputed by handforce's evaluator (an upper bound on min V), and
-//! Clarabel's dual objective (a lower bound by weak duality when the dual residual is tiny)
-//! agree: `|V(y) - d| <= certificate_gap * max(1, |V(y)|)` (1e-8, ten times tighter than
-//! the 1e-7 acceptance on V) with a dual residual below `certificate_dual_residual`. See
-//! [`ClarabelSettings`] for Clarabel's own tolerances (1e-10; its defaults are 1e-8).
-//! min V is always feasible and bounded, so an infeasibility status from Clarabel is a
-//! numerical error here. Clarabel has no warm start: the `start` argument is ignored.
+//! Clarabel behind handforce's solvers: the settings and the duality certificate shared by
+//! `clarabel-socp` ([`socp`]) and `clarabel-margin` ([`margin`]), the conversion of a
+//! [`ConicForm`] into Clarabel's data, and one run of Clarabel's interior-point method.
 
 #![allow(non_snake_case)]
+
+pub mod margin;
+pub mod socp;
+
+pub use margin::{ClarabelMargin, ClarabelMarginSettings, MarginSolve};
+pub use socp::{ClarabelSocp, ClarabelSocpSettings};
 
 use std::time::Instant;
 
@@ -54,10 +16,9 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverError, SolverStatus, SupportedConeT,
 };
-use nalgebra::DVector;
 
-use handforce_problems::problem::conic::{ConeKind, ConicForm, TermScale};
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::problem::conic::{ConeKind, ConicForm};
+use handforce_problems::Outcome;
 
 /// Clarabel's tolerances and handforce's certificate, shared by `clarabel-socp` and
 /// `clarabel-margin`.
@@ -130,25 +91,6 @@ impl ClarabelSettings {
     /// The same settings with gap and feasibility tolerances `tol`.
     pub fn with_tolerance(&self, tol: f64) -> Self {
         Self { tol_gap_abs: tol, tol_gap_rel: tol, tol_feas: tol, ..*self }
-    }
-}
-
-/// Settings of [`ClarabelSocp`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ClarabelSocpSettings {
-    /// Clarabel's tolerances for the tight passes and the certificate.
-    pub clarabel: ClarabelSettings,
-    /// Gap and feasibility tolerance of the first, uniformly scaled pass (an estimate).
-    pub estimate_tolerance: f64,
-    /// Tight passes, each rescaled at the previous pass's y, before giving up (0: one
-    /// uniformly scaled pass at the tight tolerances, no estimate).
-    pub max_rescales: usize,
-}
-
-impl Default for ClarabelSocpSettings {
-    /// [`ClarabelSettings::default`], estimate to 1e-6, at most 2 tight passes.
-    fn default() -> Self {
-        Self { clarabel: ClarabelSettings::default(), estimate_tolerance: 1e-6, max_rescales: 2 }
     }
 }
 
@@ -318,111 +260,5 @@ pub(crate) fn run_clarabel(form: &ConicForm, settings: &ClarabelSettings, form_s
         iterations: sol.iterations as usize,
         setup_seconds,
         solve_seconds,
-    }
-}
-
-/// `clarabel-socp`: min V through its exact conic form.
-#[derive(Debug, Clone, Default)]
-pub struct ClarabelSocp {
-    settings: ClarabelSocpSettings,
-    last_report: Option<ClarabelReport>,
-}
-
-impl ClarabelSocp {
-    /// Registry name.
-    pub const NAME: &'static str = "clarabel-socp";
-
-    /// A solver with these settings.
-    pub fn new(settings: ClarabelSocpSettings) -> Self {
-        Self { settings, last_report: None }
-    }
-
-    /// The settings.
-    pub fn settings(&self) -> &ClarabelSocpSettings {
-        &self.settings
-    }
-
-    /// Clarabel's numbers for the last pass of the last solve (`None` before the first, or
-    /// when the problem had no constraint or its conic form could not be built).
-    pub fn last_report(&self) -> Option<&ClarabelReport> {
-        self.last_report.as_ref()
-    }
-}
-
-/// V at `y`, NaN when y is not finite.
-fn value_at(problem: &InternalForceProblem, y: &DVector<f64>) -> f64 {
-    if y.iter().all(|v| v.is_finite()) {
-        problem.value(y, &mut problem.workspace())
-    } else {
-        f64::NAN
-    }
-}
-
-impl ForceSolver for ClarabelSocp {
-    fn name(&self) -> &str {
-        Self::NAME
-    }
-
-    /// Solve min V in passes (module docs); `start` is ignored (Clarabel has no warm start).
-    /// A problem without any constraint has V = 0 everywhere and returns y = 0 at once.
-    fn solve(&mut self, problem: &InternalForceProblem, _start: Option<&DVector<f64>>) -> Solution {
-        self.last_report = None;
-        let e = problem.dim();
-        if problem.num_constraints() == 0 {
-            return Solution::assess(Self::NAME, problem, Outcome::Converged, DVector::zeros(e), 0, 0.0, 0.0);
-        }
-        let tight = self.settings.clarabel;
-        let (mut setup, mut solve, mut iterations, mut passes) = (0.0, 0.0, 0usize, 0usize);
-        let mut scales = vec![TermScale::uniform(problem.kappa()); problem.num_constraints()];
-        // the certified pass, or else the pass with the lowest V(y) (reported as not converged)
-        let mut best: Option<(Outcome, DVector<f64>, ClarabelReport, f64)> = None;
-        for pass in 0..=self.settings.max_rescales {
-            let t0 = Instant::now();
-            let form = match ConicForm::min_v_scaled(problem, &scales) {
-                Ok(f) => f,
-                Err(_) => break,
-            };
-            let estimate = pass == 0 && self.settings.max_rescales > 0;
-            let settings = if estimate { tight.with_tolerance(self.settings.estimate_tolerance) } else { tight };
-            let run = run_clarabel(&form, &settings, t0.elapsed().as_secs_f64());
-            setup += run.setup_seconds;
-            solve += run.solve_seconds;
-            iterations += run.iterations;
-            passes += 1;
-            let y = form.extract_y(&run.x);
-            let value = value_at(problem, &y);
-            // min V is always feasible (V is finite everywhere): an infeasibility
-            // "certificate" is a failure of the conic solve, not a statement about the limits.
-            let outcome = match run.outcome(value, &tight) {
-                Outcome::Infeasible => Outcome::NumericalError,
-                o => o,
-            };
-            // The loose estimate never ends the solve even when certified: a 1e-8 gap in V
-            // bounds y only loosely where V is flat, and the tight pass is what pins y.
-            let outcome = if estimate && outcome == Outcome::Converged { Outcome::NumericalError } else { outcome };
-            let better = match &best {
-                None => true,
-                Some((_, _, _, v)) => value.is_finite() && (v.is_nan() || value < *v),
-            };
-            if outcome == Outcome::Converged || better {
-                best = Some((outcome, y.clone(), run.report, value));
-            }
-            if outcome == Outcome::Converged {
-                break;
-            }
-            if value.is_finite() {
-                if let Ok(s) = ConicForm::term_scales_at(problem, &y) {
-                    scales = s;
-                }
-            }
-        }
-        match best {
-            Some((outcome, y, mut report, _)) => {
-                report.passes = passes;
-                self.last_report = Some(report);
-                Solution::assess(Self::NAME, problem, outcome, y, iterations, setup, solve)
-            }
-            None => Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, solve),
-        }
     }
 }

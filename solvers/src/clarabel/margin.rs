@@ -25,7 +25,7 @@ use nalgebra::DVector;
 use handforce_problems::problem::conic::ConicForm;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
-use crate::clarabel_socp::{run_clarabel, ClarabelReport, ClarabelSettings};
+use super::{run_clarabel, ClarabelReport, ClarabelSettings};
 
 /// Settings of [`ClarabelMargin`].
 #[derive(Debug, Clone, Copy, PartialEq)]
