@@ -1,0 +1,312 @@
+//! The solver comparison: performance profiles, solve-time distributions, iterations,
+//! optimality gaps, the cost of growth, and cold against warm starts.
+
+use std::collections::BTreeMap;
+
+use super::{figure, skip, slug, FigureSet};
+use crate::bench::{median, BenchRecord};
+use crate::report::data::{ReportInputs, SizeAxis};
+use crate::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, HLine, Line, Palette, XyChart};
+use crate::report::profile::PerformanceProfile;
+use crate::report::stats::{ecdf, fmt_sig};
+use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
+use crate::report::{ReportError, Section};
+
+pub(super) const T_WARM: &str = "Cold and warm starts along the trajectory";
+
+/// Box plots of cold and warm solve times per solver on the warm pass's ticks.
+pub(super) fn warm_figure(
+    inputs: &ReportInputs,
+    solvers: &[String],
+    palette: &Palette,
+    size: (u32, u32),
+    out: &mut FigureSet,
+) -> Result<(), ReportError> {
+    let Some((set, rows)) = warm_rows(&inputs.records, &inputs.warm_records, solvers) else {
+        out.skipped.push(skip(Section::Solvers, T_WARM, "no warm-started bench records"));
+        return Ok(());
+    };
+    let ticks = rows.iter().map(|r| r.warm_us.len()).max().unwrap_or(0);
+    let c = BoxChart {
+        title: format!("{T_WARM}, set {set}"),
+        categories: vec!["cold start (y = 0)".into(), "warm start (previous tick)".into()],
+        x_label: format!("start of each solve, {ticks} consecutive ticks"),
+        y: Axis::log10("solve time [us] (log scale)", inputs.options.time_floor_s * 1e6),
+        groups: rows
+            .iter()
+            .map(|r| BoxGroup {
+                label: r.solver.clone(),
+                color: palette.color(&r.solver),
+                values: vec![r.cold_us.clone(), r.warm_us.clone()],
+            })
+            .collect(),
+        hlines: vec![HLine {
+            y: CONTROL_BUDGET_US,
+            label: "1 kHz period (1000 us)".into(),
+            color: plotters::style::BLACK,
+        }],
+    };
+    let (svg, _) = render_boxes(&c, size, "warm starts")?;
+    let per: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            format!(
+                "{} {} -> {} us ({} -> {} iterations)",
+                r.solver,
+                fmt_sig(median(&r.cold_us)),
+                fmt_sig(r.warm_median_us()),
+                fmt_sig(median(&r.cold_iterations)),
+                fmt_sig(median(&r.warm_iterations))
+            )
+        })
+        .collect();
+    let within: Vec<String> = rows
+        .iter()
+        .filter(|r| r.fits_budget())
+        .map(|r| format!("{} ({} us)", r.solver, fmt_sig(r.warm_p95_us())))
+        .collect();
+    let budget = if within.is_empty() {
+        format!(" No solver's 95th percentile fits a 1 kHz control period ({} us).", fmt_sig(CONTROL_BUDGET_US))
+    } else {
+        format!(
+            " Within a 1 kHz control period ({} us) at the 95th percentile, optimal on every tick: {}.",
+            fmt_sig(CONTROL_BUDGET_US),
+            within.join(", ")
+        )
+    };
+    let caption = format!(
+        "Solve time per tick on the first {ticks} consecutive ticks of {set}, started cold (y = 0, the \
+         bench above) and warm (from the same solver's forces at the previous tick, projected on this \
+         tick's basis E), microseconds on a log axis (boxes as in the iterations plot). Medians cold -> \
+         warm: {}.{budget}",
+        per.join(", ")
+    );
+    out.figures.push(figure("fig_warm_start.svg", Section::Solvers, &c.title, caption, svg));
+    Ok(())
+}
+
+pub(super) const T_PROFILE: &str = "Performance profile of solve time";
+
+pub(super) const T_TIME: &str = "Solve-time distribution";
+
+pub(super) const T_ITER: &str = "Iterations per solver and set";
+
+pub(super) const T_GAP: &str = "Optimality gap per solver and set";
+
+pub(super) const T_GROWTH: &str = "Cost of growth: median solve time vs problem size";
+
+pub(super) fn solver_figures(
+    inputs: &ReportInputs,
+    solvers: &[String],
+    sets: &[String],
+    palette: &Palette,
+    size: (u32, u32),
+    out: &mut FigureSet,
+) -> Result<(), ReportError> {
+    let S = Section::Solvers;
+    let records = &inputs.records;
+    let opt = &inputs.options;
+    if records.is_empty() {
+        for t in [T_PROFILE, T_TIME, T_ITER, T_GAP, T_GROWTH] {
+            out.skipped.push(skip(S, t, "no bench records"));
+        }
+        return Ok(());
+    }
+    let floor_us = opt.time_floor_s * 1e6;
+
+    // performance profile
+    let prof = PerformanceProfile::from_records(records, opt.time_floor_s);
+    let tau_max = (prof.max_finite_ratio() * 1.15).max(2.0);
+    let mut c = XyChart::new(
+        T_PROFILE,
+        Axis::log2("performance ratio tau = t / t_best (log2 scale)", 1.0).with_range(1.0, tau_max),
+        Axis::linear("fraction of instances rho_s(tau)").with_range(0.0, 1.05),
+    );
+    for (s, name) in prof.solvers.iter().enumerate() {
+        c.lines.push(Line::new(name.clone(), palette.color(name), prof.curve(s, tau_max)));
+    }
+    let (svg, _) = render_xy(&c, size, "performance profile")?;
+    let fastest: Vec<String> =
+        prof.solvers.iter().enumerate().map(|(s, n)| format!("{n} {}", fmt_sig(prof.rho(s, 1.0)))).collect();
+    let solved: Vec<String> =
+        prof.solvers.iter().enumerate().map(|(s, n)| format!("{n} {}", fmt_sig(prof.rho(s, f64::INFINITY)))).collect();
+    let caption = format!(
+        "Dolan-More performance profile over all {} instances of all sets: rho_s(tau) is the fraction of \
+         instances on which solver s succeeded within a factor tau of the fastest successful solver. A \
+         success is status optimal, or, on an instance where no solver returned optimal, a certified \
+         infeasible or the minimiser of V (violated); any other outcome counts as infinitely slow (never within tau). Fraction fastest \
+         (rho at tau = 1): {}. Fraction solved (rho at tau -> infinity): {}. {} instances were solved by \
+         no solver. Times below {} s are raised to it before the ratios.",
+        prof.instances.len(),
+        fastest.join(", "),
+        solved.join(", "),
+        prof.unsolved_instances(),
+        fmt_sig(opt.time_floor_s)
+    );
+    out.figures.push(figure("fig_performance_profile.svg", S, T_PROFILE, caption, svg));
+
+    // solve-time distributions, one plot per set
+    let mut used_files: Vec<String> = Vec::new();
+    for set in sets {
+        let mut file = format!("fig_solve_time_{}.svg", slug(set));
+        let mut k = 2;
+        while used_files.contains(&file) {
+            file = format!("fig_solve_time_{}_{k}.svg", slug(set));
+            k += 1;
+        }
+        used_files.push(file.clone());
+        let title = format!("{T_TIME}, set {set}");
+        let mut c = XyChart::new(
+            title.clone(),
+            Axis::log10("solve time [us] (log scale)", floor_us),
+            Axis::linear("fraction of instances solved in less").with_range(0.0, 1.05),
+        );
+        let mut medians = Vec::new();
+        for s in solvers {
+            let t: Vec<f64> =
+                records.iter().filter(|r| &r.set == set && &r.solver == s).map(|r| r.solve_seconds * 1e6).collect();
+            if t.is_empty() {
+                continue;
+            }
+            medians.push(format!("{s} {} us", fmt_sig(median(&t))));
+            c.lines.push(Line::new(s.clone(), palette.color(s), ecdf(&t)));
+        }
+        let (svg, clamps) = render_xy(&c, size, &title)?;
+        let caption = format!(
+            "Empirical CDF of the solve time on set {set}, every instance whatever its status, \
+             microseconds on a log axis (setup excluded; each time is the median of the bench's repeats). \
+             Medians: {}.{}",
+            medians.join(", "),
+            clamps.note("", "times").replace("  ", " ")
+        );
+        out.figures.push(figure(&file, S, &title, caption, svg));
+    }
+
+    // iterations and gap: grouped boxes
+    let group = |f: &dyn Fn(&BenchRecord) -> f64| -> Vec<BoxGroup> {
+        solvers
+            .iter()
+            .map(|s| BoxGroup {
+                label: s.clone(),
+                color: palette.color(s),
+                values: sets
+                    .iter()
+                    .map(|set| records.iter().filter(|r| &r.set == set && &r.solver == s).map(f).collect())
+                    .collect(),
+            })
+            .collect()
+    };
+    let c = BoxChart {
+        title: T_ITER.into(),
+        categories: sets.to_vec(),
+        x_label: "problem set".into(),
+        y: Axis::linear("iterations of the main loop").including(0.0),
+        groups: group(&|r| r.iterations as f64),
+        hlines: Vec::new(),
+    };
+    let (svg, _) = render_boxes(&c, size, "iterations")?;
+    let caption = "Iterations of each solver's main loop per set (Newton steps, interior-point iterations): box from \
+                   the first to the third quartile, thick line at the median, whiskers to the smallest and largest \
+                   value. Every instance is included whatever its status."
+        .to_string();
+    out.figures.push(figure("fig_iterations.svg", S, T_ITER, caption, svg));
+
+    let c = BoxChart {
+        title: T_GAP.into(),
+        categories: sets.to_vec(),
+        x_label: "problem set".into(),
+        y: Axis::log10("relative gap (V - V_best) / max(1, |V_best|) (log scale)", opt.gap_floor),
+        groups: group(&|r| r.gap),
+        hlines: Vec::new(),
+    };
+    let (svg, clamp) = render_boxes(&c, size, "gap")?;
+    let caption = format!(
+        "Relative gap of V at each solver's answer to the smallest V any solver found on the same \
+         instance, per set, on a log axis (boxes as in the iterations plot). Gaps of 0 (the solver that \
+         found V_best) and below {} are drawn at {}: {} values.{}",
+        fmt_sig(opt.gap_floor),
+        fmt_sig(opt.gap_floor),
+        clamp.clamped,
+        if clamp.dropped > 0 {
+            format!(" {} answers without a finite V have no gap and are not drawn.", clamp.dropped)
+        } else {
+            String::new()
+        }
+    );
+    out.figures.push(figure("fig_gap.svg", S, T_GAP, caption, svg));
+
+    // cost of growth
+    let (size_name, size_of): (&str, fn(&BenchRecord) -> usize) = match opt.growth_size {
+        SizeAxis::Dim => ("e, free parameters", |r| r.dim),
+        SizeAxis::Len => ("N, length of fbar", |r| r.len),
+    };
+    let mut c = XyChart::new(
+        T_GROWTH,
+        Axis::log10(format!("{size_name} (log scale)"), 0.5),
+        Axis::log10("median solve time [us] (log scale)", floor_us),
+    );
+    let mut slopes = Vec::new();
+    for s in solvers {
+        let mut by: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+        for r in records.iter().filter(|r| &r.solver == s) {
+            by.entry(size_of(r)).or_default().push(r.solve_seconds * 1e6);
+        }
+        let pts: Vec<(f64, f64)> = by.iter().map(|(&k, v)| (k as f64, median(v))).collect();
+        if let Some(k) = loglog_slope(&pts, floor_us) {
+            slopes.push(format!("{s} {}", fmt_sig(k)));
+        }
+        c.lines.push(Line::new(s.clone(), palette.color(s), pts).with_markers());
+    }
+    let (svg, clamps) = render_xy(&c, size, "growth")?;
+    let mut sizes: Vec<String> = Vec::new();
+    for set in sets {
+        let v: Vec<usize> = records.iter().filter(|r| &r.set == set).map(size_of).collect();
+        let (lo, hi) = (v.iter().min().copied().unwrap_or(0), v.iter().max().copied().unwrap_or(0));
+        sizes.push(if lo == hi { format!("{set} {lo}") } else { format!("{set} {lo}-{hi}") });
+    }
+    let caption = format!(
+        "Median solve time of each solver over all instances of the same size ({size_name}; per set: {}), \
+         log-log. {}{}",
+        sizes.join(", "),
+        if slopes.is_empty() {
+            "Only one size was run, so no growth rate can be fitted.".to_string()
+        } else {
+            format!("Least-squares slope of log time vs log size (time ~ size^k): {}.", slopes.join(", "))
+        },
+        clamps.note("sizes", "times")
+    );
+    out.figures.push(figure("fig_growth.svg", S, T_GROWTH, caption, svg));
+    Ok(())
+}
+
+/// Least-squares slope of log10 y against log10 x over the points with x > 0 (y raised to
+/// `floor`); `None` with fewer than two distinct sizes.
+pub(crate) fn loglog_slope(pts: &[(f64, f64)], floor: f64) -> Option<f64> {
+    let l: Vec<(f64, f64)> = pts
+        .iter()
+        .filter(|p| p.0 > 0.0 && p.0.is_finite() && p.1.is_finite())
+        .map(|p| (p.0.log10(), p.1.max(floor).log10()))
+        .collect();
+    if l.len() < 2 {
+        return None;
+    }
+    let n = l.len() as f64;
+    let mx = l.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = l.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = l.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    if sxx <= 0.0 {
+        return None;
+    }
+    Some(l.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn slope_of_a_power_law() {
+        let pts: Vec<(f64, f64)> = [2.0, 4.0, 8.0, 16.0].iter().map(|&x: &f64| (x, 3.0 * x.powf(1.5))).collect();
+        assert!((loglog_slope(&pts, 1e-9).unwrap() - 1.5).abs() < 1e-12);
+        assert!(loglog_slope(&pts[..1], 1e-9).is_none());
+    }
+}
