@@ -9,6 +9,7 @@ pub mod clarabel;
 pub mod newton;
 pub mod qp;
 pub mod registry;
+pub mod settings;
 
 pub use clarabel::{ClarabelMargin, ClarabelSocp};
 pub use newton::{NewtonFlow, NewtonLineSearch, NewtonTrustRegion};

@@ -5,7 +5,7 @@
 use handforce_problems::problem::instance::read_instance;
 use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
 use handforce_problems::{ForceSolver, Status};
-use handforce_solvers::newton::{FlowSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
+use handforce_solvers::newton::{FixedStep, FlowSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
 use nalgebra::DVector;
 
 fn data(name: &str) -> std::path::PathBuf {
@@ -110,7 +110,8 @@ fn optimal_never_with_violation_and_warm_start_is_used() {
 #[test]
 fn flow_with_too_few_iterations_reports_max_iterations() {
     let p = synthetic_problem(7, SyntheticShape { contacts: 3, moments: 1, tendons: 2, free: 6, norm_smoothing: 1e-3 });
-    let mut flow = NewtonFlow::new(FlowSettings { zeta: 0.1, tolerance: 1e-12, max_iterations: 3 });
+    let mut flow =
+        NewtonFlow::new(FlowSettings { tolerance: 1e-12, max_iterations: 3, rule: FixedStep { zeta: 0.1 } }).unwrap();
     let s = flow.solve(&p, None);
     assert_eq!(s.status, Status::MaxIterations);
     assert_eq!(s.iterations, 3);
@@ -135,5 +136,37 @@ fn no_smoothing_with_zero_torsion_is_reported_not_hidden() {
                 assert!(matches!(other, Status::NumericalError | Status::MaxIterations), "{}: {other:?}", s.solver)
             }
         }
+    }
+}
+
+/// Absurd but valid data: weights of 1e303 on a tendon whose tension sits at the barrier's
+/// knee (`nu = -kappa`), where V and g are finite but `w phi''(-kappa) = 1e303 * 3 / kappa^4`
+/// overflows the Hessian to infinity. The diagonal shift used to grow without end there
+/// (`shift > 1e-2 * scale` never holds when `scale` is infinite); now every Newton variant
+/// stops at once with `numerical_error`.
+#[test]
+fn an_overflowing_hessian_ends_the_solve() {
+    use handforce_problems::{ProblemData, Provenance, TendonLimits};
+    let kappa = 0.05;
+    let p = handforce_problems::InternalForceProblem::new(ProblemData {
+        name: "overflow".into(),
+        particular: DVector::from_vec(vec![0.1 + kappa]),
+        internal_basis: nalgebra::DMatrix::identity(1, 1),
+        kappa,
+        norm_smoothing: 0.0,
+        contacts: vec![],
+        tendons: vec![TendonLimits { name: "t".into(), index: 0, t_min: 0.1, t_max: 10.0, weights: [1e303; 2] }],
+        provenance: Provenance::default(),
+    })
+    .unwrap();
+    let solvers: Vec<Box<dyn ForceSolver>> = vec![
+        Box::new(NewtonLineSearch::default()),
+        Box::new(NewtonTrustRegion::default()),
+        Box::new(NewtonFlow::default()),
+    ];
+    for mut s in solvers {
+        let sol = s.solve(&p, None);
+        assert_eq!(sol.status, Status::NumericalError, "{}", s.name());
+        assert_eq!(sol.iterations, 0, "{}", s.name());
     }
 }

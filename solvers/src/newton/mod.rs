@@ -1,41 +1,154 @@
-//! The Newton family: three ways to minimise the barrier cost V(y) of eq. (30), all on the
-//! same [`NewtonWorkspace`] and the same evaluator (`InternalForceProblem::value_grad_hess`).
+//! The Newton family: one Newton loop over a step rule, minimising the barrier cost V(y) of
+//! eq. (30) with the one evaluator `InternalForceProblem::value_grad_hess`.
 //!
-//! | name | method | converges to |
-//! |---|---|---|
-//! | `newton-flow` | the paper's eq. (32) discretised: `y+ = y - zeta H^-1 g`, fixed zeta | a neighbourhood of y* (see [`NewtonFlow`]) |
-//! | `newton-ls` | damped Newton, backtracking Armijo line search | y* (quadratically near it) |
-//! | `newton-tr` | trust-region Newton with a dogleg step | y* |
+//! | name | type | step rule | converges to |
+//! |---|---|---|---|
+//! | `newton-flow` | [`NewtonFlow`] | [`FixedStep`]: the paper's eq. (32) discretised, `y+ = y - zeta H^-1 g` | a neighbourhood of y* |
+//! | `newton-ls` | [`NewtonLineSearch`] | [`Armijo`]: backtracking line search | y* (quadratically near it) |
+//! | `newton-tr` | [`NewtonTrustRegion`] | [`Dogleg`]: trust region with the dogleg subproblem | y* |
+//!
+//! As in argmin, the loop ([`Newton`]) is generic and the step rule is a small type of its
+//! own ([`StepRule`]): the loop evaluates V, g, H and the Newton direction, stops on the
+//! decrement test or the iteration limit, and otherwise asks the rule to move `y`. One
+//! iteration is one step attempt (an accepted step, or a trust-region step the rule
+//! rejected); a rejected step keeps the evaluation it was computed from.
 //!
 //! Every variant stops on the Newton decrement: `lambda^2 / 2 = g^T H^-1 g / 2 <=
 //! tolerance * max(1, |V|)`. For a locally quadratic V, `lambda^2 / 2` equals `V(y) - V*`,
 //! so the tolerance is a relative optimality gap.
+//!
+//! Settings are checked when a solver is built ([`Newton::new`]): a NaN or non-positive
+//! tolerance, zero iterations, a backtracking factor outside (0, 1), ... are a
+//! [`SettingsError`], not a loop that never ends.
+//!
 //! Each solver keeps its workspace between calls; a solve on a problem of the same structure
-//! as the previous one allocates nothing inside [`NewtonFlow::solve_in_place`] and its siblings.
+//! as the previous one allocates nothing inside [`Newton::solve_in_place`].
 
-mod flow;
 pub mod linalg;
-mod line_search;
-mod trust_region;
+mod rules;
 mod workspace;
 
+use std::fmt::Debug;
 use std::time::Instant;
 
 use nalgebra::DVector;
 
-use handforce_problems::{InternalForceProblem, Outcome, Solution};
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
-pub use flow::{FlowSettings, NewtonFlow};
-pub use line_search::{LineSearchSettings, NewtonLineSearch};
-pub use trust_region::{NewtonTrustRegion, TrustRegionSettings};
+pub use rules::{Armijo, Dogleg, FixedStep};
 pub use workspace::NewtonWorkspace;
+
+use crate::settings::{at_least_one, positive, SettingsError};
+
+/// What one Newton evaluation found at the current y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonPoint {
+    /// V(y).
+    pub value: f64,
+    /// Newton decrement squared, `lambda^2 = g^T H^-1 g`.
+    pub lambda2: f64,
+}
+
+/// What a step rule did with the Newton direction `ws.d` at the current point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Step {
+    /// `y` was moved: evaluate again.
+    Taken,
+    /// `y` was left where it was (a trust-region step that failed its ratio test); the
+    /// evaluation stays valid.
+    Rejected,
+    /// Stop here with this outcome.
+    Stop(Outcome),
+}
+
+/// How a Newton variant moves along (or around) the Newton direction: argmin's line-search
+/// conditions and trust-region subproblems, as one small trait.
+pub trait StepRule: Debug + Clone + Copy + PartialEq + Send + Sync + 'static {
+    /// Registry name of the Newton solver with this rule, e.g. `newton-ls`.
+    const SOLVER: &'static str;
+    /// Default decrement tolerance of that solver.
+    const TOLERANCE: f64;
+    /// Default iteration limit of that solver.
+    const MAX_ITERATIONS: usize;
+    /// State carried across the iterations of one solve (a trust-region radius), fresh
+    /// for every solve.
+    type State;
+    /// The rule's default parameters.
+    fn defaults() -> Self;
+    /// Check the rule's parameters.
+    fn validate(&self) -> Result<(), SettingsError>;
+    /// The state at the start of a solve.
+    fn start(&self) -> Self::State;
+    /// Move `y` given the evaluation `point` at it (g, H, its factor and the direction
+    /// `d = -H^-1 g` are in `ws`). May use `ws.trial`, `ws.p` and `ws.cost` as scratch.
+    fn step(
+        &self,
+        state: &mut Self::State,
+        ws: &mut NewtonWorkspace,
+        problem: &InternalForceProblem,
+        y: &mut DVector<f64>,
+        point: NewtonPoint,
+    ) -> Step;
+    /// The parameters as `name = value` pairs, for settings tables.
+    fn describe(&self) -> Vec<(&'static str, String)>;
+}
+
+/// Settings of a Newton solver: the stopping test and the step rule's parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonSettings<R> {
+    /// Stop when `lambda^2 / 2 <= tolerance * max(1, |V|)` (finite, > 0).
+    pub tolerance: f64,
+    /// Iteration limit (>= 1).
+    pub max_iterations: usize,
+    /// The step rule.
+    pub rule: R,
+}
+
+impl<R: StepRule> Default for NewtonSettings<R> {
+    fn default() -> Self {
+        Self { tolerance: R::TOLERANCE, max_iterations: R::MAX_ITERATIONS, rule: R::defaults() }
+    }
+}
+
+impl<R: StepRule> NewtonSettings<R> {
+    /// Check every setting (see [`Newton::new`]).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        positive("tolerance", self.tolerance)?;
+        at_least_one("max_iterations", self.max_iterations)?;
+        self.rule.validate()
+    }
+
+    /// Every setting as `name = value` pairs, stopping test first.
+    pub fn describe(&self) -> Vec<(&'static str, String)> {
+        let mut out = vec![
+            ("stop", format!("lambda^2/2 <= {:e} max(1, |V|)", self.tolerance)),
+            ("max_iterations", self.max_iterations.to_string()),
+        ];
+        out.extend(self.rule.describe());
+        out
+    }
+}
+
+/// Settings of `newton-flow`.
+pub type FlowSettings = NewtonSettings<FixedStep>;
+/// Settings of `newton-ls`.
+pub type LineSearchSettings = NewtonSettings<Armijo>;
+/// Settings of `newton-tr`.
+pub type TrustRegionSettings = NewtonSettings<Dogleg>;
+
+/// `newton-flow`: the paper's method (see [`FixedStep`]).
+pub type NewtonFlow = Newton<FixedStep>;
+/// `newton-ls`: damped Newton with an Armijo line search (see [`Armijo`]).
+pub type NewtonLineSearch = Newton<Armijo>;
+/// `newton-tr`: trust-region Newton with dogleg steps (see [`Dogleg`]).
+pub type NewtonTrustRegion = Newton<Dogleg>;
 
 /// How an in-place Newton solve ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonReport {
     /// Converged, MaxIterations or NumericalError.
     pub outcome: Outcome,
-    /// Newton iterations taken (Hessian factorisations).
+    /// Step attempts (accepted or rejected).
     pub iterations: usize,
     /// V at the returned y.
     pub value: f64,
@@ -45,102 +158,158 @@ pub struct NewtonReport {
 
 impl NewtonReport {
     /// A numerical failure after `iterations` iterations.
-    pub(crate) fn failed(iterations: usize) -> Self {
+    fn failed(iterations: usize) -> Self {
         Self { outcome: Outcome::NumericalError, iterations, value: f64::NAN, lambda2: f64::NAN }
     }
 }
 
-/// What a step rule did with the Newton direction `ws.d` at the current point.
-pub(crate) enum Step {
-    /// `y` was moved; evaluate again.
-    Taken,
-    /// Stop here with this outcome.
-    Stop(Outcome),
-}
-
-/// The loop shared by the step-size variants: evaluate V, g, H and the Newton direction,
-/// stop on the decrement test or the iteration limit, otherwise let `step` move `y`.
-pub(crate) fn iterate(
-    tolerance: f64,
-    max_iterations: usize,
-    ws: &mut NewtonWorkspace,
-    problem: &InternalForceProblem,
-    y: &mut DVector<f64>,
-    mut step: impl FnMut(&mut NewtonWorkspace, &mut DVector<f64>, workspace::NewtonPoint) -> Step,
-) -> NewtonReport {
-    let mut k = 0;
-    loop {
-        let Some(p) = ws.newton_point(problem, y) else {
-            return NewtonReport::failed(k);
-        };
-        let report = |outcome| NewtonReport { outcome, iterations: k, value: p.value, lambda2: p.lambda2 };
-        if decrement_small(p.lambda2, p.value, tolerance) {
-            return report(Outcome::Converged);
-        }
-        if k == max_iterations {
-            return report(Outcome::MaxIterations);
-        }
-        if let Step::Stop(outcome) = step(ws, y, p) {
-            return report(outcome);
-        }
-        k += 1;
-    }
-}
-
-/// The [`handforce_problems::ForceSolver`] impl of a Newton variant `$ty` with a `settings`
-/// field, a `workspace: Option<NewtonWorkspace>` field, `NAME` and `solve_in_place`.
-macro_rules! impl_force_solver {
-    ($ty:ty) => {
-        impl handforce_problems::ForceSolver for $ty {
-            fn name(&self) -> &str {
-                Self::NAME
-            }
-            fn solve(
-                &mut self,
-                problem: &handforce_problems::InternalForceProblem,
-                start: Option<&nalgebra::DVector<f64>>,
-            ) -> handforce_problems::Solution {
-                let settings = self.settings;
-                super::solve_with(Self::NAME, &mut self.workspace, problem, start, |ws, p, y| {
-                    Self::solve_in_place(&settings, ws, p, y)
-                })
-            }
-        }
-    };
-}
-pub(crate) use impl_force_solver;
-
-/// The decrement stopping test shared by the family.
+/// The decrement stopping test of the family.
 #[inline]
 pub(crate) fn decrement_small(lambda2: f64, value: f64, tolerance: f64) -> bool {
     0.5 * lambda2 <= tolerance * value.abs().max(1.0)
 }
 
-/// Run one in-place Newton variant behind the [`handforce_problems::ForceSolver`] interface:
-/// (re)build the workspace when the structure changed (timed as setup), start from `start`
-/// or y = 0 (fbar = f_p), time the solve, and judge the result with `Solution::assess`.
-pub(crate) fn solve_with<F>(
-    name: &str,
-    slot: &mut Option<NewtonWorkspace>,
-    problem: &InternalForceProblem,
-    start: Option<&DVector<f64>>,
-    run: F,
-) -> Solution
-where
-    F: FnOnce(&mut NewtonWorkspace, &InternalForceProblem, &mut DVector<f64>) -> NewtonReport,
-{
-    let t0 = Instant::now();
-    if !slot.as_ref().is_some_and(|ws| ws.fits(problem)) {
-        *slot = Some(NewtonWorkspace::new(problem));
+/// The relative decrement at which a step rule that can no longer make progress (the
+/// floating-point floor of V) still counts the solve as converged.
+pub(crate) const FLOOR_TOLERANCE: f64 = 1e-8;
+
+/// A Newton solver: the one loop, over the step rule `R`, with its workspace.
+#[derive(Debug, Clone)]
+pub struct Newton<R: StepRule> {
+    settings: NewtonSettings<R>,
+    workspace: Option<NewtonWorkspace>,
+}
+
+impl<R: StepRule> Default for Newton<R> {
+    fn default() -> Self {
+        Self { settings: NewtonSettings::default(), workspace: None }
     }
-    let ws = slot.as_mut().expect("workspace was just built");
-    let mut y = match start {
-        Some(s) if s.len() == problem.dim() && s.iter().all(|v| v.is_finite()) => s.clone(),
-        _ => DVector::zeros(problem.dim()),
-    };
-    let setup = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
-    let report = run(ws, problem, &mut y);
-    let solve = t1.elapsed().as_secs_f64();
-    Solution::assess(name, problem, report.outcome, y, report.iterations, setup, solve)
+}
+
+impl<R: StepRule> Newton<R> {
+    /// Registry name.
+    pub const NAME: &'static str = R::SOLVER;
+
+    /// A solver with `settings`, checked: a NaN or non-positive tolerance, zero
+    /// iterations or a rule parameter out of range is an error.
+    ///
+    /// ```
+    /// use handforce_solvers::newton::{Armijo, LineSearchSettings, NewtonLineSearch};
+    /// let bad = LineSearchSettings { rule: Armijo { backtrack: 1.0, ..Armijo::default() }, ..Default::default() };
+    /// assert!(NewtonLineSearch::new(bad).is_err());
+    /// assert!(NewtonLineSearch::new(LineSearchSettings::default()).is_ok());
+    /// ```
+    pub fn new(settings: NewtonSettings<R>) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self { settings, workspace: None })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &NewtonSettings<R> {
+        &self.settings
+    }
+
+    /// Iterate from `y` (overwritten with the result) on the scratch `ws` (built for
+    /// `problem`'s structure). Allocates nothing.
+    pub fn solve_in_place(
+        settings: &NewtonSettings<R>,
+        ws: &mut NewtonWorkspace,
+        problem: &InternalForceProblem,
+        y: &mut DVector<f64>,
+    ) -> NewtonReport {
+        let rule = &settings.rule;
+        let mut state = rule.start();
+        let Some(mut point) = ws.newton_point(problem, y) else {
+            return NewtonReport::failed(0);
+        };
+        let mut k = 0;
+        loop {
+            let report =
+                |outcome, k| NewtonReport { outcome, iterations: k, value: point.value, lambda2: point.lambda2 };
+            if decrement_small(point.lambda2, point.value, settings.tolerance) {
+                return report(Outcome::Converged, k);
+            }
+            if k == settings.max_iterations {
+                return report(Outcome::MaxIterations, k);
+            }
+            k += 1;
+            match rule.step(&mut state, ws, problem, y, point) {
+                Step::Taken => match ws.newton_point(problem, y) {
+                    Some(p) => point = p,
+                    None => return NewtonReport::failed(k),
+                },
+                Step::Rejected => {}
+                Step::Stop(outcome) => return report(outcome, k),
+            }
+        }
+    }
+}
+
+impl<R: StepRule> ForceSolver for Newton<R> {
+    fn name(&self) -> &str {
+        R::SOLVER
+    }
+
+    /// (Re)build the workspace when the structure changed (timed as setup), start from
+    /// `start` (when finite and of the right length) or y = 0 (fbar = f_p), time the
+    /// solve, and judge the result with `Solution::assess`.
+    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
+        let t0 = Instant::now();
+        if !self.workspace.as_ref().is_some_and(|ws| ws.fits(problem)) {
+            self.workspace = Some(NewtonWorkspace::new(problem));
+        }
+        let ws = self.workspace.as_mut().expect("workspace was just built");
+        let mut y = match start {
+            Some(s) if s.len() == problem.dim() && s.iter().all(|v| v.is_finite()) => s.clone(),
+            _ => DVector::zeros(problem.dim()),
+        };
+        let setup = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let report = Self::solve_in_place(&self.settings, ws, problem, &mut y);
+        let solve = t1.elapsed().as_secs_f64();
+        Solution::assess(R::SOLVER, problem, report.outcome, y, report.iterations, setup, solve)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_out_of_range_are_errors() {
+        let tol = |t: f64| LineSearchSettings { tolerance: t, ..Default::default() };
+        for t in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(NewtonLineSearch::new(tol(t)).unwrap_err().field, "tolerance", "{t}");
+        }
+        let iters = FlowSettings { max_iterations: 0, ..Default::default() };
+        assert_eq!(NewtonFlow::new(iters).unwrap_err().field, "max_iterations");
+        for b in [0.0, 1.0, 1.5, f64::NAN] {
+            let s = LineSearchSettings { rule: Armijo { backtrack: b, ..Armijo::default() }, ..Default::default() };
+            assert_eq!(NewtonLineSearch::new(s).unwrap_err().field, "backtrack", "{b}");
+        }
+        for m in [0.0, -1e-10, f64::NAN] {
+            let s = LineSearchSettings { rule: Armijo { min_step: m, ..Armijo::default() }, ..Default::default() };
+            assert_eq!(NewtonLineSearch::new(s).unwrap_err().field, "min_step", "{m}");
+        }
+        for z in [0.0, 1.5, f64::NAN] {
+            let s = FlowSettings { rule: FixedStep { zeta: z }, ..Default::default() };
+            assert_eq!(NewtonFlow::new(s).unwrap_err().field, "zeta", "{z}");
+        }
+        let r = TrustRegionSettings { rule: Dogleg { max_radius: 0.5, ..Dogleg::default() }, ..Default::default() };
+        assert_eq!(NewtonTrustRegion::new(r).unwrap_err().field, "max_radius");
+        assert!(NewtonTrustRegion::new(TrustRegionSettings::default()).is_ok());
+        assert!(NewtonFlow::new(FlowSettings::default()).is_ok());
+    }
+
+    #[test]
+    fn names_and_defaults() {
+        assert_eq!(NewtonFlow::NAME, "newton-flow");
+        assert_eq!(NewtonLineSearch::NAME, "newton-ls");
+        assert_eq!(NewtonTrustRegion::NAME, "newton-tr");
+        assert_eq!(FlowSettings::default().tolerance, 1e-9);
+        assert_eq!(LineSearchSettings::default().max_iterations, 100);
+        assert_eq!(TrustRegionSettings::default().max_iterations, 200);
+        let d = LineSearchSettings::default().describe();
+        assert!(d.iter().any(|(k, v)| *k == "backtrack" && v == "0.5"), "{d:?}");
+    }
 }

@@ -10,6 +10,7 @@ use handforce_problems::problem::CostWorkspace;
 use handforce_problems::InternalForceProblem;
 
 use super::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use super::NewtonPoint;
 
 /// Scratch for one problem structure (dimension e and contact/tendon layout).
 #[derive(Debug, Clone)]
@@ -27,15 +28,6 @@ pub struct NewtonWorkspace {
     pub(crate) trial: DVector<f64>,
     /// a step (trust region)
     pub(crate) p: DVector<f64>,
-}
-
-/// What one Newton evaluation found at the current y.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct NewtonPoint {
-    /// V(y)
-    pub value: f64,
-    /// Newton decrement squared, lambda^2 = g^T H^-1 g
-    pub lambda2: f64,
 }
 
 impl NewtonWorkspace {
@@ -60,13 +52,18 @@ impl NewtonWorkspace {
 
     /// Evaluate V, g, H at `y`, factor H (with a growing diagonal shift if it is not
     /// numerically positive definite) and compute the Newton direction `d = -H^-1 g`.
-    /// Returns `None` on non-finite values or when no shift up to 1e-2 max|H_ii| helps.
+    /// Returns `None` on non-finite values (V, g or the diagonal of H) or when no shift up to
+    /// 1e-2 max|H_ii| helps (at most 6 factorisations).
     pub(crate) fn newton_point(&mut self, problem: &InternalForceProblem, y: &DVector<f64>) -> Option<NewtonPoint> {
         let value = problem.value_grad_hess(y, &mut self.cost, &mut self.g, &mut self.H);
         if !value.is_finite() || self.g.iter().any(|v| !v.is_finite()) {
             return None;
         }
         let scale = self.H.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+        if !scale.is_finite() {
+            // an overflowed Hessian: no finite shift can help, and the loop below would not end
+            return None;
+        }
         let mut shift = 0.0;
         loop {
             self.L.copy_from(&self.H);
