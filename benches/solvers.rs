@@ -11,8 +11,9 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
-use handforce_problems::{sets, ForceSolver, InternalForceProblem};
-use handforce_solvers::registry;
+use handforce::sets;
+use handforce_problems::{ForceSolver, InternalForceProblem};
+use handforce_solvers::registry::Registry;
 
 /// At most this many instances per set, so that one iteration stays short on 2 cores.
 const SAMPLE: usize = 40;
@@ -38,6 +39,7 @@ fn run(solver: &mut dyn ForceSolver, problems: &[InternalForceProblem], warm: bo
 }
 
 fn bench_sets(c: &mut Criterion) {
+    let registry = Registry::builtin();
     for set in sets::names() {
         let Ok(all) = sets::load(set) else { continue };
         let problems = sample(set, all);
@@ -45,10 +47,10 @@ fn bench_sets(c: &mut Criterion) {
             let mut group = c.benchmark_group(format!("{set}/{mode}"));
             group.throughput(Throughput::Elements(problems.len() as u64));
             group.sample_size(10);
-            for name in registry::names() {
+            for name in registry.names() {
                 group.bench_with_input(BenchmarkId::new(name, set), &problems, |b, problems| {
                     b.iter_batched(
-                        || registry::create(name).expect("registered"),
+                        || registry.create(name).expect("registered"),
                         |mut solver| black_box(run(solver.as_mut(), problems, warm)),
                         BatchSize::PerIteration,
                     )

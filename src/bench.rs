@@ -4,15 +4,21 @@
 //! the true constraints, the smallest margin, iterations.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use handforce_problems::{InternalForceProblem, Solution, Status};
-use handforce_solvers::registry;
+use handforce_solvers::registry::Registry;
 use serde::Serialize;
+
+pub use handforce_problems::stats::{median, percentile};
+
+use crate::progress::Progress;
+use crate::Error;
 
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct BenchConfig {
-    /// Solver names (registry).
+    /// Solver names (of the registry the run is given).
     pub solvers: Vec<String>,
     /// Solves per (solver, instance); the reported time is their median.
     pub repeat: usize,
@@ -37,7 +43,7 @@ pub struct BenchRecord {
     /// Solver name.
     pub solver: String,
     /// Status.
-    pub status: String,
+    pub status: Status,
     /// V at the returned y.
     pub objective: f64,
     /// (V - V_best) / max(1, |V_best|), V_best the smallest V any solver found on this instance.
@@ -56,37 +62,20 @@ pub struct BenchRecord {
     pub y: Vec<f64>,
 }
 
-/// Median of a non-empty slice (sorted copy); NaN when empty.
-pub fn median(v: &[f64]) -> f64 {
-    percentile(v, 50.0)
-}
-
-/// The p-th percentile (nearest rank on a sorted copy); NaN when empty.
-pub fn percentile(v: &[f64], p: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut s: Vec<f64> = v.to_vec();
-    s.sort_by(|a, b| a.total_cmp(b));
-    if (50.0 - 1e-12..=50.0 + 1e-12).contains(&p) && s.len().is_multiple_of(2) {
-        let m = s.len() / 2;
-        return 0.5 * (s[m - 1] + s[m]);
-    }
-    let rank = ((p / 100.0) * s.len() as f64).ceil().max(1.0) as usize;
-    s[rank.min(s.len()) - 1]
-}
-
-/// Run `config` on the instances of one set. `progress` is called after every instance.
+/// Run `config` on the instances of one set with the solvers of `registry`; `progress` is
+/// told after every instance.
 pub fn run_set(
     set: &str,
     problems: &[InternalForceProblem],
     config: &BenchConfig,
-    mut progress: impl FnMut(usize),
-) -> Result<Vec<BenchRecord>, registry::UnknownSolver> {
-    let mut solvers = config.solvers.iter().map(|n| registry::create(n)).collect::<Result<Vec<_>, _>>()?;
+    registry: &Registry,
+    progress: &mut dyn Progress,
+) -> Result<Vec<BenchRecord>, Error> {
+    let mut solvers = config.solvers.iter().map(|n| registry.create(n)).collect::<Result<Vec<_>, _>>()?;
     let repeat = config.repeat.max(1);
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
+    progress.start(set, problems.len() as u64);
     for (index, p) in problems.iter().enumerate() {
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
         let mut last: Vec<Option<Solution>> = vec![None; solvers.len()];
@@ -116,7 +105,7 @@ pub fn run_set(
                 dim: p.dim(),
                 len: p.len(),
                 solver: sol.solver.clone(),
-                status: sol.status.as_str().to_string(),
+                status: sol.status,
                 objective: sol.objective,
                 gap,
                 max_violation: sol.max_violation,
@@ -128,9 +117,39 @@ pub fn run_set(
             });
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
         }
-        progress(index + 1);
+        progress.advance(index as u64 + 1);
     }
+    progress.finish();
     Ok(out)
+}
+
+/// `handforce bench`: [`run_set`] on every `(set name, instances)` in order.
+pub fn run_bench(
+    sets: &[(String, Vec<InternalForceProblem>)],
+    config: &BenchConfig,
+    registry: &Registry,
+    progress: &mut dyn Progress,
+) -> Result<Vec<BenchRecord>, Error> {
+    let mut records = Vec::new();
+    for (name, problems) in sets {
+        records.extend(run_set(name, problems, config, registry, progress)?);
+    }
+    Ok(records)
+}
+
+/// Write `bench.csv`, `bench.json`, `summary.json` and `summary.txt` of `records` to `dir`
+/// (created if missing).
+pub fn write_bench_files(dir: &Path, records: &[BenchRecord]) -> Result<(), Error> {
+    crate::error::ensure_dir(dir)?;
+    let summary = summarise(records);
+    let write = |file: &str, text: String| -> Result<(), Error> {
+        let path = dir.join(file);
+        std::fs::write(&path, text).map_err(|e| Error::io(path, e))
+    };
+    write("bench.csv", records_csv(records))?;
+    write("bench.json", serde_json::to_string_pretty(records).expect("records serialise"))?;
+    write("summary.json", serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
+    write("summary.txt", summary_table(&summary))
 }
 
 /// Per-(set, solver) summary row of the bench table.
@@ -177,7 +196,7 @@ pub fn summarise(records: &[BenchRecord]) -> Vec<SummaryRow> {
         .into_iter()
         .map(|key| {
             let g = &groups[&key];
-            let count = |s: Status| g.iter().filter(|r| r.status == s.as_str()).count();
+            let count = |s: Status| g.iter().filter(|r| r.status == s).count();
             let solve: Vec<f64> = g.iter().map(|r| r.solve_seconds).collect();
             let iters: Vec<f64> = g.iter().map(|r| r.iterations as f64).collect();
             SummaryRow {
@@ -240,42 +259,94 @@ pub fn summary_table(rows: &[SummaryRow]) -> String {
     s
 }
 
-/// Records as CSV (one row per (solver, instance); y omitted).
+/// The columns of `bench.csv`, in order.
+pub const CSV_COLUMNS: [&str; 14] = [
+    "set",
+    "instance",
+    "index",
+    "dim",
+    "len",
+    "solver",
+    "status",
+    "objective",
+    "gap",
+    "max_violation",
+    "min_margin",
+    "iterations",
+    "setup_seconds",
+    "solve_seconds",
+];
+
+/// Records as CSV (RFC 4180 through the `csv` crate: names with commas or quotes are
+/// quoted; one row per (solver, instance); y omitted).
 pub fn records_csv(records: &[BenchRecord]) -> String {
-    let mut s = String::from(
-        "set,instance,index,dim,len,solver,status,objective,gap,max_violation,min_margin,iterations,setup_seconds,solve_seconds\n",
-    );
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let e = |v: f64| format!("{v:e}");
+    w.write_record(CSV_COLUMNS).expect("writing to memory");
     for r in records {
-        s.push_str(&format!(
-            "{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{},{:e},{:e}\n",
-            r.set,
-            r.instance,
-            r.index,
-            r.dim,
-            r.len,
-            r.solver,
-            r.status,
-            r.objective,
-            r.gap,
-            r.max_violation,
-            r.min_margin,
-            r.iterations,
-            r.setup_seconds,
-            r.solve_seconds
-        ));
+        w.write_record([
+            r.set.clone(),
+            r.instance.clone(),
+            r.index.to_string(),
+            r.dim.to_string(),
+            r.len.to_string(),
+            r.solver.clone(),
+            r.status.as_str().to_string(),
+            e(r.objective),
+            e(r.gap),
+            e(r.max_violation),
+            e(r.min_margin),
+            r.iterations.to_string(),
+            e(r.setup_seconds),
+            e(r.solve_seconds),
+        ])
+        .expect("writing to memory");
     }
-    s
+    String::from_utf8(w.into_inner().expect("writing to memory")).expect("the fields are UTF-8")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn record(set: &str, instance: &str) -> BenchRecord {
+        BenchRecord {
+            set: set.into(),
+            instance: instance.into(),
+            index: 0,
+            dim: 2,
+            len: 4,
+            solver: "newton-ls".into(),
+            status: Status::Optimal,
+            objective: 1.5,
+            gap: 0.0,
+            max_violation: 0.0,
+            min_margin: 0.25,
+            iterations: 3,
+            setup_seconds: 1e-6,
+            solve_seconds: 2e-6,
+            y: vec![0.0, 1.0],
+        }
+    }
+
     #[test]
-    fn median_and_percentile() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
-        assert_eq!(percentile(&(1..=100).map(f64::from).collect::<Vec<_>>(), 95.0), 95.0);
-        assert!(median(&[]).is_nan());
+    fn csv_quotes_names_with_commas_and_quotes() {
+        let text = records_csv(&[record("my,set", "a \"quoted\" name")]);
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        assert_eq!(r.headers().unwrap().iter().collect::<Vec<_>>(), CSV_COLUMNS);
+        let row = r.records().next().unwrap().unwrap();
+        assert_eq!(&row[0], "my,set");
+        assert_eq!(&row[1], "a \"quoted\" name");
+        assert_eq!(&row[6], "optimal");
+        assert_eq!(row[7].parse::<f64>().unwrap(), 1.5);
+    }
+
+    #[test]
+    fn status_serialises_in_snake_case() {
+        let v = serde_json::to_value(record("s", "i")).unwrap();
+        assert_eq!(v["status"], "optimal");
+        let mut r = record("s", "i");
+        r.status = Status::MaxIterations;
+        assert_eq!(serde_json::to_value(r).unwrap()["status"], "max_iterations");
     }
 }

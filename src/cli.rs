@@ -1,23 +1,24 @@
-//! The command-line interface (clap). Every user error (unknown set or solver, malformed
-//! instance, unwritable output) ends with exit code 2 and one line on stderr naming the
-//! culprit; nothing panics on bad input.
+//! The command-line interface: the only module that knows clap and exit codes. Each verb
+//! is a library function ([`crate::solve`], [`crate::export`], [`crate::bench`],
+//! [`crate::record`], [`crate::job`]) returning [`crate::Error`]; here its arguments are
+//! parsed, its output printed, and its error turned into one line on stderr and the exit
+//! code of [`crate::Error::exit_code`] (2 for every user error: unknown set or solver,
+//! malformed instance, unwritable output). Nothing panics on bad input.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use handforce_problems::problem::instance::write_instance;
-use handforce_problems::{sets, ProblemError};
-use handforce_solvers::registry;
+use handforce_solvers::registry::Registry;
 
-use crate::bench::{records_csv, run_set, summarise, summary_table, BenchConfig};
-use crate::export;
+use crate::bench::{run_bench, summarise, summary_table, write_bench_files, BenchConfig};
+use crate::error::{Error, EXIT_USAGE};
+use crate::export::{export_all, Format};
 use crate::output::solution_json;
-use crate::select::{file_stem, load_targets};
-
-/// Exit code of every user error.
-pub const EXIT_USAGE: i32 = 2;
+use crate::progress::Bar;
+use crate::select::load_targets;
+use crate::sets;
 
 #[derive(Debug, Parser)]
 #[command(name = "handforce", version, about = "Force distribution of tendon-driven hands with rolling joints")]
@@ -132,43 +133,14 @@ enum Command {
     },
 }
 
-/// A user-facing failure: the message and the exit code.
-#[derive(Debug)]
-pub struct CliError {
-    /// One line.
-    pub message: String,
-    /// Process exit code.
-    pub code: i32,
-}
-
-impl From<ProblemError> for CliError {
-    fn from(e: ProblemError) -> Self {
-        Self { message: e.to_string(), code: EXIT_USAGE }
+impl From<ExportFormat> for Format {
+    fn from(f: ExportFormat) -> Self {
+        match f {
+            ExportFormat::Json => Format::Json,
+            ExportFormat::Cbf => Format::Cbf,
+            ExportFormat::ClarabelJson => Format::ClarabelJson,
+        }
     }
-}
-
-impl From<registry::UnknownSolver> for CliError {
-    fn from(e: registry::UnknownSolver) -> Self {
-        Self { message: e.to_string(), code: EXIT_USAGE }
-    }
-}
-
-fn export_error(e: export::ExportError) -> CliError {
-    CliError { message: e.to_string(), code: EXIT_USAGE }
-}
-
-/// An I/O failure on `path`: exit code 2 with the path named.
-pub(crate) fn io_error(path: &Path, e: std::io::Error) -> CliError {
-    CliError { message: format!("{}: {e}", path.display()), code: EXIT_USAGE }
-}
-
-/// Create `dir` (and parents) or fail with a clear message.
-pub fn ensure_dir(dir: &Path) -> Result<(), CliError> {
-    std::fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
-    if !dir.is_dir() {
-        return Err(CliError { message: format!("{}: not a directory", dir.display()), code: EXIT_USAGE });
-    }
-    Ok(())
 }
 
 /// Run the CLI on the process arguments; returns the exit code.
@@ -190,166 +162,125 @@ where
             return code;
         }
     };
-    match dispatch(cli.command) {
+    match dispatch(cli.command, &Registry::builtin()) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("handforce: error: {}", e.message);
-            e.code
+            eprintln!("handforce: error: {e}");
+            e.exit_code()
         }
     }
 }
 
-fn dispatch(cmd: Command) -> Result<(), CliError> {
+/// One line on standard output.
+fn line(out: &mut impl Write, text: &str) -> Result<(), Error> {
+    writeln!(out, "{text}").map_err(Error::Output)
+}
+
+/// The built-in set names when `names` is `None`.
+fn set_names(names: Option<Vec<String>>) -> Vec<String> {
+    names.unwrap_or_else(|| sets::names().into_iter().map(String::from).collect())
+}
+
+fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    let w = |out: &mut std::io::StdoutLock, line: String| -> Result<(), CliError> {
-        writeln!(out, "{line}").map_err(|e| CliError { message: format!("stdout: {e}"), code: 1 })
-    };
     match cmd {
         Command::Problems => {
             for name in sets::names() {
-                w(&mut out, name.to_string())?;
+                line(&mut out, name)?;
             }
         }
         Command::Solvers => {
-            for name in registry::names() {
-                w(&mut out, name.to_string())?;
+            for name in registry.names() {
+                line(&mut out, name)?;
             }
         }
         Command::Export { targets, format, out: dir } => {
             let problems = load_targets(&targets)?;
-            ensure_dir(&dir)?;
-            for p in &problems {
-                match format {
-                    ExportFormat::Json => {
-                        let path = dir.join(format!("{}.json", file_stem(p.name())));
-                        write_instance(p, &path)?;
-                    }
-                    ExportFormat::Cbf => {
-                        let path = dir.join(format!("{}.{}", file_stem(p.name()), export::CBF_EXTENSION));
-                        export::write_cbf(p, &path).map_err(export_error)?;
-                    }
-                    ExportFormat::ClarabelJson => {
-                        let path = dir.join(format!("{}.{}", file_stem(p.name()), export::CLARABEL_JSON_EXTENSION));
-                        export::write_clarabel_json(p, &path).map_err(export_error)?;
-                    }
-                }
-            }
-            eprintln!("wrote {} instance files to {}", problems.len(), dir.display());
+            let n = export_all(&problems, format.into(), &dir)?;
+            eprintln!("wrote {n} instance files to {}", dir.display());
         }
         Command::Solve { targets, solver, json } => {
-            let names = registry::resolve(&solver)?;
+            let names = registry.resolve(&solver)?;
             let problems = load_targets(&targets)?;
-            let mut solvers = names.iter().map(|n| registry::create(n)).collect::<Result<Vec<_>, _>>()?;
             if !json {
-                w(
+                line(
                     &mut out,
-                    format!(
+                    &format!(
                         "{:<28} {:<16} {:<15} {:>14} {:>10} {:>10} {:>5} {:>10}",
                         "instance", "solver", "status", "objective", "violation", "margin", "iter", "solve_us"
                     ),
                 )?;
             }
-            for p in &problems {
-                for s in solvers.iter_mut() {
-                    let sol = s.solve(p, None);
-                    let line = if json {
-                        solution_json(p.name(), &sol).to_string()
-                    } else {
-                        format!(
-                            "{:<28} {:<16} {:<15} {:>14.8e} {:>10.2e} {:>10.4} {:>5} {:>10.1}",
-                            p.name(),
-                            sol.solver,
-                            sol.status.as_str(),
-                            sol.objective,
-                            sol.max_violation,
-                            sol.min_margin,
-                            sol.iterations,
-                            sol.solve_seconds * 1e6
-                        )
-                    };
-                    w(&mut out, line)?;
-                }
-            }
+            crate::solve::solve_all(&problems, &names, registry, |p, sol| {
+                let text = if json {
+                    solution_json(p.name(), sol).to_string()
+                } else {
+                    format!(
+                        "{:<28} {:<16} {:<15} {:>14.8e} {:>10.2e} {:>10.4} {:>5} {:>10.1}",
+                        p.name(),
+                        sol.solver,
+                        sol.status.as_str(),
+                        sol.objective,
+                        sol.max_violation,
+                        sol.min_margin,
+                        sol.iterations,
+                        sol.solve_seconds * 1e6
+                    )
+                };
+                line(&mut out, &text)
+            })?;
         }
         Command::Record { hand, duration, rate, solver, out: dir, summary_json } => {
             let opts =
                 crate::record::RecordOptions { hand, duration, rate_hz: rate, solver, out: dir.clone(), summary_json };
-            let summary = crate::record::run_record(&opts)?;
-            w(&mut out, serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
+            let summary = crate::record::run_record(&opts, registry, &mut Bar::default())?;
+            line(&mut out, &serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
             eprintln!("recorded {} ticks in {:.1} s to {}", summary.ticks, summary.wall_seconds, dir.display());
         }
-        Command::Report { out: dir, sets: set_names, solvers, repeat, limit } => {
-            let names = registry::resolve(&solvers)?;
-            let set_names = set_names.unwrap_or_else(|| sets::names().into_iter().map(String::from).collect());
-            for name in &set_names {
-                if !sets::names().contains(&name.as_str()) {
+        Command::Report { out: dir, sets: names, solvers, repeat, limit } => {
+            let solvers = registry.resolve(&solvers)?;
+            let names = set_names(names);
+            for name in &names {
+                if sets::get(name).is_none() {
                     sets::load(name)?;
                 }
             }
             crate::job::check_writable(&dir)?;
             let job = crate::job::ReportJob {
                 out: dir,
-                sets: set_names,
-                solvers: names.iter().map(|s| s.to_string()).collect(),
+                sets: names,
+                solvers: solvers.iter().map(|s| s.to_string()).collect(),
                 repeat,
                 limit,
             };
-            let index = crate::job::run_report(&job, Some(crate::job::default_trajectory()?))?;
-            w(&mut out, format!("report written: {}", index.display()))?;
+            let index =
+                crate::job::run_report(&job, registry, Some(crate::job::default_trajectory()?), &mut Bar::default())?;
+            line(&mut out, &format!("report written: {}", index.display()))?;
         }
-        Command::Bench { sets: set_names, solvers, repeat, limit, warm, json, out: dir } => {
-            let names = registry::resolve(&solvers)?;
-            let set_names = set_names.unwrap_or_else(|| sets::names().into_iter().map(String::from).collect());
+        Command::Bench { sets: names, solvers, repeat, limit, warm, json, out: dir } => {
+            let solvers = registry.resolve(&solvers)?;
             let mut loaded = Vec::new();
-            for name in &set_names {
-                let mut problems = sets::load(name)?;
+            for name in set_names(names) {
+                let mut problems = sets::load(&name)?;
                 if let Some(k) = limit {
                     problems.truncate(k);
                 }
-                loaded.push((name.clone(), problems));
+                loaded.push((name, problems));
             }
-            ensure_dir(&dir)?;
-            let config = BenchConfig { solvers: names.iter().map(|s| s.to_string()).collect(), repeat, warm };
-            let mut records = Vec::new();
-            for (name, problems) in &loaded {
-                let bar = progress_bar(problems.len() as u64, name);
-                let recs = run_set(name, problems, &config, |i| bar.set_position(i as u64))?;
-                bar.finish_and_clear();
-                if json {
-                    for r in &recs {
-                        w(&mut out, serde_json::to_string(r).expect("records serialise"))?;
-                    }
+            crate::error::ensure_dir(&dir)?;
+            let config = BenchConfig { solvers: solvers.iter().map(|s| s.to_string()).collect(), repeat, warm };
+            let records = run_bench(&loaded, &config, registry, &mut Bar::default())?;
+            if json {
+                for r in &records {
+                    line(&mut out, &serde_json::to_string(r).expect("records serialise"))?;
                 }
-                records.extend(recs);
+            } else {
+                line(&mut out, &summary_table(&summarise(&records)))?;
             }
-            let summary = summarise(&records);
-            let table = summary_table(&summary);
-            if !json {
-                w(&mut out, table.clone())?;
-            }
-            let write = |file: &str, text: String| -> Result<(), CliError> {
-                let path = dir.join(file);
-                std::fs::write(&path, text).map_err(|e| io_error(&path, e))
-            };
-            write("bench.csv", records_csv(&records))?;
-            write("bench.json", serde_json::to_string_pretty(&records).expect("records serialise"))?;
-            write("summary.json", serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
-            write("summary.txt", table)?;
+            write_bench_files(&dir, &records)?;
             eprintln!("bench results in {}", dir.display());
         }
     }
     Ok(())
-}
-
-/// A progress bar on stderr (drawn only when stderr is a terminal).
-pub fn progress_bar(len: u64, label: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(len);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{prefix:>14} [{bar:40}] {pos}/{len} {elapsed}")
-            .expect("static template")
-            .progress_chars("=> "),
-    );
-    bar.set_prefix(label.to_string());
-    bar
 }

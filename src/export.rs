@@ -356,3 +356,46 @@ pub fn write_clarabel_json_with(
 pub fn write_clarabel_json(problem: &InternalForceProblem, path: &Path) -> Result<(), ExportError> {
     write_clarabel_json_with(problem, path, Scaling::default())
 }
+
+/// The file formats of `handforce export`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// The documented handforce instance JSON (`.json`).
+    Json,
+    /// The exact conic form of min V in the Conic Benchmark Format (`.cbf`).
+    Cbf,
+    /// The same conic form in the file format of Clarabel's `save_to_file` (`.clarabel.json`).
+    ClarabelJson,
+}
+
+impl Format {
+    /// File extension, without the leading dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Json => "json",
+            Format::Cbf => CBF_EXTENSION,
+            Format::ClarabelJson => CLARABEL_JSON_EXTENSION,
+        }
+    }
+}
+
+/// The file of `instance` in an export folder: its name with `/` replaced by `_`, then the
+/// extension of `format`.
+pub fn file_name(instance: &str, format: Format) -> String {
+    format!("{}.{}", instance.replace('/', "_"), format.extension())
+}
+
+/// `handforce export`: write every problem to `dir` (created if missing) in `format`, one
+/// file per instance named by [`file_name`]; returns the number of files written.
+pub fn export_all(problems: &[InternalForceProblem], format: Format, dir: &Path) -> Result<usize, crate::Error> {
+    crate::error::ensure_dir(dir)?;
+    for p in problems {
+        let path = dir.join(file_name(p.name(), format));
+        match format {
+            Format::Json => handforce_problems::problem::instance::write_instance(p, &path)?,
+            Format::Cbf => write_cbf(p, &path)?,
+            Format::ClarabelJson => write_clarabel_json(p, &path)?,
+        }
+    }
+    Ok(problems.len())
+}

@@ -3,12 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use handforce_problems::sets;
-use handforce_solvers::registry;
+use handforce_solvers::registry::Registry;
 
 use crate::bench::{run_set, summarise, BenchConfig, BenchRecord};
-use crate::cli::{progress_bar, CliError, EXIT_USAGE};
+use crate::progress::Progress;
 use crate::report::{solver_margins_from_records, write_report, ReportInputs, TrajectoryData};
+use crate::{sets, Error};
 
 /// Options of the main job.
 #[derive(Debug, Clone)]
@@ -17,7 +17,7 @@ pub struct ReportJob {
     pub out: PathBuf,
     /// Problem sets to benchmark.
     pub sets: Vec<String>,
-    /// Solvers.
+    /// Solvers (names of the registry the job is given).
     pub solvers: Vec<String>,
     /// Repeats per (solver, instance).
     pub repeat: usize,
@@ -26,7 +26,7 @@ pub struct ReportJob {
 }
 
 /// The set whose consecutive ticks get a warm-started pass (the controller's view).
-pub const WARM_SET: &str = handforce_problems::sets::paper_ellipse::NAME;
+pub const WARM_SET: &str = sets::paper_ellipse::NAME;
 
 /// How many of its first ticks the warm pass solves (bounded by the job's `limit`).
 pub const WARM_TICKS: usize = 300;
@@ -45,8 +45,13 @@ pub fn machine_description() -> String {
     format!("{cpu}, {cores} logical cores, {} {}", std::env::consts::OS, std::env::consts::ARCH)
 }
 
-/// Run the job; returns the path of `index.html`.
-pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result<PathBuf, CliError> {
+/// Run the job with the solvers of `registry`; returns the path of `index.html`.
+pub fn run_report(
+    job: &ReportJob,
+    registry: &Registry,
+    trajectory: Option<TrajectoryData>,
+    progress: &mut dyn Progress,
+) -> Result<PathBuf, Error> {
     let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, warm: false };
     let mut records: Vec<BenchRecord> = Vec::new();
     let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
@@ -56,9 +61,7 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
         if let Some(k) = job.limit {
             problems.truncate(k);
         }
-        let bar = progress_bar(problems.len() as u64, name);
-        records.extend(run_set(name, &problems, &config, |i| bar.set_position(i as u64))?);
-        bar.finish_and_clear();
+        records.extend(run_set(name, &problems, &config, registry, progress)?);
         if name == WARM_SET {
             problems.truncate(warm_ticks);
             warm_problems = problems;
@@ -67,17 +70,17 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
     // the controller's view: the same solvers on the same ticks, warm-started from tick to tick
     let mut warm_records = Vec::new();
     if !warm_problems.is_empty() {
-        let problems = warm_problems;
         let warm = BenchConfig { warm: true, ..config.clone() };
-        let bar = progress_bar(problems.len() as u64, &format!("{WARM_SET} (warm)"));
-        warm_records = run_set(WARM_SET, &problems, &warm, |i| bar.set_position(i as u64))?;
-        bar.finish_and_clear();
+        warm_records = run_set(&format!("{WARM_SET} (warm)"), &warm_problems, &warm, registry, progress)?;
+        for r in &mut warm_records {
+            r.set = WARM_SET.to_string();
+        }
     }
     let summary = summarise(&records);
     let solver_margins = trajectory
         .as_ref()
-        .and_then(|t| solver_margins_from_records(&records, "paper-ellipse", Some(&t.time_s)))
-        .or_else(|| solver_margins_from_records(&records, "paper-ellipse", None));
+        .and_then(|t| solver_margins_from_records(&records, WARM_SET, Some(&t.time_s)))
+        .or_else(|| solver_margins_from_records(&records, WARM_SET, None));
     let inputs = ReportInputs {
         title: "handforce: force distribution solvers on the paper's hand".into(),
         configuration: vec![
@@ -85,9 +88,6 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
             ("solvers".into(), job.solvers.join(", ")),
             ("repeats per (solver, instance)".into(), format!("{} (median solve time, interleaved)", job.repeat)),
             ("instances per set".into(), job.limit.map_or("all".into(), |k| format!("first {k}"))),
-            ("newton-ls / newton-tr".into(), "stop at lambda^2/2 <= 1e-12 max(1, |V|)".into()),
-            ("newton-flow".into(), "zeta = 0.1, stop at lambda^2/2 <= 1e-9 max(1, |V|)".into()),
-            ("clarabel-socp".into(), "gap/feasibility 1e-10, per-term rescaling passes".into()),
             ("timing".into(), "solve only; setup (workspace, conic data) reported separately".into()),
             (
                 "warm pass".into(),
@@ -103,10 +103,7 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
         versions: vec![
             ("handforce".into(), env!("CARGO_PKG_VERSION").into()),
             ("clarabel".into(), "0.11.1".into()),
-            (
-                "osqp feature".into(),
-                if registry::names().contains(&"osqp-qp") { "on (osqp 0.6)".into() } else { "off".into() },
-            ),
+            ("osqp feature".into(), if cfg!(feature = "osqp") { "on (osqp 0.6)".into() } else { "off".into() }),
         ],
         machine: machine_description(),
         records,
@@ -114,21 +111,21 @@ pub fn run_report(job: &ReportJob, trajectory: Option<TrajectoryData>) -> Result
         trajectory,
         solver_margins,
         warm_records,
+        solvers: registry.entries().to_vec(),
         ..Default::default()
     };
-    let files =
-        write_report(&job.out, &inputs).map_err(|e| CliError { message: format!("report: {e}"), code: EXIT_USAGE })?;
+    let files = write_report(&job.out, &inputs)?;
     Ok(files.index_html)
 }
 
 /// The trajectory figures of the default run (the recording behind the `paper-ellipse`
 /// set, simulated once per process), with four snapshots as in the paper's Fig. 3.
-pub fn default_trajectory() -> Result<TrajectoryData, CliError> {
-    let (hand, rec) = handforce_problems::sets::paper_ellipse::recording()?;
+pub fn default_trajectory() -> Result<TrajectoryData, Error> {
+    let (hand, rec) = sets::paper_ellipse::recording()?;
     Ok(crate::record::trajectory_data(hand, rec, 4))
 }
 
 /// Whether `dir` can be written (created if missing).
-pub fn check_writable(dir: &Path) -> Result<(), CliError> {
-    crate::cli::ensure_dir(dir)
+pub fn check_writable(dir: &Path) -> Result<(), Error> {
+    crate::error::ensure_dir(dir)
 }

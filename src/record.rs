@@ -29,13 +29,15 @@ use handforce_problems::hand::Hand;
 use handforce_problems::mechanics::surface::Surface;
 use handforce_problems::sim::{simulate, Recording, RunSummary, SimulationOptions, TickRecord};
 use handforce_problems::ForceSolver;
-use handforce_solvers::registry;
+use handforce_solvers::registry::Registry;
 use serde_json::{json, Value};
 
-use crate::cli::{ensure_dir, io_error, progress_bar, CliError};
+use crate::error::ensure_dir;
+use crate::progress::Progress;
 use crate::report::{
     NamedSeries, Plane, Segment, SegmentKind, Snapshot, Sphere, SphereKind, TendonSeries, TrajectoryData,
 };
+use crate::Error;
 
 /// Options of `handforce record`.
 #[derive(Debug, Clone)]
@@ -55,28 +57,29 @@ pub struct RecordOptions {
 }
 
 /// Load the hand of `path` (or the paper's).
-pub fn load_hand(path: Option<&Path>) -> Result<Hand, CliError> {
+pub fn load_hand(path: Option<&Path>) -> Result<Hand, Error> {
     Ok(match path {
         Some(p) => Hand::from_path(p)?,
         None => Hand::paper()?,
     })
 }
 
-/// Run the closed loop with `solver` and a progress bar.
+/// Run the closed loop with `solver`, reporting every tick to `progress`.
 pub fn simulate_with_progress(
     hand: &Hand,
     options: &SimulationOptions,
     solver: &mut dyn ForceSolver,
-) -> Result<Recording, CliError> {
-    let bar = progress_bar(options.ticks() as u64, "closed loop");
-    let rec = simulate(hand, solver, options, &mut |k, _| bar.set_position(k as u64))?;
-    bar.finish_and_clear();
-    Ok(rec)
+    progress: &mut dyn Progress,
+) -> Result<Recording, Error> {
+    progress.start("closed loop", options.ticks() as u64);
+    let rec = simulate(hand, solver, options, &mut |k, _| progress.advance(k as u64));
+    progress.finish();
+    Ok(rec?)
 }
 
-/// `handforce record`: simulate, write the folder of the module documentation, return the
-/// summary.
-pub fn run_record(opts: &RecordOptions) -> Result<RunSummary, CliError> {
+/// `handforce record`: simulate with the solver `opts.solver` of `registry`, write the
+/// folder of the module documentation, return the summary.
+pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn Progress) -> Result<RunSummary, Error> {
     let hand = load_hand(opts.hand.as_deref())?;
     let mut options = SimulationOptions::from_hand(&hand);
     if let Some(d) = opts.duration {
@@ -86,19 +89,19 @@ pub fn run_record(opts: &RecordOptions) -> Result<RunSummary, CliError> {
         options.rate_hz = r;
     }
     // an unknown solver is an error before anything is written
-    let mut solver = registry::create(&opts.solver)?;
+    let mut solver = registry.create(&opts.solver)?;
     ensure_dir(&opts.out)?;
-    let rec = simulate_with_progress(&hand, &options, solver.as_mut())?;
+    let rec = simulate_with_progress(&hand, &options, solver.as_mut(), progress)?;
     let summary = rec.summary(&hand);
-    let write = |path: &Path, text: String| std::fs::write(path, text).map_err(|e| io_error(path, e));
+    let write = |path: &Path, text: String| std::fs::write(path, text).map_err(|e| Error::io(path, e));
     write(&opts.out.join("layout.json"), serde_json::to_string_pretty(&layout(&hand, &rec)).expect("json"))?;
     let states = opts.out.join("states.jsonl");
-    let file = std::fs::File::create(&states).map_err(|e| io_error(&states, e))?;
+    let file = std::fs::File::create(&states).map_err(|e| Error::io(&states, e))?;
     let mut w = std::io::BufWriter::new(file);
     for t in &rec.ticks {
-        writeln!(w, "{}", tick_json(t)).map_err(|e| io_error(&states, e))?;
+        writeln!(w, "{}", tick_json(t)).map_err(|e| Error::io(&states, e))?;
     }
-    w.flush().map_err(|e| io_error(&states, e))?;
+    w.flush().map_err(|e| Error::io(&states, e))?;
     let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
     write(&opts.out.join("summary.json"), text.clone())?;
     if let Some(p) = &opts.summary_json {
@@ -159,7 +162,7 @@ pub fn tick_json(t: &TickRecord) -> Value {
         "motor_forces_n": vec_of(&t.motor_forces),
         "planned_contact_forces": vec_of(&t.planned_contact_forces),
         "contact_forces": vec_of(&t.contact_forces),
-        "status": t.status.as_str(),
+        "status": t.status,
         "iterations": t.iterations,
         "objective": t.objective,
         "max_violation": t.max_violation,

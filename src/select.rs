@@ -1,10 +1,12 @@
-//! Resolving what the user named on the command line: built-in problem sets (one registry,
-//! `handforce_problems::sets`) or instance files.
+//! Resolving what the user named on the command line: built-in problem sets (one table,
+//! [`crate::sets`]) or instance files.
 
 use std::path::Path;
 
 use handforce_problems::problem::instance::read_instance;
-use handforce_problems::{sets, InternalForceProblem, ProblemError};
+use handforce_problems::{InternalForceProblem, ProblemError};
+
+use crate::sets;
 
 /// Load every instance named by `targets`: each is a built-in set name, one instance of a
 /// set by its full name (`finger/007`, `paper-ellipse/t0100`), or an instance file.
@@ -33,9 +35,4 @@ pub fn load_targets(targets: &[String]) -> Result<Vec<InternalForceProblem>, Pro
         }
     }
     Ok(out)
-}
-
-/// File name of an instance in an export folder: its name with `/` replaced by `_`.
-pub fn file_stem(instance_name: &str) -> String {
-    instance_name.replace('/', "_")
 }

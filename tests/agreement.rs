@@ -1,20 +1,34 @@
 //! The acceptance test of the core: on every instance of the built-in sets `sphere3` and
-//! `finger`, the exact solvers agree with each other, the paper's flow reaches its
-//! documented neighbourhood, statuses are honest, and the infeasible instances are certified.
+//! `finger`, every solver the registry marks exact agrees with newton-ls, the paper's flow
+//! reaches its documented neighbourhood, statuses are honest, and the infeasible instances
+//! are certified. A solver registered from outside the crate (one file, one table row)
+//! takes part in the same check, the bench and the report.
 
-use handforce_problems::{sets, InternalForceProblem, Solution, Status};
-use handforce_solvers::newton::FlowSettings;
-use handforce_solvers::registry;
+mod common;
+
+use handforce::bench::{run_set, BenchConfig};
+use handforce::progress::Silent;
+use handforce::report::{write_report, ReportInputs};
+use handforce::sets;
+use handforce_problems::{ForceSolver, InternalForceProblem, Solution, Status};
+use handforce_solvers::newton::{FlowSettings, NewtonLineSearch};
+use handforce_solvers::registry::{Registry, SolverEntry};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1.0)
 }
 
-fn solve_all(p: &InternalForceProblem, names: &[&str]) -> Vec<Solution> {
-    names.iter().map(|n| registry::create(n).unwrap().solve(p, None)).collect()
+fn solve_all(registry: &Registry, p: &InternalForceProblem, names: &[&str]) -> Vec<Solution> {
+    names.iter().map(|n| registry.create(n).unwrap().solve(p, None)).collect()
 }
 
-fn check_set(name: &str) {
+/// The agreement check on the set `name` with the solvers of `registry`: newton-ls as the
+/// reference, every other exact entry against it, newton-flow and clarabel-margin by their
+/// own contracts.
+fn check_set(name: &str, registry: &Registry) {
+    let exact_names: Vec<&str> =
+        registry.entries().iter().filter(|e| e.exact && e.name != "newton-ls").map(|e| e.name).collect();
+    assert!(exact_names.contains(&"newton-tr") && exact_names.contains(&"clarabel-socp"), "{exact_names:?}");
     let problems = sets::load(name).unwrap();
     assert!(problems.len() >= 100, "{name}: {} instances", problems.len());
     let infeasible: Vec<&InternalForceProblem> = problems.iter().filter(|p| p.name().contains("infeasible")).collect();
@@ -22,8 +36,11 @@ fn check_set(name: &str) {
     let mut feasible_certified = 0;
     let mut nominal = 0;
     for p in &problems {
-        let s = solve_all(p, &["newton-ls", "newton-tr", "clarabel-socp", "newton-flow", "clarabel-margin"]);
-        let (ls, tr, socp, flow, margin) = (&s[0], &s[1], &s[2], &s[3], &s[4]);
+        let mut names = vec!["newton-ls", "newton-flow", "clarabel-margin"];
+        names.extend(&exact_names);
+        let s = solve_all(registry, p, &names);
+        let (ls, flow, margin) = (&s[0], &s[1], &s[2]);
+        let others = &s[3..];
         for sol in &s {
             if sol.status == Status::Optimal {
                 assert_eq!(sol.max_violation, 0.0, "{} {} optimal with a violation", p.name(), sol.solver);
@@ -33,8 +50,13 @@ fn check_set(name: &str) {
         // Known limit (see the closing note of the core issue): on the grossly overloaded
         // `finger/infeasible-*` instances (V ~ 3e9) Clarabel stalls near 1e-6 relative; it must
         // then say so (`numerical_error`) rather than claim a converged answer.
-        let socp_stalled = p.name().starts_with("finger/infeasible") && socp.status == Status::NumericalError;
-        let exact: Vec<&Solution> = if socp_stalled { vec![ls, tr] } else { vec![ls, tr, socp] };
+        let stalled = |o: &Solution| {
+            p.name().starts_with("finger/infeasible")
+                && o.solver == "clarabel-socp"
+                && o.status == Status::NumericalError
+        };
+        let mut exact: Vec<&Solution> = vec![ls];
+        exact.extend(others.iter().filter(|o| !stalled(o)));
         for exact in exact.iter().copied() {
             assert!(
                 matches!(exact.status, Status::Optimal | Status::Violated),
@@ -45,7 +67,7 @@ fn check_set(name: &str) {
             );
         }
         let ynorm = ls.y.norm().max(1.0);
-        if socp_stalled {
+        for socp in others.iter().filter(|o| stalled(o)) {
             assert!(rel(socp.objective, ls.objective) <= 1e-4, "{}: stalled socp far off", p.name());
         }
         for other in exact.iter().copied().skip(1) {
@@ -105,21 +127,77 @@ fn check_set(name: &str) {
 
 #[test]
 fn sphere3_solvers_agree() {
-    check_set("sphere3");
+    check_set("sphere3", &Registry::builtin());
 }
 
 #[test]
 fn finger_solvers_agree() {
-    check_set("finger");
+    check_set("finger", &Registry::builtin());
 }
 
 #[test]
 fn registry_knows_every_solver() {
+    let registry = Registry::builtin();
     for n in ["newton-flow", "newton-ls", "newton-tr", "clarabel-socp", "clarabel-margin"] {
-        assert!(registry::create(n).is_ok(), "{n}");
+        assert!(registry.create(n).is_ok(), "{n}");
     }
-    assert_eq!(registry::resolve("all").unwrap(), registry::names());
-    assert!(registry::resolve("newton-ls,bogus").is_err());
+    assert_eq!(registry.resolve("all").unwrap(), registry.names());
+    assert!(registry.resolve("newton-ls,bogus").is_err());
+}
+
+/// The throw-away solver of [`a_registered_solver_joins_every_table`]: newton-ls under
+/// another name, the "one file" of a new solver.
+struct Copy(NewtonLineSearch);
+
+impl ForceSolver for Copy {
+    fn name(&self) -> &str {
+        "newton-ls-copy"
+    }
+    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&nalgebra::DVector<f64>>) -> Solution {
+        Solution { solver: self.name().to_string(), ..self.0.solve(problem, start) }
+    }
+}
+
+/// ... and its "one table row".
+const COPY: SolverEntry = SolverEntry {
+    name: "newton-ls-copy",
+    description: "newton-ls under another name (a test)",
+    exact: true,
+    colour: [17, 17, 17],
+    settings: || vec![("same as", "newton-ls".to_string())],
+    create: || Box::new(Copy(NewtonLineSearch::default())),
+};
+
+#[test]
+fn a_registered_solver_joins_every_table() {
+    let registry = Registry::builtin().with(COPY).unwrap();
+    assert_eq!(registry.names().last(), Some(&"newton-ls-copy"));
+    assert_eq!(registry.resolve("all").unwrap().len(), Registry::builtin().names().len() + 1);
+    // the agreement check: it is exact, so it must match newton-ls on every instance
+    check_set("sphere3", &registry);
+    // the bench and the report
+    let problems: Vec<_> = sets::load("sphere3").unwrap().into_iter().take(5).collect();
+    let config = BenchConfig { solvers: vec!["newton-ls".into(), "newton-ls-copy".into()], repeat: 1, warm: false };
+    let records = run_set("sphere3", &problems, &config, &registry, &mut Silent).unwrap();
+    assert_eq!(records.iter().filter(|r| r.solver == "newton-ls-copy").count(), 5);
+    let dir = common::tmpdir("registered-solver");
+    let inputs = ReportInputs { records, solvers: registry.entries().to_vec(), ..Default::default() };
+    let files = write_report(&dir, &inputs).unwrap();
+    let index = std::fs::read_to_string(&files.index_html).unwrap();
+    assert!(index.contains("newton-ls-copy</td>"), "summary table row");
+    assert!(index.contains("background:#111111"), "its colour in the tables");
+    assert!(index.contains("<td>same as</td><td>newton-ls</td>"), "its settings row");
+    let plotted = files
+        .figures
+        .iter()
+        .filter(|f| std::fs::read_to_string(&*dir.join(&f.file)).unwrap().contains("newton-ls-copy"))
+        .count();
+    assert!(plotted >= 3, "only {plotted} figures name the registered solver");
+    assert!(
+        files.findings.iter().any(|f| f.contains("exact solvers") && f.contains("newton-ls-copy")),
+        "the agreement sentence names it: {:?}",
+        files.findings
+    );
 }
 
 /// Along the recorded trajectory (every 10th tick of `paper-ellipse`, 150 instances): the
@@ -131,8 +209,9 @@ fn registry_knows_every_solver() {
 fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
     let all = sets::load("paper-ellipse").unwrap();
     let (mut feasible, mut infeasible) = (0, 0);
+    let registry = Registry::builtin();
     for p in all.iter().step_by(10) {
-        let s = solve_all(p, &["newton-ls", "clarabel-margin"]);
+        let s = solve_all(&registry, p, &["newton-ls", "clarabel-margin"]);
         let (ls, margin) = (&s[0], &s[1]);
         assert!(
             matches!(margin.status, Status::Optimal | Status::Infeasible),

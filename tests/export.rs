@@ -17,9 +17,10 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverJSONReadWrite, SolverStatus, SupportedConeT,
 };
 use handforce::export::{self, ExportError, Scaling};
+use handforce::sets;
 use handforce_problems::problem::conic::ConeKind;
 use handforce_problems::problem::instance::read_instance;
-use handforce_problems::{sets, ForceSolver, InternalForceProblem};
+use handforce_problems::{ForceSolver, InternalForceProblem};
 use handforce_solvers::newton::NewtonLineSearch;
 use nalgebra::DVector;
 

@@ -259,7 +259,7 @@ fn every_finger_pulls_both_ways_about_each_joint_coordinate() {
 /// flexors 1 and 3 of the third finger at least 5 times the others (median), no contact lost.
 #[test]
 fn default_run_reproduces_the_papers_results() {
-    use handforce_problems::sets::paper_ellipse;
+    use handforce::sets::paper_ellipse;
     let (h, rec) = paper_ellipse::recording().unwrap();
     let s = rec.summary(h);
     let smaller = h.task.semi_axes[0].min(h.task.semi_axes[1]);

@@ -2,10 +2,11 @@
 //! bad hand files and arguments (exit code 2, one line naming the field), and the set's
 //! reproducibility.
 
+use handforce::sets;
 use handforce_problems::hand::{Hand, PAPER_TOML};
 use handforce_problems::problem::instance::to_json;
-use handforce_problems::sets;
-use handforce_problems::sim::{simulate, DampedNewton, SimulationOptions};
+use handforce_problems::sim::{simulate, SimulationOptions};
+use handforce_solvers::registry::Registry;
 use serde_json::Value;
 
 mod common;
@@ -154,7 +155,9 @@ fn paper_ellipse_is_every_tick_of_the_default_run_reproducibly() {
     let mut short = options;
     short.duration = 40.0 / options.rate_hz;
     short.keep_problems = true;
-    let rec = simulate(&hand, &mut DampedNewton::default(), &short, &mut |_, _| {}).unwrap();
+    // with the registry's newton-ls, the solver `handforce record` uses by default
+    let mut solver = Registry::builtin().create("newton-ls").unwrap();
+    let rec = simulate(&hand, solver.as_mut(), &short, &mut |_, _| {}).unwrap();
     assert_eq!(rec.problems.len(), 40);
     for (k, p) in rec.problems.iter().enumerate() {
         let mut a = to_json(p);

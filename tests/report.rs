@@ -33,7 +33,7 @@ fn rec(
         dim,
         len: 3 * dim,
         solver: solver.to_string(),
-        status: status.to_string(),
+        status: serde_json::from_value(serde_json::json!(status)).expect("a status name"),
         objective,
         gap: f64::NAN,
         max_violation: if status == "violated" { 0.25 } else { 0.0 },
@@ -175,6 +175,7 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         records,
         warm_records: warm_records(),
         trajectory,
+        solvers: handforce_solvers::registry::BUILTIN.to_vec(),
         options: Default::default(),
     }
 }

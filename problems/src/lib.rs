@@ -18,6 +18,7 @@ pub mod mechanics;
 pub mod problem;
 pub mod sets;
 pub mod sim;
+pub mod stats;
 
 pub use error::ProblemError;
 pub use problem::solver::{ForceSolver, Outcome, Solution, Status};

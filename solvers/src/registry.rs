@@ -1,99 +1,236 @@
-//! Solver lookup by name: the one registry used by every CLI verb and the benches.
+//! Solver lookup by name: one table of entries ([`BUILTIN`]) used by every CLI verb, the
+//! benches, the report (colours, exactness, settings) and the agreement test.
+//!
+//! Adding a solver is one file (its module, implementing
+//! [`handforce_problems::ForceSolver`]) plus one row of [`BUILTIN`]. A program can also
+//! register its own solvers without touching this crate: [`Registry::with`] adds an entry to
+//! a copy of the table, and every library function that takes a `&Registry` (bench, report)
+//! then treats it like a built-in one.
 
 use handforce_problems::ForceSolver;
 use thiserror::Error;
 
-use crate::clarabel::ClarabelMargin;
-use crate::clarabel::ClarabelSocp;
-use crate::newton::{NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
+use crate::clarabel::{ClarabelMargin, ClarabelMarginSettings, ClarabelSocp, ClarabelSocpSettings};
+use crate::newton::{
+    FlowSettings, LineSearchSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion, TrustRegionSettings,
+};
 #[cfg(feature = "osqp")]
-use crate::qp::osqp::OsqpQp;
+use crate::qp::osqp::{OsqpQp, OsqpQpSettings};
 
 /// One registered solver.
 #[derive(Debug, Clone, Copy)]
-pub struct SolverInfo {
-    /// Name used on the command line.
+pub struct SolverEntry {
+    /// Name used on the command line, in bench rows and in the report.
     pub name: &'static str,
     /// What it optimises, in one line.
     pub description: &'static str,
-    /// Whether it minimises V exactly (and so must agree with the other exact solvers).
+    /// Whether it minimises V exactly (and so must agree with the other exact solvers to
+    /// the agreement tolerance, in the tests and in the report).
     pub exact: bool,
+    /// Its colour in every plot, `[r, g, b]`.
+    pub colour: [u8; 3],
+    /// Its default settings as `name = value` pairs (the report's settings table).
+    pub settings: fn() -> Vec<(&'static str, String)>,
+    /// A fresh solver with its default settings.
+    pub create: fn() -> Box<dyn ForceSolver>,
 }
 
-/// An unknown solver name.
+/// An unknown solver name, or a `--solver` list that names none.
 #[derive(Debug, Error, Clone, PartialEq, Eq)]
-#[error("unknown solver {name:?} (known: {known})")]
-pub struct UnknownSolver {
-    /// The name asked for.
-    pub name: String,
-    /// The names known, comma separated.
-    pub known: String,
+pub enum SolverLookupError {
+    /// No entry has this name.
+    #[error("unknown solver {name:?} (known: {known})")]
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The names known, comma separated.
+        known: String,
+    },
+    /// The list was empty (`--solver ""`, `--solver ","`).
+    #[error("no solver named in {spec:?} (known: {known})")]
+    Empty {
+        /// The list as given.
+        spec: String,
+        /// The names known, comma separated.
+        known: String,
+    },
+    /// A name was registered twice.
+    #[error("solver {name:?} is registered already")]
+    Duplicate {
+        /// The name.
+        name: String,
+    },
+}
+
+/// Okabe-Ito colours (colour-blind safe), one per built-in solver.
+mod colours {
+    pub const BLUE: [u8; 3] = [0, 114, 178];
+    pub const VERMILLION: [u8; 3] = [213, 94, 0];
+    pub const SKY: [u8; 3] = [86, 180, 233];
+    pub const GREEN: [u8; 3] = [0, 158, 115];
+    pub const PURPLE: [u8; 3] = [204, 121, 167];
+    #[cfg(feature = "osqp")]
+    pub const ORANGE: [u8; 3] = [230, 159, 0];
 }
 
 /// Every solver compiled into this build, in listing order.
-pub const SOLVERS: &[SolverInfo] = &[
-    SolverInfo {
+pub const BUILTIN: &[SolverEntry] = &[
+    SolverEntry {
         name: NewtonFlow::NAME,
         description: "the paper's Newton flow, eq. (32), fixed step zeta",
         exact: false,
+        colour: colours::SKY,
+        settings: || FlowSettings::default().describe(),
+        create: || Box::new(NewtonFlow::default()),
     },
-    SolverInfo {
+    SolverEntry {
         name: NewtonLineSearch::NAME,
         description: "damped Newton, backtracking Armijo line search",
         exact: true,
+        colour: colours::BLUE,
+        settings: || LineSearchSettings::default().describe(),
+        create: || Box::new(NewtonLineSearch::default()),
     },
-    SolverInfo { name: NewtonTrustRegion::NAME, description: "trust-region Newton, dogleg steps", exact: true },
-    SolverInfo {
+    SolverEntry {
+        name: NewtonTrustRegion::NAME,
+        description: "trust-region Newton, dogleg steps",
+        exact: true,
+        colour: colours::VERMILLION,
+        settings: || TrustRegionSettings::default().describe(),
+        create: || Box::new(NewtonTrustRegion::default()),
+    },
+    SolverEntry {
         name: ClarabelSocp::NAME,
         description: "exact conic form of min V (model notes section 3), Clarabel",
         exact: true,
+        colour: colours::GREEN,
+        settings: || ClarabelSocpSettings::default().describe(),
+        create: || Box::new(ClarabelSocp::default()),
     },
-    SolverInfo {
+    SolverEntry {
         name: ClarabelMargin::NAME,
         description: "max-margin SOCP: max s s.t. sigma_i(y) <= -s; certifies infeasibility",
         exact: false,
+        colour: colours::PURPLE,
+        settings: || ClarabelMarginSettings::default().describe(),
+        create: || Box::new(ClarabelMargin::default()),
     },
     #[cfg(feature = "osqp")]
-    SolverInfo {
+    SolverEntry {
         name: OsqpQp::NAME,
         description: "polyhedral QP (inscribed friction pyramid, minimum squeezing), OSQP",
         exact: false,
+        colour: colours::ORANGE,
+        settings: || OsqpQpSettings::default().describe(),
+        create: || Box::new(OsqpQp::default()),
     },
 ];
 
-/// Names of every solver in this build.
-pub fn names() -> Vec<&'static str> {
-    SOLVERS.iter().map(|s| s.name).collect()
+/// A table of solvers: the built-in ones ([`Registry::builtin`]), possibly with more.
+#[derive(Debug, Clone)]
+pub struct Registry {
+    entries: Vec<SolverEntry>,
 }
 
-/// A fresh solver with default settings.
-pub fn create(name: &str) -> Result<Box<dyn ForceSolver>, UnknownSolver> {
-    Ok(match name {
-        NewtonFlow::NAME => Box::new(NewtonFlow::default()),
-        NewtonLineSearch::NAME => Box::new(NewtonLineSearch::default()),
-        NewtonTrustRegion::NAME => Box::new(NewtonTrustRegion::default()),
-        ClarabelSocp::NAME => Box::new(ClarabelSocp::default()),
-        ClarabelMargin::NAME => Box::new(ClarabelMargin::default()),
-        #[cfg(feature = "osqp")]
-        OsqpQp::NAME => Box::new(OsqpQp::default()),
-        _ => return Err(UnknownSolver { name: name.to_string(), known: names().join(", ") }),
-    })
-}
-
-/// Resolve a `--solver` argument: `all`, one name, or a comma-separated list.
-pub fn resolve(spec: &str) -> Result<Vec<&'static str>, UnknownSolver> {
-    if spec == "all" {
-        return Ok(names());
+impl Default for Registry {
+    fn default() -> Self {
+        Self::builtin()
     }
-    spec.split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(|s| {
-            SOLVERS
-                .iter()
-                .find(|i| i.name == s)
-                .map(|i| i.name)
-                .ok_or_else(|| UnknownSolver { name: s.to_string(), known: names().join(", ") })
-        })
-        .collect()
+}
+
+impl Registry {
+    /// The solvers of this build ([`BUILTIN`]).
+    pub fn builtin() -> Self {
+        Self { entries: BUILTIN.to_vec() }
+    }
+
+    /// This table with `entry` added at the end; a name already present is an error.
+    pub fn with(mut self, entry: SolverEntry) -> Result<Self, SolverLookupError> {
+        if self.entries.iter().any(|e| e.name == entry.name) {
+            return Err(SolverLookupError::Duplicate { name: entry.name.to_string() });
+        }
+        self.entries.push(entry);
+        Ok(self)
+    }
+
+    /// Every entry, in listing order.
+    pub fn entries(&self) -> &[SolverEntry] {
+        &self.entries
+    }
+
+    /// Every name, in listing order.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.entries.iter().map(|e| e.name).collect()
+    }
+
+    fn unknown(&self, name: &str) -> SolverLookupError {
+        SolverLookupError::Unknown { name: name.to_string(), known: self.names().join(", ") }
+    }
+
+    /// The entry called `name`.
+    pub fn get(&self, name: &str) -> Result<&SolverEntry, SolverLookupError> {
+        self.entries.iter().find(|e| e.name == name).ok_or_else(|| self.unknown(name))
+    }
+
+    /// A fresh solver `name` with default settings.
+    pub fn create(&self, name: &str) -> Result<Box<dyn ForceSolver>, SolverLookupError> {
+        Ok((self.get(name)?.create)())
+    }
+
+    /// Resolve a `--solver` argument: `all`, one name, or a comma-separated list (blanks
+    /// around names ignored, a name given twice kept once). A list that names no solver is
+    /// an error, as is an unknown name.
+    ///
+    /// ```
+    /// use handforce_solvers::registry::Registry;
+    /// let r = Registry::builtin();
+    /// assert_eq!(r.resolve("newton-ls, newton-tr,newton-ls").unwrap(), ["newton-ls", "newton-tr"]);
+    /// assert!(r.resolve(" , ").is_err());
+    /// assert!(r.resolve("newton-ls,bogus").is_err());
+    /// ```
+    pub fn resolve(&self, spec: &str) -> Result<Vec<&'static str>, SolverLookupError> {
+        if spec.trim() == "all" {
+            return Ok(self.names());
+        }
+        let mut out: Vec<&'static str> = Vec::new();
+        for s in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let name = self.get(s)?.name;
+            if !out.contains(&name) {
+                out.push(name);
+            }
+        }
+        if out.is_empty() {
+            return Err(SolverLookupError::Empty { spec: spec.to_string(), known: self.names().join(", ") });
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_entry_creates_its_own_solver() {
+        let r = Registry::builtin();
+        for e in r.entries() {
+            assert_eq!((e.create)().name(), e.name);
+            assert!(!(e.settings)().is_empty(), "{}: no settings", e.name);
+        }
+        let colours: Vec<[u8; 3]> = r.entries().iter().map(|e| e.colour).collect();
+        for (i, c) in colours.iter().enumerate() {
+            assert!(!colours[..i].contains(c), "two solvers share the colour {c:?}");
+        }
+    }
+
+    #[test]
+    fn lookup_errors() {
+        let r = Registry::builtin();
+        assert_eq!(r.resolve("all").unwrap(), r.names());
+        assert!(matches!(r.resolve("").unwrap_err(), SolverLookupError::Empty { .. }));
+        assert!(matches!(r.resolve(",").unwrap_err(), SolverLookupError::Empty { .. }));
+        assert!(matches!(r.create("bogus").err(), Some(SolverLookupError::Unknown { .. })));
+        let twice = r.clone().with(r.entries()[0]);
+        assert!(matches!(twice.unwrap_err(), SolverLookupError::Duplicate { .. }));
+    }
 }

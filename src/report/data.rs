@@ -7,6 +7,8 @@
 
 use std::collections::BTreeMap;
 
+use handforce_solvers::registry::SolverEntry;
+
 use crate::bench::{BenchRecord, SummaryRow};
 
 /// Everything the report shows.
@@ -35,6 +37,10 @@ pub struct ReportInputs {
     /// Smallest margin per solver along the trajectory (feasibility plot); `None` skips it.
     /// [`solver_margins_from_records`] derives it from the records of the trajectory's set.
     pub solver_margins: Option<SolverMargins>,
+    /// The registry entries of the solvers (built-in or registered): their colours,
+    /// whether they are exact (the agreement check) and their settings (the settings table).
+    /// A solver of the records without an entry gets an extra colour and no settings row.
+    pub solvers: Vec<SolverEntry>,
     /// Choices that change what the plots and the opening paragraph show.
     pub options: ReportOptions,
 }
@@ -54,9 +60,6 @@ pub enum SizeAxis {
 pub struct ReportOptions {
     /// The solver every other one is compared with in the opening paragraph (`newton-ls`).
     pub reference_solver: String,
-    /// Solvers that minimise the same V exactly; the paragraph reports whether they agree
-    /// (`newton-ls`, `newton-tr`, `clarabel-socp`).
-    pub exact_solvers: Vec<String>,
     /// Largest relative gap for exact solvers to count as agreeing (1e-6).
     pub agreement_tolerance: f64,
     /// Gaps below this (in particular 0, the best solver's own gap) are drawn at it on the
@@ -75,7 +78,6 @@ impl Default for ReportOptions {
     fn default() -> Self {
         Self {
             reference_solver: "newton-ls".to_string(),
-            exact_solvers: vec!["newton-ls".into(), "newton-tr".into(), "clarabel-socp".into()],
             agreement_tolerance: 1e-6,
             gap_floor: 1e-16,
             time_floor_s: 1e-9,

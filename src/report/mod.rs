@@ -168,7 +168,8 @@ pub fn write_report(dir: &Path, inputs: &ReportInputs) -> Result<ReportFiles, Re
         skipped: &figs.skipped,
         palette: &palette,
     };
-    let index_html = write(dir.join("index.html"), &page::html(&content))?;
-    let index_md = write(dir.join("index.md"), &page::markdown(&content))?;
+    let doc = page::document(&content);
+    let index_html = write(dir.join("index.html"), &doc.html())?;
+    let index_md = write(dir.join("index.md"), &doc.markdown())?;
     Ok(ReportFiles { index_html, index_md, figures: infos, skipped: figs.skipped, findings })
 }

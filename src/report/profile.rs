@@ -12,11 +12,12 @@
 //! instance where no solver returned `optimal`, status `infeasible` (a certificate) or
 //! `violated` (the minimiser of V, which is the right answer of a V-minimiser there). A
 //! certificate or a violated answer contradicted by another solver's feasible optimum is not
-//! a success; `max_iterations`, `numerical_error` (and any unknown status) never are. A
+//! a success; `max_iterations` and `numerical_error` never are. A
 //! solver without a record for an instance counts as failed on it. Instances are identified
 //! by (set, instance name, index); times below a floor (the timer's resolution) are raised to
 //! it so that a ratio is never 0/0.
 
+use handforce_problems::Status;
 use std::collections::btree_map::Entry;
 use std::collections::BTreeMap;
 
@@ -24,8 +25,8 @@ use crate::bench::BenchRecord;
 
 /// Whether a record with `status` is a success, given whether any solver found a feasible
 /// optimum (`optimal`) on the same instance. See the module documentation.
-pub fn is_success(status: &str, feasible_found: bool) -> bool {
-    status == "optimal" || ((status == "infeasible" || status == "violated") && !feasible_found)
+pub fn is_success(status: Status, feasible_found: bool) -> bool {
+    status == Status::Optimal || (matches!(status, Status::Infeasible | Status::Violated) && !feasible_found)
 }
 
 /// Performance ratios r_{p,s} of every solver on every instance.
@@ -60,14 +61,14 @@ impl PerformanceProfile {
         }
         let (ns, np) = (solvers.len(), instances.len());
         // status and time per (solver, instance)
-        let mut cell: Vec<Vec<Option<(&str, f64)>>> = vec![vec![None; np]; ns];
+        let mut cell: Vec<Vec<Option<(Status, f64)>>> = vec![vec![None; np]; ns];
         for r in records {
             let s = solver_ix[r.solver.as_str()];
             let p = inst_ix[&(r.set.as_str(), r.instance.as_str(), r.index)];
-            cell[s][p] = Some((r.status.as_str(), r.solve_seconds));
+            cell[s][p] = Some((r.status, r.solve_seconds));
         }
         let feasible: Vec<bool> =
-            (0..np).map(|p| (0..ns).any(|s| matches!(cell[s][p], Some(("optimal", _))))).collect();
+            (0..np).map(|p| (0..ns).any(|s| matches!(cell[s][p], Some((Status::Optimal, _))))).collect();
         let time = |s: usize, p: usize| -> Option<f64> {
             match cell[s][p] {
                 Some((status, t)) if is_success(status, feasible[p]) && !t.is_nan() => Some(t.max(floor)),
@@ -144,13 +145,13 @@ mod tests {
 
     #[test]
     fn success_rule() {
-        assert!(is_success("optimal", true));
-        assert!(is_success("infeasible", false));
-        assert!(!is_success("infeasible", true));
+        assert!(is_success(Status::Optimal, true));
+        assert!(is_success(Status::Infeasible, false));
+        assert!(!is_success(Status::Infeasible, true));
         // on an instance nobody solved feasibly, V's minimiser (violated) is the right answer
-        assert!(is_success("violated", false));
-        assert!(!is_success("violated", true));
-        for s in ["max_iterations", "numerical_error", "whatever"] {
+        assert!(is_success(Status::Violated, false));
+        assert!(!is_success(Status::Violated, true));
+        for s in [Status::MaxIterations, Status::NumericalError] {
             assert!(!is_success(s, false));
         }
     }

@@ -72,7 +72,7 @@ pub fn warm_rows(records: &[BenchRecord], warm: &[BenchRecord], solvers: &[Strin
                 warm_us: mine.iter().map(|r| r.solve_seconds * 1e6).collect(),
                 cold_iterations: cold.iter().map(|r| r.iterations as f64).collect(),
                 warm_iterations: mine.iter().map(|r| r.iterations as f64).collect(),
-                warm_optimal: mine.iter().filter(|r| r.status == "optimal").count(),
+                warm_optimal: mine.iter().filter(|r| r.status == handforce_problems::Status::Optimal).count(),
                 solver,
             }
         })

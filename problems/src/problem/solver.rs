@@ -9,8 +9,9 @@ use nalgebra::DVector;
 
 use crate::problem::InternalForceProblem;
 
-/// Final status of a solve (the `status` key of `solve --json`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// Final status of a solve (the `status` key of `solve --json`, in snake case).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Status {
     /// Converged, and every true constraint (no kappa) holds at the returned y.
     Optimal,

@@ -1,46 +1,34 @@
-//! Built-in problem sets, looked up by name (one registry for `solve`, `export`, `bench`
-//! and `report`).
+//! Built-in problem sets that need no solver to generate (`sphere3`, `finger`), each with
+//! its [`SetEntry`]. The one table of every built-in set, including those recorded with a
+//! solver (`paper-ellipse`), is `handforce::sets`.
 
 use crate::error::ProblemError;
 use crate::problem::InternalForceProblem;
 
 pub mod finger;
-pub mod paper_ellipse;
 pub mod sphere3;
 
-/// A built-in set: its name and a one-line description.
+/// A built-in set: its name, a one-line description and how to build its instances.
 #[derive(Debug, Clone, Copy)]
-pub struct SetInfo {
-    /// Name used on the command line.
+pub struct SetEntry {
+    /// Name used on the command line; instances are named `<name>/...`.
     pub name: &'static str,
     /// What it is.
     pub description: &'static str,
+    /// Build the instances (deterministic: the same bytes on every call).
+    pub load: fn() -> Result<Vec<InternalForceProblem>, ProblemError>,
 }
 
-/// Every built-in set, in listing order.
-pub const SETS: &[SetInfo] = &[
-    SetInfo { name: "sphere3", description: "a sphere held by three soft-finger contacts, seeded random loads" },
-    SetInfo {
-        name: "finger",
-        description: "one three-phalanx, eight-tendon finger with rolling joints pressing on a fixed surface",
-    },
-    SetInfo {
-        name: "paper-ellipse",
-        description: "every control tick of the paper's hand moving the sphere round the ellipse (3 s, 500 Hz)",
-    },
-];
+/// `sphere3`.
+pub const SPHERE3: SetEntry = SetEntry {
+    name: "sphere3",
+    description: "a sphere held by three soft-finger contacts, seeded random loads",
+    load: sphere3::instances,
+};
 
-/// The names of the built-in sets.
-pub fn names() -> Vec<&'static str> {
-    SETS.iter().map(|s| s.name).collect()
-}
-
-/// The instances of the set `name`, or [`ProblemError::Invalid`] naming the known sets.
-pub fn load(name: &str) -> Result<Vec<InternalForceProblem>, ProblemError> {
-    match name {
-        "sphere3" => sphere3::instances(),
-        "finger" => finger::instances(),
-        paper_ellipse::NAME => paper_ellipse::instances(),
-        _ => Err(ProblemError::invalid("set", format!("unknown problem set {name:?} (known: {})", names().join(", ")))),
-    }
-}
+/// `finger`.
+pub const FINGER: SetEntry = SetEntry {
+    name: "finger",
+    description: "one three-phalanx, eight-tendon finger with rolling joints pressing on a fixed surface",
+    load: finger::instances,
+};

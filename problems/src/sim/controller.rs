@@ -4,15 +4,13 @@
 
 #![allow(non_snake_case)]
 
-use std::time::Instant;
-
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 use super::recording::{ReferenceTick, REFERENCE_TIGHTEST};
 use crate::error::ProblemError;
 use crate::hand::{Hand, HandState};
 use crate::mechanics::dynamics::RigidBody;
-use crate::problem::solver::{ForceSolver, Outcome, Solution};
+use crate::problem::solver::{ForceSolver, Solution};
 use crate::problem::{ConstraintKind, InternalForceProblem};
 use crate::sim::task::{computed_torque, Reference};
 
@@ -28,90 +26,6 @@ pub(super) fn connection_margins(problem: &InternalForceProblem, y: &DVector<f64
         }
     }
     margins
-}
-
-/// A compact damped Newton method (backtracking Armijo line search on V, Cholesky of the
-/// Hessian), so that this crate can run the closed loop and regenerate the `paper-ellipse`
-/// set without depending on `handforce-solvers`. Same algorithm and stopping rule as
-/// `newton-ls` (decrement `lambda^2 / 2 <= tolerance max(1, |V|)`).
-#[derive(Debug, Clone)]
-pub struct DampedNewton {
-    /// Relative decrement tolerance (default 1e-12).
-    pub tolerance: f64,
-    /// Iteration limit (default 100).
-    pub max_iterations: usize,
-}
-
-impl Default for DampedNewton {
-    fn default() -> Self {
-        Self { tolerance: 1e-12, max_iterations: 100 }
-    }
-}
-
-impl DampedNewton {
-    /// Registry-style name.
-    pub const NAME: &'static str = "builtin-newton";
-}
-
-impl ForceSolver for DampedNewton {
-    fn name(&self) -> &str {
-        Self::NAME
-    }
-
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
-        let t0 = Instant::now();
-        let e = problem.dim();
-        let mut y = match start {
-            Some(s) if s.len() == e => s.clone(),
-            _ => DVector::zeros(e),
-        };
-        let mut ws = problem.workspace();
-        let mut g = DVector::zeros(e);
-        let mut H = DMatrix::zeros(e, e);
-        let mut outcome = Outcome::MaxIterations;
-        let mut iterations = 0;
-        for k in 0..=self.max_iterations {
-            iterations = k;
-            let v = problem.value_grad_hess(&y, &mut ws, &mut g, &mut H);
-            if !v.is_finite() {
-                outcome = Outcome::NumericalError;
-                break;
-            }
-            let Some(ch) = H.clone().cholesky() else {
-                outcome = Outcome::NumericalError;
-                break;
-            };
-            let d = -ch.solve(&g);
-            let lambda2 = -g.dot(&d);
-            if 0.5 * lambda2 <= self.tolerance * v.abs().max(1.0) {
-                outcome = Outcome::Converged;
-                break;
-            }
-            if k == self.max_iterations {
-                break;
-            }
-            let mut t = 1.0;
-            loop {
-                let trial = &y + &d * t;
-                let vt = problem.value(&trial, &mut ws);
-                if vt.is_finite() && vt <= v - 1e-4 * t * lambda2 {
-                    y = trial;
-                    break;
-                }
-                t *= 0.5;
-                if t < 1e-10 {
-                    break;
-                }
-            }
-            if t < 1e-10 {
-                outcome =
-                    if 0.5 * lambda2 <= 1e-8 * v.abs().max(1.0) { Outcome::Converged } else { Outcome::NumericalError };
-                break;
-            }
-        }
-        let secs = t0.elapsed().as_secs_f64();
-        Solution::assess(Self::NAME, problem, outcome, y, iterations, 0.0, secs)
-    }
 }
 
 /// One control tick's force distribution, what [`distribute`] returns.

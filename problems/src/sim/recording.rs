@@ -6,6 +6,7 @@ use crate::hand::{Hand, HandState};
 use crate::problem::solver::Status;
 use crate::problem::{InternalForceProblem, TightLimit};
 use crate::sim::task::Ellipse;
+use crate::stats::median;
 use nalgebra::DVector;
 
 /// What happened at one tick.
@@ -111,19 +112,6 @@ pub struct ReferenceTick {
 /// How many of the tightest limits [`ReferenceTick`] keeps.
 pub const REFERENCE_TIGHTEST: usize = 5;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let m = v.len() / 2;
-    if v.len() % 2 == 1 {
-        v[m]
-    } else {
-        0.5 * (v[m - 1] + v[m])
-    }
-}
-
 /// The figures of merit of a run (the `summary.json` of the `record` verb).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunSummary {
@@ -200,16 +188,16 @@ impl Recording {
         // t5 is a flexor but the paper plots it with the low tensions (Fig. 6): the issue's
         // criterion compares 1 and 3 with 2 and 4..8
         let ratio = if flex.len() == 2 && anta.len() == 6 {
-            median(
-                self.ticks
-                    .iter()
-                    .map(|t| {
-                        let f = flex.iter().map(|&j| t.tensions[j]).sum::<f64>() / 2.0;
-                        let a = anta.iter().map(|&j| t.tensions[j]).sum::<f64>() / 6.0;
-                        f / a
-                    })
-                    .collect(),
-            )
+            let ratios: Vec<f64> = self
+                .ticks
+                .iter()
+                .map(|t| {
+                    let f = flex.iter().map(|&j| t.tensions[j]).sum::<f64>() / 2.0;
+                    let a = anta.iter().map(|&j| t.tensions[j]).sum::<f64>() / 6.0;
+                    f / a
+                })
+                .collect();
+            median(&ratios)
         } else {
             f64::NAN
         };

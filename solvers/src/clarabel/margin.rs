@@ -43,6 +43,15 @@ pub struct ClarabelMarginSettings {
     pub infeasibility_tolerance: f64,
 }
 
+impl ClarabelMarginSettings {
+    /// Every setting as `name = value` pairs, for settings tables.
+    pub fn describe(&self) -> Vec<(&'static str, String)> {
+        let mut out = self.clarabel.describe();
+        out.push(("infeasible below", format!("s* = -{:e} N", self.infeasibility_tolerance)));
+        out
+    }
+}
+
 impl Default for ClarabelMarginSettings {
     /// `clarabel-socp`'s tolerances, the margin certificate above; infeasible below
     /// `s* = -1e-8` N.

@@ -92,6 +92,28 @@ impl ClarabelSettings {
     pub fn with_tolerance(&self, tol: f64) -> Self {
         Self { tol_gap_abs: tol, tol_gap_rel: tol, tol_feas: tol, ..*self }
     }
+
+    /// Every setting as `name = value` pairs, for settings tables.
+    pub fn describe(&self) -> Vec<(&'static str, String)> {
+        vec![
+            (
+                "tol_gap_abs / tol_gap_rel / tol_feas",
+                format!("{:e} / {:e} / {:e}", self.tol_gap_abs, self.tol_gap_rel, self.tol_feas),
+            ),
+            ("max_iter", self.max_iter.to_string()),
+            ("equilibrate", self.equilibrate.to_string()),
+            ("max_step_fraction", self.max_step_fraction.to_string()),
+            ("static_regularization", format!("{:e}", self.static_regularization)),
+            ("refinement tolerance", format!("{:e}", self.refinement_tolerance)),
+            (
+                "certificate",
+                format!(
+                    "|V(y) - dual| <= {:e} max(1, |V|), dual residual <= {:e}",
+                    self.certificate_gap, self.certificate_dual_residual
+                ),
+            ),
+        ]
+    }
 }
 
 /// A [`ConicForm`] in Clarabel's types: `P = 0` (n x n), q, A, b, cones.

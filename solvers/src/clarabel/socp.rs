@@ -66,6 +66,21 @@ pub struct ClarabelSocpSettings {
     pub max_rescales: usize,
 }
 
+impl ClarabelSocpSettings {
+    /// Every setting as `name = value` pairs, for settings tables.
+    pub fn describe(&self) -> Vec<(&'static str, String)> {
+        let mut out = vec![(
+            "passes",
+            format!(
+                "an estimate to {:e}, then up to {} rescaled tight passes",
+                self.estimate_tolerance, self.max_rescales
+            ),
+        )];
+        out.extend(self.clarabel.describe());
+        out
+    }
+}
+
 impl Default for ClarabelSocpSettings {
     /// [`ClarabelSettings::default`], estimate to 1e-6, at most 2 tight passes.
     fn default() -> Self {

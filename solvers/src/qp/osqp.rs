@@ -143,6 +143,21 @@ impl OsqpQpSettings {
         Ok(())
     }
 
+    /// Every setting as `name = value` pairs, for settings tables.
+    pub fn describe(&self) -> Vec<(&'static str, String)> {
+        let f = &self.formulation;
+        vec![
+            ("objective", format!("{:?}, regularisation {:e}", f.objective, f.regularization)),
+            ("force bound", format!("{:?}", f.force_bound)),
+            ("eps_abs / eps_rel", format!("{:e} / {:e}", self.eps_abs, self.eps_rel)),
+            ("rho", self.rho.to_string()),
+            ("scaling", self.scaling_iterations.map_or("off".into(), |k| format!("{k} Ruiz passes"))),
+            ("max_iter", self.max_iter.to_string()),
+            ("polish", self.polish.to_string()),
+            ("reuse workspace", self.reuse_workspace.to_string()),
+        ]
+    }
+
     fn osqp(&self) -> ::osqp::Settings {
         ::osqp::Settings::default()
             .verbose(false)

@@ -68,7 +68,7 @@ pub(crate) fn palette(inputs: &ReportInputs) -> Palette {
     if let Some(m) = &inputs.solver_margins {
         names.extend(m.series.iter().map(|s| s.solver.as_str()));
     }
-    Palette::new(names)
+    Palette::new(names, &inputs.solvers)
 }
 
 /// Build every figure the inputs allow; the rest become [`Skipped`] entries.

@@ -1,23 +1,16 @@
 //! Fixed colours: one per solver in every plot of a report, and a cycle for unnamed series.
 
+use handforce_solvers::registry::SolverEntry;
 use plotters::style::RGBColor;
 
-/// Fixed colours: the same solver has the same colour in every plot of a report. Known
-/// solvers have fixed entries of the Okabe-Ito colour-blind-safe palette; other solvers get
-/// the next free colour in the order they are first named.
+/// Fixed colours: the same solver has the same colour in every plot of a report. A solver
+/// of the registry has the colour of its entry ([`SolverEntry::colour`], Okabe-Ito for the
+/// built-in ones); other names (outside answers, say) get the next free extra colour in the
+/// order they are first named.
 #[derive(Debug, Clone)]
 pub struct Palette {
     map: Vec<(String, RGBColor)>,
 }
-
-pub(crate) const KNOWN_SOLVERS: [(&str, RGBColor); 6] = [
-    ("newton-ls", RGBColor(0, 114, 178)),
-    ("newton-tr", RGBColor(213, 94, 0)),
-    ("newton-flow", RGBColor(86, 180, 233)),
-    ("clarabel-socp", RGBColor(0, 158, 115)),
-    ("clarabel-margin", RGBColor(204, 121, 167)),
-    ("osqp-qp", RGBColor(230, 159, 0)),
-];
 
 pub(crate) const EXTRA_COLOURS: [RGBColor; 6] = [
     RGBColor(0, 0, 0),
@@ -46,16 +39,16 @@ pub(crate) const SERIES_COLOURS: [RGBColor; 12] = [
 ];
 
 impl Palette {
-    /// A palette for `solvers` (duplicates ignored).
-    pub fn new<'s>(solvers: impl IntoIterator<Item = &'s str>) -> Self {
+    /// A palette for `solvers` (duplicates ignored), with the colours of `entries`.
+    pub fn new<'s>(solvers: impl IntoIterator<Item = &'s str>, entries: &[SolverEntry]) -> Self {
         let mut map: Vec<(String, RGBColor)> = Vec::new();
         let mut extra = 0usize;
         for s in solvers {
             if map.iter().any(|(n, _)| n == s) {
                 continue;
             }
-            let c = match KNOWN_SOLVERS.iter().find(|(n, _)| *n == s) {
-                Some((_, c)) => *c,
+            let c = match entries.iter().find(|e| e.name == s) {
+                Some(e) => RGBColor(e.colour[0], e.colour[1], e.colour[2]),
                 None => {
                     let c = EXTRA_COLOURS[extra % EXTRA_COLOURS.len()];
                     extra += 1;
@@ -90,8 +83,9 @@ mod tests {
 
     #[test]
     fn palette_is_fixed() {
-        let a = Palette::new(["clarabel-socp", "mine", "newton-ls"]);
-        let b = Palette::new(["newton-ls", "clarabel-socp"]);
+        let entries = handforce_solvers::registry::BUILTIN;
+        let a = Palette::new(["clarabel-socp", "mine", "newton-ls"], entries);
+        let b = Palette::new(["newton-ls", "clarabel-socp"], entries);
         assert_eq!(a.color("newton-ls"), b.color("newton-ls"));
         assert_eq!(a.color("clarabel-socp"), b.color("clarabel-socp"));
         assert_ne!(a.color("mine"), a.color("newton-ls"));

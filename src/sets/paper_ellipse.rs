@@ -1,29 +1,41 @@
 //! `paper-ellipse`: the internal-force problem of every control tick of the default closed
 //! loop run of section VI (the paper's hand, [`Hand::paper`], holding the sphere while its
-//! barycenter runs once round the reference ellipse in 3 s; [`crate::sim`]).
+//! barycenter runs once round the reference ellipse in 3 s; [`handforce_problems::sim`]).
 //!
 //! Tick k is the instance `paper-ellipse/t<kkkk>` (k = 0..1499 at 500 Hz): the problem the
 //! controller solved at that tick, `fbar = G_K^R F^B + E y` with F^B from eq. (34) at the
-//! *simulated* state. The run uses [`DampedNewton`] (the same algorithm and stopping rule as
-//! `newton-ls`, in this crate so that the set needs no solver crate), warm-started from the
-//! previous tick. Everything is deterministic (sequential floating point, no randomness): the
-//! instances are the same bytes on every run and every machine with IEEE 754 doubles.
+//! *simulated* state. The run uses the registry's own `newton-ls` (the solver users
+//! benchmark, with its default settings), warm-started from the previous tick: it is the run
+//! of `handforce record` with its defaults. Everything is deterministic (sequential floating
+//! point, no randomness): the instances are the same bytes on every run and every machine
+//! with IEEE 754 doubles.
 //!
 //! The run takes a few seconds in a release build; it is done once per process and cached
 //! ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
-//! [`crate::sim::RunSummary`]. With the paper's hand file every tick has a strictly
+//! [`handforce_problems::sim::RunSummary`]. With the paper's hand file every tick has a strictly
 //! feasible point (smallest margin about 0.47 N); a run of another hand file may leave the
 //! feasible set, and such ticks would be kept as they are.
 
 use std::sync::OnceLock;
 
-use crate::error::ProblemError;
-use crate::hand::Hand;
-use crate::problem::{InternalForceProblem, ProblemData};
-use crate::sim::{simulate, DampedNewton, Recording, SimulationOptions};
+use handforce_problems::hand::Hand;
+use handforce_problems::sets::SetEntry;
+use handforce_problems::sim::{simulate, Recording, SimulationOptions};
+use handforce_problems::{InternalForceProblem, ProblemData, ProblemError};
+use handforce_solvers::registry::Registry;
 
 /// The set's name.
 pub const NAME: &str = "paper-ellipse";
+
+/// The solver of the recorded run.
+pub const SOLVER: &str = "newton-ls";
+
+/// The set's entry in [`crate::sets::SETS`].
+pub const ENTRY: SetEntry = SetEntry {
+    name: NAME,
+    description: "every control tick of the paper's hand moving the sphere round the ellipse (3 s, 500 Hz)",
+    load: instances,
+};
 
 static RUN: OnceLock<Result<(Hand, Recording), String>> = OnceLock::new();
 
@@ -31,7 +43,7 @@ static RUN: OnceLock<Result<(Hand, Recording), String>> = OnceLock::new();
 /// and cached for the process.
 ///
 /// ```
-/// let (hand, rec) = handforce_problems::sets::paper_ellipse::recording().unwrap();
+/// let (hand, rec) = handforce::sets::paper_ellipse::recording().unwrap();
 /// assert_eq!(rec.ticks.len(), rec.problems.len());
 /// assert_eq!(hand.name, "paper");
 /// ```
@@ -41,7 +53,8 @@ pub fn recording() -> Result<&'static (Hand, Recording), ProblemError> {
             let hand = Hand::paper()?;
             let mut options = SimulationOptions::from_hand(&hand);
             options.keep_problems = true;
-            let rec = simulate(&hand, &mut DampedNewton::default(), &options, &mut |_, _| {})?;
+            let mut solver = Registry::builtin().create(SOLVER).expect("newton-ls is built in");
+            let rec = simulate(&hand, solver.as_mut(), &options, &mut |_, _| {})?;
             Ok((hand, rec))
         };
         run().map_err(|e| e.to_string())

@@ -1,0 +1,80 @@
+//! The one error type of the `handforce` library and binary. Every variant keeps its
+//! source's type; [`Error::exit_code`] is the process exit code the command line uses.
+
+use std::path::PathBuf;
+
+use handforce_problems::ProblemError;
+use handforce_solvers::registry::SolverLookupError;
+use handforce_solvers::settings::SettingsError;
+use thiserror::Error;
+
+use crate::export::ExportError;
+use crate::report::ReportError;
+
+/// Exit code of every user error (bad input, unknown name, unwritable output).
+pub const EXIT_USAGE: i32 = 2;
+
+/// Exit code when writing the results themselves (standard output) failed.
+pub const EXIT_OUTPUT: i32 = 1;
+
+/// Why a verb failed. Every message is one line and names the culprit.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A malformed or invalid instance, hand file, mechanism, or an unknown set.
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+    /// An unknown solver, or a solver list that names none.
+    #[error(transparent)]
+    Solver(#[from] SolverLookupError),
+    /// A solver setting out of range.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+    /// An export failed.
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    /// The report could not be written.
+    #[error("report: {0}")]
+    Report(#[from] ReportError),
+    /// Reading or writing `path` failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// An output folder exists and is not a folder.
+    #[error("{}: not a directory", path.display())]
+    NotADirectory {
+        /// The path.
+        path: PathBuf,
+    },
+    /// Writing the results to standard output failed (a closed pipe, say).
+    #[error("stdout: {0}")]
+    Output(std::io::Error),
+}
+
+impl Error {
+    /// An I/O failure on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io { path: path.into(), source }
+    }
+
+    /// The process exit code: [`EXIT_OUTPUT`] when standard output failed, otherwise
+    /// [`EXIT_USAGE`].
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Self::Output(_) => EXIT_OUTPUT,
+            _ => EXIT_USAGE,
+        }
+    }
+}
+
+/// Create `dir` (and parents) or fail naming it.
+pub fn ensure_dir(dir: &std::path::Path) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    if !dir.is_dir() {
+        return Err(Error::NotADirectory { path: dir.to_path_buf() });
+    }
+    Ok(())
+}

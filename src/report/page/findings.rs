@@ -1,0 +1,282 @@
+//! The opening paragraph of the index: what was run and what it found, one sentence per
+//! finding, generated from the records, the summary, the registry entries and the motion.
+
+use std::collections::BTreeMap;
+
+use handforce_problems::Status;
+
+use crate::bench::SummaryRow;
+use crate::report::data::ReportInputs;
+use crate::report::figures::order;
+use crate::report::stats::fmt_sig;
+use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
+
+/// The opening paragraph: one sentence per finding, generated from the records, the summary
+/// and the trajectory.
+pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
+    let mut out = Vec::new();
+    let records = &inputs.records;
+    let opt = &inputs.options;
+    let (solvers, sets) = order(records);
+    if records.is_empty() {
+        out.push("No bench records were given, so there is no solver comparison.".to_string());
+    } else {
+        let per_set: Vec<String> = sets
+            .iter()
+            .map(|set| {
+                let mut inst: Vec<(&str, usize)> =
+                    records.iter().filter(|r| &r.set == set).map(|r| (r.instance.as_str(), r.index)).collect();
+                inst.sort();
+                inst.dedup();
+                format!("{set} ({} instances)", inst.len())
+            })
+            .collect();
+        out.push(format!(
+            "Ran {} solver{} ({}) on {} problem set{} ({}): {} (solver, instance) results.",
+            solvers.len(),
+            if solvers.len() == 1 { "" } else { "s" },
+            solvers.join(", "),
+            sets.len(),
+            if sets.len() == 1 { "" } else { "s" },
+            per_set.join(", "),
+            records.len()
+        ));
+    }
+
+    // fastest per set
+    let mut set_order: Vec<&str> = Vec::new();
+    for r in summary {
+        if !set_order.contains(&r.set.as_str()) {
+            set_order.push(&r.set);
+        }
+    }
+    for set in set_order {
+        let rows: Vec<&SummaryRow> =
+            summary.iter().filter(|r| r.set == set && r.median_solve_seconds.is_finite()).collect();
+        // a solver is complete on a set when every answer is a success by the rule of the
+        // performance profile (optimal; or infeasible / violated where nobody found a feasible y)
+        let feasible_found = |instance: &str| {
+            inputs.records.iter().any(|q| q.set == set && q.instance == instance && q.status == Status::Optimal)
+        };
+        let complete_solver = |solver: &str| {
+            inputs
+                .records
+                .iter()
+                .filter(|q| q.set == set && q.solver == solver)
+                .all(|q| crate::report::profile::is_success(q.status, feasible_found(&q.instance)))
+        };
+        let complete: Vec<&SummaryRow> =
+            rows.iter().copied().filter(|r| r.instances > 0 && complete_solver(&r.solver)).collect();
+        let (mut cand, note) = if complete.is_empty() {
+            (rows.clone(), " (no solver converged on every instance, so all are ranked)")
+        } else {
+            (complete, "")
+        };
+        cand.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
+        let Some(best) = cand.first() else { continue };
+        let us = |r: &SummaryRow| format!("{} us", fmt_sig(r.median_solve_seconds * 1e6));
+        let reference = rows.iter().find(|r| r.solver == opt.reference_solver);
+        let tail = match reference {
+            Some(rf) if rf.solver != best.solver && rf.median_solve_seconds > 0.0 => format!(
+                ", {}x the median of {} ({})",
+                fmt_sig(best.median_solve_seconds / rf.median_solve_seconds),
+                rf.solver,
+                us(rf)
+            ),
+            Some(_) => match cand.get(1) {
+                Some(next) if best.median_solve_seconds > 0.0 => format!(
+                    "; the next, {}, takes {}x as long ({})",
+                    next.solver,
+                    fmt_sig(next.median_solve_seconds / best.median_solve_seconds),
+                    us(next)
+                ),
+                _ => String::new(),
+            },
+            None => String::new(),
+        };
+        let faster: Vec<String> = rows
+            .iter()
+            .filter(|r| r.median_solve_seconds < best.median_solve_seconds && best.median_solve_seconds > 0.0)
+            .map(|r| format!("{} ({}x)", r.solver, fmt_sig(r.median_solve_seconds / best.median_solve_seconds)))
+            .collect();
+        let mut tail = tail;
+        if !faster.is_empty() {
+            tail.push_str(&format!("; faster, but without an answer on every instance: {}", faster.join(", ")));
+        }
+        out.push(format!(
+            "On {set}, {} is fastest by median solve time among the solvers that answered every instance (optimal, or infeasible/violated where no y is feasible){note}: {}{tail}.",
+            best.solver,
+            us(best)
+        ));
+    }
+
+    // agreement of the exact solvers
+    if !records.is_empty() {
+        let exact: Vec<&String> =
+            solvers.iter().filter(|s| inputs.solvers.iter().any(|e| e.exact && e.name == s.as_str())).collect();
+        if exact.len() >= 2 {
+            // (set, instance, index) -> [(solver, status, V)]
+            type Answers<'r> = Vec<(&'r str, Status, f64)>;
+            let mut by_inst: BTreeMap<(&str, &str, usize), Answers> = BTreeMap::new();
+            for r in records.iter().filter(|r| exact.contains(&&r.solver)) {
+                by_inst.entry((&r.set, &r.instance, r.index)).or_default().push((&r.solver, r.status, r.objective));
+            }
+            let (mut compared, mut not_all) = (0usize, 0usize);
+            let mut worst: (f64, &str, &str) = (0.0, "", "");
+            for ((_, inst, _), v) in &by_inst {
+                if v.len() < exact.len() || v.iter().any(|(_, st, obj)| *st != Status::Optimal || !obj.is_finite()) {
+                    not_all += 1;
+                    continue;
+                }
+                compared += 1;
+                let best = v.iter().map(|x| x.2).fold(f64::INFINITY, f64::min);
+                for (s, _, obj) in v {
+                    let g = (obj - best) / best.abs().max(1.0);
+                    if g > worst.0 {
+                        worst = (g, s, inst);
+                    }
+                }
+            }
+            let names: Vec<&str> = exact.iter().map(|s| s.as_str()).collect();
+            let rest = if not_all > 0 {
+                format!(" On {not_all} instances at least one of them did not return optimal and is not compared.")
+            } else {
+                String::new()
+            };
+            if compared == 0 {
+                out.push(format!(
+                    "The exact solvers ({}) never all returned optimal on the same instance, so their \
+                     agreement cannot be checked.",
+                    names.join(", ")
+                ));
+            } else if worst.0 <= opt.agreement_tolerance {
+                out.push(format!(
+                    "The exact solvers ({}) agree on all {compared} instances where each returned optimal: worst \
+                     relative difference in V {} (tolerance {}).{rest}",
+                    names.join(", "),
+                    fmt_sig(worst.0),
+                    fmt_sig(opt.agreement_tolerance)
+                ));
+            } else {
+                out.push(format!(
+                    "The exact solvers ({}) disagree: worst relative difference in V {} ({} on {}), above the \
+                     tolerance {}, over {compared} instances where each returned optimal.{rest}",
+                    names.join(", "),
+                    fmt_sig(worst.0),
+                    worst.1,
+                    worst.2,
+                    fmt_sig(opt.agreement_tolerance)
+                ));
+            }
+        } else if exact.len() == 1 {
+            out.push(format!("Only one exact solver ran ({}), so there is no agreement check.", exact[0]));
+        }
+    }
+
+    // statuses other than optimal
+    if !records.is_empty() {
+        let mut parts = Vec::new();
+        for s in &solvers {
+            let mine: Vec<_> = records.iter().filter(|r| &r.solver == s).collect();
+            let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+            for r in mine.iter().filter(|r| r.status != Status::Optimal) {
+                *counts.entry(r.status.as_str()).or_default() += 1;
+            }
+            if counts.is_empty() {
+                continue;
+            }
+            let worst_v = mine
+                .iter()
+                .filter(|r| r.status == Status::Violated)
+                .map(|r| r.max_violation)
+                .filter(|v| v.is_finite())
+                .fold(f64::NAN, f64::max);
+            let list: Vec<String> = counts.iter().map(|(st, n)| format!("{n} {st}")).collect();
+            let wv =
+                if worst_v.is_finite() { format!(", worst violation {} N", fmt_sig(worst_v)) } else { String::new() };
+            parts.push(format!("{s}: {}{wv}", list.join(", ")));
+        }
+        if parts.is_empty() {
+            out.push("Every solve returned optimal: no violated limit, no failure.".to_string());
+        } else {
+            out.push(format!("Answers other than optimal: {}.", parts.join("; ")));
+        }
+    }
+
+    // the controller's view
+    if let Some((set, rows)) = warm_rows(records, &inputs.warm_records, &solvers) {
+        let best =
+            rows.iter().filter(|r| r.all_optimal()).min_by(|a, b| a.warm_median_us().total_cmp(&b.warm_median_us()));
+        if let Some(b) = best {
+            let fit: Vec<&str> = rows.iter().filter(|r| r.fits_budget()).map(|r| r.solver.as_str()).collect();
+            out.push(format!(
+                "Warm-started from tick to tick on the first {} ticks of {set}, as a controller would run it, \
+                 {} is fastest among the solvers optimal on every tick: median {} us, 95th percentile {} us \
+                 ({} us cold). Within a 1 kHz period ({} us) at the 95th percentile: {}.",
+                b.warm_us.len(),
+                b.solver,
+                fmt_sig(b.warm_median_us()),
+                fmt_sig(b.warm_p95_us()),
+                fmt_sig(crate::bench::median(&b.cold_us)),
+                fmt_sig(CONTROL_BUDGET_US),
+                if fit.is_empty() { "none".to_string() } else { fit.join(", ") }
+            ));
+        }
+    }
+
+    // the motion
+    if let Some(t) = &inputs.trajectory {
+        let n = t.time_s.len();
+        let span = match (t.time_s.first(), t.time_s.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        };
+        let mut s = format!("The simulated motion covers {} s in {n} ticks", fmt_sig(span));
+        if t.reference_m.len() == n && t.actual_m.len() == n && n > 0 {
+            let e = t
+                .reference_m
+                .iter()
+                .zip(&t.actual_m)
+                .map(|(r, a)| 1e3 * ((r[0] - a[0]).powi(2) + (r[1] - a[1]).powi(2) + (r[2] - a[2]).powi(2)).sqrt())
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max);
+            s.push_str(&format!(": largest tracking error {} mm", fmt_sig(e)));
+        }
+        let tmin = t
+            .tensions
+            .iter()
+            .flat_map(|x| x.tension_n.iter().copied())
+            .filter(|v| v.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        if tmin.is_finite() {
+            s.push_str(&format!("; smallest tendon tension {} N", fmt_sig(tmin)));
+            if let Some(lim) = t.tension_min_n {
+                s.push_str(&format!(
+                    " (t_min = {} N{})",
+                    fmt_sig(lim),
+                    if tmin < lim { ", violated" } else { ", respected" }
+                ));
+            }
+        }
+        let cmin = t
+            .contact_margins_n
+            .iter()
+            .flat_map(|x| x.values.iter().copied())
+            .filter(|v| v.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        if cmin.is_finite() {
+            s.push_str(&format!("; smallest contact margin {} N", fmt_sig(cmin)));
+        }
+        if let Some(r) = t.flexor_ratio.filter(|r| r.is_finite()) {
+            s.push_str(&format!(
+                "; tendons 1 and 3 carry a median {} times the mean of tendons 2 and 4-8 ({}; the \
+                 paper: about an order of magnitude)",
+                fmt_sig(r),
+                t.tension_finger
+            ));
+        }
+        s.push('.');
+        out.push(s);
+    }
+    out
+}

@@ -1,0 +1,201 @@
+//! The index pages, index.html and index.md, with the same content: what was run and what
+//! it found ([`findings`]), the summary tables, the figures with captions, what was not
+//! drawn and why, every solver's settings, the configuration, versions and machine. The
+//! content is built once as a [`document::Document`] and written out in both formats.
+
+mod document;
+mod findings;
+
+pub use document::{escape_html, escape_md};
+pub use findings::findings;
+
+use document::{Align, Block, Cell, Document};
+
+use super::data::ReportInputs;
+use super::plots::Palette;
+use super::stats::fmt_sig;
+use super::{FigureInfo, Section, Skipped};
+use crate::bench::SummaryRow;
+
+const SUMMARY_HEAD: [&str; 12] = [
+    "solver",
+    "instances",
+    "optimal",
+    "violated",
+    "infeasible",
+    "failed",
+    "median [us]",
+    "p95 [us]",
+    "median vs ref",
+    "median iterations",
+    "worst gap",
+    "worst violation [N]",
+];
+
+/// 0 as "0", anything else with 3 significant digits in scientific notation.
+fn sci(v: f64) -> String {
+    if v == 0.0 {
+        "0".to_string()
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// Summary rows as table rows, grouped by set in order of appearance.
+fn summary_rows(summary: &[SummaryRow], reference: &str, palette: &Palette) -> Vec<(String, Vec<Vec<Cell>>)> {
+    let mut sets: Vec<(String, Vec<Vec<Cell>>)> = Vec::new();
+    for r in summary {
+        let rf = summary.iter().find(|x| x.set == r.set && x.solver == reference);
+        let ratio = match rf {
+            Some(rf) if rf.median_solve_seconds > 0.0 && r.median_solve_seconds.is_finite() => {
+                format!("{}x", fmt_sig(r.median_solve_seconds / rf.median_solve_seconds))
+            }
+            _ => "-".to_string(),
+        };
+        let row: Vec<Cell> = vec![
+            Cell { text: r.solver.clone(), swatch: Some(palette.hex(&r.solver)) },
+            r.instances.to_string().into(),
+            r.solved.to_string().into(),
+            r.violated.to_string().into(),
+            r.infeasible.to_string().into(),
+            r.failed.to_string().into(),
+            fmt_sig(r.median_solve_seconds * 1e6).into(),
+            fmt_sig(r.p95_solve_seconds * 1e6).into(),
+            ratio.into(),
+            fmt_sig(r.median_iterations).into(),
+            sci(r.worst_gap).into(),
+            sci(r.worst_violation).into(),
+        ];
+        match sets.iter_mut().find(|(s, _)| *s == r.set) {
+            Some((_, rows)) => rows.push(row),
+            None => sets.push((r.set.clone(), vec![row])),
+        }
+    }
+    sets
+}
+
+/// Everything a page shows.
+pub(crate) struct PageContent<'a> {
+    pub inputs: &'a ReportInputs,
+    pub summary: &'a [SummaryRow],
+    pub findings: &'a [String],
+    pub figures: &'a [FigureInfo],
+    pub skipped: &'a [Skipped],
+    pub palette: &'a Palette,
+}
+
+/// A two-column text table of `(key, value)` pairs under the header `head`.
+fn key_values(head: [&str; 2], kv: &[(String, String)]) -> Block {
+    Block::Table {
+        head: head.iter().map(|s| s.to_string()).collect(),
+        rows: kv.iter().map(|(k, v)| vec![k.as_str().into(), v.as_str().into()]).collect(),
+        align: Align::Text,
+    }
+}
+
+/// The page's content, in reading order.
+pub(crate) fn document(p: &PageContent) -> Document {
+    let inputs = p.inputs;
+    let title = if inputs.title.trim().is_empty() { "handforce report".to_string() } else { inputs.title.clone() };
+    let mut blocks = vec![Block::Heading(2, "What was run and what it found".into())];
+    let mut opening = p.findings.join(" ");
+    if !p.skipped.is_empty() {
+        opening.push_str(&format!(
+            " {} plot{} could not be drawn for lack of data (listed below).",
+            p.skipped.len(),
+            if p.skipped.len() == 1 { "" } else { "s" }
+        ));
+    }
+    blocks.push(Block::Paragraph(opening));
+
+    blocks.push(Block::Heading(2, "Summary".into()));
+    if p.summary.is_empty() {
+        blocks.push(Block::Paragraph("No bench records.".into()));
+    }
+    let reference = &inputs.options.reference_solver;
+    for (set, rows) in summary_rows(p.summary, reference, p.palette) {
+        blocks.push(Block::Heading(3, format!("Set {set}")));
+        blocks.push(Block::Table {
+            head: SUMMARY_HEAD.iter().map(|s| s.to_string()).collect(),
+            rows,
+            align: Align::Numbers,
+        });
+    }
+    blocks.push(Block::Paragraph(format!(
+        "Times are solve times (setup excluded), each the median of the bench's repeats; \"median vs ref\" \
+         is the ratio to {reference}; gaps are relative to the smallest V any solver found on the instance; failed = \
+         max_iterations or numerical_error."
+    )));
+
+    let mut number = 0;
+    for section in Section::ALL {
+        let figs: Vec<&FigureInfo> = p.figures.iter().filter(|f| f.section == section).collect();
+        let skipped: Vec<&Skipped> = p.skipped.iter().filter(|s| s.section == section).collect();
+        if figs.is_empty() && skipped.is_empty() {
+            continue;
+        }
+        blocks.push(Block::Heading(2, section.heading().into()));
+        for f in figs {
+            number += 1;
+            blocks.push(Block::Figure {
+                file: f.file.clone(),
+                number,
+                title: f.title.clone(),
+                caption: f.caption.clone(),
+            });
+        }
+        if !skipped.is_empty() {
+            blocks.push(Block::List {
+                intro: "Not drawn:".into(),
+                items: skipped.iter().map(|s| format!("{}: {}.", s.title, s.reason)).collect(),
+            });
+        }
+    }
+
+    blocks.push(Block::Heading(2, "Solver settings".into()));
+    let (ran, _) = super::figures::order(&inputs.records);
+    let mut rows: Vec<Vec<Cell>> = Vec::new();
+    for e in inputs.solvers.iter().filter(|e| ran.iter().any(|r| r == e.name)) {
+        for (k, (name, value)) in (e.settings)().into_iter().enumerate() {
+            let solver = if k == 0 {
+                Cell { text: e.name.to_string(), swatch: Some(p.palette.hex(e.name)) }
+            } else {
+                Cell::from("")
+            };
+            rows.push(vec![solver, name.into(), value.into()]);
+        }
+    }
+    if rows.is_empty() {
+        blocks.push(Block::Paragraph("No registered solver ran.".into()));
+    } else {
+        blocks.push(Block::Paragraph(
+            "Every solver ran with its default settings, the same in every set; the Newton family's tolerance is \
+             its stopping test on the Newton decrement, Clarabel's are its own."
+                .into(),
+        ));
+        blocks.push(Block::Table {
+            head: vec!["solver".into(), "setting".into(), "value".into()],
+            rows,
+            align: Align::Text,
+        });
+    }
+
+    for (name, head, kv) in [
+        ("Configuration", ["what", "value"], &inputs.configuration),
+        ("Versions", ["component", "version"], &inputs.versions),
+    ] {
+        blocks.push(Block::Heading(2, name.into()));
+        if kv.is_empty() {
+            blocks.push(Block::Paragraph("Not recorded.".into()));
+        } else {
+            blocks.push(key_values(head, kv));
+        }
+    }
+    blocks.push(Block::Heading(2, "Machine".into()));
+    blocks.push(Block::Paragraph(if inputs.machine.trim().is_empty() {
+        "Not recorded.".to_string()
+    } else {
+        inputs.machine.clone()
+    }));
+    Document { title, blocks }
+}
