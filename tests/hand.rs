@@ -248,7 +248,7 @@ fn every_finger_pulls_both_ways_about_each_joint_coordinate() {
             assert!(most > 5e-4 && least < -5e-4, "{} coordinate {d}: arms {least} .. {most} m", f.name);
         }
         let m = nalgebra::DMatrix::from_fn(5, 8, |d, t| arms[t][d]);
-        assert_eq!(handforce_problems::problem::numerical_rank(&m), 5, "{}", f.name);
+        assert_eq!(handforce_problems::problem::numerical_rank(&m).unwrap(), 5, "{}", f.name);
     }
 }
 

@@ -1,6 +1,13 @@
 //! Typed errors of the problem layer. Every message is one line and names the field.
+//! Errors of the mechanics (rigid-body dynamics, rolling contact, surfaces) keep their own
+//! types inside [`ProblemError`]; [`ProblemError::in_field`] and
+//! [`ProblemError::in_context`] say where they happened.
 
 use thiserror::Error;
+
+use crate::mechanics::dynamics::DynamicsError;
+use crate::mechanics::rolling::RollingError;
+use crate::mechanics::surface::SurfaceError;
 
 /// What can be wrong with a problem, an instance file or a mechanism.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -81,6 +88,33 @@ pub enum ProblemError {
         /// The OS error.
         message: String,
     },
+    /// Rigid-body dynamics failed (an inertia that is not positive definite, a non-finite
+    /// state, a bad step size).
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
+    /// Rolling-contact kinematics failed (no contact point, non-finite coordinates).
+    #[error(transparent)]
+    Rolling(#[from] RollingError),
+    /// A surface is invalid or singular where it was evaluated.
+    #[error(transparent)]
+    Surface(#[from] SurfaceError),
+    /// An error about the field `field` (of a hand file, say), e.g. a contact of
+    /// `connections[3] (finger1/mcp)` that cannot be found.
+    #[error("field `{field}`: {source}")]
+    InField {
+        /// The field.
+        field: String,
+        /// What went wrong there.
+        source: Box<ProblemError>,
+    },
+    /// An error deep in a run, with where it happened (`closed loop, tick 12, t = 0.0240 s`).
+    #[error("{source} ({context})")]
+    InContext {
+        /// Where.
+        context: String,
+        /// What went wrong there.
+        source: Box<ProblemError>,
+    },
 }
 
 impl ProblemError {
@@ -89,18 +123,15 @@ impl ProblemError {
         Self::Invalid { field: field.into(), reason: reason.into() }
     }
 
-    /// The same error with `context` (e.g. `closed loop, tick 12, t = 0.0240 s`) appended to
-    /// its reason: geometry and rank failures deep in a run then say where they happened. A
-    /// rank deficiency becomes [`ProblemError::Invalid`] (its numbers kept in the text); other
-    /// kinds are returned unchanged.
+    /// The same error about the field `field` (the error itself kept, with its type).
+    pub fn in_field(self, field: impl Into<String>) -> Self {
+        Self::InField { field: field.into(), source: Box::new(self) }
+    }
+
+    /// The same error with `context` (e.g. `closed loop, tick 12, t = 0.0240 s`) appended:
+    /// geometry, rank and dynamics failures deep in a run then say where they happened. The
+    /// error itself is kept, with its type.
     pub fn in_context(self, context: &str) -> Self {
-        match self {
-            Self::Invalid { field, reason } => Self::Invalid { field, reason: format!("{reason} ({context})") },
-            Self::RankDeficient { field, rank, expected, tolerance } => Self::Invalid {
-                field,
-                reason: format!("rank {rank} < {expected} (tolerance {tolerance:e}) ({context})"),
-            },
-            other => other,
-        }
+        Self::InContext { context: context.to_string(), source: Box::new(self) }
     }
 }

@@ -87,7 +87,7 @@ fn check_identities(m: &Mechanism, rng: &mut ChaCha8Rng, tol_e: f64) {
     if e > 0 {
         assert!((gbar * E).norm() < tol_e * (1.0 + gbar.norm()), "Gbar E != 0: {:e}", (gbar * E).norm());
         assert!((E.transpose() * E - DMatrix::identity(e, e)).norm() < 1e-10);
-        assert_eq!(numerical_rank(E), e);
+        assert_eq!(numerical_rank(E).unwrap(), e);
     }
     let mut stacked = DMatrix::zeros(nf, n6 + gamma_bar.nrows());
     stacked.view_mut((0, 0), (nf, n6)).copy_from(&gbar.transpose());
@@ -266,7 +266,7 @@ fn finger_identities() {
     assert_eq!(m.gamma(), DMatrix::identity(8, 8));
     check_identities(&m, &mut ChaCha8Rng::seed_from_u64(2), 1e-9);
     let asm = m.assemble().unwrap();
-    assert_eq!(numerical_rank(asm.distribution.grasp_matrix()), 18);
+    assert_eq!(numerical_rank(asm.distribution.grasp_matrix()).unwrap(), 18);
     assert_eq!(asm.distribution.dim(), 7, "e = 25 - 18");
 }
 

@@ -211,8 +211,8 @@ fn plane_and_placed_and_any_surfaces() {
 
 #[test]
 fn pose_from_rotation_is_exact_for_half_turns() {
+    use handforce_problems::mechanics::geometry::pose as pose_from_rotation;
     use handforce_problems::mechanics::rolling::contact_frame_rotation;
-    use handforce_problems::mechanics::surface::pose_from_rotation;
     for psi in [PI, PI - 1e-3, 0.0, 2.0] {
         let r = contact_frame_rotation(psi);
         let g = pose_from_rotation(&r, &Vec3::new(1.0, 2.0, 3.0));

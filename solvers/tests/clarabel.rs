@@ -341,3 +341,18 @@ fn one_uniform_pass_suffices_on_the_reference() {
     assert_eq!(sol.status, Status::Optimal);
     assert!(solver.last_report().unwrap().passes >= 2);
 }
+
+/// When Clarabel cannot run (here: the max-margin program of a problem without any
+/// constraint has no finite optimum, so its conic form is refused), the solve ends
+/// `numerical_error` and the report says why instead of a bare failure.
+#[test]
+fn a_refusal_is_reported_with_its_reason() {
+    let p = problem("free", DVector::from_vec(vec![1.0, 2.0]), DMatrix::identity(2, 2), 0.0, vec![], vec![]);
+    let mut margin = ClarabelMargin::default();
+    let sol = margin.solve(&p, None);
+    assert_eq!(sol.status, Status::NumericalError);
+    let report = margin.last_report().expect("a report of the refused run");
+    assert!(report.status.is_none());
+    let why = report.refusal.as_deref().expect("a reason");
+    assert!(why.starts_with("the max-margin conic form: ") && why.contains("no constraints"), "{why}");
+}

@@ -64,8 +64,8 @@ fn unpack(x: &Vector5<f64>) -> ContactCoordinates {
     ContactCoordinates::new(Vec2::new(x[0], x[1]), Vec2::new(x[2], x[3]), x[4])
 }
 
-fn rolling_err(field: &str, e: impl std::fmt::Display) -> ProblemError {
-    ProblemError::invalid(field, e.to_string())
+fn rolling_err(field: &str, e: impl Into<ProblemError>) -> ProblemError {
+    e.into().in_field(field)
 }
 
 /// Coarse grid search for the coordinates of the point of `surface` (on a body at `g`)

@@ -133,7 +133,7 @@ impl HandConnection {
             _ => crate::mechanics::rolling::contact_rates,
         };
         rates(&self.surface_body, &self.surface_other, coords, twist)
-            .map_err(|e| ProblemError::invalid(format!("connections[{index}] ({})", self.name), e.to_string()))
+            .map_err(|e| ProblemError::from(e).in_field(format!("connections[{index}] ({})", self.name)))
     }
 }
 

@@ -11,9 +11,7 @@ use crate::mechanics::connection::{ConnectionKind, ConnectionLimits};
 use crate::mechanics::dynamics::RigidBody;
 use crate::mechanics::geometry::{Mat3, Pose, Vec3};
 use crate::mechanics::mechanism::ProblemSettings;
-use crate::mechanics::surface::{
-    pose_from_rotation, AnySurface, Cylinder, Hyperboloid, Placed, Side, Sphere, Surface, Vec2,
-};
+use crate::mechanics::surface::{AnySurface, Cylinder, Hyperboloid, Placed, Side, Sphere, Surface, Vec2};
 use crate::mechanics::tendon::{RoutePoint, Tendon, TendonBounds};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -64,7 +62,7 @@ fn frame(field: &str, origin: Vec3, z: &[f64; 3], x: &[f64; 3]) -> Result<Pose, 
     }
     let xo = xo.normalize();
     let y = z.cross(&xo);
-    Ok(pose_from_rotation(&Mat3::from_columns(&[xo, y, z]), &origin))
+    Ok(crate::mechanics::geometry::pose(&Mat3::from_columns(&[xo, y, z]), &origin))
 }
 
 fn kind(field: &str, s: &str) -> Result<ConnectionKind, ProblemError> {
@@ -106,7 +104,7 @@ fn surface(field: &str, s: &SurfaceSpec, placement: &Pose) -> Result<Placed<AnyS
             ))
         }
     };
-    any.validate().map_err(|e| inv(field, e.to_string()))?;
+    any.validate().map_err(|e| ProblemError::from(e).in_field(field))?;
     let origin = vec3(&format!("{field}.origin"), &s.origin)?;
     let local = frame(field, origin, &s.axis, &s.reference)?;
     Ok(Placed::new(placement * local, any))
@@ -168,7 +166,7 @@ fn inertia_matrix(field: &str, m: &[f64; 3]) -> Result<Mat3, ProblemError> {
 
 fn rigid(field: &str, mass: f64, inertia: Mat3) -> Result<RigidBody, ProblemError> {
     positive(&format!("{field}.mass"), mass)?;
-    RigidBody::new(mass, inertia).map_err(|e| inv(format!("{field}.inertia"), e.to_string()))
+    RigidBody::new(mass, inertia).map_err(|e| ProblemError::from(e).in_field(format!("{field}.inertia")))
 }
 
 /// Expand, validate and build (see the module documentation of [`crate::hand`]).

@@ -47,11 +47,7 @@ pub fn weighted_right_inverse(gbar: &DMatrix<f64>, kbar: &DVector<f64>) -> Resul
             found: format!("{} entries", kbar.len()),
         });
     }
-    let rank = if rows == 0 || cols == 0 {
-        0
-    } else {
-        count_rank(&svd_seq(gbar, ComputeSvdVectors::No, ComputeSvdVectors::No)?.0)
-    };
+    let rank = numerical_rank(gbar)?;
     let deficient = |rank: usize| ProblemError::RankDeficient {
         field: "grasp_matrix".into(),
         rank,
@@ -121,6 +117,23 @@ fn svd_seq(a: &DMatrix<f64>, u: ComputeSvdVectors, v: ComputeSvdVectors) -> Resu
     )
     .map_err(|e| ProblemError::invalid("svd", format!("singular value decomposition failed: {e:?}")))?;
     Ok(((0..size).map(|i| s[i]).collect(), um, vm))
+}
+
+/// Numerical rank of `a`: the number of singular values (faer's SVD, `Par::Seq`) above
+/// [`RANK_TOLERANCE`] times the largest; 0 for an empty or zero matrix. The one rank test
+/// of handforce (grasp matrices, internal bases of instances).
+///
+/// ```
+/// use handforce_problems::mechanics::distribution::numerical_rank;
+/// let a = nalgebra::DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 2.0, 4.0, 3.0, 6.0]);
+/// assert_eq!(numerical_rank(&a).unwrap(), 1);
+/// assert_eq!(numerical_rank(&nalgebra::DMatrix::identity(4, 3)).unwrap(), 3);
+/// ```
+pub fn numerical_rank(a: &DMatrix<f64>) -> Result<usize, ProblemError> {
+    if a.is_empty() {
+        return Ok(0);
+    }
+    Ok(count_rank(&svd_seq(a, ComputeSvdVectors::No, ComputeSvdVectors::No)?.0))
 }
 
 /// Number of singular values above [`RANK_TOLERANCE`] times the largest.

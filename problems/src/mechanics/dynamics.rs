@@ -42,7 +42,6 @@ use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::error::ProblemError;
 use crate::mechanics::geometry::{exp_twist, hat, Mat3, Mat6, Pose, Vec3, Vec6};
 
 /// What can go wrong in the dynamics layer.
@@ -76,12 +75,6 @@ pub enum DynamicsError {
         /// The step size.
         h: f64,
     },
-}
-
-impl From<DynamicsError> for ProblemError {
-    fn from(e: DynamicsError) -> Self {
-        ProblemError::invalid("dynamics", e.to_string())
-    }
 }
 
 #[derive(Deserialize)]

@@ -63,9 +63,8 @@
 use nalgebra::{Matrix4, SymmetricEigen, Vector4};
 use thiserror::Error;
 
-use crate::error::ProblemError;
 use crate::mechanics::geometry::{adjoint, Mat3, Pose, Vec3, Vec6};
-use crate::mechanics::surface::{pose_from_rotation, Mat2, Surface, SurfaceError, SurfaceGeometry, Vec2};
+use crate::mechanics::surface::{Mat2, Surface, SurfaceError, SurfaceGeometry, Vec2};
 
 /// What can go wrong in the contact kinematics.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -97,12 +96,6 @@ pub enum RollingError {
         /// `z_i . z_k` at the solution (should be -1).
         cosine: f64,
     },
-}
-
-impl From<RollingError> for ProblemError {
-    fn from(e: RollingError) -> Self {
-        ProblemError::invalid("rolling", e.to_string())
-    }
 }
 
 /// The contact coordinates of a pair: `alpha_{i,k}` on surface `i`, `alpha_{k,i}` on
@@ -190,7 +183,7 @@ pub fn contact_pose(
     coords.check()?;
     let gi = surface_i.geometry(&coords.alpha_i)?;
     let gk = surface_k.geometry(&coords.alpha_k)?;
-    let g_ck = pose_from_rotation(&contact_frame_rotation(coords.psi), &Vec3::zeros());
+    let g_ck = crate::mechanics::geometry::pose(&contact_frame_rotation(coords.psi), &Vec3::zeros());
     Ok(gi.pose() * g_ck * gk.pose().inverse())
 }
 

@@ -43,11 +43,10 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Matrix2, Rotation3, RowVector2, Translation3, UnitQuaternion, Vector2};
+use nalgebra::{Matrix2, RowVector2, Vector2};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::error::ProblemError;
 use crate::mechanics::geometry::{Mat3, Pose, Vec3};
 
 /// A 2-vector (surface coordinates `alpha = (u, v)` and tangent components).
@@ -97,12 +96,6 @@ pub enum SurfaceError {
     },
 }
 
-impl From<SurfaceError> for ProblemError {
-    fn from(e: SurfaceError) -> Self {
-        ProblemError::invalid("surface", e.to_string())
-    }
-}
-
 /// The point `c(alpha)` and its partial derivatives up to second order, in the body frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceJet {
@@ -141,7 +134,7 @@ pub struct SurfaceGeometry {
 impl SurfaceGeometry {
     /// The Gauss frame as a pose `g_{B C}` in the body frame (origin at the contact point).
     pub fn pose(&self) -> Pose {
-        pose_from_rotation(&self.frame, &self.point)
+        crate::mechanics::geometry::pose(&self.frame, &self.point)
     }
 
     /// Axis `x` (unit tangent along `c_u`).
@@ -191,15 +184,6 @@ impl Side {
             Side::Concave => -1.0,
         }
     }
-}
-
-/// A pose from an (orthonormal, right-handed) rotation matrix and a translation, by the
-/// exact matrix-to-quaternion conversion. (`geometry::pose` uses nalgebra's iterative
-/// `UnitQuaternion::from_matrix`, which started from the identity does not reach rotations
-/// by about pi, e.g. `diag(-1, 1, -1)`, the contact frame for `psi = pi`.)
-pub fn pose_from_rotation(r: &Mat3, p: &Vec3) -> Pose {
-    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
-    Pose::from_parts(Translation3::from(*p), rot)
 }
 
 /// Relative tolerance under which `|c_u x c_v|` counts as zero (a singular point).

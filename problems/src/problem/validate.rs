@@ -1,9 +1,8 @@
 //! Validation of [`ProblemData`]: every field checked, errors that name it.
 
-use nalgebra::DMatrix;
-
 use super::{ContactLimits, InternalForceProblem, ProblemData, TendonLimits};
 use crate::error::ProblemError;
+pub use crate::mechanics::distribution::numerical_rank;
 
 /// Relative singular-value tolerance below which a basis or grasp matrix is rank deficient:
 /// a singular value `s_i` counts when `s_i > RANK_TOLERANCE * s_max`.
@@ -23,23 +22,6 @@ fn check_index(field: String, index: usize, len: usize) -> Result<(), ProblemErr
     } else {
         Err(ProblemError::IndexOutOfRange { field, index, len })
     }
-}
-
-/// Numerical rank of `a` with the relative tolerance [`RANK_TOLERANCE`].
-pub fn numerical_rank(a: &DMatrix<f64>) -> usize {
-    if a.nrows() == 0 || a.ncols() == 0 {
-        return 0;
-    }
-    let sv = if a.nrows() >= a.ncols() {
-        a.clone().svd(false, false).singular_values
-    } else {
-        a.transpose().svd(false, false).singular_values
-    };
-    let smax = sv.iter().cloned().fold(0.0, f64::max);
-    if smax == 0.0 {
-        return 0;
-    }
-    sv.iter().filter(|&&s| s > RANK_TOLERANCE * smax).count()
 }
 
 impl InternalForceProblem {
@@ -84,7 +66,7 @@ impl InternalForceProblem {
         }
         let e = data.internal_basis.ncols();
         if e > 0 {
-            let rank = numerical_rank(&data.internal_basis);
+            let rank = numerical_rank(&data.internal_basis)?;
             if rank < e {
                 return Err(ProblemError::RankDeficient {
                     field: "internal_basis".into(),

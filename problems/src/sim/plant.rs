@@ -158,8 +158,7 @@ pub(super) fn evaluate(
         }
     }
     let bs: Vec<BodyState> = (0..lay.n).map(|i| BodyState { pose: st.poses[i], twist: st.twists[i] }).collect();
-    let acc = forward_dynamics(bodies, &bs, &F, &hand.gravity)
-        .map_err(|e| ProblemError::invalid("simulation", e.to_string()))?;
+    let acc = forward_dynamics(bodies, &bs, &F, &hand.gravity)?;
     x_dot.rows_mut(0, 6 * lay.n).copy_from(&acc);
     Ok((forces, Some(LieRate { twists: st.twists, x_dot })))
 }

@@ -381,6 +381,5 @@ pub fn computed_torque(
         a.fixed_rows_mut::<6>(6 * i).copy_from(&ai);
         states.push(BodyState { pose: g, twist: actual.twists[i] });
     }
-    inverse_dynamics(bodies, &states, &a, &hand.gravity)
-        .map_err(|e| ProblemError::invalid("computed_torque", e.to_string()))
+    Ok(inverse_dynamics(bodies, &states, &a, &hand.gravity)?)
 }

@@ -120,7 +120,8 @@ impl ClarabelMargin {
         let t0 = Instant::now();
         let form = match ConicForm::max_margin(problem) {
             Ok(f) => f,
-            Err(_) => {
+            Err(err) => {
+                self.last_report = Some(ClarabelReport::refused(format!("the max-margin conic form: {err}")));
                 let setup = t0.elapsed().as_secs_f64();
                 let solution =
                     Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, 0.0);
@@ -128,7 +129,7 @@ impl ClarabelMargin {
             }
         };
         let run = run_clarabel(&form, &self.settings.clarabel, t0.elapsed().as_secs_f64());
-        self.last_report = Some(run.report);
+        self.last_report = Some(run.report.clone());
         let y = form.extract_y(&run.x);
         let achieved = if y.iter().all(|v| v.is_finite()) { problem.assess(&y).min_margin } else { f64::NAN };
         let upper = -run.report.dual_objective;

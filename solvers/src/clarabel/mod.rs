@@ -163,10 +163,13 @@ impl ClarabelData {
 }
 
 /// Clarabel's account of one run (the last pass), kept by the solvers for the bench and tests.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ClarabelReport {
-    /// Clarabel's final status (`None` when Clarabel refused the data or the settings).
+    /// Clarabel's final status (`None` when Clarabel never ran: see `refusal`).
     pub status: Option<SolverStatus>,
+    /// Why Clarabel never ran: the conic form could not be built, or Clarabel refused the
+    /// data or the settings (its own message). `None` when it ran.
+    pub refusal: Option<String>,
     /// Clarabel's primal objective `q^T x + constant`.
     pub primal_objective: f64,
     /// Clarabel's dual objective (+ constant): a lower bound on the optimum when the dual
@@ -178,6 +181,21 @@ pub struct ClarabelReport {
     pub primal_residual: f64,
     /// Number of Clarabel runs behind this solve (passes).
     pub passes: usize,
+}
+
+impl ClarabelReport {
+    /// The report of a run that never happened, and why.
+    pub fn refused(reason: String) -> Self {
+        Self {
+            status: None,
+            refusal: Some(reason),
+            primal_objective: f64::NAN,
+            dual_objective: f64::NAN,
+            dual_residual: f64::NAN,
+            primal_residual: f64::NAN,
+            passes: 0,
+        }
+    }
 }
 
 /// What one Clarabel run gave, before the caller judges it.
@@ -248,15 +266,11 @@ pub(crate) fn run_clarabel(form: &ConicForm, settings: &ClarabelSettings, form_s
     let setup_seconds = form_seconds + t0.elapsed().as_secs_f64();
     let mut solver = match solver {
         Ok(s) => s,
-        Err(_) => {
+        Err(e) => {
             return ConicRun {
                 report: ClarabelReport {
-                    status: None,
-                    primal_objective: f64::NAN,
-                    dual_objective: f64::NAN,
-                    dual_residual: f64::NAN,
-                    primal_residual: f64::NAN,
                     passes: 1,
+                    ..ClarabelReport::refused(format!("Clarabel refused the data or the settings: {e}"))
                 },
                 x: vec![f64::NAN; form.num_vars()],
                 iterations: 0,
@@ -272,6 +286,7 @@ pub(crate) fn run_clarabel(form: &ConicForm, settings: &ClarabelSettings, form_s
     ConicRun {
         report: ClarabelReport {
             status: Some(sol.status),
+            refusal: None,
             primal_objective: sol.obj_val + form.constant,
             dual_objective: sol.obj_val_dual + form.constant,
             dual_residual: sol.r_dual,

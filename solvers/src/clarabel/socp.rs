@@ -143,11 +143,15 @@ impl ForceSolver for ClarabelSocp {
         let mut scales = vec![TermScale::uniform(problem.kappa()); problem.num_constraints()];
         // the certified pass, or else the pass with the lowest V(y) (reported as not converged)
         let mut best: Option<(Outcome, DVector<f64>, ClarabelReport, f64)> = None;
+        let mut refusal: Option<String> = None;
         for pass in 0..=self.settings.max_rescales {
             let t0 = Instant::now();
             let form = match ConicForm::min_v_scaled(problem, &scales) {
                 Ok(f) => f,
-                Err(_) => break,
+                Err(err) => {
+                    refusal = Some(format!("the min-V conic form: {err}"));
+                    break;
+                }
             };
             let estimate = pass == 0 && self.settings.max_rescales > 0;
             let settings = if estimate { tight.with_tolerance(self.settings.estimate_tolerance) } else { tight };
@@ -189,7 +193,10 @@ impl ForceSolver for ClarabelSocp {
                 self.last_report = Some(report);
                 Solution::assess(Self::NAME, problem, outcome, y, iterations, setup, solve)
             }
-            None => Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, solve),
+            None => {
+                self.last_report = refusal.map(ClarabelReport::refused);
+                Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, solve)
+            }
         }
     }
 }
