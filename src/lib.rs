@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`sets`] | the one table of built-in problem sets |
 //! | [`select`] | what a target on the command line names |
-//! | [`solve`], [`export`], [`bench`], [`record`], [`job`] | the verbs `solve`, `export`, `bench`, `record`, `report` |
+//! | [`solve`], [`export`], [`bench`](mod@bench), [`record`], [`job`] | the verbs `solve`, `export`, `bench`, `record`, `report` |
 //! | [`report`] | the SVG figures and index pages |
 //! | [`output`] | the JSON rows of `solve --json` |
 //! | [`error`], [`progress`] | the one error type, progress reporting |

@@ -83,7 +83,7 @@ impl TendonLimits {
     }
 }
 
-/// Which constraint a row of [`InternalForceProblem::constraint_values`] is.
+/// Which constraint a row of [`InternalForceProblem::constraint_values`](super::InternalForceProblem::constraint_values) is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ConstraintKind {
     /// Table I, k = 1.

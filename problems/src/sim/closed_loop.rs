@@ -35,7 +35,7 @@
 //! # The controller, every tick
 //!
 //! Measure the state; build the [`crate::mechanics::mechanism::Mechanism`] there
-//! ([`Hand::mechanism`]) and assemble it; `F^B` by eq. (34) ([`computed_torque`]); the
+//! ([`Hand::mechanism`]) and assemble it; `F^B` by eq. (34) ([`computed_torque`](crate::sim::task::computed_torque)); the
 //! problem `fbar = G_K^R F^B + E y` (eq. 35) solved by the given solver, warm-started from
 //! the previous tick's forces projected on the new basis
 //! ([`InternalForceProblem::warm_start_from`], since the basis itself changes from tick to

@@ -80,14 +80,14 @@ pub struct Recording {
     pub ellipse: Ellipse,
     /// Every tick.
     pub ticks: Vec<TickRecord>,
-    /// The problems of every tick (when [`SimulationOptions::keep_problems`]).
+    /// The problems of every tick (when [`SimulationOptions::keep_problems`](crate::sim::SimulationOptions::keep_problems)).
     pub problems: Vec<InternalForceProblem>,
     /// Contact events, per connection.
     pub events: Vec<ContactEvents>,
     /// Solver name.
     pub solver: String,
     /// The distribution along the reference motion, one per tick (when
-    /// [`SimulationOptions::check_reference`]).
+    /// [`SimulationOptions::check_reference`](crate::sim::SimulationOptions::check_reference)).
     pub reference: Vec<ReferenceTick>,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
@@ -148,7 +148,7 @@ pub struct RunSummary {
     /// Per-connection events (only those with events).
     pub contact_events: Vec<ContactEvents>,
     /// Reference states whose best distribution holds every limit (of `ticks`; `None`
-    /// without [`SimulationOptions::check_reference`]).
+    /// without [`SimulationOptions::check_reference`](crate::sim::SimulationOptions::check_reference)).
     pub reference_optimal_ticks: Option<usize>,
     /// Smallest margin of the best distribution along the reference motion (N).
     pub reference_min_margin_n: Option<f64>,

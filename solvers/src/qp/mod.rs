@@ -1,6 +1,6 @@
 //! The classical QP force distribution, the baseline a roboticist would compare the
 //! barrier method of section IV to: its formulation as plain data ([`PolyhedralQp`]),
-//! independent of any QP solver; [`osqp`] (cargo feature `osqp`) solves it with OSQP.
+//! independent of any QP solver; the `osqp` module (cargo feature `osqp`) solves it with OSQP.
 //!
 //! # The QP
 //!
@@ -47,7 +47,7 @@
 //!
 //! Consequence: **any feasible point of the QP satisfies every true constraint of the problem
 //! with margin kappa**, `sigma_i(y) <= -kappa` and `nu_h(y) <= -kappa`, so its
-//! [`Solution::min_margin`] is `>= kappa` up to the solver's tolerance. The approximation is
+//! [`Solution::min_margin`](handforce_problems::Solution::min_margin) is `>= kappa` up to the solver's tolerance. The approximation is
 //! conservative, so the QP can be infeasible while the true problem is not.
 //!
 //! **Objective** ([`QpObjective`]): by default minimum squeezing,
@@ -66,8 +66,8 @@
 //! [`QpObjective::MinForceNorm`], `1/2 ||fbar(y)||^2 + (reg / 2) ||y||^2`, is the strictly
 //! convex alternative with a unique minimiser.
 //!
-//! J is reported in [`QpReport::objective`]; the returned [`Solution::objective`] is the
-//! barrier cost V(y) of eq. (30) at the QP's minimiser, via [`Solution::assess`], so that
+//! J is reported in the OSQP adapter's `QpReport::objective`; the returned [`Solution::objective`](handforce_problems::Solution::objective) is the
+//! barrier cost V(y) of eq. (30) at the QP's minimiser, via [`Solution::assess`](handforce_problems::Solution::assess), so that
 //! every solver is judged by the same yardstick.
 //!
 //! **Size.** Per contact with nf force and nm moment components: 2^(nf-1) pyramid rows (with

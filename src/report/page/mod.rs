@@ -1,7 +1,7 @@
 //! The index pages, index.html and index.md, with the same content: what was run and what
 //! it found ([`findings`]), the summary tables, the figures with captions, what was not
 //! drawn and why, every solver's settings, the configuration, versions and machine. The
-//! content is built once as a [`document::Document`] and written out in both formats.
+//! content is built once as one document model and written out in both formats.
 
 mod document;
 mod findings;
