@@ -1,5 +1,6 @@
 //! Identities of the mechanism model and the force distribution (model notes section 5),
-//! on `sphere3`, `finger` and random mechanisms.
+//! on `sphere3`, `finger` and random mechanisms. (About 680 lines: the identities, the
+//! error cases and the random-mechanism property tests share the builders at the top.)
 
 #![allow(non_snake_case)]
 

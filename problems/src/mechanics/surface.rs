@@ -1,5 +1,9 @@
 //! Parametrised surfaces with their normalized Gauss frames and Montana's forms.
 //!
+//! (Why one file of about 650 lines: the trait, its jet-to-forms machinery and the five
+//! surfaces it is checked on (sphere, cylinder, hyperboloid, quadric patch, plane) read as
+//! one unit against Montana's paper; each surface is a short impl of the same trait.)
+//!
 //! A regular surface patch `c(alpha) : U in R^2 -> R^3` is given in the frame of the body
 //! that carries it (Montana 1988, the paper's ref. \[17\], used in section II.D). At a point
 //! `alpha = (u, v)` the **normalized Gauss frame** `{C}` has its origin at `c(alpha)` and axes
