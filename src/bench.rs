@@ -89,15 +89,10 @@ pub fn run_set(
             }
         }
         let sols: Vec<Solution> = last.into_iter().map(|s| s.expect("repeat >= 1")).collect();
-        let best = sols.iter().map(|s| s.objective).filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min);
+        let first = out.len();
         for (k, sol) in sols.iter().enumerate() {
             let setup: Vec<f64> = times[k].iter().map(|t| t.0).collect();
             let solve: Vec<f64> = times[k].iter().map(|t| t.1).collect();
-            let gap = if sol.objective.is_finite() && best.is_finite() {
-                ((sol.objective - best) / best.abs().max(1.0)).max(0.0)
-            } else {
-                f64::NAN
-            };
             out.push(BenchRecord {
                 set: set.to_string(),
                 instance: p.name().to_string(),
@@ -107,7 +102,7 @@ pub fn run_set(
                 solver: sol.solver.clone(),
                 status: sol.status,
                 objective: sol.objective,
-                gap,
+                gap: f64::NAN,
                 max_violation: sol.max_violation,
                 min_margin: sol.min_margin,
                 iterations: sol.iterations,
@@ -117,10 +112,30 @@ pub fn run_set(
             });
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
         }
+        recompute_gaps(&mut out[first..]);
         progress.advance(index as u64 + 1);
     }
     progress.finish();
     Ok(out)
+}
+
+/// Set every record's `gap`: `(V - V_best) / max(1, |V_best|)` with `V_best` the smallest
+/// finite V of the records of the same instance (set, name, index); NaN where V is not
+/// finite. Used for the solvers of one run and again when outside answers join it.
+pub fn recompute_gaps(records: &mut [BenchRecord]) {
+    let mut best: BTreeMap<(String, String, usize), f64> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.objective.is_finite()) {
+        let b = best.entry((r.set.clone(), r.instance.clone(), r.index)).or_insert(f64::INFINITY);
+        *b = b.min(r.objective);
+    }
+    for r in records.iter_mut() {
+        let b = best.get(&(r.set.clone(), r.instance.clone(), r.index)).copied().unwrap_or(f64::NAN);
+        r.gap = if r.objective.is_finite() && b.is_finite() {
+            ((r.objective - b) / b.abs().max(1.0)).max(0.0)
+        } else {
+            f64::NAN
+        };
+    }
 }
 
 /// `handforce bench`: [`run_set`] on every `(set name, instances)` in order.

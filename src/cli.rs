@@ -12,13 +12,13 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use handforce_solvers::registry::Registry;
 
-use crate::bench::{run_bench, summarise, summary_table, write_bench_files, BenchConfig};
+use crate::bench::{recompute_gaps, run_bench, summarise, summary_table, write_bench_files, BenchConfig};
 use crate::error::{Error, EXIT_USAGE};
 use crate::export::{export_all, Format};
 use crate::output::solution_json;
 use crate::progress::Bar;
-use crate::select::load_targets;
-use crate::sets;
+use crate::select::{self, load_targets};
+use crate::{score, sets};
 
 #[derive(Debug, Parser)]
 #[command(name = "handforce", version, about = "Force distribution of tendon-driven hands with rolling joints")]
@@ -93,8 +93,9 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "reports")]
         out: PathBuf,
-        /// Comma-separated problem sets (default: every built-in set).
-        #[arg(long, value_delimiter = ',')]
+        /// Targets, comma separated: set names, recording folders, instance folders or files
+        /// (default: every built-in set).
+        #[arg(long, num_args = 1..)]
         sets: Option<Vec<String>>,
         /// `all` or a comma-separated list of solvers.
         #[arg(long, default_value = "all")]
@@ -105,11 +106,15 @@ enum Command {
         /// Only the first K instances of each set.
         #[arg(long)]
         limit: Option<usize>,
+        /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
+        #[arg(long)]
+        external: Vec<PathBuf>,
     },
     /// Run solvers on problem sets and summarise optimality, feasibility and runtime.
     Bench {
-        /// Comma-separated problem sets (default: every built-in set).
-        #[arg(long, value_delimiter = ',')]
+        /// Targets, comma separated: set names, recording folders, instance folders or files
+        /// (default: every built-in set).
+        #[arg(long, num_args = 1..)]
         sets: Option<Vec<String>>,
         /// `all` or a comma-separated list of solvers.
         #[arg(long, default_value = "all")]
@@ -130,6 +135,21 @@ enum Command {
         /// Folder for bench.csv, bench.json, summary.json and summary.txt.
         #[arg(long, default_value = "reports/bench")]
         out: PathBuf,
+        /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
+        #[arg(long)]
+        external: Vec<PathBuf>,
+    },
+    /// Judge an outside solver's answers (JSON lines: instance, solver, y, ...) with
+    /// handforce's own evaluator and status rule, with the gap to the built-in exact solvers.
+    Score {
+        /// The answers file.
+        answers: PathBuf,
+        /// Targets holding the answered instances, comma separated (as for `bench --sets`).
+        #[arg(long, num_args = 1.., required = true)]
+        sets: Vec<String>,
+        /// One JSON object per answer: the keys of `solve --json` plus `gap` and `line`.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -238,14 +258,10 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             line(&mut out, &serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
             eprintln!("recorded {} ticks in {:.1} s to {}", summary.ticks, summary.wall_seconds, dir.display());
         }
-        Command::Report { out: dir, sets: names, solvers, repeat, limit } => {
+        Command::Report { out: dir, sets: names, solvers, repeat, limit, external } => {
             let solvers = registry.resolve(&solvers)?;
             let names = set_names(names);
-            for name in &names {
-                if sets::get(name).is_none() {
-                    sets::load(name)?;
-                }
-            }
+            select::resolve(&names)?;
             crate::job::check_writable(&dir)?;
             let job = crate::job::ReportJob {
                 out: dir,
@@ -253,24 +269,28 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 solvers: solvers.iter().map(|s| s.to_string()).collect(),
                 repeat,
                 limit,
+                external,
             };
-            let index =
-                crate::job::run_report(&job, registry, Some(crate::job::default_trajectory()?), &mut Bar::default())?;
+            let index = crate::job::run_report(&job, registry, &mut Bar::default())?;
             line(&mut out, &format!("report written: {}", index.display()))?;
         }
-        Command::Bench { sets: names, solvers, repeat, limit, warm, json, out: dir } => {
+        Command::Bench { sets: names, solvers, repeat, limit, warm, json, out: dir, external } => {
             let solvers = registry.resolve(&solvers)?;
-            let mut loaded = Vec::new();
-            for name in set_names(names) {
-                let mut problems = sets::load(&name)?;
-                if let Some(k) = limit {
-                    problems.truncate(k);
+            let mut targets = select::resolve(&set_names(names))?;
+            if let Some(k) = limit {
+                for t in &mut targets {
+                    t.problems.truncate(k);
                 }
-                loaded.push((name, problems));
             }
+            let answers = external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
             crate::error::ensure_dir(&dir)?;
             let config = BenchConfig { solvers: solvers.iter().map(|s| s.to_string()).collect(), repeat, warm };
-            let records = run_bench(&loaded, &config, registry, &mut Bar::default())?;
+            let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();
+            let mut records = run_bench(&loaded, &config, registry, &mut Bar::default())?;
+            for a in &answers {
+                records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
+            }
+            recompute_gaps(&mut records);
             if json {
                 for r in &records {
                     line(&mut out, &serde_json::to_string(r).expect("records serialise"))?;
@@ -280,6 +300,42 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             }
             write_bench_files(&dir, &records)?;
             eprintln!("bench results in {}", dir.display());
+        }
+        Command::Score { answers, sets: names, json } => {
+            let targets = select::resolve(&names)?;
+            let scored = score::score(&score::read_answers(&answers)?, &targets, registry)?;
+            if !json {
+                line(
+                    &mut out,
+                    &format!(
+                        "{:<28} {:<16} {:<15} {:>14} {:>10} {:>10} {:>10}  note",
+                        "instance", "solver", "status", "objective", "violation", "margin", "gap"
+                    ),
+                )?;
+            }
+            for s in &scored {
+                let text = if json {
+                    score::scored_json(s).to_string()
+                } else {
+                    match &s.result {
+                        Ok(sol) => format!(
+                            "{:<28} {:<16} {:<15} {:>14.8e} {:>10.2e} {:>10.4} {:>10.2e}",
+                            s.answer.instance,
+                            sol.solver,
+                            sol.status.as_str(),
+                            sol.objective,
+                            sol.max_violation,
+                            sol.min_margin,
+                            s.gap
+                        ),
+                        Err(reason) => format!(
+                            "{:<28} {:<16} {:<15} {:>14} {:>10} {:>10} {:>10}  line {}: {reason}",
+                            s.answer.instance, s.answer.solver, "error", "-", "-", "-", "-", s.answer.line
+                        ),
+                    }
+                };
+                line(&mut out, &text)?;
+            }
         }
     }
     Ok(())

@@ -1,21 +1,30 @@
-//! The main job, `handforce report`: benchmark every solver on every built-in set and write
-//! the report (SVG plots, index.html, index.md) into one folder.
+//! The main job, `handforce report`: benchmark every solver on every target (every built-in
+//! set by default) and write the report (SVG plots, index.html, index.md) into one folder.
+//!
+//! The motion figures (the paper's Figs. 3-6) come from the first target that has a motion
+//! behind it: a recording folder of `handforce record` (its `hand.toml`, `layout.json` and
+//! `states.jsonl`), or the built-in `paper-ellipse` (the default run, simulated once per
+//! process). That set also gets the warm-started pass (the controller's view) and the
+//! per-solver margin figure. Answers of outside solvers (`--external`, [`crate::score`])
+//! join the tables and plots beside the built-in solvers, their names marked
+//! [`crate::score::OUTSIDE`].
 
 use std::path::{Path, PathBuf};
 
 use handforce_solvers::registry::Registry;
 
-use crate::bench::{run_set, summarise, BenchConfig, BenchRecord};
+use crate::bench::{recompute_gaps, run_set, summarise, BenchConfig, BenchRecord};
 use crate::progress::Progress;
 use crate::report::{solver_margins_from_records, write_report, ReportInputs, TrajectoryData};
-use crate::{sets, Error};
+use crate::select::{self, Recording, TargetSet};
+use crate::{score, sets, Error};
 
 /// Options of the main job.
 #[derive(Debug, Clone)]
 pub struct ReportJob {
     /// Output folder.
     pub out: PathBuf,
-    /// Problem sets to benchmark.
+    /// Targets to benchmark ([`crate::select`]: set names, recording folders, files).
     pub sets: Vec<String>,
     /// Solvers (names of the registry the job is given).
     pub solvers: Vec<String>,
@@ -23,12 +32,12 @@ pub struct ReportJob {
     pub repeat: usize,
     /// At most this many instances per set.
     pub limit: Option<usize>,
+    /// Answers files of outside solvers ([`crate::score`]).
+    pub external: Vec<PathBuf>,
 }
 
-/// The set whose consecutive ticks get a warm-started pass (the controller's view).
-pub const WARM_SET: &str = sets::paper_ellipse::NAME;
-
-/// How many of its first ticks the warm pass solves (bounded by the job's `limit`).
+/// How many of the first ticks of the trajectory set the warm pass solves (bounded by the
+/// job's `limit`).
 pub const WARM_TICKS: usize = 300;
 
 /// One line about the machine: CPU model and logical cores.
@@ -45,58 +54,90 @@ pub fn machine_description() -> String {
     format!("{cpu}, {cores} logical cores, {} {}", std::env::consts::OS, std::env::consts::ARCH)
 }
 
+/// The motion behind `target`, as the report draws it.
+fn trajectory_of(target: &TargetSet) -> Result<Option<(String, TrajectoryData)>, Error> {
+    Ok(match &target.recording {
+        None => None,
+        Some(Recording::Builtin) => Some(("the paper's hand".to_string(), default_trajectory()?)),
+        Some(Recording::Folder(dir)) => {
+            let (hand, rec) = crate::record::load_recording(dir)?;
+            Some((
+                format!("hand {:?} (recording {})", hand.name, dir.display()),
+                crate::record::trajectory_data(&hand, &rec, 4),
+            ))
+        }
+    })
+}
+
 /// Run the job with the solvers of `registry`; returns the path of `index.html`.
-pub fn run_report(
-    job: &ReportJob,
-    registry: &Registry,
-    trajectory: Option<TrajectoryData>,
-    progress: &mut dyn Progress,
-) -> Result<PathBuf, Error> {
+pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progress) -> Result<PathBuf, Error> {
+    let mut targets = select::resolve(&job.sets)?;
+    if let Some(k) = job.limit {
+        for t in &mut targets {
+            t.problems.truncate(k);
+        }
+    }
+    let answers = job.external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
     let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, warm: false };
     let mut records: Vec<BenchRecord> = Vec::new();
-    let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
-    let mut warm_problems = Vec::new();
-    for name in &job.sets {
-        let mut problems = sets::load(name)?;
-        if let Some(k) = job.limit {
-            problems.truncate(k);
-        }
-        records.extend(run_set(name, &problems, &config, registry, progress)?);
-        if name == WARM_SET {
-            problems.truncate(warm_ticks);
-            warm_problems = problems;
-        }
+    for t in &targets {
+        records.extend(run_set(&t.name, &t.problems, &config, registry, progress)?);
     }
+    let motion = targets.iter().find(|t| t.recording.is_some());
+    let (hand_label, trajectory) = match motion.map(trajectory_of).transpose()?.flatten() {
+        Some((label, t)) => (Some(label), Some(t)),
+        None => (None, None),
+    };
     // the controller's view: the same solvers on the same ticks, warm-started from tick to tick
+    let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
     let mut warm_records = Vec::new();
-    if !warm_problems.is_empty() {
+    if let Some(t) = motion {
+        let ticks = &t.problems[..t.problems.len().min(warm_ticks)];
         let warm = BenchConfig { warm: true, ..config.clone() };
-        warm_records = run_set(&format!("{WARM_SET} (warm)"), &warm_problems, &warm, registry, progress)?;
+        warm_records = run_set(&format!("{} (warm)", t.name), ticks, &warm, registry, progress)?;
         for r in &mut warm_records {
-            r.set = WARM_SET.to_string();
+            r.set = t.name.clone();
         }
     }
+    for a in &answers {
+        records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
+    }
+    recompute_gaps(&mut records);
     let summary = summarise(&records);
+    let motion_set = motion.map(|t| t.name.as_str()).unwrap_or(sets::paper_ellipse::NAME);
     let solver_margins = trajectory
         .as_ref()
-        .and_then(|t| solver_margins_from_records(&records, WARM_SET, Some(&t.time_s)))
-        .or_else(|| solver_margins_from_records(&records, WARM_SET, None));
+        .and_then(|t| solver_margins_from_records(&records, motion_set, Some(&t.time_s)))
+        .or_else(|| solver_margins_from_records(&records, motion_set, None));
+    let title = match &hand_label {
+        Some(h) => format!("handforce: force distribution solvers on {h}"),
+        None => "handforce: force distribution solvers".to_string(),
+    };
     let inputs = ReportInputs {
-        title: "handforce: force distribution solvers on the paper's hand".into(),
+        title,
         configuration: vec![
-            ("problem sets".into(), job.sets.join(", ")),
+            ("problem sets".into(), targets.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", ")),
             ("solvers".into(), job.solvers.join(", ")),
+            (
+                "outside answers".into(),
+                if job.external.is_empty() {
+                    "none".into()
+                } else {
+                    job.external.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                },
+            ),
             ("repeats per (solver, instance)".into(), format!("{} (median solve time, interleaved)", job.repeat)),
             ("instances per set".into(), job.limit.map_or("all".into(), |k| format!("first {k}"))),
             ("timing".into(), "solve only; setup (workspace, conic data) reported separately".into()),
             (
                 "warm pass".into(),
-                if warm_records.is_empty() {
-                    "none (the set is not in the run)".into()
-                } else {
-                    format!(
-                        "first {warm_ticks} ticks of {WARM_SET}, each solve started from the same solver's previous forces"
-                    )
+                match motion {
+                    Some(t) if !warm_records.is_empty() => format!(
+                        "first {} ticks of {}, each solve started from the same solver's previous forces",
+                        t.problems.len().min(warm_ticks),
+                        t.name
+                    ),
+                    _ => "none (no target with a motion behind it)".into(),
                 },
             ),
         ],

@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`sets`] | the one table of built-in problem sets |
 //! | [`select`] | what a target on the command line names |
-//! | [`solve`], [`export`], [`bench`](mod@bench), [`record`], [`job`] | the verbs `solve`, `export`, `bench`, `record`, `report` |
+//! | [`solve`], [`export`], [`bench`](mod@bench), [`record`], [`job`], [`score`] | the verbs `solve`, `export`, `bench`, `record`, `report`, `score` |
 //! | [`report`] | the SVG figures and index pages |
 //! | [`output`] | the JSON rows of `solve --json` |
 //! | [`error`], [`progress`] | the one error type, progress reporting |
@@ -25,6 +25,7 @@ pub mod output;
 pub mod progress;
 pub mod record;
 pub mod report;
+pub mod score;
 pub mod select;
 pub mod sets;
 pub mod solve;

@@ -20,14 +20,27 @@
 //!     `layout.json` order;
 //!   - `status`, `iterations`, `objective`, `max_violation`, `min_margin`,
 //!     `connection_margins_n` (the smallest Table I margin -sigma of each connection).
+//!   - `reference_status`, `reference_min_margin_n`, `reference_tightest_limit`: the best
+//!     distribution along the *reference* motion at that tick (the solver's status there, its
+//!     smallest margin and the limit that sets it), when the run checked the reference
+//!     (null otherwise);
+//! - `problems.jsonl`: the internal-force problem of every tick, one instance object per
+//!   line in the documented instance format, named `<folder name>/t0000`, ... (so that the
+//!   folder is a problem set of its own for `solve`, `bench`, `export`, `report`, `score`);
+//! - `hand.toml`: the hand file of the run (the report redraws the hand from it);
 //! - `summary.json`: [`RunSummary`] (also written to `--summary-json` when given).
+//!
+//! [`load_recording`] reads such a folder back (the motion figures of `report --sets DIR`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use handforce_problems::hand::Hand;
+use handforce_problems::hand::{Hand, HandState, PAPER_TOML};
 use handforce_problems::mechanics::surface::Surface;
-use handforce_problems::sim::{simulate, Recording, RunSummary, SimulationOptions, TickRecord};
+use handforce_problems::problem::instance::to_json;
+use handforce_problems::sim::{
+    simulate, ContactEvents, Recording, ReferenceTick, RunSummary, SimulationOptions, TickRecord,
+};
 use handforce_problems::ForceSolver;
 use handforce_solvers::registry::Registry;
 use serde_json::{json, Value};
@@ -56,12 +69,21 @@ pub struct RecordOptions {
     pub summary_json: Option<PathBuf>,
 }
 
-/// Load the hand of `path` (or the paper's).
-pub fn load_hand(path: Option<&Path>) -> Result<Hand, Error> {
+/// Load the hand of `path` (or the paper's) with the text of its file.
+pub fn load_hand(path: Option<&Path>) -> Result<(Hand, String), Error> {
     Ok(match path {
-        Some(p) => Hand::from_path(p)?,
-        None => Hand::paper()?,
+        Some(p) => {
+            let hand = Hand::from_path(p)?;
+            (hand, std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?)
+        }
+        None => (Hand::paper()?, PAPER_TOML.to_string()),
     })
+}
+
+/// The name of the instances of a recording in `out`: the folder's own name.
+fn set_name(out: &Path) -> String {
+    let canonical = out.canonicalize().unwrap_or_else(|_| out.to_path_buf());
+    canonical.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "recording".into())
 }
 
 /// Run the closed loop with `solver`, reporting every tick to `progress`.
@@ -80,8 +102,9 @@ pub fn simulate_with_progress(
 /// `handforce record`: simulate with the solver `opts.solver` of `registry`, write the
 /// folder of the module documentation, return the summary.
 pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn Progress) -> Result<RunSummary, Error> {
-    let hand = load_hand(opts.hand.as_deref())?;
+    let (hand, hand_text) = load_hand(opts.hand.as_deref())?;
     let mut options = SimulationOptions::from_hand(&hand);
+    options.keep_problems = true;
     if let Some(d) = opts.duration {
         options.duration = d;
     }
@@ -94,14 +117,21 @@ pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn 
     let rec = simulate_with_progress(&hand, &options, solver.as_mut(), progress)?;
     let summary = rec.summary(&hand);
     let write = |path: &Path, text: String| std::fs::write(path, text).map_err(|e| Error::io(path, e));
+    write(&opts.out.join("hand.toml"), hand_text)?;
     write(&opts.out.join("layout.json"), serde_json::to_string_pretty(&layout(&hand, &rec)).expect("json"))?;
-    let states = opts.out.join("states.jsonl");
-    let file = std::fs::File::create(&states).map_err(|e| Error::io(&states, e))?;
-    let mut w = std::io::BufWriter::new(file);
-    for t in &rec.ticks {
-        writeln!(w, "{}", tick_json(t)).map_err(|e| Error::io(&states, e))?;
-    }
-    w.flush().map_err(|e| Error::io(&states, e))?;
+    write_lines(
+        &opts.out.join("states.jsonl"),
+        rec.ticks.iter().enumerate().map(|(k, t)| tick_json(t, rec.reference.get(k)).to_string() + "\n"),
+    )?;
+    let name = set_name(&opts.out);
+    write_lines(
+        &opts.out.join(crate::select::RECORDING_PROBLEMS),
+        rec.problems.iter().enumerate().map(|(k, p)| {
+            let mut json = to_json(p);
+            json["name"] = json!(format!("{name}/t{k:04}"));
+            json.to_string() + "\n"
+        }),
+    )?;
     let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
     write(&opts.out.join("summary.json"), text.clone())?;
     if let Some(p) = &opts.summary_json {
@@ -111,6 +141,16 @@ pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn 
         write(p, text)?;
     }
     Ok(summary)
+}
+
+/// Write `lines` (each ending in a newline) to `path` through a buffer.
+fn write_lines(path: &Path, lines: impl Iterator<Item = String>) -> Result<(), Error> {
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    for l in lines {
+        w.write_all(l.as_bytes()).map_err(|e| Error::io(path, e))?;
+    }
+    w.flush().map_err(|e| Error::io(path, e))
 }
 
 fn layout(hand: &Hand, rec: &Recording) -> Value {
@@ -135,8 +175,9 @@ fn vec_of(v: &nalgebra::DVector<f64>) -> Vec<f64> {
     v.iter().copied().collect()
 }
 
-/// One line of `states.jsonl` (module documentation).
-pub fn tick_json(t: &TickRecord) -> Value {
+/// One line of `states.jsonl` (module documentation), with the reference check's tick when
+/// the run made one.
+pub fn tick_json(t: &TickRecord, reference: Option<&ReferenceTick>) -> Value {
     let poses: Vec<[f64; 7]> = t
         .state
         .poses
@@ -168,7 +209,160 @@ pub fn tick_json(t: &TickRecord) -> Value {
         "max_violation": t.max_violation,
         "min_margin": t.min_margin,
         "connection_margins_n": t.connection_margins,
+        "reference_status": reference.map(|r| r.status),
+        "reference_min_margin_n": reference.map(|r| r.min_margin),
+        "reference_tightest_limit": reference.and_then(|r| r.tightest.first()).map(|l| l.limit.clone()),
     })
+}
+
+/// One line of `states.jsonl`, as [`load_recording`] reads it back.
+#[derive(serde::Deserialize)]
+struct StateLine {
+    tick: usize,
+    time_s: f64,
+    poses: Vec<[f64; 7]>,
+    twists: Vec<[f64; 6]>,
+    contacts: Vec<[f64; 5]>,
+    reference_object_m: [f64; 3],
+    wrench: Vec<Option<f64>>,
+    tensions_n: Vec<Option<f64>>,
+    motor_forces_n: Vec<Option<f64>>,
+    planned_contact_forces: Vec<Option<f64>>,
+    contact_forces: Vec<Option<f64>>,
+    status: handforce_problems::Status,
+    iterations: usize,
+    objective: Option<f64>,
+    max_violation: Option<f64>,
+    min_margin: Option<f64>,
+    connection_margins_n: Vec<Option<f64>>,
+    #[serde(default)]
+    reference_status: Option<handforce_problems::Status>,
+    #[serde(default)]
+    reference_min_margin_n: Option<f64>,
+    #[serde(default)]
+    reference_tightest_limit: Option<String>,
+}
+
+/// A JSON number that may have been written as `null` (not finite): NaN.
+fn num(v: Option<f64>) -> f64 {
+    v.unwrap_or(f64::NAN)
+}
+
+fn dvec(v: &[Option<f64>]) -> nalgebra::DVector<f64> {
+    nalgebra::DVector::from_iterator(v.len(), v.iter().map(|x| num(*x)))
+}
+
+/// Read a recording folder written by `handforce record` (module documentation): its hand
+/// (`hand.toml`), its ticks (`states.jsonl`), its layout and its contact events, as the
+/// [`Recording`] the report draws. The problems themselves are not loaded (they are the
+/// folder's `problems.jsonl`, read as a target). A missing or malformed file is an error
+/// naming it (and the line, for `states.jsonl`).
+pub fn load_recording(dir: &Path) -> Result<(Hand, Recording), Error> {
+    let read = |name: &str| -> Result<(PathBuf, String), Error> {
+        let path = dir.join(name);
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        Ok((path, text))
+    };
+    let malformed = |path: &Path, line: Option<usize>, message: String| {
+        Error::from(handforce_problems::ProblemError::Malformed { path: String::new(), message }.in_file(path, line))
+    };
+    let (hand_path, hand_text) = read("hand.toml")?;
+    let hand = Hand::from_toml_str(&hand_text).map_err(|e| Error::from(e.in_file(&hand_path, None)))?;
+    let (layout_path, layout_text) = read("layout.json")?;
+    let layout: Value = serde_json::from_str(&layout_text).map_err(|e| malformed(&layout_path, None, e.to_string()))?;
+    let field = |key: &str| {
+        layout.get(key).cloned().ok_or_else(|| malformed(&layout_path, None, format!("missing key `{key}`")))
+    };
+    let dt = field("dt_s")?.as_f64().ok_or_else(|| malformed(&layout_path, None, "`dt_s` is not a number".into()))?;
+    let step = field("integration_step_s")?.as_f64().unwrap_or(f64::NAN);
+    let solver = field("solver")?.as_str().unwrap_or_default().to_string();
+    let (states_path, states_text) = read("states.jsonl")?;
+    let (n, m) = (hand.num_bodies(), hand.connections.len());
+    let mut ticks = Vec::new();
+    let mut reference = Vec::new();
+    for (k, line) in states_text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let bad = |message: String| malformed(&states_path, Some(k + 1), message);
+        let l: StateLine = serde_json::from_str(line).map_err(|e| bad(e.to_string()))?;
+        if l.poses.len() != n || l.twists.len() != n || l.contacts.len() != m {
+            return Err(bad(format!("{n} bodies and {m} connections expected (hand.toml)")));
+        }
+        let state = HandState {
+            poses: l
+                .poses
+                .iter()
+                .map(|p| {
+                    let q = nalgebra::Quaternion::new(p[3], p[4], p[5], p[6]);
+                    handforce_problems::mechanics::geometry::Pose::from_parts(
+                        nalgebra::Translation3::new(p[0], p[1], p[2]),
+                        nalgebra::UnitQuaternion::from_quaternion(q),
+                    )
+                })
+                .collect(),
+            twists: l.twists.iter().map(|w| handforce_problems::mechanics::geometry::Vec6::from_row_slice(w)).collect(),
+            contacts: l
+                .contacts
+                .iter()
+                .map(|c| {
+                    handforce_problems::mechanics::rolling::ContactCoordinates::new(
+                        nalgebra::Vector2::new(c[0], c[1]),
+                        nalgebra::Vector2::new(c[2], c[3]),
+                        c[4],
+                    )
+                })
+                .collect(),
+        };
+        if let (Some(status), Some(margin)) = (l.reference_status, l.reference_min_margin_n) {
+            let tightest = l
+                .reference_tightest_limit
+                .iter()
+                .map(|limit| handforce_problems::problem::TightLimit { limit: limit.clone(), margin_n: margin })
+                .collect();
+            reference.push(ReferenceTick { time: l.time_s, status, min_margin: margin, tightest });
+        }
+        let r = l.reference_object_m;
+        ticks.push(TickRecord {
+            tick: l.tick,
+            time: l.time_s,
+            state,
+            reference_object: nalgebra::Vector3::new(r[0], r[1], r[2]),
+            wrench: dvec(&l.wrench),
+            tensions: dvec(&l.tensions_n),
+            motor_forces: dvec(&l.motor_forces_n),
+            planned_contact_forces: dvec(&l.planned_contact_forces),
+            contact_forces: dvec(&l.contact_forces),
+            status: l.status,
+            iterations: l.iterations,
+            objective: num(l.objective),
+            max_violation: num(l.max_violation),
+            min_margin: num(l.min_margin),
+            connection_margins: l.connection_margins_n.iter().map(|x| num(*x)).collect(),
+        });
+    }
+    if reference.len() != ticks.len() {
+        reference.clear();
+    }
+    let events: Vec<ContactEvents> = match read("summary.json") {
+        Ok((path, text)) => {
+            let v: Value = serde_json::from_str(&text).map_err(|e| malformed(&path, None, e.to_string()))?;
+            serde_json::from_value(v.get("contact_events").cloned().unwrap_or(Value::Array(vec![])))
+                .map_err(|e| malformed(&path, None, format!("contact_events: {e}")))?
+        }
+        Err(_) => Vec::new(),
+    };
+    let ellipse = handforce_problems::sim::task::Ellipse::new(&hand.task, &hand.nominal.poses[hand.object - 1]);
+    let rec = Recording {
+        hand: hand.name.clone(),
+        dt,
+        step,
+        ellipse,
+        ticks,
+        problems: Vec::new(),
+        events,
+        solver,
+        reference,
+        wall_seconds: 0.0,
+    };
+    Ok((hand, rec))
 }
 
 /// The report's trajectory figures from a recording: the barycenter in the ellipse plane,

@@ -1,38 +1,143 @@
-//! Resolving what the user named on the command line: built-in problem sets (one table,
-//! [`crate::sets`]) or instance files.
+//! What a target on the command line names. One notion of a target serves `solve`,
+//! `export`, `bench --sets`, `report --sets` and `score --sets`; each argument may hold
+//! several targets separated by commas. A target is, in this order of precedence:
+//!
+//! 1. a built-in set name (`finger`; [`crate::sets`]), unless a file or folder of that name
+//!    exists;
+//! 2. a recording folder, written by `handforce record`: its `problems.jsonl` (a folder
+//!    with `layout.json` or `states.jsonl` but no `problems.jsonl` was recorded by an older
+//!    handforce and is an error);
+//! 3. a folder of instance files: every `*.json` in it, sorted by file name;
+//! 4. a `.jsonl` file: one instance object per line;
+//! 5. an instance file;
+//! 6. one instance of a built-in set by its full name (`finger/007`, `paper-ellipse/t0100`).
+//!
+//! Anything else is an error naming the target. The set name of what a target gives (in
+//! bench rows and the report) is the built-in name, the folder name, or the file stem.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use handforce_problems::problem::instance::read_instance;
+use handforce_problems::problem::instance::{read_instance, read_instances_jsonl};
 use handforce_problems::{InternalForceProblem, ProblemError};
 
 use crate::sets;
 
-/// Load every instance named by `targets`: each is a built-in set name, one instance of a
-/// set by its full name (`finger/007`, `paper-ellipse/t0100`), or an instance file.
-/// A name that is neither is an error naming the known sets.
-pub fn load_targets(targets: &[String]) -> Result<Vec<InternalForceProblem>, ProblemError> {
-    let mut out = Vec::new();
-    for t in targets {
-        let path = Path::new(t);
-        if sets::names().contains(&t.as_str()) && !path.exists() {
-            out.extend(sets::load(t)?);
-        } else if path.is_file() {
-            out.push(read_instance(path)?.problem);
-        } else if let Some(set) = t.split_once('/').map(|(s, _)| s).filter(|s| sets::names().contains(s)) {
-            let found = sets::load(set)?.into_iter().find(|p| p.name() == t.as_str());
-            out.push(found.ok_or_else(|| {
-                ProblemError::invalid("target", format!("the set {set:?} has no instance named {t:?}"))
-            })?);
-        } else {
-            return Err(ProblemError::invalid(
-                "target",
-                format!(
-                    "{t:?} is neither a problem set ({}), nor one of their instances (`set/name`), nor an instance file",
-                    sets::names().join(", ")
-                ),
-            ));
-        }
+/// The file of a recording folder that holds its instances.
+pub const RECORDING_PROBLEMS: &str = "problems.jsonl";
+
+/// What one target gives: a set name and its instances, and the recording folder behind
+/// them (a built-in trajectory set or a `handforce record` folder), if any.
+#[derive(Debug, Clone)]
+pub struct TargetSet {
+    /// The set name of bench rows and the report.
+    pub name: String,
+    /// The instances, in order.
+    pub problems: Vec<InternalForceProblem>,
+    /// Where the motion behind the instances is, when there is one.
+    pub recording: Option<Recording>,
+}
+
+/// The motion behind a set of instances.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Recording {
+    /// The built-in run behind `paper-ellipse`.
+    Builtin,
+    /// A folder written by `handforce record`.
+    Folder(PathBuf),
+}
+
+fn invalid(target: &str, reason: String) -> ProblemError {
+    ProblemError::invalid("target", format!("{target:?}: {reason}"))
+}
+
+/// The last component of `path` without its extension (`.jsonl`, `.json`), for set names.
+fn stem(path: &Path) -> String {
+    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| path.display().to_string());
+    name.strip_suffix(".jsonl").or_else(|| name.strip_suffix(".json")).map(str::to_string).unwrap_or(name)
+}
+
+/// The name of a folder (the last component of its canonical path, so that `.` works).
+fn folder_name(dir: &Path) -> String {
+    let canonical = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+    stem(&canonical)
+}
+
+fn jsonl(path: &Path) -> Result<Vec<InternalForceProblem>, ProblemError> {
+    Ok(read_instances_jsonl(path)?.into_iter().map(|i| i.problem).collect())
+}
+
+fn folder(target: &str, dir: &Path) -> Result<TargetSet, ProblemError> {
+    let problems = dir.join(RECORDING_PROBLEMS);
+    if problems.is_file() {
+        return Ok(TargetSet {
+            name: folder_name(dir),
+            problems: jsonl(&problems)?,
+            recording: Some(Recording::Folder(dir.to_path_buf())),
+        });
     }
-    Ok(out)
+    if dir.join("layout.json").exists() || dir.join("states.jsonl").exists() {
+        return Err(ProblemError::Io {
+            path: problems.display().to_string(),
+            message: "missing: a recording without its instances (written by an older handforce); record it again"
+                .into(),
+        });
+    }
+    let io = |e: std::io::Error| ProblemError::Io { path: dir.display().to_string(), message: e.to_string() };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(io)?
+        .map(|e| e.map(|e| e.path()).map_err(io))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|x| x == "json") && p.is_file())
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(invalid(target, "a folder with neither problems.jsonl nor instance files (*.json)".into()));
+    }
+    let problems = files.iter().map(|f| read_instance(f).map(|i| i.problem)).collect::<Result<Vec<_>, _>>()?;
+    Ok(TargetSet { name: folder_name(dir), problems, recording: None })
+}
+
+/// Resolve one target (module documentation).
+pub fn resolve_one(target: &str) -> Result<TargetSet, ProblemError> {
+    let path = Path::new(target);
+    if let (Some(entry), false) = (sets::get(target), path.exists()) {
+        let recording = (entry.name == sets::paper_ellipse::NAME).then_some(Recording::Builtin);
+        return Ok(TargetSet { name: entry.name.to_string(), problems: (entry.load)()?, recording });
+    }
+    if path.is_dir() {
+        return folder(target, path);
+    }
+    if path.exists() {
+        let problems = if target.ends_with(".jsonl") { jsonl(path)? } else { vec![read_instance(path)?.problem] };
+        return Ok(TargetSet { name: stem(path), problems, recording: None });
+    }
+    if let Some((set, _)) = target.split_once('/').filter(|(s, _)| sets::get(s).is_some()) {
+        let found = sets::load(set)?.into_iter().find(|p| p.name() == target);
+        let problem = found.ok_or_else(|| invalid(target, format!("the set {set:?} has no instance of that name")))?;
+        return Ok(TargetSet { name: set.to_string(), problems: vec![problem], recording: None });
+    }
+    Err(invalid(
+        target,
+        format!(
+            "neither a problem set ({}), nor one of their instances (`set/name`), nor a recording folder, \
+             a folder of instance files, a .jsonl file or an instance file",
+            sets::names().join(", ")
+        ),
+    ))
+}
+
+/// Resolve every target of `args`, each argument split at commas (blanks around the
+/// pieces ignored). Naming no target at all is an error.
+pub fn resolve(args: &[String]) -> Result<Vec<TargetSet>, ProblemError> {
+    let targets: Vec<&str> = args.iter().flat_map(|a| a.split(',')).map(str::trim).filter(|t| !t.is_empty()).collect();
+    if targets.is_empty() {
+        return Err(ProblemError::invalid("target", "no target named"));
+    }
+    targets.into_iter().map(resolve_one).collect()
+}
+
+/// Every instance of every target of `args`, in order.
+pub fn load_targets(args: &[String]) -> Result<Vec<InternalForceProblem>, ProblemError> {
+    Ok(resolve(args)?.into_iter().flat_map(|t| t.problems).collect())
 }

@@ -107,6 +107,17 @@ pub enum ProblemError {
         /// What went wrong there.
         source: Box<ProblemError>,
     },
+    /// An error in the file `path` (at line `line` of a JSON-lines file): a malformed or
+    /// invalid instance among many names its file.
+    #[error("{path}{}: {source}", line.map(|l| format!(", line {l}")).unwrap_or_default())]
+    InFile {
+        /// The file.
+        path: String,
+        /// The 1-based line, for JSON-lines files.
+        line: Option<usize>,
+        /// What is wrong there.
+        source: Box<ProblemError>,
+    },
     /// An error deep in a run, with where it happened (`closed loop, tick 12, t = 0.0240 s`).
     #[error("{source} ({context})")]
     InContext {
@@ -126,6 +137,15 @@ impl ProblemError {
     /// The same error about the field `field` (the error itself kept, with its type).
     pub fn in_field(self, field: impl Into<String>) -> Self {
         Self::InField { field: field.into(), source: Box::new(self) }
+    }
+
+    /// The same error in the file `path` (at `line`, 1-based, of a JSON-lines file). An
+    /// I/O error, which names its file already, is returned as it is.
+    pub fn in_file(self, path: &std::path::Path, line: Option<usize>) -> Self {
+        match self {
+            io @ Self::Io { .. } => io,
+            other => Self::InFile { path: path.display().to_string(), line, source: Box::new(other) },
+        }
     }
 
     /// The same error with `context` (e.g. `closed loop, tick 12, t = 0.0240 s`) appended:

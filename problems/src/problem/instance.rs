@@ -325,11 +325,37 @@ pub fn parse_instance(text: &str) -> Result<Instance, ProblemError> {
     Ok(Instance { problem, reference: raw.reference_optimum })
 }
 
-/// Read and validate an instance file.
+/// Read a whole text file (a regular file: a FIFO or a device is refused, so that reading
+/// ends).
+fn read_text(path: &Path) -> Result<String, ProblemError> {
+    let io = |message: String| ProblemError::Io { path: path.display().to_string(), message };
+    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(io("not a regular file".into()));
+    }
+    std::fs::read_to_string(path).map_err(|e| io(e.to_string()))
+}
+
+/// Read and validate an instance file; an error names the file.
 pub fn read_instance(path: &Path) -> Result<Instance, ProblemError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })?;
-    parse_instance(&text)
+    parse_instance(&read_text(path)?).map_err(|e| e.in_file(path, None))
+}
+
+/// Read a JSON-lines file of instances (one instance object per line, blank lines
+/// skipped), in file order; an error names the file and the line (a file truncated in the
+/// middle of its last line is a malformed last line).
+pub fn read_instances_jsonl(path: &Path) -> Result<Vec<Instance>, ProblemError> {
+    let text = read_text(path)?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(k, l)| parse_instance(l).map_err(|e| e.in_file(path, Some(k + 1))))
+        .collect()
+}
+
+/// One instance per line: the compact JSON of [`to_json`], ending in a newline.
+pub fn to_jsonl_line(problem: &InternalForceProblem) -> String {
+    to_json(problem).to_string() + "\n"
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {

@@ -53,7 +53,7 @@ impl TickRecord {
 }
 
 /// Separation and slip events of one connection.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactEvents {
     /// Connection name.
     pub name: String,

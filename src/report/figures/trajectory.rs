@@ -225,6 +225,19 @@ pub(super) fn trajectory_figures(
             out.skipped.push(skip(S, title, "the trajectory has no tension series for these tendons"));
             continue;
         }
+        // name what is shown: the paper's split (1, 3 | 2, 4-8) holds only for its numbering
+        let numbers: Vec<usize> = series.iter().map(|s| s.tendon).collect();
+        let title = if pick || numbers == [2, 4, 5, 6, 7, 8] {
+            title.to_string()
+        } else {
+            let list: Vec<String> = numbers.iter().map(|n| n.to_string()).collect();
+            format!("Tendon tensions: tendons {}", list.join(", "))
+        };
+        let like = if title.contains("paper") {
+            format!("as in the paper's {paper}")
+        } else {
+            "numbered as in the hand file (the paper's split of Figs. 5-6 assumes its own numbering)".to_string()
+        };
         let full_title = format!("{title}, {finger}");
         let mut c = XyChart::new(full_title, Axis::linear("time [s]"), Axis::linear("tension [N]").including(0.0));
         for s in &series {
@@ -241,7 +254,7 @@ pub(super) fn trajectory_figures(
                 color: plotters::style::BLACK,
             });
         }
-        let (svg, _) = render_xy(&c, size, title)?;
+        let (svg, _) = render_xy(&c, size, &title)?;
         let mut parts = Vec::new();
         for s in &series {
             let (k, v) = s
@@ -266,10 +279,10 @@ pub(super) fn trajectory_figures(
             None => String::new(),
         };
         let caption = format!(
-            "Tendon tensions over the motion ({finger}), newtons, as in the paper's {paper}. Smallest: {}.{limit}",
+            "Tendon tensions over the motion ({finger}), newtons, {like}. Smallest: {}.{limit}",
             parts.join("; ")
         );
-        out.figures.push(figure(file, S, title, caption, svg));
+        out.figures.push(figure(file, S, &title, caption, svg));
     }
 
     // contact margins

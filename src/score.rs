@@ -1,0 +1,278 @@
+//! `handforce score`: answers from outside solvers judged with the same yardstick as the
+//! built-in ones.
+//!
+//! An answers file is JSON lines, one answer per line:
+//!
+//! | key | | meaning |
+//! |---|---|---|
+//! | `instance` | required | the instance's full name, e.g. `finger/007` or `run/t0042` |
+//! | `solver` | required | the outside solver's name, e.g. `mosek` |
+//! | `y` | required | the free vector y (length e), the variables the CBF and Clarabel-JSON exports name; `null` entries stand for non-finite values |
+//! | `solve_seconds` | optional | the outside solver's own time |
+//! | `iterations` | optional | its iteration count |
+//! | `status` | optional | its own claim, one of handforce's status names (`optimal`, `violated`, `infeasible`, `max_iterations`, `numerical_error`); absent means a claim of success |
+//!
+//! Each answer is evaluated by the problem's own evaluator and its status decided by the
+//! rule every built-in solver is judged by (`Solution::assess`): `optimal` only if the claim
+//! is a success and no limit is violated at y. An answer whose y has the wrong length or a
+//! non-finite entry, whose claim is not a status name, or whose instance is in none of the
+//! targets is an error row with a reason, never a crash and never `optimal`. A line that is
+//! not a JSON object with the three required keys is an error naming the line and the key.
+//! `gap` is `(V - V_ref) / max(1, |V_ref|)`, `V_ref` the smallest V the built-in exact
+//! Newton solvers (`newton-ls`, `newton-tr`) reach on the instance (negative: the outside
+//! answer is better).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use handforce_problems::{InternalForceProblem, Outcome, ProblemError, Solution, Status};
+use handforce_solvers::registry::Registry;
+use nalgebra::DVector;
+use serde_json::{json, Value};
+
+use crate::bench::BenchRecord;
+use crate::select::TargetSet;
+use crate::Error;
+
+/// The built-in solvers whose best V is the reference of `gap`.
+pub const REFERENCE_SOLVERS: [&str; 2] = ["newton-ls", "newton-tr"];
+
+/// The suffix that marks an outside solver's name in bench rows and the report.
+pub const OUTSIDE: &str = " (outside)";
+
+/// One line of an answers file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Answer {
+    /// 1-based line number in its file.
+    pub line: usize,
+    /// Instance name.
+    pub instance: String,
+    /// Outside solver.
+    pub solver: String,
+    /// y, `None` entries non-finite.
+    pub y: Vec<Option<f64>>,
+    /// The outside solver's time, if given.
+    pub solve_seconds: Option<f64>,
+    /// Its iterations, if given.
+    pub iterations: Option<usize>,
+    /// Its claimed status, if given.
+    pub status: Option<String>,
+}
+
+/// An answer judged: the solution by handforce's yardstick, or why there is none.
+#[derive(Debug, Clone)]
+pub struct Scored {
+    /// The answer.
+    pub answer: Answer,
+    /// The set of the instance, when it was found in the targets.
+    pub set: Option<String>,
+    /// The judged solution, or the reason the answer could not be judged.
+    pub result: Result<Solution, String>,
+    /// The gap to the reference V (NaN without a solution).
+    pub gap: f64,
+}
+
+fn malformed(path: &Path, line: usize, message: String) -> Error {
+    Error::from(ProblemError::Malformed { path: String::new(), message }.in_file(path, Some(line)))
+}
+
+/// Read an answers file (module documentation).
+pub fn read_answers(path: &Path) -> Result<Vec<Answer>, Error> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        return Err(Error::io(path, std::io::Error::other("not a regular file")));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let n = k + 1;
+        let v: Value = serde_json::from_str(line).map_err(|e| malformed(path, n, e.to_string()))?;
+        let obj = v.as_object().ok_or_else(|| malformed(path, n, "not a JSON object".into()))?;
+        let key = |k: &str| obj.get(k).ok_or_else(|| malformed(path, n, format!("missing key `{k}`")));
+        let text_of = |k: &str| -> Result<String, Error> {
+            key(k)?.as_str().map(str::to_string).ok_or_else(|| malformed(path, n, format!("key `{k}`: not a string")))
+        };
+        let y = key("y")?
+            .as_array()
+            .ok_or_else(|| malformed(path, n, "key `y`: not an array".into()))?
+            .iter()
+            .enumerate()
+            .map(|(i, x)| match x {
+                Value::Null => Ok(None),
+                Value::Number(v) => Ok(v.as_f64()),
+                _ => Err(malformed(path, n, format!("key `y`: entry {i} is not a number"))),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let optional_f64 = |k: &str| -> Result<Option<f64>, Error> {
+            match obj.get(k) {
+                None | Some(Value::Null) => Ok(None),
+                Some(x) => x.as_f64().map(Some).ok_or_else(|| malformed(path, n, format!("key `{k}`: not a number"))),
+            }
+        };
+        let iterations = match obj.get("iterations") {
+            None | Some(Value::Null) => None,
+            Some(x) => Some(
+                x.as_u64()
+                    .and_then(|i| usize::try_from(i).ok())
+                    .ok_or_else(|| malformed(path, n, "key `iterations`: not a count".into()))?,
+            ),
+        };
+        let status = match obj.get("status") {
+            None | Some(Value::Null) => None,
+            Some(Value::String(s)) => Some(s.clone()),
+            Some(_) => return Err(malformed(path, n, "key `status`: not a string".into())),
+        };
+        out.push(Answer {
+            line: n,
+            instance: text_of("instance")?,
+            solver: text_of("solver")?,
+            y,
+            solve_seconds: optional_f64("solve_seconds")?,
+            iterations,
+            status,
+        });
+    }
+    Ok(out)
+}
+
+/// The outcome an outside solver claims.
+fn claimed(status: Option<&str>) -> Result<Outcome, String> {
+    match status {
+        None | Some("optimal") | Some("violated") => Ok(Outcome::Converged),
+        Some("infeasible") => Ok(Outcome::Infeasible),
+        Some("max_iterations") => Ok(Outcome::MaxIterations),
+        Some("numerical_error") => Ok(Outcome::NumericalError),
+        Some(other) => Err(format!(
+            "status {other:?} is not one of optimal, violated, infeasible, max_iterations, numerical_error"
+        )),
+    }
+}
+
+fn judge(a: &Answer, p: &InternalForceProblem) -> Result<Solution, String> {
+    if a.y.len() != p.dim() {
+        return Err(format!("y has {} entries, the instance has e = {}", a.y.len(), p.dim()));
+    }
+    if let Some(i) = a.y.iter().position(|v| !v.is_some_and(f64::is_finite)) {
+        return Err(format!("y[{i}] is not a finite number"));
+    }
+    let outcome = claimed(a.status.as_deref())?;
+    let y = DVector::from_iterator(a.y.len(), a.y.iter().map(|v| v.unwrap_or(f64::NAN)));
+    let seconds = a.solve_seconds.unwrap_or(f64::NAN);
+    Ok(Solution::assess(&a.solver, p, outcome, y, a.iterations.unwrap_or(0), 0.0, seconds))
+}
+
+/// Judge every answer against the instances of `targets`; the reference V of each instance
+/// that has an answer comes from [`REFERENCE_SOLVERS`] of `registry`.
+pub fn score(answers: &[Answer], targets: &[TargetSet], registry: &Registry) -> Result<Vec<Scored>, Error> {
+    let mut by_name: HashMap<&str, (&str, &InternalForceProblem)> = HashMap::new();
+    for t in targets {
+        for p in &t.problems {
+            by_name.entry(p.name()).or_insert((t.name.as_str(), p));
+        }
+    }
+    let mut reference_solvers = REFERENCE_SOLVERS.iter().map(|n| registry.create(n)).collect::<Result<Vec<_>, _>>()?;
+    let mut reference: HashMap<String, f64> = HashMap::new();
+    let mut out = Vec::with_capacity(answers.len());
+    for a in answers {
+        let Some(&(set, p)) = by_name.get(a.instance.as_str()) else {
+            out.push(Scored {
+                answer: a.clone(),
+                set: None,
+                result: Err(format!("instance {:?} is in none of the targets", a.instance)),
+                gap: f64::NAN,
+            });
+            continue;
+        };
+        let result = judge(a, p);
+        let v_ref = *reference.entry(a.instance.clone()).or_insert_with(|| {
+            reference_solvers
+                .iter_mut()
+                .map(|s| s.solve(p, None).objective)
+                .filter(|v| v.is_finite())
+                .fold(f64::INFINITY, f64::min)
+        });
+        let gap = match &result {
+            Ok(s) if s.objective.is_finite() && v_ref.is_finite() => (s.objective - v_ref) / v_ref.abs().max(1.0),
+            _ => f64::NAN,
+        };
+        out.push(Scored { answer: a.clone(), set: Some(set.to_string()), result, gap });
+    }
+    Ok(out)
+}
+
+fn finite(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// The JSON row of one scored answer: the keys of `solve --json` plus `gap` and `line`; an
+/// error row has `status: null` and `error`.
+pub fn scored_json(s: &Scored) -> Value {
+    match &s.result {
+        Ok(sol) => {
+            let mut row = crate::output::solution_json(&s.answer.instance, sol);
+            row["gap"] = finite(s.gap);
+            row["line"] = json!(s.answer.line);
+            row
+        }
+        Err(reason) => json!({
+            "instance": s.answer.instance,
+            "solver": s.answer.solver,
+            "status": Value::Null,
+            "error": reason,
+            "line": s.answer.line,
+        }),
+    }
+}
+
+/// Bench rows of the judged answers (instances found in the targets only), the solver
+/// named with [`OUTSIDE`] appended. An answer that could not be judged (wrong length,
+/// non-finite y, unknown claim) is a `numerical_error` row without an objective: the
+/// outside solver gave no usable point there. `gap` is left NaN for
+/// [`crate::bench::recompute_gaps`].
+pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecord> {
+    let mut index: HashMap<&str, (usize, &InternalForceProblem)> = HashMap::new();
+    for t in targets {
+        for (i, p) in t.problems.iter().enumerate() {
+            index.entry(p.name()).or_insert((i, p));
+        }
+    }
+    scored
+        .iter()
+        .filter_map(|s| {
+            let set = s.set.clone()?;
+            let &(i, p) = index.get(s.answer.instance.as_str())?;
+            let solver = format!("{}{OUTSIDE}", s.answer.solver);
+            let base = BenchRecord {
+                set,
+                instance: s.answer.instance.clone(),
+                index: i,
+                dim: p.dim(),
+                len: p.len(),
+                solver,
+                status: Status::NumericalError,
+                objective: f64::NAN,
+                gap: f64::NAN,
+                max_violation: f64::NAN,
+                min_margin: f64::NAN,
+                iterations: s.answer.iterations.unwrap_or(0),
+                setup_seconds: f64::NAN,
+                solve_seconds: s.answer.solve_seconds.unwrap_or(f64::NAN),
+                y: s.answer.y.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
+            };
+            Some(match &s.result {
+                Ok(sol) => BenchRecord {
+                    status: sol.status,
+                    objective: sol.objective,
+                    max_violation: sol.max_violation,
+                    min_margin: sol.min_margin,
+                    ..base
+                },
+                Err(_) => base,
+            })
+        })
+        .collect()
+}
