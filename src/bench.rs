@@ -159,7 +159,7 @@ pub fn write_bench_files(dir: &Path, records: &[BenchRecord]) -> Result<(), Erro
     let summary = summarise(records);
     let write = |file: &str, text: String| -> Result<(), Error> {
         let path = dir.join(file);
-        std::fs::write(&path, text).map_err(|e| Error::io(path, e))
+        handforce_problems::io::write_atomic(&path, text.as_bytes()).map_err(|e| Error::io(path, e))
     };
     write("bench.csv", records_csv(records))?;
     write("bench.json", serde_json::to_string_pretty(records).expect("records serialise"))?;

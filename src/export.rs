@@ -51,8 +51,6 @@
 #![allow(non_snake_case)]
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use clarabel::solver::SolverJSONReadWrite;
@@ -313,7 +311,8 @@ pub fn cbf_string(problem: &InternalForceProblem) -> Result<String, ExportError>
 pub fn write_cbf_with(problem: &InternalForceProblem, path: &Path, scaling: Scaling) -> Result<(), ExportError> {
     let ex = exported(problem, scaling).map_err(|e| form_error(path, problem, e))?;
     let text = cbf_text(problem, &ex, path)?;
-    std::fs::write(path, text).map_err(|source| ExportError::Io { file: path.to_path_buf(), source })
+    handforce_problems::io::write_atomic(path, text.as_bytes())
+        .map_err(|source| ExportError::Io { file: path.to_path_buf(), source })
 }
 
 /// [`write_cbf_with`] with the default [`Scaling::AtMinimiser`].
@@ -346,10 +345,8 @@ pub fn write_clarabel_json_with(
             message: e.to_string().replace('\n', " "),
         }
     })?;
-    let io = |source| ExportError::Io { file: path.to_path_buf(), source };
-    let mut file = File::create(path).map_err(io)?;
-    solver.save_to_file(&mut file).map_err(io)?;
-    file.flush().map_err(io)
+    handforce_problems::io::write_atomic_with(path, |file| solver.save_to_file(file))
+        .map_err(|source| ExportError::Io { file: path.to_path_buf(), source })
 }
 
 /// [`write_clarabel_json_with`] with the default [`Scaling::AtMinimiser`].

@@ -114,9 +114,18 @@ pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn 
     // an unknown solver is an error before anything is written
     let mut solver = registry.create(&opts.solver)?;
     ensure_dir(&opts.out)?;
+    // summary.json says a run is complete: remove an earlier run's before this one starts,
+    // write this one's last, so that a killed or failed run never looks complete
+    let summary_path = opts.out.join("summary.json");
+    match std::fs::remove_file(&summary_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Error::io(&summary_path, e)),
+        _ => {}
+    }
     let rec = simulate_with_progress(&hand, &options, solver.as_mut(), progress)?;
     let summary = rec.summary(&hand);
-    let write = |path: &Path, text: String| std::fs::write(path, text).map_err(|e| Error::io(path, e));
+    let write = |path: &Path, text: String| {
+        handforce_problems::io::write_atomic(path, text.as_bytes()).map_err(|e| Error::io(path, e))
+    };
     write(&opts.out.join("hand.toml"), hand_text)?;
     write(&opts.out.join("layout.json"), serde_json::to_string_pretty(&layout(&hand, &rec)).expect("json"))?;
     write_lines(
@@ -133,24 +142,24 @@ pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn 
         }),
     )?;
     let text = serde_json::to_string_pretty(&summary).expect("summary serialises");
-    write(&opts.out.join("summary.json"), text.clone())?;
     if let Some(p) = &opts.summary_json {
         if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
             ensure_dir(dir)?;
         }
-        write(p, text)?;
+        write(p, text.clone())?;
     }
+    write(&summary_path, text)?;
     Ok(summary)
 }
 
-/// Write `lines` (each ending in a newline) to `path` through a buffer.
+/// Write `lines` (each ending in a newline) to `path`, atomically.
 fn write_lines(path: &Path, lines: impl Iterator<Item = String>) -> Result<(), Error> {
-    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut w = std::io::BufWriter::new(file);
+    let io = |e| Error::io(path, e);
+    let mut w = handforce_problems::io::AtomicFile::create(path).map_err(io)?;
     for l in lines {
-        w.write_all(l.as_bytes()).map_err(|e| Error::io(path, e))?;
+        w.write_all(l.as_bytes()).map_err(io)?;
     }
-    w.flush().map_err(|e| Error::io(path, e))
+    w.commit().map_err(io)
 }
 
 fn layout(hand: &Hand, rec: &Recording) -> Value {

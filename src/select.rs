@@ -6,7 +6,7 @@
 //!    exists;
 //! 2. a recording folder, written by `handforce record`: its `problems.jsonl` (a folder
 //!    with `layout.json` or `states.jsonl` but no `problems.jsonl` was recorded by an older
-//!    handforce and is an error);
+//!    handforce, one without `summary.json` by a run that did not finish: both are errors);
 //! 3. a folder of instance files: every `*.json` in it, sorted by file name;
 //! 4. a `.jsonl` file: one instance object per line;
 //! 5. an instance file;
@@ -68,6 +68,13 @@ fn jsonl(path: &Path) -> Result<Vec<InternalForceProblem>, ProblemError> {
 
 fn folder(target: &str, dir: &Path) -> Result<TargetSet, ProblemError> {
     let problems = dir.join(RECORDING_PROBLEMS);
+    let recorded = dir.join("layout.json").exists() || dir.join("states.jsonl").exists();
+    if recorded && problems.is_file() && !dir.join("summary.json").is_file() {
+        return Err(ProblemError::Io {
+            path: dir.join("summary.json").display().to_string(),
+            message: "missing: an incomplete recording (the run did not finish); record it again".into(),
+        });
+    }
     if problems.is_file() {
         return Ok(TargetSet {
             name: folder_name(dir),
@@ -75,7 +82,7 @@ fn folder(target: &str, dir: &Path) -> Result<TargetSet, ProblemError> {
             recording: Some(Recording::Folder(dir.to_path_buf())),
         });
     }
-    if dir.join("layout.json").exists() || dir.join("states.jsonl").exists() {
+    if recorded {
         return Err(ProblemError::Io {
             path: problems.display().to_string(),
             message: "missing: a recording without its instances (written by an older handforce); record it again"

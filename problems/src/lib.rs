@@ -14,6 +14,7 @@
 
 pub mod error;
 pub mod hand;
+pub mod io;
 pub mod mechanics;
 pub mod problem;
 pub mod sets;

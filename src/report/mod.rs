@@ -137,7 +137,8 @@ pub struct ReportFiles {
 }
 
 fn write(path: PathBuf, text: &str) -> Result<PathBuf, ReportError> {
-    std::fs::write(&path, text).map_err(|source| ReportError::Io { path: path.clone(), source })?;
+    handforce_problems::io::write_atomic(&path, text.as_bytes())
+        .map_err(|source| ReportError::Io { path: path.clone(), source })?;
     Ok(path)
 }
 

@@ -232,7 +232,7 @@ impl Hand {
 
     /// Read a hand file.
     pub fn from_path(path: &std::path::Path) -> Result<Self, ProblemError> {
-        let text = std::fs::read_to_string(path)
+        let text = crate::io::read_text(path)
             .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })?;
         Self::from_toml_str(&text).map_err(|e| match e {
             ProblemError::Malformed { path: p, message } => {

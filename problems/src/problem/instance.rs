@@ -325,15 +325,10 @@ pub fn parse_instance(text: &str) -> Result<Instance, ProblemError> {
     Ok(Instance { problem, reference: raw.reference_optimum })
 }
 
-/// Read a whole text file (a regular file: a FIFO or a device is refused, so that reading
-/// ends).
+/// Read a whole regular text file ([`crate::io::read_text`]); an error names it.
 fn read_text(path: &Path) -> Result<String, ProblemError> {
-    let io = |message: String| ProblemError::Io { path: path.display().to_string(), message };
-    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(io("not a regular file".into()));
-    }
-    std::fs::read_to_string(path).map_err(|e| io(e.to_string()))
+    crate::io::read_text(path)
+        .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })
 }
 
 /// Read and validate an instance file; an error names the file.
@@ -409,9 +404,9 @@ pub fn to_json(problem: &InternalForceProblem) -> Value {
     Value::Object(obj)
 }
 
-/// Write `problem` as a pretty-printed instance file.
+/// Write `problem` as a pretty-printed instance file (atomically: [`crate::io::AtomicFile`]).
 pub fn write_instance(problem: &InternalForceProblem, path: &Path) -> Result<(), ProblemError> {
     let text = serde_json::to_string_pretty(&to_json(problem)).expect("JSON of finite numbers");
-    std::fs::write(path, text + "\n")
+    crate::io::write_atomic(path, (text + "\n").as_bytes())
         .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })
 }
