@@ -72,11 +72,11 @@ enum Command {
         /// Hand file (TOML, see the README); default: the paper's hand.
         #[arg(long)]
         hand: Option<PathBuf>,
-        /// Simulated seconds (default: the hand file's task duration).
-        #[arg(long)]
+        /// Simulated seconds, in (0, 3600] (default: the hand file's task duration).
+        #[arg(long, value_parser = duration_s)]
         duration: Option<f64>,
-        /// Control rate in Hz (default: the hand file's).
-        #[arg(long)]
+        /// Control rate in Hz, in (0, 100000] (default: the hand file's).
+        #[arg(long, value_parser = rate_hz)]
         rate: Option<f64>,
         /// Force-distribution solver, warm-started from the previous tick.
         #[arg(long, default_value = "newton-ls")]
@@ -100,11 +100,11 @@ enum Command {
         /// `all` or a comma-separated list of solvers.
         #[arg(long, default_value = "all")]
         solvers: String,
-        /// Solves per (solver, instance); the time reported is their median.
-        #[arg(long, default_value_t = 3)]
+        /// Solves per (solver, instance), 1..=1000; the time reported is their median.
+        #[arg(long, default_value_t = 3, value_parser = repeat_count)]
         repeat: usize,
-        /// Only the first K instances of each set.
-        #[arg(long)]
+        /// Only the first K instances of each set (K >= 1).
+        #[arg(long, value_parser = instance_count)]
         limit: Option<usize>,
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
@@ -119,11 +119,11 @@ enum Command {
         /// `all` or a comma-separated list of solvers.
         #[arg(long, default_value = "all")]
         solvers: String,
-        /// Solves per (solver, instance); the time reported is their median.
-        #[arg(long, default_value_t = 5)]
+        /// Solves per (solver, instance), 1..=1000; the time reported is their median.
+        #[arg(long, default_value_t = 5, value_parser = repeat_count)]
         repeat: usize,
-        /// Only the first K instances of each set.
-        #[arg(long)]
+        /// Only the first K instances of each set (K >= 1).
+        #[arg(long, value_parser = instance_count)]
         limit: Option<usize>,
         /// Warm start each solve from the same solver's forces on the previous instance (projected
         /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
@@ -151,6 +151,38 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// A count in `1..=max` ([`handforce_problems::limits`]).
+fn bounded_count(text: &str, max: usize) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(v) if (1..=max).contains(&v) => Ok(v),
+        _ => Err(format!("must be a whole number in 1..={max}")),
+    }
+}
+
+fn repeat_count(text: &str) -> Result<usize, String> {
+    bounded_count(text, handforce_problems::limits::MAX_REPEAT)
+}
+
+fn instance_count(text: &str) -> Result<usize, String> {
+    bounded_count(text, handforce_problems::limits::MAX_COMPONENTS * 100)
+}
+
+/// A number in `(0, max]`.
+fn bounded_positive(text: &str, max: f64) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= max => Ok(v),
+        _ => Err(format!("must be a number in (0, {max}]")),
+    }
+}
+
+fn duration_s(text: &str) -> Result<f64, String> {
+    bounded_positive(text, handforce_problems::limits::MAX_DURATION_S)
+}
+
+fn rate_hz(text: &str) -> Result<f64, String> {
+    bounded_positive(text, handforce_problems::limits::MAX_RATE_HZ)
 }
 
 impl From<ExportFormat> for Format {

@@ -12,10 +12,12 @@ use crate::mechanics::surface::SurfaceError;
 /// What can be wrong with a problem, an instance file or a mechanism.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ProblemError {
-    /// The text is not JSON of the expected shape (`path` is the JSON path, or empty).
-    #[error("malformed instance at `{path}`: {message}")]
+    /// The text is not JSON (or TOML) of the expected shape (`path` is the path of the
+    /// offending value in the document, e.g. `contacts[2].mu` or `fingers[1].base`, or
+    /// empty when the text does not parse at all).
+    #[error("malformed{}: {message}", if path.is_empty() { String::new() } else { format!(" at `{path}`") })]
     Malformed {
-        /// JSON path of the offending value.
+        /// Path of the offending value in the document.
         path: String,
         /// What the parser said.
         message: String,
@@ -153,5 +155,25 @@ impl ProblemError {
     /// error itself is kept, with its type.
     pub fn in_context(self, context: &str) -> Self {
         Self::InContext { context: context.to_string(), source: Box::new(self) }
+    }
+}
+
+/// A number for an error message: the shortest round-trip form, in scientific notation when
+/// it is very small or very large (so that a subnormal prints as `1e-310`, not as 310
+/// digits).
+///
+/// ```
+/// use handforce_problems::error::num;
+/// assert_eq!(num(0.25), "0.25");
+/// assert_eq!(num(1e-310), "1e-310");
+/// assert_eq!(num(3e300), "3e300");
+/// assert_eq!(num(f64::NAN), "NaN");
+/// ```
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }

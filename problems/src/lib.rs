@@ -15,6 +15,7 @@
 pub mod error;
 pub mod hand;
 pub mod io;
+pub mod limits;
 pub mod mechanics;
 pub mod problem;
 pub mod sets;

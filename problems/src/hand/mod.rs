@@ -225,8 +225,10 @@ pub struct Hand {
 impl Hand {
     /// Parse, validate and build the nominal grasp of a hand file's text.
     pub fn from_toml_str(text: &str) -> Result<Self, ProblemError> {
+        let malformed = |path: String, e: &dyn std::fmt::Display| ProblemError::Malformed { path, message: one_line(e) };
+        let de = toml::Deserializer::parse(text).map_err(|e| malformed(String::new(), &e))?;
         let file: file::HandFile =
-            toml::from_str(text).map_err(|e| ProblemError::Malformed { path: String::new(), message: one_line(&e) })?;
+            serde_path_to_error::deserialize(de).map_err(|e| malformed(e.path().to_string(), e.inner()))?;
         validate::build_hand(&file)
     }
 
@@ -234,12 +236,7 @@ impl Hand {
     pub fn from_path(path: &std::path::Path) -> Result<Self, ProblemError> {
         let text = crate::io::read_text(path)
             .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })?;
-        Self::from_toml_str(&text).map_err(|e| match e {
-            ProblemError::Malformed { path: p, message } => {
-                ProblemError::Malformed { path: p, message: format!("{}: {message}", path.display()) }
-            }
-            other => other,
-        })
+        Self::from_toml_str(&text).map_err(|e| e.in_file(path, None))
     }
 
     /// The paper's hand ([`PAPER_TOML`]).
@@ -268,6 +265,6 @@ impl Hand {
     }
 }
 
-fn one_line(e: &impl std::fmt::Display) -> String {
+fn one_line(e: &dyn std::fmt::Display) -> String {
     e.to_string().split_whitespace().collect::<Vec<_>>().join(" ")
 }

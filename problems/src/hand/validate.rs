@@ -6,7 +6,7 @@ use nalgebra::{Point3, Rotation3, UnitQuaternion};
 
 use super::file::{HandFile, LimitsSpec, SurfaceSpec};
 use super::{Control, Finger, Hand, HandBody, HandConnection, TaskSettings};
-use crate::error::ProblemError;
+use crate::error::{num, ProblemError};
 use crate::mechanics::connection::{ConnectionKind, ConnectionLimits};
 use crate::mechanics::dynamics::RigidBody;
 use crate::mechanics::geometry::{Mat3, Pose, Vec3};
@@ -31,7 +31,7 @@ fn finite(field: &str, v: f64) -> Result<(), ProblemError> {
 fn positive(field: &str, v: f64) -> Result<(), ProblemError> {
     finite(field, v)?;
     if v <= 0.0 {
-        return Err(inv(field, format!("must be > 0, found {v}")));
+        return Err(inv(field, format!("must be > 0, found {}", num(v))));
     }
     Ok(())
 }
@@ -116,10 +116,10 @@ fn limits(field: &str, l: &LimitsSpec, kind: ConnectionKind) -> Result<Connectio
     finite(&f("f_min"), l.f_min)?;
     finite(&f("f_max"), l.f_max)?;
     if l.f_min < 0.0 {
-        return Err(inv(f("f_min"), format!("must be >= 0, found {}", l.f_min)));
+        return Err(inv(f("f_min"), format!("must be >= 0, found {}", num(l.f_min))));
     }
     if l.f_max <= l.f_min {
-        return Err(inv(f("f_max"), format!("must exceed f_min = {}, found {}", l.f_min, l.f_max)));
+        return Err(inv(f("f_max"), format!("must exceed f_min = {}, found {}", num(l.f_min), num(l.f_max))));
     }
     if !kind.friction_moments().is_empty() {
         match l.torsion_mu {
@@ -151,7 +151,7 @@ fn springs(field: &str, kind: ConnectionKind, k: &[f64], d: &[f64]) -> Result<()
         let f = format!("{field}.damping[{j}]");
         finite(&f, *v)?;
         if *v < 0.0 {
-            return Err(inv(f, format!("must be >= 0, found {v}")));
+            return Err(inv(f, format!("must be >= 0, found {}", num(*v))));
         }
     }
     Ok(())
@@ -185,6 +185,8 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
     }
     let c = &file.control;
     positive("control.rate_hz", c.rate_hz)?;
+    crate::limits::positive_up_to("control.rate_hz", c.rate_hz, crate::limits::MAX_RATE_HZ)?;
+    crate::limits::count("control.substeps", c.substeps, crate::limits::MAX_SUBSTEPS)?;
     if c.substeps == 0 {
         return Err(inv("control.substeps", "must be >= 1"));
     }
@@ -198,10 +200,11 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
     }
     finite("control.posture_gain", c.posture_gain)?;
     if c.posture_gain < 0.0 {
-        return Err(inv("control.posture_gain", format!("must be >= 0, found {}", c.posture_gain)));
+        return Err(inv("control.posture_gain", format!("must be >= 0, found {}", num(c.posture_gain))));
     }
     let t = &file.task;
     positive("task.duration_s", t.duration_s)?;
+    crate::limits::positive_up_to("task.duration_s", t.duration_s, crate::limits::MAX_DURATION_S)?;
     positive("task.semi_axes_m[0]", t.semi_axes_m[0])?;
     positive("task.semi_axes_m[1]", t.semi_axes_m[1])?;
     let axis_a = unit("task.axis_a", &t.axis_a)?;
@@ -414,12 +417,12 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
             finite(&format!("{field}.t_min"), ts.t_min)?;
             finite(&format!("{field}.t_max"), ts.t_max)?;
             if ts.t_min < 0.0 {
-                return Err(inv(format!("{field}.t_min"), format!("must be >= 0, found {}", ts.t_min)));
+                return Err(inv(format!("{field}.t_min"), format!("must be >= 0, found {}", num(ts.t_min))));
             }
             if ts.t_max <= ts.t_min {
                 return Err(inv(
                     format!("{field}.t_max"),
-                    format!("must exceed t_min = {}, found {}", ts.t_min, ts.t_max),
+                    format!("must exceed t_min = {}, found {}", num(ts.t_min), num(ts.t_max)),
                 ));
             }
             for (i, w) in ts.weights.iter().enumerate() {
@@ -482,10 +485,45 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
         object_rotation: rot,
     };
     hand.nominal = hand.nominal_grasp()?;
+    no_interpenetration(&hand)?;
     // the mechanism at the nominal grasp must be valid and assemble (rank Gbar = 6n)
     let mech = hand.mechanism(&hand.nominal)?;
     mech.assemble()?;
     Ok(hand)
+}
+
+/// How far two bodies may overlap at the start pose (m): the contact model's tolerance, far
+/// above the penalty springs' compression (a 10 N normal force on a 1e5 N/m spring is 0.1 mm).
+pub const INTERPENETRATION_TOLERANCE: f64 = 1e-4;
+
+/// At the nominal grasp no two fingerpads overlap (a finger placed where another is, or
+/// fingers crossing at the start, would otherwise run without a word): the error names the
+/// two pads and by how much they interpenetrate. The declared contacts themselves touch by
+/// construction ([`super::Hand::nominal_grasp`] closes every finger until its pad touches).
+fn no_interpenetration(hand: &Hand) -> Result<(), ProblemError> {
+    let poses = hand.nominal.poses_with_ground();
+    let pads: Vec<(String, Vec3, f64)> = hand
+        .fingers
+        .iter()
+        .filter_map(|f| {
+            let conn = &hand.connections[*f.connections.last()?];
+            let AnySurface::Sphere(sphere) = &conn.surface_body.surface else { return None };
+            let centre = (poses[conn.body] * conn.surface_body.pose).translation.vector;
+            Some((hand.bodies[conn.body - 1].name.clone(), centre, sphere.radius))
+        })
+        .collect();
+    for (i, (a, ca, ra)) in pads.iter().enumerate() {
+        for (b, cb, rb) in &pads[..i] {
+            let depth = ra + rb - (ca - cb).norm();
+            if depth > INTERPENETRATION_TOLERANCE {
+                return Err(inv(
+                    "fingers",
+                    format!("the pads of {b} and {a} interpenetrate by {} mm at the start pose", num(1e3 * depth)),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn rename(e: ProblemError, from: &str, to: &str) -> ProblemError {

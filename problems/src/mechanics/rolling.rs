@@ -448,7 +448,10 @@ pub fn contact_point(
         }
         iterations += 1;
         let jac = jacobian(&ev);
-        let svd = jac.svd(true, true);
+        // bounded sweeps: nalgebra's plain svd() does not stop on non-finite entries
+        let svd = jac
+            .try_svd(true, true, f64::EPSILON, 1_000)
+            .ok_or(RollingError::NoConvergence { iterations, residual: norm })?;
         let smax = svd.singular_values.max();
         let step = svd
             .solve(&(-ev.r), 1e-12 * smax)

@@ -1,7 +1,8 @@
 //! Validation of [`ProblemData`]: every field checked, errors that name it.
 
 use super::{ContactLimits, InternalForceProblem, ProblemData, TendonLimits};
-use crate::error::ProblemError;
+use crate::error::{num, ProblemError};
+use crate::limits;
 pub use crate::mechanics::distribution::numerical_rank;
 
 /// Relative singular-value tolerance below which a basis or grasp matrix is rank deficient:
@@ -29,9 +30,26 @@ impl InternalForceProblem {
     ///
     /// Errors name the offending field: non-finite numbers, indices outside fbar, a basis
     /// whose row count differs from `particular`, `kappa <= 0`, `mu <= 0`, `f_min > f_max`,
-    /// non-positive weights, and an internal basis E without full column rank.
+    /// non-positive weights, and an internal basis E without full column rank. Sizes are
+    /// bounded first ([`crate::limits`]): N, e and N e, and at most three distinct force and
+    /// three distinct moment indices per contact (a contact transmits one wrench), so that
+    /// the evaluator's memory stays proportional to the data.
     pub fn new(data: ProblemData) -> Result<Self, ProblemError> {
         let n = data.particular.len();
+        let e = data.internal_basis.ncols();
+        if n > limits::MAX_COMPONENTS {
+            return Err(ProblemError::invalid("particular", format!("{n} components, at most {}", limits::MAX_COMPONENTS)));
+        }
+        if e > limits::MAX_FREE || n.saturating_mul(e) > limits::MAX_BASIS_ENTRIES {
+            return Err(ProblemError::invalid(
+                "internal_basis",
+                format!(
+                    "{n} x {e}: at most {} columns and {} entries",
+                    limits::MAX_FREE,
+                    limits::MAX_BASIS_ENTRIES
+                ),
+            ));
+        }
         for (i, v) in data.particular.iter().enumerate() {
             check_finite(&format!("particular[{i}]"), *v)?;
         }
@@ -49,13 +67,13 @@ impl InternalForceProblem {
         }
         check_finite("kappa", data.kappa)?;
         if data.kappa <= 0.0 {
-            return Err(ProblemError::invalid("kappa", format!("must be > 0, found {}", data.kappa)));
+            return Err(ProblemError::invalid("kappa", format!("must be > 0, found {}", num(data.kappa))));
         }
         check_finite("norm_smoothing", data.norm_smoothing)?;
         if data.norm_smoothing < 0.0 {
             return Err(ProblemError::invalid(
                 "norm_smoothing",
-                format!("must be >= 0, found {}", data.norm_smoothing),
+                format!("must be >= 0, found {}", num(data.norm_smoothing)),
             ));
         }
         for (c, ct) in data.contacts.iter().enumerate() {
@@ -85,6 +103,17 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     if ct.force.is_empty() {
         return Err(ProblemError::invalid(f("force"), "must list at least one index"));
     }
+    let most = limits::MAX_CONTACT_COMPONENTS;
+    for (what, list) in [("force", &ct.force), ("moment", &ct.moment)] {
+        if list.len() > most {
+            return Err(ProblemError::invalid(f(what), format!("{} indices, at most {most} (one wrench)", list.len())));
+        }
+    }
+    let all: Vec<usize> = ct.force.iter().chain(&ct.moment).copied().collect();
+    if let Some(k) = (1..all.len()).find(|&k| all[..k].contains(&all[k])) {
+        let what = if k < ct.force.len() { "force" } else { "moment" };
+        return Err(ProblemError::invalid(f(what), format!("index {} is listed twice in the contact", all[k])));
+    }
     for (i, &ix) in ct.force.iter().enumerate() {
         check_index(format!("contacts[{c}].force[{i}]"), ix, n)?;
     }
@@ -97,13 +126,13 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     }
     check_finite(&f("mu"), ct.mu)?;
     if ct.mu <= 0.0 {
-        return Err(ProblemError::invalid(f("mu"), format!("must be > 0, found {}", ct.mu)));
+        return Err(ProblemError::invalid(f("mu"), format!("must be > 0, found {}", num(ct.mu))));
     }
     match ct.torsion_mu {
         Some(mt) => {
             check_finite(&f("torsion_mu"), mt)?;
             if mt <= 0.0 {
-                return Err(ProblemError::invalid(f("torsion_mu"), format!("must be > 0, found {mt}")));
+                return Err(ProblemError::invalid(f("torsion_mu"), format!("must be > 0, found {}", num(mt))));
             }
         }
         None if !ct.moment.is_empty() => {
@@ -114,14 +143,14 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     check_finite(&f("f_min"), ct.f_min)?;
     check_finite(&f("f_max"), ct.f_max)?;
     if ct.f_min > ct.f_max {
-        return Err(ProblemError::invalid(f("f_min"), format!("f_min = {} exceeds f_max = {}", ct.f_min, ct.f_max)));
+        return Err(ProblemError::invalid(f("f_min"), format!("f_min = {} exceeds f_max = {}", num(ct.f_min), num(ct.f_max))));
     }
     for (i, w) in ct.weights.iter().enumerate() {
         check_finite(&format!("contacts[{c}].weights[{i}]"), *w)?;
         if *w <= 0.0 {
             return Err(ProblemError::invalid(
                 format!("contacts[{c}].weights[{i}]"),
-                format!("must be > 0, found {w}"),
+                format!("must be > 0, found {}", num(*w)),
             ));
         }
     }
@@ -134,12 +163,12 @@ fn validate_tendon(h: usize, t: &TendonLimits, n: usize) -> Result<(), ProblemEr
     check_finite(&f("t_min"), t.t_min)?;
     check_finite(&f("t_max"), t.t_max)?;
     if t.t_min > t.t_max {
-        return Err(ProblemError::invalid(f("t_min"), format!("t_min = {} exceeds t_max = {}", t.t_min, t.t_max)));
+        return Err(ProblemError::invalid(f("t_min"), format!("t_min = {} exceeds t_max = {}", num(t.t_min), num(t.t_max))));
     }
     for (i, w) in t.weights.iter().enumerate() {
         check_finite(&format!("tendons[{h}].weights[{i}]"), *w)?;
         if *w <= 0.0 {
-            return Err(ProblemError::invalid(format!("tendons[{h}].weights[{i}]"), format!("must be > 0, found {w}")));
+            return Err(ProblemError::invalid(format!("tendons[{h}].weights[{i}]"), format!("must be > 0, found {}", num(*w))));
         }
     }
     Ok(())

@@ -55,6 +55,7 @@ use super::plant::{contact_events, evaluate, Drive, Layout};
 use super::recording::{ContactEvents, Recording, TickRecord};
 use crate::error::ProblemError;
 use crate::hand::Hand;
+use crate::limits;
 use crate::mechanics::dynamics::{lie_rk4_step, LieState};
 use crate::problem::solver::ForceSolver;
 use crate::problem::{InternalForceProblem, Provenance};
@@ -92,7 +93,18 @@ impl SimulationOptions {
         }
     }
 
-    /// Number of control ticks, `round(duration * rate_hz)`.
+    /// Check the options against [`crate::limits`]: rate in (0, 100 kHz], duration in
+    /// (0, 3600 s], substeps in 1..=1000, at most 10^6 ticks and 2 10^7 integration steps.
+    pub fn validate(&self) -> Result<(), ProblemError> {
+        limits::positive_up_to("rate_hz", self.rate_hz, limits::MAX_RATE_HZ)?;
+        limits::positive_up_to("duration", self.duration, limits::MAX_DURATION_S)?;
+        limits::count("substeps", self.substeps, limits::MAX_SUBSTEPS)?;
+        let ticks = self.ticks().max(1);
+        limits::count("ticks (duration x rate)", ticks, limits::MAX_TICKS)?;
+        limits::count("integration steps (ticks x substeps)", ticks.saturating_mul(self.substeps), limits::MAX_STEPS)
+    }
+
+    /// Number of control ticks, `round(duration * rate_hz)` (saturating).
     pub fn ticks(&self) -> usize {
         (self.duration * self.rate_hz).round() as usize
     }
@@ -107,15 +119,7 @@ pub fn simulate(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Recording, ProblemError> {
     let t_start = Instant::now();
-    if !(options.rate_hz.is_finite() && options.rate_hz > 0.0) {
-        return Err(ProblemError::invalid("rate_hz", format!("must be > 0, found {}", options.rate_hz)));
-    }
-    if !(options.duration.is_finite() && options.duration > 0.0) {
-        return Err(ProblemError::invalid("duration", format!("must be > 0, found {}", options.duration)));
-    }
-    if options.substeps == 0 {
-        return Err(ProblemError::invalid("substeps", "must be >= 1"));
-    }
+    options.validate()?;
     let ticks = options.ticks().max(1);
     let dt = 1.0 / options.rate_hz;
     let h = dt / options.substeps as f64;

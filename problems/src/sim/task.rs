@@ -69,6 +69,9 @@ use crate::mechanics::geometry::{adjoint, Pose, Vec3, Vec6};
 use crate::mechanics::rolling::ContactCoordinates;
 use crate::mechanics::surface::Vec2;
 
+
+/// Bound on the sweeps of the SVD fallback of the differential IK (nalgebra's `try_svd`).
+const SVD_MAX_ITERATIONS: usize = 1_000;
 /// The reference ellipse of the object's barycenter (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ellipse {
@@ -230,10 +233,15 @@ impl Embedding {
         let rhs = -(self.Go.transpose() * object_twist) - self.Gh.transpose() * &Vpref;
         let lambda = match self.A.clone().cholesky() {
             Some(ch) => ch.solve(&rhs),
+            // nalgebra's plain svd() iterates without a bound (it hung on a hand file with an
+            // absurd inertia): try_svd stops after SVD_MAX_ITERATIONS sweeps
             None => self
                 .A
                 .clone()
-                .svd(true, true)
+                .try_svd(true, true, f64::EPSILON, SVD_MAX_ITERATIONS)
+                .ok_or_else(|| {
+                    ProblemError::invalid("differential_ik", "the constraint system's SVD did not converge")
+                })?
                 .solve(&rhs, 1e-12)
                 .map_err(|e| ProblemError::invalid("differential_ik", e))?,
         };
