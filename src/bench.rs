@@ -71,8 +71,9 @@ pub fn run_set(
     registry: &Registry,
     progress: &mut dyn Progress,
 ) -> Result<Vec<BenchRecord>, Error> {
+    handforce_problems::limits::count("repeat", config.repeat, handforce_problems::limits::MAX_REPEAT)?;
     let mut solvers = config.solvers.iter().map(|n| registry.create(n)).collect::<Result<Vec<_>, _>>()?;
-    let repeat = config.repeat.max(1);
+    let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
     progress.start(set, problems.len() as u64);

@@ -225,7 +225,8 @@ pub struct Hand {
 impl Hand {
     /// Parse, validate and build the nominal grasp of a hand file's text.
     pub fn from_toml_str(text: &str) -> Result<Self, ProblemError> {
-        let malformed = |path: String, e: &dyn std::fmt::Display| ProblemError::Malformed { path, message: one_line(e) };
+        let malformed =
+            |path: String, e: &dyn std::fmt::Display| ProblemError::Malformed { path, message: one_line(e) };
         let de = toml::Deserializer::parse(text).map_err(|e| malformed(String::new(), &e))?;
         let file: file::HandFile =
             serde_path_to_error::deserialize(de).map_err(|e| malformed(e.path().to_string(), e.inner()))?;

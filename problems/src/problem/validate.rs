@@ -38,16 +38,15 @@ impl InternalForceProblem {
         let n = data.particular.len();
         let e = data.internal_basis.ncols();
         if n > limits::MAX_COMPONENTS {
-            return Err(ProblemError::invalid("particular", format!("{n} components, at most {}", limits::MAX_COMPONENTS)));
+            return Err(ProblemError::invalid(
+                "particular",
+                format!("{n} components, at most {}", limits::MAX_COMPONENTS),
+            ));
         }
         if e > limits::MAX_FREE || n.saturating_mul(e) > limits::MAX_BASIS_ENTRIES {
             return Err(ProblemError::invalid(
                 "internal_basis",
-                format!(
-                    "{n} x {e}: at most {} columns and {} entries",
-                    limits::MAX_FREE,
-                    limits::MAX_BASIS_ENTRIES
-                ),
+                format!("{n} x {e}: at most {} columns and {} entries", limits::MAX_FREE, limits::MAX_BASIS_ENTRIES),
             ));
         }
         for (i, v) in data.particular.iter().enumerate() {
@@ -143,7 +142,10 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     check_finite(&f("f_min"), ct.f_min)?;
     check_finite(&f("f_max"), ct.f_max)?;
     if ct.f_min > ct.f_max {
-        return Err(ProblemError::invalid(f("f_min"), format!("f_min = {} exceeds f_max = {}", num(ct.f_min), num(ct.f_max))));
+        return Err(ProblemError::invalid(
+            f("f_min"),
+            format!("f_min = {} exceeds f_max = {}", num(ct.f_min), num(ct.f_max)),
+        ));
     }
     for (i, w) in ct.weights.iter().enumerate() {
         check_finite(&format!("contacts[{c}].weights[{i}]"), *w)?;
@@ -163,12 +165,18 @@ fn validate_tendon(h: usize, t: &TendonLimits, n: usize) -> Result<(), ProblemEr
     check_finite(&f("t_min"), t.t_min)?;
     check_finite(&f("t_max"), t.t_max)?;
     if t.t_min > t.t_max {
-        return Err(ProblemError::invalid(f("t_min"), format!("t_min = {} exceeds t_max = {}", num(t.t_min), num(t.t_max))));
+        return Err(ProblemError::invalid(
+            f("t_min"),
+            format!("t_min = {} exceeds t_max = {}", num(t.t_min), num(t.t_max)),
+        ));
     }
     for (i, w) in t.weights.iter().enumerate() {
         check_finite(&format!("tendons[{h}].weights[{i}]"), *w)?;
         if *w <= 0.0 {
-            return Err(ProblemError::invalid(format!("tendons[{h}].weights[{i}]"), format!("must be > 0, found {}", num(*w))));
+            return Err(ProblemError::invalid(
+                format!("tendons[{h}].weights[{i}]"),
+                format!("must be > 0, found {}", num(*w)),
+            ));
         }
     }
     Ok(())

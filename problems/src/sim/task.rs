@@ -69,7 +69,6 @@ use crate::mechanics::geometry::{adjoint, Pose, Vec3, Vec6};
 use crate::mechanics::rolling::ContactCoordinates;
 use crate::mechanics::surface::Vec2;
 
-
 /// Bound on the sweeps of the SVD fallback of the differential IK (nalgebra's `try_svd`).
 const SVD_MAX_ITERATIONS: usize = 1_000;
 /// The reference ellipse of the object's barycenter (see the module documentation).
