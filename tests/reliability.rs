@@ -42,7 +42,8 @@ fn a_contact_with_a_hundred_thousand_indices_is_refused_not_allocated() {
 #[test]
 fn absurd_numbers_end_in_a_status_or_an_error_at_once() {
     let dir = tmpdir("rel-absurd");
-    let cases: [(&str, fn(&mut Value)); 3] = [
+    type Edit = fn(&mut Value);
+    let cases: [(&str, Edit); 3] = [
         ("weights", |v| v["contacts"][1]["weights"] = serde_json::json!([1e300, 1e300, 1e300])),
         ("torsion", |v| {
             for c in v["contacts"].as_array_mut().unwrap() {
