@@ -123,7 +123,7 @@ pub fn mutate_value(v: &mut Value, rng: &mut Rng) {
     let other = at(v, &swap_with).cloned();
     let Some(node) = at(v, &path) else { return };
     match rng.below(8) {
-        0 | 1 | 2 => *node = nasty_value(rng),
+        0..=2 => *node = nasty_value(rng),
         3 => {
             if let Value::Object(m) = node {
                 if let Some(k) = m.keys().nth(rng.below(m.len())).cloned() {
