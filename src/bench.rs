@@ -25,6 +25,8 @@ pub struct BenchConfig {
     /// Warm start every solve from the same solver's answer on the previous instance of the
     /// set (a trajectory); the first instance is solved cold.
     pub warm: bool,
+    /// Worker threads, 1..=256 (see [`run_set`]).
+    pub threads: usize,
 }
 
 /// One (solver, instance) result.
@@ -63,7 +65,12 @@ pub struct BenchRecord {
 }
 
 /// Run `config` on the instances of one set with the solvers of `registry`; `progress` is
-/// told after every instance.
+/// told after every instance (with several threads, after every chunk).
+///
+/// With `config.threads = k > 1` the instances are cut into k contiguous chunks solved in
+/// parallel (rayon, a pool of k threads), each chunk with solvers of its own (so one
+/// workspace per thread); a warm start then starts each chunk cold. Records come back in
+/// instance order either way.
 pub fn run_set(
     set: &str,
     problems: &[InternalForceProblem],
@@ -71,13 +78,55 @@ pub fn run_set(
     registry: &Registry,
     progress: &mut dyn Progress,
 ) -> Result<Vec<BenchRecord>, Error> {
-    handforce_problems::limits::count("repeat", config.repeat, handforce_problems::limits::MAX_REPEAT)?;
+    use handforce_problems::limits;
+    limits::count("repeat", config.repeat, limits::MAX_REPEAT)?;
+    limits::count("threads", config.threads, limits::MAX_THREADS)?;
+    for n in &config.solvers {
+        registry.get(n)?;
+    }
+    progress.start(set, problems.len() as u64);
+    let out = if config.threads == 1 || problems.len() < 2 {
+        run_chunk(set, problems, 0, config, registry, &mut |i| progress.advance(i as u64))?
+    } else {
+        use rayon::prelude::*;
+        let size = problems.len().div_ceil(config.threads);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(config.threads)
+            .build()
+            .map_err(|e| Error::io("(thread pool)", std::io::Error::other(e.to_string())))?;
+        let chunks: Vec<Result<Vec<BenchRecord>, Error>> = pool.install(|| {
+            problems
+                .par_chunks(size)
+                .enumerate()
+                .map(|(c, chunk)| run_chunk(set, chunk, c * size, config, registry, &mut |_| {}))
+                .collect()
+        });
+        let mut out = Vec::with_capacity(problems.len() * config.solvers.len());
+        for chunk in chunks {
+            out.extend(chunk?);
+            progress.advance((out.len() / config.solvers.len().max(1)) as u64);
+        }
+        out
+    };
+    progress.finish();
+    Ok(out)
+}
+
+/// [`run_set`] on one contiguous chunk of a set, whose first instance is number `offset`.
+fn run_chunk(
+    set: &str,
+    problems: &[InternalForceProblem],
+    offset: usize,
+    config: &BenchConfig,
+    registry: &Registry,
+    done: &mut dyn FnMut(usize),
+) -> Result<Vec<BenchRecord>, Error> {
     let mut solvers = config.solvers.iter().map(|n| registry.create(n)).collect::<Result<Vec<_>, _>>()?;
     let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
-    progress.start(set, problems.len() as u64);
-    for (index, p) in problems.iter().enumerate() {
+    for (k, p) in problems.iter().enumerate() {
+        let index = offset + k;
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
         let mut last: Vec<Option<Solution>> = vec![None; solvers.len()];
         // interleaved: every solver once per round, so machine noise hits all alike
@@ -114,9 +163,63 @@ pub fn run_set(
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
         }
         recompute_gaps(&mut out[first..]);
-        progress.advance(index as u64 + 1);
+        done(k + 1);
     }
-    progress.finish();
+    Ok(out)
+}
+
+/// Instances per second of one solver on one set with `threads` threads: the wall-clock
+/// time of [`run_set`] over the set with that solver alone, cold, one repeat.
+#[derive(Debug, Clone, Serialize)]
+pub struct Throughput {
+    /// Problem set.
+    pub set: String,
+    /// Solver.
+    pub solver: String,
+    /// Worker threads.
+    pub threads: usize,
+    /// Instances solved.
+    pub instances: usize,
+    /// Wall-clock seconds for all of them.
+    pub wall_seconds: f64,
+}
+
+impl Throughput {
+    /// Instances per second.
+    pub fn per_second(&self) -> f64 {
+        self.instances as f64 / self.wall_seconds
+    }
+}
+
+/// [`Throughput`] of every solver of `solvers` on `problems` with every thread count of
+/// `threads`, each measured `repeat` times (the fastest run kept: noise only slows down).
+pub fn throughput(
+    set: &str,
+    problems: &[InternalForceProblem],
+    solvers: &[String],
+    threads: &[usize],
+    repeat: usize,
+    registry: &Registry,
+) -> Result<Vec<Throughput>, Error> {
+    let mut out = Vec::new();
+    for s in solvers {
+        for &t in threads {
+            let config = BenchConfig { solvers: vec![s.clone()], repeat: 1, warm: false, threads: t };
+            let mut best = f64::INFINITY;
+            for _ in 0..repeat.max(1) {
+                let t0 = std::time::Instant::now();
+                run_set(set, problems, &config, registry, &mut crate::progress::Silent)?;
+                best = best.min(t0.elapsed().as_secs_f64());
+            }
+            out.push(Throughput {
+                set: set.into(),
+                solver: s.clone(),
+                threads: t,
+                instances: problems.len(),
+                wall_seconds: best,
+            });
+        }
+    }
     Ok(out)
 }
 

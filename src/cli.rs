@@ -125,6 +125,10 @@ enum Command {
         /// Only the first K instances of each set (K >= 1).
         #[arg(long, value_parser = instance_count)]
         limit: Option<usize>,
+        /// Worker threads, 1..=256: a set's instances are solved in that many contiguous chunks
+        /// in parallel, each with solvers of its own.
+        #[arg(long, default_value_t = 1, value_parser = thread_count)]
+        threads: usize,
         /// Warm start each solve from the same solver's forces on the previous instance (projected
         /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
         #[arg(long)]
@@ -163,6 +167,10 @@ fn bounded_count(text: &str, max: usize) -> Result<usize, String> {
 
 fn repeat_count(text: &str) -> Result<usize, String> {
     bounded_count(text, handforce_problems::limits::MAX_REPEAT)
+}
+
+fn thread_count(text: &str) -> Result<usize, String> {
+    bounded_count(text, handforce_problems::limits::MAX_THREADS)
 }
 
 fn instance_count(text: &str) -> Result<usize, String> {
@@ -208,10 +216,17 @@ where
 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { EXIT_USAGE } else { 0 };
+        // help and version go to stdout as clap writes them; an argument error is one line
+        // on stderr, like every other error (clap's first line names the argument and why)
+        Err(e) if !e.use_stderr() => {
             let _ = e.print();
-            return code;
+            return 0;
+        }
+        Err(e) => {
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
+            eprintln!("handforce: error: {first} (see handforce --help)");
+            return EXIT_USAGE;
         }
     };
     match dispatch(cli.command, &Registry::builtin()) {
@@ -306,7 +321,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             let index = crate::job::run_report(&job, registry, &mut Bar::default())?;
             line(&mut out, &format!("report written: {}", index.display()))?;
         }
-        Command::Bench { sets: names, solvers, repeat, limit, warm, json, out: dir, external } => {
+        Command::Bench { sets: names, solvers, repeat, limit, threads, warm, json, out: dir, external } => {
             let solvers = registry.resolve(&solvers)?;
             let mut targets = select::resolve(&set_names(names))?;
             if let Some(k) = limit {
@@ -316,7 +331,8 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             }
             let answers = external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
             crate::error::ensure_dir(&dir)?;
-            let config = BenchConfig { solvers: solvers.iter().map(|s| s.to_string()).collect(), repeat, warm };
+            let config =
+                BenchConfig { solvers: solvers.iter().map(|s| s.to_string()).collect(), repeat, warm, threads };
             let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();
             let mut records = run_bench(&loaded, &config, registry, &mut Bar::default())?;
             for a in &answers {

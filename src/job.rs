@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use handforce_solvers::registry::Registry;
 
-use crate::bench::{recompute_gaps, run_set, summarise, BenchConfig, BenchRecord};
+use crate::bench::{self, recompute_gaps, run_set, summarise, BenchConfig, BenchRecord};
 use crate::progress::Progress;
 use crate::report::{solver_margins_from_records, write_report, ReportInputs, TrajectoryData};
 use crate::select::{self, Recording, TargetSet};
@@ -35,6 +35,9 @@ pub struct ReportJob {
     /// Answers files of outside solvers ([`crate::score`]).
     pub external: Vec<PathBuf>,
 }
+
+/// How many instances the throughput pass solves (with 1 and 2 threads, twice each).
+pub const THROUGHPUT_INSTANCES: usize = 200;
 
 /// How many of the first ticks of the trajectory set the warm pass solves (bounded by the
 /// job's `limit`).
@@ -78,7 +81,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         }
     }
     let answers = job.external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
-    let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, warm: false };
+    let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, warm: false, threads: 1 };
     let mut records: Vec<BenchRecord> = Vec::new();
     for t in &targets {
         records.extend(run_set(&t.name, &t.problems, &config, registry, progress)?);
@@ -98,6 +101,24 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         for r in &mut warm_records {
             r.set = t.name.clone();
         }
+    }
+    // throughput with 1 and 2 threads on the first ticks of the motion (or the first set)
+    let mut throughput = Vec::new();
+    if let Some(t) = motion.or(targets.first()) {
+        let n = t.problems.len().min(THROUGHPUT_INSTANCES);
+        progress.start("throughput", job.solvers.len() as u64);
+        for (k, s) in job.solvers.iter().enumerate() {
+            throughput.extend(bench::throughput(
+                &t.name,
+                &t.problems[..n],
+                std::slice::from_ref(s),
+                &[1, 2],
+                2,
+                registry,
+            )?);
+            progress.advance(k as u64 + 1);
+        }
+        progress.finish();
     }
     for a in &answers {
         records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
@@ -152,6 +173,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         trajectory,
         solver_margins,
         warm_records,
+        throughput,
         solvers: registry.entries().to_vec(),
         ..Default::default()
     };

@@ -250,3 +250,39 @@ fn report_bad_arguments_exit_with_code_2() {
     let o = bin().args(["report", "--out"]).arg(&file).output().unwrap();
     assert_usage_error(&o, "a-file");
 }
+
+/// `bench --threads 2` solves the chunks in parallel and gives the same answers, in the
+/// same order, as one thread; a thread count out of its range is refused.
+#[test]
+fn bench_with_two_threads_gives_the_same_answers() {
+    let dir = tmpdir("threads");
+    let run = |threads: &str| -> Vec<serde_json::Value> {
+        let o = bin()
+            .args([
+                "bench",
+                "--sets",
+                "finger",
+                "--limit",
+                "12",
+                "--repeat",
+                "1",
+                "--solvers",
+                "newton-ls,clarabel-margin",
+            ])
+            .args(["--json", "--threads", threads, "--out"])
+            .arg(dir.join(threads))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    };
+    let (one, two) = (run("1"), run("2"));
+    assert_eq!(one.len(), 24);
+    for (a, b) in one.iter().zip(&two) {
+        for key in ["instance", "solver", "status", "objective", "y", "index"] {
+            assert_eq!(a[key], b[key], "{key}");
+        }
+    }
+    let o = bin().args(["bench", "--threads", "0", "--out"]).arg(dir.join("z")).output().unwrap();
+    assert_usage_error(&o, "--threads");
+}

@@ -175,6 +175,18 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         records,
         warm_records: warm_records(),
         trajectory,
+        throughput: ["newton-ls", "newton-tr"]
+            .iter()
+            .flat_map(|s| {
+                [1usize, 2].map(|t| handforce::bench::Throughput {
+                    set: "paper-ellipse".into(),
+                    solver: s.to_string(),
+                    threads: t,
+                    instances: 10,
+                    wall_seconds: 0.01 / t as f64,
+                })
+            })
+            .collect(),
         solvers: handforce_solvers::registry::BUILTIN.to_vec(),
         options: Default::default(),
     }
@@ -229,6 +241,7 @@ fn writes_every_figure_referenced_by_both_indexes() {
         "fig_margin_trajectory.svg",
         "fig_contact_margins.svg",
         "fig_growth.svg",
+        "fig_throughput.svg",
     ] {
         assert!(svgs.contains(&name.to_string()), "missing {name}: {svgs:?}");
     }

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 
 use handforce_solvers::registry::SolverEntry;
 
-use crate::bench::{BenchRecord, SummaryRow};
+use crate::bench::{BenchRecord, SummaryRow, Throughput};
 
 /// Everything the report shows.
 #[derive(Debug, Clone, Default)]
@@ -32,6 +32,9 @@ pub struct ReportInputs {
     /// controller pays per tick, compared with `records` on the same instances
     /// ([`crate::report::warm`]). Empty skips that figure.
     pub warm_records: Vec<BenchRecord>,
+    /// Instances per second with 1 and 2 threads ([`crate::bench::throughput`]); empty skips
+    /// that figure.
+    pub throughput: Vec<Throughput>,
     /// The simulated motion (Figs. 3-6 of the paper); `None` skips those plots.
     pub trajectory: Option<TrajectoryData>,
     /// Smallest margin per solver along the trajectory (feasibility plot); `None` skips it.

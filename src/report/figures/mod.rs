@@ -4,10 +4,12 @@
 
 mod feasibility;
 mod solvers;
+mod throughput;
 mod trajectory;
 
 use feasibility::feasibility_figures;
 use solvers::{solver_figures, warm_figure};
+use throughput::throughput_figure;
 use trajectory::trajectory_figures;
 
 use super::data::ReportInputs;
@@ -80,6 +82,7 @@ pub(crate) fn build(inputs: &ReportInputs) -> Result<FigureSet, ReportError> {
     trajectory_figures(inputs.trajectory.as_ref(), size, &mut out)?;
     solver_figures(inputs, &solvers, &sets, &palette, size, &mut out)?;
     warm_figure(inputs, &solvers, &palette, size, &mut out)?;
+    throughput_figure(inputs, &palette, size, &mut out)?;
     feasibility_figures(inputs, &palette, size, &mut out)?;
     Ok(out)
 }

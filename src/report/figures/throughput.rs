@@ -1,0 +1,72 @@
+//! Throughput: instances per second of every solver with 1 and 2 threads (`bench
+//! --threads`), what a batch of problems (a whole trajectory, an offline study) costs on all
+//! cores.
+
+use super::{figure, skip, FigureSet};
+use crate::report::data::ReportInputs;
+use crate::report::plots::{render_xy, Axis, Line, Palette, XyChart};
+use crate::report::stats::fmt_sig;
+use crate::report::{ReportError, Section};
+
+pub(super) const T_THROUGHPUT: &str = "Throughput with 1 and 2 threads";
+
+/// Instances per second against the number of threads, one line per solver.
+pub(super) fn throughput_figure(
+    inputs: &ReportInputs,
+    palette: &Palette,
+    size: (u32, u32),
+    out: &mut FigureSet,
+) -> Result<(), ReportError> {
+    let rows = &inputs.throughput;
+    if rows.is_empty() {
+        out.skipped.push(skip(Section::Solvers, T_THROUGHPUT, "no throughput measurement"));
+        return Ok(());
+    }
+    let mut solvers: Vec<&str> = Vec::new();
+    for r in rows {
+        if !solvers.contains(&r.solver.as_str()) {
+            solvers.push(&r.solver);
+        }
+    }
+    let set = &rows[0].set;
+    let instances = rows[0].instances;
+    let mut c = XyChart::new(
+        format!("{T_THROUGHPUT}, set {set}"),
+        Axis::linear("worker threads"),
+        Axis::log10("instances solved per second (log scale)", 1e-3),
+    );
+    let mut parts = Vec::new();
+    for s in &solvers {
+        let mine: Vec<_> = rows.iter().filter(|r| r.solver == *s).collect();
+        c.lines.push(
+            Line::new(
+                s.to_string(),
+                palette.color(s),
+                mine.iter().map(|r| (r.threads as f64, r.per_second())).collect(),
+            )
+            .with_markers(),
+        );
+        if let (Some(one), Some(last)) = (mine.iter().find(|r| r.threads == 1), mine.last()) {
+            if last.threads > 1 {
+                parts.push(format!(
+                    "{s} {} -> {} per second ({}x with {} threads)",
+                    fmt_sig(one.per_second()),
+                    fmt_sig(last.per_second()),
+                    fmt_sig(last.per_second() / one.per_second()),
+                    last.threads
+                ));
+            }
+        }
+    }
+    let (svg, _) = render_xy(&c, size, "throughput")?;
+    let caption = format!(
+        "Instances solved per second on the first {instances} instances of {set}, cold, one solve each, with \
+         the set cut into as many contiguous chunks as threads (rayon, one solver and workspace per thread); \
+         the fastest of the measured runs. {}. Ideal scaling doubles the rate from 1 to 2 threads; the machine \
+         has {} logical cores.",
+        parts.join("; "),
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    );
+    out.figures.push(figure("fig_throughput.svg", Section::Solvers, T_THROUGHPUT, caption, svg));
+    Ok(())
+}
