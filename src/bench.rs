@@ -42,6 +42,8 @@ pub struct BenchRecord {
     pub dim: usize,
     /// N, length of fbar.
     pub len: usize,
+    /// Barrier terms (constraints): 3 per contact, 2 per tendon.
+    pub constraints: usize,
     /// Solver name.
     pub solver: String,
     /// Status.
@@ -149,6 +151,7 @@ fn run_chunk(
                 index,
                 dim: p.dim(),
                 len: p.len(),
+                constraints: p.num_constraints(),
                 solver: sol.solver.clone(),
                 status: sol.status,
                 objective: sol.objective,
@@ -435,6 +438,7 @@ mod tests {
             index: 0,
             dim: 2,
             len: 4,
+            constraints: 3,
             solver: "newton-ls".into(),
             status: Status::Optimal,
             objective: 1.5,

@@ -252,6 +252,7 @@ pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecor
                 index: i,
                 dim: p.dim(),
                 len: p.len(),
+                constraints: p.num_constraints(),
                 solver,
                 status: Status::NumericalError,
                 objective: f64::NAN,

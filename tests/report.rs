@@ -32,6 +32,7 @@ fn rec(
         index,
         dim,
         len: 3 * dim,
+        constraints: 2 * dim,
         solver: solver.to_string(),
         status: serde_json::from_value(serde_json::json!(status)).expect("a status name"),
         objective,

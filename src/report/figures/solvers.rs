@@ -94,6 +94,8 @@ pub(super) const T_ITER: &str = "Iterations per solver and set";
 pub(super) const T_GAP: &str = "Optimality gap per solver and set";
 
 pub(super) const T_GROWTH: &str = "Cost of growth: median solve time vs problem size";
+pub(super) const T_GROWTH_ITER: &str = "Cost of growth: median iterations vs problem size";
+pub(super) const T_GROWTH_TERMS: &str = "Cost of growth: median solve time vs barrier terms";
 
 pub(super) fn solver_figures(
     inputs: &ReportInputs,
@@ -107,7 +109,7 @@ pub(super) fn solver_figures(
     let records = &inputs.records;
     let opt = &inputs.options;
     if records.is_empty() {
-        for t in [T_PROFILE, T_TIME, T_ITER, T_GAP, T_GROWTH] {
+        for t in [T_PROFILE, T_TIME, T_ITER, T_GAP, T_GROWTH, T_GROWTH_ITER, T_GROWTH_TERMS] {
             out.skipped.push(skip(S, t, "no bench records"));
         }
         return Ok(());
@@ -235,47 +237,74 @@ pub(super) fn solver_figures(
     );
     out.figures.push(figure("fig_gap.svg", S, T_GAP, caption, svg));
 
-    // cost of growth
+    // cost of growth: time against e (or N), iterations against e, time against the number
+    // of barrier terms; cold lines solid, warm-started ones dashed
     let (size_name, size_of): (&str, fn(&BenchRecord) -> usize) = match opt.growth_size {
         SizeAxis::Dim => ("e, free parameters", |r| r.dim),
         SizeAxis::Len => ("N, length of fbar", |r| r.len),
     };
-    let mut c = XyChart::new(
-        T_GROWTH,
-        Axis::log10(format!("{size_name} (log scale)"), 0.5),
-        Axis::log10("median solve time [us] (log scale)", floor_us),
-    );
-    let mut slopes = Vec::new();
-    for s in solvers {
-        let mut by: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-        for r in records.iter().filter(|r| &r.solver == s) {
-            by.entry(size_of(r)).or_default().push(r.solve_seconds * 1e6);
-        }
-        let pts: Vec<(f64, f64)> = by.iter().map(|(&k, v)| (k as f64, median(v))).collect();
-        if let Some(k) = loglog_slope(&pts, floor_us) {
-            slopes.push(format!("{s} {}", fmt_sig(k)));
-        }
-        c.lines.push(Line::new(s.clone(), palette.color(s), pts).with_markers());
-    }
-    let (svg, clamps) = render_xy(&c, size, "growth")?;
     let mut sizes: Vec<String> = Vec::new();
     for set in sets {
         let v: Vec<usize> = records.iter().filter(|r| &r.set == set).map(size_of).collect();
         let (lo, hi) = (v.iter().min().copied().unwrap_or(0), v.iter().max().copied().unwrap_or(0));
         sizes.push(if lo == hi { format!("{set} {lo}") } else { format!("{set} {lo}-{hi}") });
     }
-    let caption = format!(
-        "Median solve time of each solver over all instances of the same size ({size_name}; per set: {}), \
-         log-log. {}{}",
-        sizes.join(", "),
-        if slopes.is_empty() {
-            "Only one size was run, so no growth rate can be fitted.".to_string()
-        } else {
-            format!("Least-squares slope of log time vs log size (time ~ size^k): {}.", slopes.join(", "))
-        },
-        clamps.note("sizes", "times")
-    );
-    out.figures.push(figure("fig_growth.svg", S, T_GROWTH, caption, svg));
+    let terms: fn(&BenchRecord) -> usize = |r| r.constraints;
+    let time: fn(&BenchRecord) -> f64 = |r| r.solve_seconds * 1e6;
+    let iterations: fn(&BenchRecord) -> f64 = |r| r.iterations as f64;
+    let growth = [
+        (T_GROWTH, "fig_growth.svg", size_name, size_of, "median solve time [us] (log scale)", time),
+        (T_GROWTH_ITER, "fig_growth_iterations.svg", size_name, size_of, "median iterations (log scale)", iterations),
+        (
+            T_GROWTH_TERMS,
+            "fig_growth_terms.svg",
+            "barrier terms (3 per contact, 2 per tendon)",
+            terms,
+            "median solve time [us] (log scale)",
+            time,
+        ),
+    ];
+    for (title, file, x_name, x_of, y_name, y_of) in growth {
+        let mut c = XyChart::new(
+            title,
+            Axis::log10(format!("{x_name} (log scale)"), 0.5),
+            Axis::log10(y_name, floor_us.min(0.5)),
+        );
+        let mut slopes = Vec::new();
+        for (mode, recs) in [("cold", records.as_slice()), ("warm", inputs.warm_records.as_slice())] {
+            for s in solvers {
+                let mut by: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+                for r in recs.iter().filter(|r| &r.solver == s) {
+                    by.entry(x_of(r)).or_default().push(y_of(r));
+                }
+                if by.is_empty() || (mode == "warm" && by.len() < 2) {
+                    continue;
+                }
+                let pts: Vec<(f64, f64)> = by.iter().map(|(&k, v)| (k as f64, median(v))).collect();
+                if let Some(k) = loglog_slope(&pts, floor_us.min(0.5)) {
+                    slopes.push(format!("{s} {mode} {}", fmt_sig(k)));
+                }
+                let line = Line::new(format!("{s} ({mode})"), palette.color(s), pts).with_markers();
+                c.lines.push(if mode == "warm" { line.dashed() } else { line });
+            }
+        }
+        let (svg, clamps) = render_xy(&c, size, file)?;
+        let caption = format!(
+            "Median over all instances of the same size ({x_name}; per set: {}), log-log, cold (solid) and, where \
+             several sizes were run warm-started from tick to tick, warm (dashed). {}{}",
+            sizes.join(", "),
+            if slopes.is_empty() {
+                "Only one size was run, so no growth rate can be fitted.".to_string()
+            } else {
+                format!(
+                    "Fitted growth exponent k (least-squares slope of the logs, value ~ size^k): {}.",
+                    slopes.join(", ")
+                )
+            },
+            clamps.note("sizes", "values")
+        );
+        out.figures.push(figure(file, S, title, caption, svg));
+    }
     Ok(())
 }
 
