@@ -130,7 +130,7 @@ fn bad_hand_files_and_arguments_exit_with_code_2() {
         .unwrap();
     assert_usage_error(&o, &["/pad)", "reference motion, tick", "t = "]);
     let o = bin().args(["record", "--rate", "0", "--out"]).arg(dir.join("out")).output().unwrap();
-    assert_usage_error(&o, &["rate_hz"]);
+    assert_usage_error(&o, &["--rate", "(0, 100000]"]);
     let o = bin().args(["record", "--solver", "simplex", "--out"]).arg(dir.join("out")).output().unwrap();
     assert_usage_error(&o, &["simplex"]);
     let o = bin().args(["record", "--hand", "/nonexistent/hand.toml", "--out"]).arg(dir.join("out")).output().unwrap();

@@ -318,7 +318,8 @@ fn warm_start_and_workspace_reuse_give_the_same_answer() {
 
 #[test]
 fn oversized_contacts_are_refused_with_a_typed_error() {
-    // 3 forces + 17 moments: 2^19 friction rows, over the limit.
+    // 3 forces + 17 moments would need 2^19 friction rows: the problem itself refuses a
+    // contact with more than one wrench's components, so no QP is ever built for it.
     let n = 20;
     let c = ContactLimits {
         name: "huge".into(),
@@ -333,12 +334,7 @@ fn oversized_contacts_are_refused_with_a_typed_error() {
     };
     let mut fp = vec![0.0; n];
     fp[2] = 2.0;
-    let p = problem(fp, DMatrix::identity(n, 1), 0.05, vec![c], vec![]);
-    assert!(matches!(
-        PolyhedralQp::build(&p, &QpFormulation::default()),
-        Err(OsqpQpError::TooManyRows { exponent: 19, .. })
-    ));
-    let (sol, rep) = solve(OsqpQpSettings::default(), &p);
-    assert_eq!(sol.status, Status::NumericalError);
-    assert!(matches!(rep.status, QpStatus::Failed(OsqpQpError::TooManyRows { .. })));
+    let err = try_problem(fp, DMatrix::identity(n, 1), 0.05, vec![c], vec![]).unwrap_err();
+    assert!(err.to_string().contains("contacts[0].moment"), "{err}");
+    assert!(err.to_string().contains("17 indices"), "{err}");
 }

@@ -105,6 +105,17 @@ pub fn problem(
     contacts: Vec<ContactLimits>,
     tendons: Vec<TendonLimits>,
 ) -> InternalForceProblem {
+    try_problem(fp, E, kappa, contacts, tendons).unwrap()
+}
+
+/// [`problem`], returning the constructor's error.
+pub fn try_problem(
+    fp: Vec<f64>,
+    E: DMatrix<f64>,
+    kappa: f64,
+    contacts: Vec<ContactLimits>,
+    tendons: Vec<TendonLimits>,
+) -> Result<InternalForceProblem, handforce_problems::ProblemError> {
     InternalForceProblem::new(ProblemData {
         name: "hand-built".into(),
         particular: DVector::from_vec(fp),
@@ -115,7 +126,6 @@ pub fn problem(
         tendons,
         provenance: Provenance::default(),
     })
-    .unwrap()
 }
 
 /// One point contact on fbar[0..3] (normal fbar[2]), f_max = 10 N, unit weights.
