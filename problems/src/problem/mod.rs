@@ -30,7 +30,7 @@ pub use data::{ProblemData, Provenance, Stiffness};
 pub use limits::{ConstraintKind, ContactLimits, NuCoefficients, SigmaCoefficients, TendonLimits, TightLimit};
 pub use validate::{numerical_rank, RANK_TOLERANCE};
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use crate::problem::barrier::Barrier;
 
@@ -55,6 +55,9 @@ pub struct InternalForceProblem {
     blocks: Vec<ContactBlock>,
     tendon_fp: DVector<f64>,
     tendon_E: DMatrix<f64>,
+    /// Cholesky factor of `E^T E`, for the warm-start projection (`None` when it is
+    /// numerically singular).
+    gram: Option<Cholesky<f64, Dyn>>,
 }
 
 impl InternalForceProblem {
@@ -85,7 +88,9 @@ impl InternalForceProblem {
             .collect();
         let trows: Vec<usize> = data.tendons.iter().map(|t| t.index).collect();
         let (tendon_fp, tendon_E) = gather(&trows);
-        Self { barrier: Barrier::new(data.kappa), data, blocks, tendon_fp, tendon_E }
+        let E = &data.internal_basis;
+        let gram = (E.transpose() * E).cholesky();
+        Self { barrier: Barrier::new(data.kappa), data, blocks, tendon_fp, tendon_E, gram }
     }
 
     /// The problem's data.
@@ -163,6 +168,9 @@ impl InternalForceProblem {
     /// flip sign from one state to the next), so passing the neighbour's `y` itself would
     /// start anywhere. `None` when the sizes differ or `E^T E` is singular.
     ///
+    /// This allocates the returned vector; [`Self::warm_start_into`] is the same projection
+    /// written into a caller-owned `y0`, allocating nothing.
+    ///
     /// ```
     /// use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
     /// let shape = SyntheticShape { contacts: 3, moments: 1, tendons: 0, free: 4, norm_smoothing: 1e-3 };
@@ -172,13 +180,30 @@ impl InternalForceProblem {
     /// assert!((y0 - y).norm() < 1e-9);
     /// ```
     pub fn warm_start_from(&self, fbar_prev: &DVector<f64>) -> Option<DVector<f64>> {
-        let e = &self.data.internal_basis;
-        if fbar_prev.len() != e.nrows() {
-            return None;
+        let mut y0 = DVector::zeros(self.dim());
+        self.warm_start_into(fbar_prev, &mut y0).then_some(y0)
+    }
+
+    /// [`Self::warm_start_from`] in place: writes the projection into `y0` (length e) and
+    /// returns `true`, or returns `false` (leaving `y0` unspecified) when a size differs,
+    /// `E^T E` is singular or the result is not finite. Allocates nothing: the Cholesky
+    /// factor of `E^T E` is computed once, when the problem is built, so a call costs
+    /// `2 N e + 2 e^2` flops (N = [`Self::len`], e = [`Self::dim`]).
+    ///
+    /// A controller calls it between ticks, before [`ForceSolver::solve`](crate::ForceSolver::solve):
+    /// its time is the caller's, in neither of the solution's times.
+    pub fn warm_start_into(&self, fbar_prev: &DVector<f64>, y0: &mut DVector<f64>) -> bool {
+        let (E, fp) = (&self.data.internal_basis, &self.data.particular);
+        let Some(gram) = &self.gram else { return false };
+        if fbar_prev.len() != E.nrows() || y0.len() != E.ncols() {
+            return false;
         }
-        let rhs = e.transpose() * (fbar_prev - &self.data.particular);
-        let y = (e.transpose() * e).cholesky()?.solve(&rhs);
-        y.iter().all(|v| v.is_finite()).then_some(y)
+        // y0 = E^T (fbar_prev - f_p), one column of E at a time
+        for (yj, col) in y0.iter_mut().zip(E.column_iter()) {
+            *yj = col.iter().zip(fbar_prev.iter().zip(fp.iter())).map(|(e, (f, p))| e * (f - p)).sum();
+        }
+        gram.solve_mut(y0);
+        y0.iter().all(|v| v.is_finite())
     }
 
     /// fbar(y) = f_p + E y (eq. 24).

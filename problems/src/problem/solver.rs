@@ -80,9 +80,13 @@ pub struct Solution {
     pub min_margin: f64,
     /// Iterations of the solver's main loop.
     pub iterations: usize,
-    /// Setup time (building data, factorisation structures), seconds.
+    /// Setup time (building data, factorisation structures, workspaces; copying the
+    /// start), seconds.
     pub setup_seconds: f64,
-    /// Solve time, seconds.
+    /// Solve time, seconds: the solver's own iterations from the given start (or from its
+    /// cold start, which it computes inside this time). Neither time includes the caller's
+    /// warm-start projection ([`InternalForceProblem::warm_start_into`], about
+    /// `2 N e + 2 e^2` flops) nor the judging of the answer in [`Solution::assess`].
     pub solve_seconds: f64,
 }
 
@@ -133,6 +137,11 @@ impl Solution {
 ///
 /// `&mut self` lets an implementation keep its workspace between calls, so a control loop
 /// that solves one problem per tick allocates only when the dimensions change.
+///
+/// A control loop's tick is: the warm start `y0` from the previous tick's forces
+/// ([`InternalForceProblem::warm_start_into`], allocation-free, timed by the caller: it is in
+/// neither of the solution's times), then `solve(problem, Some(&y0))`, whose
+/// `setup_seconds` and `solve_seconds` say where the solver's own time went.
 pub trait ForceSolver {
     /// Registry name, e.g. `newton-ls`.
     fn name(&self) -> &str;

@@ -21,8 +21,13 @@
 //! tolerance, zero iterations, a backtracking factor outside (0, 1), ... are a
 //! [`SettingsError`], not a loop that never ends.
 //!
-//! Each solver keeps its workspace between calls; a solve on a problem of the same structure
-//! as the previous one allocates nothing inside [`Newton::solve_in_place`].
+//! Each solver keeps its workspace between calls. [`ForceSolver::solve`] is
+//! [`Newton::prepare`] (untimed: builds the workspace when the problem's structure changed,
+//! copies the start), [`Newton::run`] (the timed part, `solve_seconds`) and the returned
+//! [`Solution`] (allocated). `run` allocates nothing, ever, and `prepare` nothing on a
+//! problem of the same structure as the previous one: `solvers/tests/allocations.rs`
+//! counts every heap allocation ([`crate::alloc_count`]) to prove it, for the three
+//! variants, cold and warm, on every built-in set and on synthetic problems.
 
 pub mod linalg;
 mod rules;
@@ -178,11 +183,15 @@ pub(crate) const FLOOR_TOLERANCE: f64 = 1e-8;
 pub struct Newton<R: StepRule> {
     settings: NewtonSettings<R>,
     workspace: Option<NewtonWorkspace>,
+    /// The iterate: the start copied by [`Newton::prepare`], then the result of [`Newton::run`].
+    y: DVector<f64>,
+    /// No usable start was given to the last [`Newton::prepare`].
+    cold: bool,
 }
 
 impl<R: StepRule> Default for Newton<R> {
     fn default() -> Self {
-        Self { settings: NewtonSettings::default(), workspace: None }
+        Self { settings: NewtonSettings::default(), workspace: None, y: DVector::zeros(0), cold: true }
     }
 }
 
@@ -201,12 +210,54 @@ impl<R: StepRule> Newton<R> {
     /// ```
     pub fn new(settings: NewtonSettings<R>) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, workspace: None })
+        Ok(Self { settings, workspace: None, y: DVector::zeros(0), cold: true })
     }
 
     /// The settings.
     pub fn settings(&self) -> &NewtonSettings<R> {
         &self.settings
+    }
+
+    /// The untimed first part of [`ForceSolver::solve`]: (re)build the workspace when
+    /// `problem`'s structure differs from the last one's, and copy `start` into it when it is
+    /// finite and of length e (otherwise the next [`Self::run`] starts cold). Allocates only
+    /// when it builds the workspace.
+    pub fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
+        if !self.workspace.as_ref().is_some_and(|ws| ws.fits(problem)) {
+            self.workspace = Some(NewtonWorkspace::new(problem));
+        }
+        if self.y.len() != problem.dim() {
+            self.y = DVector::zeros(problem.dim());
+        }
+        self.cold = true;
+        if let Some(s) = start {
+            if s.len() == problem.dim() && s.iter().all(|v| v.is_finite()) {
+                self.y.copy_from(s);
+                self.cold = false;
+            }
+        }
+    }
+
+    /// The timed part of [`ForceSolver::solve`] (its `solve_seconds`): from the start given
+    /// to the last [`Self::prepare`], or cold from y = 0 (fbar = f_p), iterate to the
+    /// result, which [`Self::y`] then returns. Allocates nothing. `problem` must be the one
+    /// given to `prepare` (or one of the same structure).
+    ///
+    /// # Panics
+    /// When `prepare` was not called before, or on a problem of another structure.
+    pub fn run(&mut self, problem: &InternalForceProblem) -> NewtonReport {
+        let ws = self.workspace.as_mut().expect("Newton::run before Newton::prepare");
+        assert!(ws.fits(problem), "Newton::run: the problem's structure differs from the prepared one");
+        if self.cold {
+            self.y.fill(0.0);
+        }
+        Self::solve_in_place(&self.settings, ws, problem, &mut self.y)
+    }
+
+    /// The y of the last [`Self::run`] (or the start copied by [`Self::prepare`]); empty
+    /// before the first `prepare`.
+    pub fn y(&self) -> &DVector<f64> {
+        &self.y
     }
 
     /// Iterate from `y` (overwritten with the result) on the scratch `ws` (built for
@@ -250,24 +301,17 @@ impl<R: StepRule> ForceSolver for Newton<R> {
         R::SOLVER
     }
 
-    /// (Re)build the workspace when the structure changed (timed as setup), start from
-    /// `start` (when finite and of the right length) or y = 0 (fbar = f_p), time the
-    /// solve, and judge the result with `Solution::assess`.
+    /// [`Newton::prepare`] (timed as `setup_seconds`), [`Newton::run`] (timed as
+    /// `solve_seconds`; it allocates nothing), and the result judged by `Solution::assess`
+    /// (allocates the solution's vectors; not timed).
     fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
         let t0 = Instant::now();
-        if !self.workspace.as_ref().is_some_and(|ws| ws.fits(problem)) {
-            self.workspace = Some(NewtonWorkspace::new(problem));
-        }
-        let ws = self.workspace.as_mut().expect("workspace was just built");
-        let mut y = match start {
-            Some(s) if s.len() == problem.dim() && s.iter().all(|v| v.is_finite()) => s.clone(),
-            _ => DVector::zeros(problem.dim()),
-        };
+        self.prepare(problem, start);
         let setup = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let report = Self::solve_in_place(&self.settings, ws, problem, &mut y);
+        let report = self.run(problem);
         let solve = t1.elapsed().as_secs_f64();
-        Solution::assess(R::SOLVER, problem, report.outcome, y, report.iterations, setup, solve)
+        Solution::assess(R::SOLVER, problem, report.outcome, self.y().clone(), report.iterations, setup, solve)
     }
 }
 

@@ -59,7 +59,9 @@ impl NewtonWorkspace {
         if !value.is_finite() || self.g.iter().any(|v| !v.is_finite()) {
             return None;
         }
-        let scale = self.H.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+        // (not `H.diagonal()`: that allocates a vector)
+        let n = self.H.nrows();
+        let scale = (0..n).fold(0.0f64, |m, i| m.max(self.H[(i, i)].abs())).max(f64::MIN_POSITIVE);
         if !scale.is_finite() {
             // an overflowed Hessian: no finite shift can help, and the loop below would not end
             return None;
