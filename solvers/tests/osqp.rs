@@ -22,6 +22,19 @@ use handforce_solvers::qp::{ForceBound, PolyhedralQp, QpFormulation, QpObjective
 mod qp_problems;
 use qp_problems::*;
 
+/// Settings for closed-form and cross-solver checks: tight tolerances (the defaults stop at
+/// 1e-4, module docs of `qp::osqp`), room for the almost linear objectives.
+/// The almost linear objectives run as before the mid-range default: Ruiz scaling off
+/// (it slowed them, module docs), eps 1e-7.
+fn precise(objective: QpObjective) -> OsqpQpSettings {
+    let formulation = QpFormulation { objective, ..Default::default() };
+    let base = OsqpQpSettings { formulation, max_iter: 20_000, ..Default::default() };
+    match objective {
+        QpObjective::MidRange => base.with_tolerance(1e-8),
+        _ => OsqpQpSettings { scaling_iterations: None, ..base.with_tolerance(1e-7) },
+    }
+}
+
 fn solve(settings: OsqpQpSettings, p: &InternalForceProblem) -> (handforce_problems::Solution, QpReport) {
     OsqpQp::new(settings).solve_with_report(p, None)
 }
@@ -99,9 +112,12 @@ fn reference_instances_solve_with_margin_and_a_valid_kkt_certificate() {
 #[test]
 fn random_instances_agree_with_clarabel_on_status_and_objective() {
     use clarabel::solver::SolverStatus as C;
-    for objective in [QpObjective::MinSqueezing, QpObjective::MinForceNorm] {
-        let formulation = QpFormulation { objective, ..Default::default() };
-        let settings = OsqpQpSettings { formulation, ..Default::default() };
+    // The strongly convex objectives. Minimum squeezing (almost an LP) is checked by its
+    // closed forms; on these random instances ADMM with a fixed rho interval needs more than
+    // 20000 iterations for it (random/204), which is why it is no longer the default.
+    for objective in [QpObjective::MidRange, QpObjective::MinForceNorm] {
+        let settings = precise(objective);
+        let formulation = settings.formulation;
         let (mut solved, mut infeasible) = (0, 0);
         for seed in 0..10u64 {
             let p = random_problem(
@@ -146,25 +162,29 @@ fn random_instances_agree_with_clarabel_on_status_and_objective() {
 
 #[test]
 fn single_free_contact_matches_its_closed_form() {
-    // f = f_p + y (E = I), point contact, eps = 0. Both objectives want f_t = 0 and f_z as
-    // small as the rows allow: the friction rows at f_t = 0 give (1 - alpha) f_z >= kappa,
-    // the min-normal row f_z >= f_min + kappa; so f* = (0, 0, max(f_min + kappa, kappa / (1 - alpha))).
+    // f = f_p + y (E = I), point contact, eps = 0, f_max = 10 N. The friction rows at f_t = 0
+    // give (1 - alpha) f_z >= kappa, the min-normal row f_z >= f_min + kappa. Minimum squeezing
+    // and minimum norm want f_z as small as the rows allow, so
+    // f* = (0, 0, max(f_min + kappa, kappa / (1 - alpha))); mid-range wants f_t = 0 and f_z at
+    // the middle of [f_min, f_max] when the rows allow it, as they do here.
     for (mu, f_min) in [(0.8, 0.1), (0.3, 0.1), (0.8, 0.5)] {
         let kappa = 0.05;
         let c = point_contact(mu, f_min);
         let p = problem(vec![0.2, -0.1, 3.0], DMatrix::identity(3, 3), kappa, vec![c], vec![]);
         let alpha = 1.0 / (1.0f64 + mu * mu).sqrt();
-        let fz = (f_min + kappa).max(kappa / (1.0 - alpha));
-        for objective in [QpObjective::MinSqueezing, QpObjective::MinForceNorm] {
-            let settings =
-                OsqpQpSettings { formulation: QpFormulation { objective, ..Default::default() }, ..Default::default() };
-            let (sol, rep) = solve(settings, &p);
+        let lowest = (f_min + kappa).max(kappa / (1.0 - alpha));
+        let middle = 0.5 * (f_min + 10.0);
+        assert!(middle > lowest);
+        for objective in [QpObjective::MidRange, QpObjective::MinSqueezing, QpObjective::MinForceNorm] {
+            let fz = if objective == QpObjective::MidRange { middle } else { lowest };
+            let (sol, rep) = solve(precise(objective), &p);
             assert_eq!(rep.status, QpStatus::Solved);
             assert!((sol.fbar[2] - fz).abs() < 1e-6, "mu {mu} {objective:?}: f = {} expected f_z = {fz}", sol.fbar);
-            // f_t = 0 is forced when friction decides f_z, and chosen by the minimum norm
-            // objective always; squeezing alone leaves f_t free when the min-normal row decides.
+            // f_t = 0 is forced when friction decides f_z, and chosen by the minimum norm and
+            // mid-range objectives always; squeezing alone leaves f_t free when the
+            // min-normal row decides.
             let friction_decides = kappa / (1.0 - alpha) > f_min + kappa;
-            if friction_decides || objective == QpObjective::MinForceNorm {
+            if friction_decides || objective != QpObjective::MinSqueezing {
                 assert!(
                     sol.fbar[0].abs() < 1e-6 && sol.fbar[1].abs() < 1e-6,
                     "mu {mu} {objective:?}: f = {}",
@@ -178,29 +198,52 @@ fn single_free_contact_matches_its_closed_form() {
 #[test]
 fn tendon_only_problems_match_closed_forms() {
     let kappa = 0.05;
-    // One tendon, t = 2 + y: min t^2/2 on [t_min + kappa, t_max - kappa] gives t = t_min + kappa.
+    let squeezing = precise(QpObjective::MinSqueezing);
+    let mid = precise(QpObjective::MidRange);
+    // One tendon, t = 2 + y on [t_min + kappa, t_max - kappa] = [0.15, 19.95]: min t^2/2 gives
+    // t = t_min + kappa; mid-range gives the middle, 10.05, where J = 0.
     let p = problem(vec![2.0], DMatrix::from_element(1, 1, 1.0), kappa, vec![], vec![tendon(0, 0.1, 20.0)]);
-    let (sol, rep) = solve(OsqpQpSettings::default(), &p);
+    let (sol, rep) = solve(squeezing, &p);
     assert_eq!(sol.status, Status::Optimal);
     assert!((sol.fbar[0] - 0.15).abs() < 1e-7, "t = {}", sol.fbar[0]);
     assert!((sol.min_margin - kappa).abs() < 1e-7);
     assert!((rep.objective.unwrap() - 0.5 * 0.15f64.powi(2)).abs() < 1e-7);
+    let (sol, rep) = solve(mid, &p);
+    assert_eq!(sol.status, Status::Optimal);
+    assert!((sol.fbar[0] - 10.05).abs() < 1e-6, "t = {}", sol.fbar[0]);
+    // J = (reg / 2) y^2 there, y = 8.05
+    assert!((rep.objective.unwrap() - 0.5e-9 * 8.05f64.powi(2)).abs() < 1e-9, "J = {:?}", rep.objective);
 
-    // Two tendons pulling against each other: t1 = a + y, t2 = b - y. The unconstrained
-    // minimiser of ((a+y)^2 + (b-y)^2 + reg y^2)/2 is y = (b - a)/(2 + reg); the QP answer is
-    // its clamp to the interval where both tensions stay within [t_min + kappa, t_max - kappa].
+    // Two tendons pulling against each other: t1 = a + y, t2 = b - y. With weights w_i and
+    // targets c_i, the unconstrained minimiser of (w0 (a + y - c0)^2 + w1 (b - y - c1)^2
+    // + reg y^2)/2 is y = (w0 (c0 - a) + w1 (b - c1)) / (w0 + w1 + reg): w = 1, c = 0 for
+    // squeezing, w = 1/r^2 and c the middle of each range for mid-range. The QP answer is its
+    // clamp to the interval where both tensions stay within [t_min + kappa, t_max - kappa].
     let E = DMatrix::from_column_slice(2, 1, &[1.0, -1.0]);
+    let reg = 1e-9;
     // (a, b, t_max of tendon 0, t_max of tendon 1): interior, clamped above, clamped below.
     for (a, b, m0, m1) in [(1.0, 5.0, 20.0, 20.0), (1.0, 9.0, 3.0, 20.0), (6.0, 0.5, 20.0, 2.0)] {
         let p = problem(vec![a, b], E.clone(), kappa, vec![], vec![tendon(0, 0.1, m0), tendon(1, 0.1, m1)]);
-        let reg = 1e-9;
         let lo = (0.1 + kappa - a).max(b - (m1 - kappa));
         let hi = (m0 - kappa - a).min(b - (0.1 + kappa));
         assert!(lo < hi);
-        let expected = ((b - a) / (2.0 + reg)).clamp(lo, hi);
-        let (sol, rep) = solve(OsqpQpSettings::default(), &p);
-        assert_eq!(rep.status, QpStatus::Solved, "a = {a}, b = {b}");
-        assert!((sol.y[0] - expected).abs() < 1e-6, "a = {a}, b = {b}: y = {} expected {expected}", sol.y[0]);
+        let (r0, r1) = (0.5 * (m0 - 0.1), 0.5 * (m1 - 0.1));
+        let (c0, c1) = (0.5 * (m0 + 0.1), 0.5 * (m1 + 0.1));
+        let (w0, w1) = (1.0 / (r0 * r0), 1.0 / (r1 * r1));
+        let cases = [
+            (squeezing, ((b - a) / (2.0 + reg)).clamp(lo, hi)),
+            (mid, ((w0 * (c0 - a) + w1 * (b - c1)) / (w0 + w1 + reg)).clamp(lo, hi)),
+        ];
+        for (settings, expected) in cases {
+            let (sol, rep) = solve(settings, &p);
+            assert_eq!(rep.status, QpStatus::Solved, "a = {a}, b = {b}");
+            assert!(
+                (sol.y[0] - expected).abs() < 1e-6,
+                "a = {a}, b = {b} {:?}: y = {} expected {expected}",
+                settings.formulation.objective,
+                sol.y[0]
+            );
+        }
     }
 }
 
@@ -243,6 +286,10 @@ fn no_free_parameter_is_checked_directly() {
     let (sol, rep) = solve(OsqpQpSettings::default(), &ok);
     assert_eq!(rep.status, QpStatus::TrivialFeasible);
     assert_eq!(sol.status, Status::Optimal);
+    // J of the mid-range objective at t = 3: ((3 - 10.05) / 9.95)^2 / 2
+    let J = rep.objective.unwrap();
+    assert!((J - 0.5 * ((3.0 - 10.05) / 9.95f64).powi(2)).abs() < 1e-12, "J = {J}");
+    let (_, rep) = solve(precise(QpObjective::MinSqueezing), &ok);
     assert_eq!(rep.objective, Some(4.5));
     let bad = problem(vec![0.12], DMatrix::zeros(1, 0), 0.05, vec![], vec![tendon(0, 0.1, 20.0)]);
     let (sol, rep) = solve(OsqpQpSettings::default(), &bad);

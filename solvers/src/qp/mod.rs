@@ -50,25 +50,40 @@
 //! [`Solution::min_margin`](handforce_problems::Solution::min_margin) is `>= kappa` up to the solver's tolerance. The approximation is
 //! conservative, so the QP can be infeasible while the true problem is not.
 //!
-//! **Objective** ([`QpObjective`]): by default minimum squeezing,
+//! **Objective** ([`QpObjective`]): by default [`QpObjective::MidRange`], weighted squared
+//! deviations from the middle of the limits,
 //!
 //! ```text
-//! J(y) = 1/2 sum_contacts f_z(y)^2 + 1/2 sum_tendons t_h(y)^2 + (reg / 2) ||y||^2,
+//! J(y) = 1/2 sum_tendons ((t_h - (t_min + t_max)/2) / r_h)^2
+//!      + 1/2 sum_contacts [ ((f_z - (f_min + f_max)/2) / r_c)^2 + ||f_t / r_c||^2 + ||m / (mu_t r_c)||^2 ]
+//!      + (reg / 2) ||y||^2,
 //! ```
 //!
-//! the least normal force and tendon effort that keeps every row: the classical choice
-//! (internal forces cost energy and wear), which holds the grasp at the edge of the pyramid,
-//! i.e. with true margins close to kappa, so V at the QP's point is large (on
-//! `reference-sphere3.json` V = 495.7 against min V = 1.2955). The tiny `reg`
-//! ([`QpFormulation::regularization`], default 1e-9) keeps `P` positive definite when E has
-//! directions that change neither f_z nor t (tangential forces, torsion); those directions are
-//! then fixed only to OSQP's tolerance, so y (not J) can differ between cold and warm solves.
-//! [`QpObjective::MinForceNorm`], `1/2 ||fbar(y)||^2 + (reg / 2) ||y||^2`, is the strictly
-//! convex alternative with a unique minimiser.
+//! with `r_h = (t_max - t_min)/2`, `r_c = (f_max - f_min)/2` the half ranges (J is
+//! dimensionless), tangential forces `f_t` and moments `m` (as the force `m / mu_t` they are in
+//! the friction row) aimed at the cone axis, 0. This is the classical force-distribution QP:
+//! a quadratic cost on the forces under linearised (polyhedral) friction cones, as in Kerr
+//! and Roth (Int. J. Robotics Research 4(4), 1986: pyramids inside the friction cones, forces
+//! kept away from their limits) and Nahon and Angeles (IEEE Trans. Robotics and Automation
+//! 8(4), 1992: the quadratic-programming form for real time); the quadratic is the
+//! mid-range criterion of force distribution in wire- and tendon-driven mechanisms,
+//! `min ||f - (f_min + f_max)/2||_2` (Pott, Bruckmann and Mikelsons, "Closed-form force
+//! distribution for parallel wire robots", Computational Kinematics 2009), applied to the
+//! tensions and to the contact normal forces, here normalised by each half range. We follow
+//! that mid-range criterion, not Buss, Hashimoto and Moore's (IEEE TRA 12(3), 1996) positive
+//! definite formulation, which needs no polyhedral cones and is not a QP.
+//! Every component of fbar a limit involves is in J and E has full column rank, so J is
+//! strongly convex (`P = E^T W E`, W > 0 diagonal): the minimiser is unique and ADMM converges
+//! linearly. [`QpObjective::MinSqueezing`] (`1/2 sum f_z^2 + 1/2 sum t_h^2`, the least
+//! squeezing, flat along tangential and torsion directions where only `reg` decides: an
+//! almost linear program) and [`QpObjective::MinForceNorm`] (`1/2 ||fbar||^2`) are kept for
+//! comparison. `reg` ([`QpFormulation::regularization`], default 1e-9) only matters for them.
 //!
 //! J is reported in the OSQP adapter's `QpReport::objective`; the returned [`Solution::objective`](handforce_problems::Solution::objective) is the
 //! barrier cost V(y) of eq. (30) at the QP's minimiser, via [`Solution::assess`](handforce_problems::Solution::assess), so that
 //! every solver is judged by the same yardstick.
+//! [`QpObjective::quadratic`] gives J alone, for solvers of the same objective under other
+//! constraints (`clarabel-qp`).
 //!
 //! **Size.** Per contact with nf force and nm moment components: 2^(nf-1) pyramid rows (with
 //! [`ForceBound::InscribedPyramid`]), 2^(nf-1) max-force rows, 1 min-normal row and
@@ -140,16 +155,101 @@ pub enum ForceBound {
 /// The objective J of the QP (module docs, "Objective").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum QpObjective {
+    /// Weighted squared deviations from the middle of the limits (module docs): tendon
+    /// tensions from `(t_min + t_max)/2`, contact normal forces from `(f_min + f_max)/2`,
+    /// tangential forces and moments (the latter as `m / torsion_mu`) from 0, each divided by
+    /// the half range of its limits, so J is dimensionless. Strictly convex for every problem
+    /// (every component of fbar that a limit involves is in it, and E has full column rank
+    /// on them). The default.
+    #[default]
+    MidRange,
     /// `1/2 sum_contacts f_z^2 + 1/2 sum_tendons t_h^2`: minimum squeezing, the least normal
     /// force and tendon effort that keeps every row. Flat along the directions of E that move
-    /// neither f_z nor t (tangential forces, torsion), where only the regularisation decides.
-    /// The default.
-    #[default]
+    /// neither f_z nor t (tangential forces, torsion), where only the regularisation decides:
+    /// an almost linear program, on which ADMM crawls (kept for comparison).
     MinSqueezing,
     /// `1/2 ||fbar(y)||^2`: minimum-norm force (every component, contacts and tendons).
     /// Strictly convex for every problem (E has full column rank; with an orthonormal E its
     /// Hessian is the identity), so the minimiser is unique without regularisation.
     MinForceNorm,
+}
+
+/// One squared term `weight/2 (fbar[index] - target)^2` of J.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObjectiveTerm {
+    /// Index into fbar.
+    pub index: usize,
+    /// Where the term is zero (N, or N m for moments).
+    pub target: f64,
+    /// Its weight (per N^2, or per (N m)^2 for moments).
+    pub weight: f64,
+}
+
+impl QpObjective {
+    /// The squared terms of J for `problem` (module docs, "Objective").
+    pub fn terms(self, problem: &InternalForceProblem) -> Vec<ObjectiveTerm> {
+        let term = |index, target, weight| ObjectiveTerm { index, target, weight };
+        match self {
+            QpObjective::MinForceNorm => (0..problem.len()).map(|i| term(i, 0.0, 1.0)).collect(),
+            QpObjective::MinSqueezing => problem
+                .contacts()
+                .iter()
+                .map(|c| term(c.normal, 0.0, 1.0))
+                .chain(problem.tendons().iter().map(|t| term(t.index, 0.0, 1.0)))
+                .collect(),
+            QpObjective::MidRange => {
+                let mut out = Vec::new();
+                for c in problem.contacts() {
+                    let half = half_range(c.f_min, c.f_max);
+                    let w = 1.0 / (half * half);
+                    for &i in &c.force {
+                        let target = if i == c.normal { 0.5 * (c.f_min + c.f_max) } else { 0.0 };
+                        out.push(term(i, target, w));
+                    }
+                    // a moment m counts as the force m / torsion_mu (its term in the friction row)
+                    let mt = c.torsion_mu.unwrap_or(1.0);
+                    for &i in &c.moment {
+                        out.push(term(i, 0.0, w / (mt * mt)));
+                    }
+                }
+                for t in problem.tendons() {
+                    let half = half_range(t.t_min, t.t_max);
+                    out.push(term(t.index, 0.5 * (t.t_min + t.t_max), 1.0 / (half * half)));
+                }
+                out
+            }
+        }
+    }
+
+    /// J without the regularisation as `1/2 y^T P y + q^T y + constant` over y.
+    pub fn quadratic(self, problem: &InternalForceProblem, regularization: f64) -> (DMatrix<f64>, DVector<f64>, f64) {
+        let fp = problem.particular();
+        let E = problem.internal_basis();
+        let e = problem.dim();
+        let mut P = DMatrix::identity(e, e) * regularization;
+        let mut q = DVector::zeros(e);
+        let mut constant = 0.0;
+        // w/2 (fp_i - target + E_i y)^2
+        for ObjectiveTerm { index, target, weight } in self.terms(problem) {
+            let Ei = E.row(index).transpose();
+            let r = fp[index] - target;
+            P.ger(weight, &Ei, &Ei, 1.0);
+            q.axpy(weight * r, &Ei, 1.0);
+            constant += 0.5 * weight * r * r;
+        }
+        (P, q, constant)
+    }
+}
+
+/// Half of `max - min`, or 1 when the range is empty or not finite (then the term only
+/// regularises; the limits themselves are rows).
+fn half_range(min: f64, max: f64) -> f64 {
+    let h = 0.5 * (max - min);
+    if h.is_finite() && h > 0.0 {
+        h
+    } else {
+        1.0
+    }
 }
 
 /// What QP [`PolyhedralQp::build`] writes: the bound of the force norm, the objective, and
@@ -158,7 +258,7 @@ pub enum QpObjective {
 pub struct QpFormulation {
     /// Default [`ForceBound::InscribedPyramid`].
     pub force_bound: ForceBound,
-    /// Default [`QpObjective::MinSqueezing`].
+    /// Default [`QpObjective::MidRange`].
     pub objective: QpObjective,
     /// `reg` (N^2 per unit of y^2, finite, >= 0). Default 1e-9.
     pub regularization: f64,
@@ -166,7 +266,7 @@ pub struct QpFormulation {
 
 impl Default for QpFormulation {
     fn default() -> Self {
-        Self { force_bound: ForceBound::InscribedPyramid, objective: QpObjective::MinSqueezing, regularization: 1e-9 }
+        Self { force_bound: ForceBound::InscribedPyramid, objective: QpObjective::MidRange, regularization: 1e-9 }
     }
 }
 
@@ -206,7 +306,7 @@ pub struct PolyhedralQp {
     pub P: DMatrix<f64>,
     /// Linear term of J (length e).
     pub q: DVector<f64>,
-    /// Constant term of J: 1/2 of the squared normal forces and tensions of f_p.
+    /// Constant term of J (its value at y = 0).
     pub constant: f64,
     /// Row matrix (m x e).
     pub A: DMatrix<f64>,
@@ -340,23 +440,7 @@ impl PolyhedralQp {
         }
         debug_assert_eq!(r, m);
 
-        // J = 1/2 sum_{i in S} (fp_i + E_i y)^2 + reg/2 |y|^2, with S every component of fbar
-        // (MinForceNorm) or the normal forces and tensions (MinSqueezing).
-        let mut P = DMatrix::identity(e, e) * regularization;
-        let mut q = DVector::zeros(e);
-        let mut constant = 0.0;
-        let squared: Vec<usize> = match objective {
-            QpObjective::MinForceNorm => (0..problem.len()).collect(),
-            QpObjective::MinSqueezing => {
-                problem.contacts().iter().map(|c| c.normal).chain(problem.tendons().iter().map(|t| t.index)).collect()
-            }
-        };
-        for i in squared {
-            let Ei = E.row(i).transpose();
-            P.ger(1.0, &Ei, &Ei, 1.0);
-            q.axpy(fp[i], &Ei, 1.0);
-            constant += 0.5 * fp[i] * fp[i];
-        }
+        let (P, q, constant) = objective.quadratic(problem, regularization);
         Ok(Self { P, q, constant, A, u, rows })
     }
 

@@ -18,39 +18,89 @@
 //! reason, [`QpStatus::PrimalInfeasible`], is kept in [`OsqpQp::last_report`]. In that case
 //! the returned y is the start (when given and valid) or y = 0, i.e. fbar = f_p.
 //!
-//! # OSQP settings
+//! # OSQP settings, from a work-precision sweep
 //!
-//! `eps_abs = eps_rel = 1e-7`, polishing on, verbose off, 20000 iterations, and OSQP's Ruiz
-//! equilibration **off** ([`OsqpQpSettings::scaling_iterations`] = `None`). The last one is
-//! measured, not a guess: with torsion rows (beta = 1/mu_t = 200 per N m on the reference
-//! instances) the equilibrated ADMM crawled, 11100 iterations (about 20 ms) on
-//! `reference-sphere3.json` with OSQP's default 10 passes against 325 (about 0.3 ms) without,
-//! and on 20 random soft-finger instances 17 stopped at 20000 iterations with it, none without.
-//! Normalising the rows ourselves was slower still.
+//! Defaults ([`OsqpQpSettings::default`]): `eps_abs = eps_rel = 1e-4`, OSQP's Ruiz
+//! equilibration (10 passes), rho 0.1 adapted every 25 iterations, termination checked every
+//! 25 iterations, polishing on, at most 4000 iterations, and the QP solved in **whitened
+//! variables** `x = L^T y` with `P = L L^T` (Cholesky, e x e): J becomes `1/2 |x|^2 + c^T x`,
+//! the rows `A L^-T x <= u` keep their units (newtons) and their multipliers. The objective
+//! ([`crate::qp::QpObjective::MidRange`]) is strongly convex, which is what ADMM needs; the
+//! previous minimum-squeezing objective (J almost linear, regularisation 1e-9) left OSQP at its
+//! iteration limit on 98 of the first 100 `paper-ellipse` ticks.
 //!
-//! # Workspace and timing
+//! The sweep behind the choice (release build, this 2-core machine; first 300 ticks of
+//! `paper-ellipse`, whitened, rho 0.1 unless said; cold = no start, warm = the previous
+//! tick's forces projected on this basis plus the previous duals; "optimal" counts
+//! `Status::Optimal`; row excess is `max_r (A y - u)_r` in N at the returned y; J's error is
+//! against Clarabel on the same QP to 1e-11):
+//!
+//! | eps | Ruiz | adaptive rho | cold: optimal, iterations median / max | warm: optimal, median / max | polished cold / warm | worst row excess cold (N) | median error of J cold |
+//! |---|---|---|---|---|---|---|---|
+//! | 1e-3 | 10 | every 25 | 300, 75 / 100 | 300, 25 / 75 | 0 / 223 | 4.4e-2 | 5.9e-5 |
+//! | 1e-3 | off | every 25 | 300, 100 / 125 | 300, 25 / 100 | 0 / 163 | 6.8e-2 | 6.3e-4 |
+//! | 1e-3 | 10 | off | 300, 475 / 525 | 300, 25 / 525 | 255 / 281 | 9.5e-4 | 1e-13 |
+//! | **1e-4** | **10** | **every 25** | **300, 175 / 550** | **300, 25 / 100** | **47 / 224** | **8.3e-3** | **3.5e-5** |
+//! | 1e-4 | off | every 25 | 300, 250 / 575 | 300, 25 / 125 | 55 / 163 | 8.3e-3 | 7.1e-6 |
+//! | 1e-4 | 10 | off | 300, 650 / 725 | 300, 75 / 725 | 274 / 294 | 4.9e-4 | 8e-14 |
+//! | 1e-4 | off | off | 300, 3300 / 3300 | 300, 300 / 3300 | 300 / 299 | 4e-14 | 6e-14 |
+//! | 1e-4, rho 0.01 | 10 | every 25 | 300, 200 / 400 | 300, 25 / 75 | 59 / 223 | 8.1e-3 | 4.0e-5 |
+//! | 1e-4, rho 1 | 10 | every 25 | 300, 275 / 450 | 300, 25 / 125 | 71 / 161 | 8.2e-3 | 2.2e-5 |
+//! | 1e-4, not whitened | 10 | every 25 | 300, 275 / 675 | 300, 25 / 250 | 46 / 96 | 8.3e-3 | 4.4e-5 |
+//! | 1e-5 | 10 | every 25 | 300, 575 / 2375 | 300, 25 / 750 | 212 / 276 | 8.4e-4 | 3e-13 |
+//! | 1e-6 | 10 | every 25 | 288, 1475 / 4000 | 296, 50 / 4000 | 294 / 295 | 2.0e-4 | 7e-14 |
+//! | 1e-6 | 10 | off | 300, 1100 / 1900 | 300, 250 / 1275 | 299 / 299 | 1.2e-5 | 6e-14 |
+//! | 1e-7 | 10 | off | 300, 1275 / 2950 | 300, 325 / 2325 | 300 / 300 | 5e-14 | 6e-14 |
+//! | 1e-8 | 10 | every 25 | 211, 1825 / 4000 | 204, 100 / 4000 | 300 / 300 | 2.0e-4 | 7e-14 |
+//! | 1e-8 | off | off | 0, 4000 / 4000 | 299, 2050 / 4000 | 0 / 299 | 4e-8 | 9e-10 |
+//!
+//! On `finger` and `sphere3` every setting with adaptive rho solves every QP-feasible
+//! instance within 200 iterations cold and polishes all of them (J to 1e-13). What makes
+//! `paper-ellipse` hard is geometry, not scaling: at its optimum one friction row of each pad
+//! is active and its sign twin (the other sign of the pad's tangential `f_x`, which the
+//! internal forces barely move: `|E_fx| = 0.06` against 0.15 for the other components) is
+//! 4e-3 N away and 2 degrees from parallel. ADMM splits the multiplier between the two rows
+//! for hundreds of iterations (0.015 each at eps 1e-4, then 0.029 on one), polishing guesses
+//! the wrong active set until it has settled, and no setting of rho, sigma, alpha, the
+//! adaptation tolerance or the scaling passes moved that tail. So the default stops at eps
+//! 1e-4, the loosest tolerance whose row excess stays below the smallest kappa of the sets
+//! (0.01 N): a QP row exceeded by v still implies the true limit with margin kappa - v > 0
+//! (module docs of [`crate::qp`]), so the answer is `optimal` in the sense of every other
+//! solver, with J within about 1e-4 of the QP optimum where polishing fails (exact where it
+//! succeeds). For a precise QP answer use eps 1e-7 with fixed rho (last rows), at 5 to 10
+//! times the iterations. [`OsqpQpSettings::with_tolerance`] sets `eps_abs = eps_rel`.
+//! Adaptive rho is set to a fixed interval: OSQP 0.6 is built with profiling, and its
+//! automatic interval is a fraction of the measured setup time, which makes iteration counts
+//! vary from run to run.
+//!
+//! # Workspace, warm start and timing
 //!
 //! With [`OsqpQpSettings::reuse_workspace`] (default on), the OSQP workspace is kept between
 //! calls and, for a problem with the same number of variables and rows, updated in place
 //! (`update_P_A`, `update_lin_cost`, `update_bounds`: a numeric refactorisation, no symbolic
 //! one) instead of being set up again, as a control loop solving one problem per tick would do.
-//! Matrices are passed dense (explicit zeros included) so their sparsity pattern depends on
-//! the dimensions only. Starting points: with `start = Some(y0)` OSQP's primal iterate is set
-//! to y0 (its duals are those of the previous call when the workspace was reused, zero
-//! otherwise: the usual warm start of a control loop); with `start = None` the solve is cold
-//! (x, z and the duals reset to zero), even on a reused workspace, so that `None` never
-//! depends on history. `setup_seconds` times building the QP data plus `osqp::Problem::new`
+//! Matrices are passed dense (explicit zeros included; P is the identity when whitened) so
+//! their sparsity pattern depends on the dimensions only. Starting points: with
+//! `start = Some(y0)` the solve is warm, `osqp_warm_start(x0, lambda0)` with `x0` from y0 and
+//! `lambda0` the multipliers the previous call returned if it had exactly these rows (same
+//! [`crate::qp::QpRow`] list: the same contacts and tendons, as on consecutive ticks), zero
+//! otherwise ([`QpReport::warm_duals`] says which), and rho stays where the previous solve
+//! adapted it; with `start = None` the solve is cold (x, z and the duals zero, rho back to
+//! its initial value), even on a reused workspace, so that `None` never depends on history.
+//! `setup_seconds` times building the QP data (whitening included) plus `osqp::Problem::new`
 //! (or the update); `solve_seconds` times `osqp::Problem::solve` (ADMM and polishing). Both
-//! are wall-clock times measured with `std::time::Instant`.
+//! are wall-clock times measured with `std::time::Instant`. The residuals in [`QpReport`] are
+//! OSQP's, in its variables (the dual residual of the whitened problem is `L^-1` times the
+//! one in y).
 
 #![allow(non_snake_case)]
 
 use std::borrow::Cow;
 use std::time::Instant;
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
-use super::{PolyhedralQp, QpError, QpFormulation};
+use super::{PolyhedralQp, QpError, QpFormulation, QpRow};
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
 /// The QP's errors, under the name this adapter has always used.
@@ -62,20 +112,25 @@ pub const OSQP_INFINITY: f64 = 1e30;
 /// Settings of [`OsqpQp`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OsqpQpSettings {
-    /// OSQP's absolute tolerance `eps_abs` (newtons: rows and residuals are in N). Default 1e-7.
+    /// OSQP's absolute tolerance `eps_abs`: rows in N, the dual residual in units of J (per
+    /// unit of the whitened x). Default 1e-4 (module docs: the sweep).
     pub eps_abs: f64,
-    /// OSQP's relative tolerance `eps_rel`. Default 1e-7.
+    /// OSQP's relative tolerance `eps_rel`. Default 1e-4.
     pub eps_rel: f64,
-    /// OSQP's initial ADMM step rho (adapted during the solve). Default 0.1 (OSQP's own).
+    /// OSQP's initial ADMM step rho. Default 0.1 (OSQP's own).
     pub rho: f64,
-    /// Iterations of OSQP's Ruiz equilibration of the KKT matrix (OSQP's own default is 10);
-    /// `None` turns it off. Default `None`: on instances with torsion (beta = 1/mu_t ~ 100 to
-    /// 200 per N m) the scaled ADMM crawled (reference sphere3: 11100 iterations with 10
-    /// scaling passes, 325 without; 20 synthetic soft-finger instances: 17 of 20 hit 20000
-    /// iterations with it, none without). The rows are left as they are (unit-free rescaling
-    /// of rows by their norms was slower still).
+    /// Iterations of OSQP's Ruiz equilibration of the KKT matrix; `None` (or 0) turns it off.
+    /// Default 10 (OSQP's own).
     pub scaling_iterations: Option<u32>,
-    /// OSQP's ADMM iteration limit. Default 20000.
+    /// Adapt rho every this many ADMM iterations (OSQP's `adaptive_rho_interval`); `None`
+    /// keeps rho fixed. Set explicitly: OSQP 0.6 is built with profiling, and its automatic
+    /// interval depends on the measured setup time, which makes iteration counts vary from
+    /// run to run. Default every 25 iterations.
+    pub adaptive_rho_interval: Option<u32>,
+    /// Check the termination criteria every this many iterations (OSQP's `check_termination`,
+    /// so iteration counts are multiples of it). Default 25 (OSQP's own).
+    pub check_termination: u32,
+    /// OSQP's ADMM iteration limit. Default 4000.
     pub max_iter: u32,
     /// Polish the ADMM solution (solve the KKT system of the guessed active set). Default on.
     pub polish: bool,
@@ -84,24 +139,37 @@ pub struct OsqpQpSettings {
     /// Keep OSQP's workspace between calls and update it in place when the dimensions match.
     /// Default on.
     pub reuse_workspace: bool,
+    /// Solve in whitened variables `x = L^T y`, `P = L L^T` (module docs); falls back to y
+    /// when P is not numerically positive definite or badly conditioned (`Whitened::new`).
+    /// Default on.
+    pub whiten: bool,
 }
 
 impl Default for OsqpQpSettings {
     fn default() -> Self {
         Self {
-            eps_abs: 1e-7,
-            eps_rel: 1e-7,
+            eps_abs: 1e-4,
+            eps_rel: 1e-4,
             rho: 0.1,
-            scaling_iterations: None,
-            max_iter: 20_000,
+            scaling_iterations: Some(10),
+            adaptive_rho_interval: Some(25),
+            check_termination: 25,
+            max_iter: 4000,
             polish: true,
             formulation: QpFormulation::default(),
             reuse_workspace: true,
+            whiten: true,
         }
     }
 }
 
 impl OsqpQpSettings {
+    /// These settings with `eps_abs = eps_rel = tol` (the tolerance knob of
+    /// [`crate::registry::SolverEntry::with_tolerance`]).
+    pub fn with_tolerance(self, tol: f64) -> Self {
+        Self { eps_abs: tol, eps_rel: tol, ..self }
+    }
+
     /// Check every setting: tolerances finite and >= 0, not both zero; `max_iter >= 1`;
     /// `formulation.regularization` finite and >= 0.
     pub fn validate(&self) -> Result<(), OsqpQpError> {
@@ -127,19 +195,18 @@ impl OsqpQpSettings {
                 reason: format!("must be finite and > 0, found {}", self.rho),
             });
         }
-        if self.scaling_iterations.is_some_and(|k| k > i32::MAX as u32) {
-            return Err(OsqpQpError::Settings {
-                field: "scaling_iterations",
-                reason: format!("must be <= {}", i32::MAX),
-            });
-        }
+        let c_int = |field: &'static str, v: Option<u32>, zero_ok: bool| match v {
+            Some(k) if k > i32::MAX as u32 || (k == 0 && !zero_ok) => Err(OsqpQpError::Settings {
+                field,
+                reason: format!("must be in {}..={}, found {k}", if zero_ok { 0 } else { 1 }, i32::MAX),
+            }),
+            _ => Ok(()),
+        };
+        c_int("scaling_iterations", self.scaling_iterations, true)?;
+        c_int("adaptive_rho_interval", self.adaptive_rho_interval, false)?;
+        c_int("check_termination", Some(self.check_termination), false)?;
         // OSQP takes max_iter as a C int: larger values panic on 32-bit targets.
-        if self.max_iter == 0 || self.max_iter > i32::MAX as u32 {
-            return Err(OsqpQpError::Settings {
-                field: "max_iter",
-                reason: format!("must be in 1..={}, found {}", i32::MAX, self.max_iter),
-            });
-        }
+        c_int("max_iter", Some(self.max_iter), false)?;
         Ok(())
     }
 
@@ -151,10 +218,14 @@ impl OsqpQpSettings {
             ("force bound", format!("{:?}", f.force_bound)),
             ("eps_abs / eps_rel", format!("{:e} / {:e}", self.eps_abs, self.eps_rel)),
             ("rho", self.rho.to_string()),
+            ("adaptive rho", self.adaptive_rho_interval.map_or("off".into(), |k| format!("every {k} iterations"))),
             ("scaling", self.scaling_iterations.map_or("off".into(), |k| format!("{k} Ruiz passes"))),
+            ("check termination", format!("every {} iterations", self.check_termination)),
             ("max_iter", self.max_iter.to_string()),
             ("polish", self.polish.to_string()),
             ("reuse workspace", self.reuse_workspace.to_string()),
+            ("variables", if self.whiten { "whitened, x = L^T y (P = L L^T)" } else { "y" }.into()),
+            ("warm start", "primal from the start, duals of the previous call when its rows match".into()),
         ]
     }
 
@@ -164,7 +235,10 @@ impl OsqpQpSettings {
             .eps_abs(self.eps_abs)
             .eps_rel(self.eps_rel)
             .rho(self.rho)
-            .scaling(self.scaling_iterations)
+            .scaling(self.scaling_iterations.filter(|&k| k > 0))
+            .adaptive_rho(self.adaptive_rho_interval.is_some())
+            .adaptive_rho_interval(self.adaptive_rho_interval)
+            .check_termination(Some(self.check_termination))
             .max_iter(self.max_iter)
             .polish(self.polish)
             .warm_start(true)
@@ -194,9 +268,60 @@ fn P_csc(qp: &PolyhedralQp) -> ::osqp::CscMatrix<'static> {
     }
 }
 
-/// A in OSQP's CSC form, dense (nalgebra is column-major, as CSC is).
-fn A_csc(qp: &PolyhedralQp) -> ::osqp::CscMatrix<'static> {
-    ::osqp::CscMatrix::from_column_iter_dense(qp.A.nrows(), qp.A.ncols(), qp.A.iter().copied())
+/// A matrix in OSQP's CSC form, dense (nalgebra is column-major, as CSC is).
+fn dense_csc(A: &DMatrix<f64>) -> ::osqp::CscMatrix<'static> {
+    ::osqp::CscMatrix::from_column_iter_dense(A.nrows(), A.ncols(), A.iter().copied())
+}
+
+/// The QP in whitened variables `x = L^T y` (`P = L L^T`): `1/2 |x|^2 + (L^-1 q)^T x`
+/// subject to `(A L^-T) x <= u`. The rows, and so their multipliers, are the same.
+struct Whitened {
+    /// `L^T` (upper triangular).
+    Lt: DMatrix<f64>,
+    q: DVector<f64>,
+    A: DMatrix<f64>,
+}
+
+impl Whitened {
+    /// `None` when P is not numerically positive definite, or so ill-conditioned (the
+    /// squared ratio of the smallest to the largest diagonal entry of L below 1e-10, as for the
+    /// almost linear objectives with their 1e-9 regularisation) that `L^-1` would amplify
+    /// rounding more than it helps ADMM.
+    fn new(qp: &PolyhedralQp) -> Option<Self> {
+        let chol = qp.P.clone().cholesky()?;
+        let L = chol.l();
+        let d = L.diagonal();
+        let (lo, hi) = (d.min(), d.max());
+        if !(lo > 0.0 && (lo / hi).powi(2) >= 1e-10) {
+            return None;
+        }
+        let q = L.solve_lower_triangular(&qp.q)?;
+        // A L^-T = (L^-1 A^T)^T
+        let A = L.solve_lower_triangular(&qp.A.transpose())?.transpose();
+        Some(Self { Lt: L.transpose(), q, A })
+    }
+
+    /// x of y.
+    fn to_x(&self, y: &DVector<f64>) -> DVector<f64> {
+        &self.Lt * y
+    }
+
+    /// y of x (NaN when the triangular solve fails).
+    fn to_y(&self, x: &DVector<f64>) -> DVector<f64> {
+        self.Lt.solve_upper_triangular(x).unwrap_or_else(|| DVector::from_element(x.len(), f64::NAN))
+    }
+
+    /// The identity as OSQP's upper triangle.
+    fn P_csc(&self) -> ::osqp::CscMatrix<'static> {
+        let e = self.Lt.nrows();
+        ::osqp::CscMatrix {
+            nrows: e,
+            ncols: e,
+            indptr: Cow::Owned((0..=e).collect()),
+            indices: Cow::Owned((0..e).collect()),
+            data: Cow::Owned(vec![1.0; e]),
+        }
+    }
 }
 
 /// OSQP's final status (its `Status` without the borrowed solution), or why OSQP never ran.
@@ -271,6 +396,9 @@ pub struct QpReport {
     pub rows: usize,
     /// True when OSQP's workspace of the previous call was updated instead of set up again.
     pub reused_workspace: bool,
+    /// True when the duals were warm-started from the previous call (a start was given and
+    /// the previous call returned duals for the same rows).
+    pub warm_duals: bool,
 }
 
 /// An OSQP workspace kept between calls, with what it was built for.
@@ -279,14 +407,24 @@ struct Cached {
     n: usize,
     m: usize,
     settings: OsqpQpSettings,
+    /// Whether P is the identity of the whitened variables (its pattern differs).
+    whitened: bool,
 }
 
-/// `osqp-qp`: the polyhedral minimum-squeezing QP of the module docs, solved by OSQP 0.6.
+/// The answer of the previous call, for the dual warm start of the next one.
+#[derive(Debug, Clone)]
+struct Previous {
+    rows: Vec<QpRow>,
+    duals: Vec<f64>,
+}
+
+/// `osqp-qp`: the polyhedral mid-range QP of [`crate::qp`], solved by OSQP 0.6 (module docs).
 #[derive(Default)]
 pub struct OsqpQp {
     /// Settings.
     pub settings: OsqpQpSettings,
     cache: Option<Cached>,
+    previous: Option<Previous>,
     last: Option<QpReport>,
 }
 
@@ -306,7 +444,7 @@ impl OsqpQp {
 
     /// A solver with the given settings (checked at each solve, see [`OsqpQpSettings::validate`]).
     pub fn new(settings: OsqpQpSettings) -> Self {
-        Self { settings, cache: None, last: None }
+        Self { settings, cache: None, previous: None, last: None }
     }
 
     /// The report of the last solve, if any.
@@ -341,6 +479,7 @@ impl OsqpQp {
             iterations: 0,
             rows,
             reused_workspace: false,
+            warm_duals: false,
         };
         let finish = |y: DVector<f64>, report: QpReport, setup: f64, solve: f64| {
             let sol =
@@ -371,36 +510,54 @@ impl OsqpQp {
                 iterations: 0,
                 rows: m,
                 reused_workspace: false,
+                warm_duals: false,
             };
             return finish(y, report, t0.elapsed().as_secs_f64(), 0.0);
         }
 
-        let P = P_csc(&qp);
-        let A = A_csc(&qp);
+        let white = if self.settings.whiten { Whitened::new(&qp) } else { None };
+        let (P, A, q) = match &white {
+            Some(w) => (w.P_csc(), dense_csc(&w.A), w.q.clone()),
+            None => (P_csc(&qp), dense_csc(&qp.A), qp.q.clone()),
+        };
         let l = vec![-OSQP_INFINITY; m];
         let u: Vec<f64> = qp.u.iter().map(|&v| v.min(OSQP_INFINITY)).collect();
         let settings = self.settings;
         let reuse = settings.reuse_workspace
-            && self.cache.as_ref().is_some_and(|c| c.n == e && c.m == m && c.settings == settings);
+            && self
+                .cache
+                .as_ref()
+                .is_some_and(|c| c.n == e && c.m == m && c.settings == settings && c.whitened == white.is_some());
         if reuse {
             let cached = self.cache.as_mut().expect("checked above");
             cached.problem.update_P_A(P, A);
-            cached.problem.update_lin_cost(qp.q.as_slice());
+            cached.problem.update_lin_cost(q.as_slice());
             cached.problem.update_bounds(&l, &u);
         } else {
             self.cache = None;
-            match ::osqp::Problem::new(P, qp.q.as_slice(), A, &l, &u, &settings.osqp()) {
-                Ok(problem) => self.cache = Some(Cached { problem, n: e, m, settings }),
+            match ::osqp::Problem::new(P, q.as_slice(), A, &l, &u, &settings.osqp()) {
+                Ok(problem) => self.cache = Some(Cached { problem, n: e, m, settings, whitened: white.is_some() }),
                 Err(err) => {
                     let report = failed(OsqpQpError::Setup(err.to_string()), m);
                     return finish(fallback(), report, t0.elapsed().as_secs_f64(), 0.0);
                 }
             }
         }
+        let mut report_warm_duals = false;
         let cached = self.cache.as_mut().expect("built or reused above");
         match start {
-            Some(s) => cached.problem.warm_start_x(s.as_slice()),
-            None if reuse => cached.problem.warm_start(&vec![0.0; e], &vec![0.0; m]),
+            // warm: the primal start, and the duals of the previous call if it had these rows
+            Some(s) => {
+                let duals = self.previous.as_ref().filter(|p| p.rows == qp.rows).map(|p| p.duals.clone());
+                report_warm_duals = duals.is_some();
+                let x0 = white.as_ref().map_or_else(|| s.clone(), |w| w.to_x(s));
+                cached.problem.warm_start(x0.as_slice(), &duals.unwrap_or_else(|| vec![0.0; m]));
+            }
+            // cold, even on a reused workspace: zero iterates and the initial rho
+            None if reuse => {
+                cached.problem.warm_start(&vec![0.0; e], &vec![0.0; m]);
+                cached.problem.update_rho(settings.rho);
+            }
             None => {}
         }
         let setup = t0.elapsed().as_secs_f64();
@@ -431,18 +588,24 @@ impl OsqpQp {
             iterations,
             rows: m,
             reused_workspace: reuse,
+            warm_duals: report_warm_duals,
         };
         let y = match point {
             Some(s) => {
-                let y = DVector::from_column_slice(s.x());
+                let x = DVector::from_column_slice(s.x());
+                let y = white.as_ref().map_or(x.clone(), |w| w.to_y(&x));
                 report.objective = Some(qp.objective(&y));
                 report.duals = Some(DVector::from_column_slice(s.y()));
                 report.primal_residual = Some(s.pri_res());
                 report.dual_residual = Some(s.dua_res());
                 report.polished = matches!(s.polish_status(), ::osqp::PolishStatus::Successful);
+                self.previous = Some(Previous { rows: qp.rows.clone(), duals: s.y().to_vec() });
                 y
             }
-            None => fallback(),
+            None => {
+                self.previous = None;
+                fallback()
+            }
         };
         finish(y, report, setup, solve)
     }
