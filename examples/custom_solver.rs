@@ -96,6 +96,7 @@ const BFGS: SolverEntry = SolverEntry {
     colour: [90, 90, 90],
     settings: || vec![("stop", "g^T B g / 2 <= 1e-12 max(1, |V|)".into()), ("max_iterations", "2000".into())],
     create: || Box::new(Bfgs { tolerance: 1e-12, max_iterations: 2000 }),
+    with_tolerance: Some(|tolerance| Ok(Box::new(Bfgs { tolerance, max_iterations: 2000 }))),
 };
 
 fn main() -> Result<(), handforce::Error> {

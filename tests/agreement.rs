@@ -166,6 +166,7 @@ const COPY: SolverEntry = SolverEntry {
     colour: [17, 17, 17],
     settings: || vec![("same as", "newton-ls".to_string())],
     create: || Box::new(Copy(NewtonLineSearch::default())),
+    with_tolerance: None,
 };
 
 #[test]

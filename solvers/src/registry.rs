@@ -10,12 +10,18 @@
 use handforce_problems::ForceSolver;
 use thiserror::Error;
 
-use crate::clarabel::{ClarabelMargin, ClarabelMarginSettings, ClarabelSocp, ClarabelSocpSettings};
+use crate::clarabel::{
+    ClarabelMargin, ClarabelMarginSettings, ClarabelQp, ClarabelQpSettings, ClarabelSocp, ClarabelSocpSettings,
+};
 use crate::newton::{
     FlowSettings, LineSearchSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion, TrustRegionSettings,
 };
 #[cfg(feature = "osqp")]
 use crate::qp::osqp::{OsqpQp, OsqpQpSettings};
+use crate::settings::SettingsError;
+
+/// A constructor of a solver at a given tolerance ([`SolverEntry::with_tolerance`]).
+pub type WithTolerance = fn(f64) -> Result<Box<dyn ForceSolver>, SettingsError>;
 
 /// One registered solver.
 #[derive(Debug, Clone, Copy)]
@@ -33,6 +39,16 @@ pub struct SolverEntry {
     pub settings: fn() -> Vec<(&'static str, String)>,
     /// A fresh solver with its default settings.
     pub create: fn() -> Box<dyn ForceSolver>,
+    /// A fresh solver with its tolerance set to the argument (the knob of
+    /// `bench --tolerances`: Newton's stopping test `lambda^2/2 <= tol max(1, |V|)`,
+    /// Clarabel's gap and feasibility tolerances, OSQP's `eps_abs = eps_rel`); `None` for a
+    /// solver without one. An out-of-range value is a [`SettingsError`].
+    pub with_tolerance: Option<WithTolerance>,
+}
+
+/// Box a solver built by a checked constructor.
+fn boxed<S: ForceSolver + 'static>(s: Result<S, SettingsError>) -> Result<Box<dyn ForceSolver>, SettingsError> {
+    Ok(Box::new(s?))
 }
 
 /// An unknown solver name, or a `--solver` list that names none.
@@ -69,6 +85,7 @@ mod colours {
     pub const SKY: [u8; 3] = [86, 180, 233];
     pub const GREEN: [u8; 3] = [0, 158, 115];
     pub const PURPLE: [u8; 3] = [204, 121, 167];
+    pub const YELLOW: [u8; 3] = [240, 228, 66];
     #[cfg(feature = "osqp")]
     pub const ORANGE: [u8; 3] = [230, 159, 0];
 }
@@ -82,6 +99,7 @@ pub const BUILTIN: &[SolverEntry] = &[
         colour: colours::SKY,
         settings: || FlowSettings::default().describe(),
         create: || Box::new(NewtonFlow::default()),
+        with_tolerance: Some(|tol| boxed(NewtonFlow::new(FlowSettings { tolerance: tol, ..Default::default() }))),
     },
     SolverEntry {
         name: NewtonLineSearch::NAME,
@@ -90,6 +108,9 @@ pub const BUILTIN: &[SolverEntry] = &[
         colour: colours::BLUE,
         settings: || LineSearchSettings::default().describe(),
         create: || Box::new(NewtonLineSearch::default()),
+        with_tolerance: Some(|tol| {
+            boxed(NewtonLineSearch::new(LineSearchSettings { tolerance: tol, ..Default::default() }))
+        }),
     },
     SolverEntry {
         name: NewtonTrustRegion::NAME,
@@ -98,6 +119,9 @@ pub const BUILTIN: &[SolverEntry] = &[
         colour: colours::VERMILLION,
         settings: || TrustRegionSettings::default().describe(),
         create: || Box::new(NewtonTrustRegion::default()),
+        with_tolerance: Some(|tol| {
+            boxed(NewtonTrustRegion::new(TrustRegionSettings { tolerance: tol, ..Default::default() }))
+        }),
     },
     SolverEntry {
         name: ClarabelSocp::NAME,
@@ -106,6 +130,13 @@ pub const BUILTIN: &[SolverEntry] = &[
         colour: colours::GREEN,
         settings: || ClarabelSocpSettings::default().describe(),
         create: || Box::new(ClarabelSocp::default()),
+        with_tolerance: Some(|tol| {
+            let d = ClarabelSocpSettings::default();
+            let clarabel = d.clarabel.at_accuracy(tol);
+            clarabel.validate()?;
+            let estimate_tolerance = d.estimate_tolerance.max(tol);
+            Ok(Box::new(ClarabelSocp::new(ClarabelSocpSettings { clarabel, estimate_tolerance, ..d })))
+        }),
     },
     SolverEntry {
         name: ClarabelMargin::NAME,
@@ -114,15 +145,35 @@ pub const BUILTIN: &[SolverEntry] = &[
         colour: colours::PURPLE,
         settings: || ClarabelMarginSettings::default().describe(),
         create: || Box::new(ClarabelMargin::default()),
+        with_tolerance: Some(|tol| {
+            let d = ClarabelMarginSettings::default();
+            let clarabel = d.clarabel.at_accuracy(tol);
+            clarabel.validate()?;
+            Ok(Box::new(ClarabelMargin::new(ClarabelMarginSettings { clarabel, ..d })))
+        }),
+    },
+    SolverEntry {
+        name: ClarabelQp::NAME,
+        description: "the osqp-qp objective with exact friction cones, Clarabel (one pass, its defaults)",
+        exact: false,
+        colour: colours::YELLOW,
+        settings: || ClarabelQpSettings::default().describe(),
+        create: || Box::new(ClarabelQp::default()),
+        with_tolerance: Some(|tol| boxed(ClarabelQp::new(ClarabelQpSettings::default().with_tolerance(tol)))),
     },
     #[cfg(feature = "osqp")]
     SolverEntry {
         name: OsqpQp::NAME,
-        description: "polyhedral QP (inscribed friction pyramid, minimum squeezing), OSQP",
+        description: "force-distribution QP (mid-range objective, inscribed friction pyramids), OSQP",
         exact: false,
         colour: colours::ORANGE,
         settings: || OsqpQpSettings::default().describe(),
         create: || Box::new(OsqpQp::default()),
+        with_tolerance: Some(|tol| {
+            let s = OsqpQpSettings::default().with_tolerance(tol);
+            s.validate().map_err(|e| SettingsError::new("eps_abs", e.to_string()))?;
+            Ok(Box::new(OsqpQp::new(s)))
+        }),
     },
 ];
 

@@ -1,13 +1,16 @@
 //! Clarabel behind handforce's solvers: the settings and the duality certificate shared by
-//! `clarabel-socp` ([`socp`]) and `clarabel-margin` ([`margin`]), the conversion of a
-//! [`ConicForm`] into Clarabel's data, and one run of Clarabel's interior-point method.
+//! `clarabel-socp` ([`socp`]), `clarabel-margin` ([`margin`]) and `clarabel-qp` ([`qp`]), the
+//! conversion of a [`ConicForm`] into Clarabel's data, and one run of Clarabel's
+//! interior-point method.
 
 #![allow(non_snake_case)]
 
 pub mod margin;
+pub mod qp;
 pub mod socp;
 
 pub use margin::{ClarabelMargin, ClarabelMarginSettings, MarginSolve};
+pub use qp::{ClarabelQp, ClarabelQpSettings};
 pub use socp::{ClarabelSocp, ClarabelSocpSettings};
 
 use std::time::Instant;
@@ -16,9 +19,12 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverError, SolverStatus, SupportedConeT,
 };
+use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::problem::conic::{ConeKind, ConicForm};
 use handforce_problems::Outcome;
+
+use crate::settings::{at_least_one, positive, SettingsError};
 
 /// Clarabel's tolerances and handforce's certificate, shared by `clarabel-socp` and
 /// `clarabel-margin`.
@@ -88,6 +94,52 @@ impl ClarabelSettings {
             .expect("every DefaultSettings field has a default")
     }
 
+    /// Clarabel's own defaults for its tolerances and steps (`tol_gap_abs = tol_gap_rel =
+    /// tol_feas = 1e-8`, `max_step_fraction` 0.99, refinement 1e-13), 200 iterations, and a
+    /// certificate at 1e-6 (gap) and 1e-6 (dual residual), in reach at those tolerances: what
+    /// a practitioner gets from `DefaultSettings::default()`.
+    pub fn clarabel_defaults() -> Self {
+        Self {
+            tol_gap_abs: 1e-8,
+            tol_gap_rel: 1e-8,
+            tol_feas: 1e-8,
+            max_step_fraction: 0.99,
+            certificate_gap: 1e-6,
+            certificate_dual_residual: 1e-6,
+            ..Self::default()
+        }
+    }
+
+    /// Check every setting: tolerances and the regularisation finite and > 0, the step
+    /// fraction in (0, 1], `max_iter >= 1`.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        positive("tol_gap_abs", self.tol_gap_abs)?;
+        positive("tol_gap_rel", self.tol_gap_rel)?;
+        positive("tol_feas", self.tol_feas)?;
+        positive("static_regularization", self.static_regularization)?;
+        positive("refinement_tolerance", self.refinement_tolerance)?;
+        positive("certificate_gap", self.certificate_gap)?;
+        positive("certificate_dual_residual", self.certificate_dual_residual)?;
+        if !(self.max_step_fraction > 0.0 && self.max_step_fraction <= 1.0) {
+            return Err(SettingsError::new(
+                "max_step_fraction",
+                format!("must be in (0, 1], found {}", self.max_step_fraction),
+            ));
+        }
+        at_least_one("max_iter", self.max_iter as usize)
+    }
+
+    /// The same settings at accuracy `tol`, for work-precision sweeps: gap and feasibility
+    /// tolerances `tol`, and a certificate that such a run can meet (gap `max(current,
+    /// 10 tol)`, dual residual `max(current, tol)`).
+    pub fn at_accuracy(&self, tol: f64) -> Self {
+        Self {
+            certificate_gap: self.certificate_gap.max(10.0 * tol),
+            certificate_dual_residual: self.certificate_dual_residual.max(tol),
+            ..self.with_tolerance(tol)
+        }
+    }
+
     /// The same settings with gap and feasibility tolerances `tol`.
     pub fn with_tolerance(&self, tol: f64) -> Self {
         Self { tol_gap_abs: tol, tol_gap_rel: tol, tol_feas: tol, ..*self }
@@ -154,6 +206,37 @@ impl ClarabelData {
             })
             .collect();
         Self { P, q: form.q.clone(), A, b: form.b.clone(), cones }
+    }
+
+    /// Add the quadratic `1/2 y^T P_y y + q_y^T y` on the y variables of `form`
+    /// (`P_y` symmetric e x e; Clarabel takes the upper triangle, stored dense so that the
+    /// pattern depends only on e).
+    pub fn with_quadratic(mut self, form: &ConicForm, P_y: &DMatrix<f64>, q_y: &DVector<f64>) -> Self {
+        let n = self.q.len();
+        let y = &form.y_indices;
+        // column j of P: rows y[0..=k] when j = y[k]
+        let mut col_ptr = vec![0usize; n + 1];
+        let (mut rows, mut vals) = (Vec::new(), Vec::new());
+        let mut slot = vec![None; n];
+        for (k, &j) in y.iter().enumerate() {
+            slot[j] = Some(k);
+        }
+        for j in 0..n {
+            if let Some(k) = slot[j] {
+                let mut entries: Vec<(usize, f64)> = (0..=k).map(|i| (y[i], P_y[(i, k)])).collect();
+                entries.sort_by_key(|&(r, _)| r);
+                for (r, v) in entries.into_iter().filter(|&(r, _)| r <= j) {
+                    rows.push(r);
+                    vals.push(v);
+                }
+            }
+            col_ptr[j + 1] = rows.len();
+        }
+        self.P = CscMatrix::new(n, n, col_ptr, rows, vals);
+        for (k, &j) in y.iter().enumerate() {
+            self.q[j] += q_y[k];
+        }
+        self
     }
 
     /// A Clarabel solver for this data (checks dimensions and settings).
@@ -262,16 +345,29 @@ impl ConicRun {
 pub(crate) fn run_clarabel(form: &ConicForm, settings: &ClarabelSettings, form_seconds: f64) -> ConicRun {
     let t0 = Instant::now();
     let data = ClarabelData::new(form);
-    let solver = data.solver(settings.to_clarabel());
+    run_clarabel_data(form, &data, settings, form_seconds + t0.elapsed().as_secs_f64())
+}
+
+/// [`run_clarabel`] on data already converted (and possibly given a quadratic objective).
+pub(crate) fn run_clarabel_data(
+    form: &ConicForm,
+    data: &ClarabelData,
+    settings: &ClarabelSettings,
+    form_seconds: f64,
+) -> ConicRun {
+    let t0 = Instant::now();
+    let solver = match settings.validate() {
+        Ok(()) => {
+            data.solver(settings.to_clarabel()).map_err(|e| format!("Clarabel refused the data or the settings: {e}"))
+        }
+        Err(e) => Err(e.to_string()),
+    };
     let setup_seconds = form_seconds + t0.elapsed().as_secs_f64();
     let mut solver = match solver {
         Ok(s) => s,
-        Err(e) => {
+        Err(reason) => {
             return ConicRun {
-                report: ClarabelReport {
-                    passes: 1,
-                    ..ClarabelReport::refused(format!("Clarabel refused the data or the settings: {e}"))
-                },
+                report: ClarabelReport { passes: 1, ..ClarabelReport::refused(reason) },
                 x: vec![f64::NAN; form.num_vars()],
                 iterations: 0,
                 setup_seconds,

@@ -121,6 +121,10 @@ pub enum ConicKind {
     MinV,
     /// `max s` s.t. `sigma_i(y) <= -s`, `nu_h(y) <= -s` (written as `min -s`).
     MaxMargin,
+    /// The set `sigma_i(y) <= -kappa`, `nu_h(y) <= -kappa` with a zero objective: every limit
+    /// kept with margin kappa, cones exact. A caller adds its own objective (`clarabel-qp`
+    /// adds the force-distribution QP's quadratic in y).
+    WithinKappa,
 }
 
 /// One of the five dimensionless variables of one barrier term (see the module docs).
@@ -363,6 +367,23 @@ impl ConicForm {
             bld.nonneg(terms, -row.constant, format!("{}: sigma + s <= 0", row.label));
         }
         bld.finish(ConicKind::MaxMargin, y, Some(s))
+    }
+
+    /// The constraints of the polyhedral QP with exact cones: `sigma_i(y) <= -kappa` (every
+    /// Table-I row, eq. 25) and `nu_h(y) <= -kappa` (Table II, eq. 26), on the same variables
+    /// as [`Self::max_margin`] without `s` (y, then the norm epigraphs), with `q = 0`.
+    /// Size: e + (one or two norm variables per contact) variables; one orthant row per
+    /// barrier term plus one second-order cone per contact norm.
+    pub fn within_kappa(problem: &InternalForceProblem) -> Result<Self, ProblemError> {
+        let mut bld = Builder::new();
+        let (y, rows) = add_y_and_norms(&mut bld, problem)?;
+        let kappa = problem.kappa();
+        for row in rows {
+            // -(sigma + kappa) >= 0
+            let terms: Vec<(usize, f64)> = row.terms.iter().map(|&(j, c)| (j, -c)).collect();
+            bld.nonneg(terms, -row.constant - kappa, format!("{}: sigma + kappa <= 0", row.label));
+        }
+        bld.finish(ConicKind::WithinKappa, y, None)
     }
 
     /// Number of variables n.

@@ -1,0 +1,157 @@
+//! `clarabel-qp`: the force-distribution QP of [`crate::qp`] with **exact** friction cones,
+//! solved by Clarabel in one pass.
+//!
+//! ```text
+//! minimise   J(y)                       (the QP's objective, QpObjective::MidRange by default)
+//! subject to sigma_i(y) <= -kappa       (every Table-I row, eq. 25, norms as second-order cones)
+//!            nu_h(y)    <= -kappa       (every Table-II row, eq. 26)
+//! ```
+//!
+//! The constraints are [`ConicForm::within_kappa`]: the rows of `osqp-qp`'s polyhedral QP
+//! without the linearisation (the QP replaces each friction cone by an inscribed pyramid,
+//! module docs of [`crate::qp`]). The same objective under both constraint sets shows the
+//! price of linearised cones: `osqp-qp` can only be more conservative (its feasible set is
+//! inside this one), so its J is at least this solver's, and its margins are those of a
+//! smaller set.
+//!
+//! Settings are Clarabel's own defaults ([`ClarabelSettings::clarabel_defaults`]), one pass,
+//! no rescaling: how a practitioner runs Clarabel on a QP with cones. The answer is
+//! converged when the duality certificate on J holds (the value of J recomputed at the
+//! returned y against Clarabel's dual objective, 1e-6 relative). A certificate of primal
+//! infeasibility says that no y keeps every limit with margin kappa, which is not the
+//! problem's infeasibility (a margin between 0 and kappa may still exist): it is reported as a
+//! numerical error, as `osqp-qp` does.
+//!
+//! As for every solver, the returned [`Solution::objective`] is V(y) (eq. 30) at the QP's
+//! minimiser, via [`Solution::assess`].
+
+#![allow(non_snake_case)]
+
+use std::time::Instant;
+
+use nalgebra::DVector;
+
+use handforce_problems::problem::conic::ConicForm;
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+
+use super::{run_clarabel_data, ClarabelData, ClarabelReport, ClarabelSettings};
+use crate::qp::QpFormulation;
+use crate::settings::SettingsError;
+
+/// Settings of [`ClarabelQp`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClarabelQpSettings {
+    /// Clarabel's tolerances and the certificate on J. Default
+    /// [`ClarabelSettings::clarabel_defaults`].
+    pub clarabel: ClarabelSettings,
+    /// The objective and its regularisation (the force bound is not used: the cones are
+    /// exact). Default: `osqp-qp`'s, [`QpFormulation::default`].
+    pub formulation: QpFormulation,
+}
+
+impl Default for ClarabelQpSettings {
+    fn default() -> Self {
+        Self { clarabel: ClarabelSettings::clarabel_defaults(), formulation: QpFormulation::default() }
+    }
+}
+
+impl ClarabelQpSettings {
+    /// Check every setting ([`ClarabelSettings::validate`], the regularisation finite and >= 0).
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        crate::settings::nonnegative("regularization", self.formulation.regularization)?;
+        self.clarabel.validate()
+    }
+
+    /// These settings at accuracy `tol` ([`ClarabelSettings::at_accuracy`]).
+    pub fn with_tolerance(self, tol: f64) -> Self {
+        Self { clarabel: self.clarabel.at_accuracy(tol), ..self }
+    }
+
+    /// Every setting as `name = value` pairs, for settings tables.
+    pub fn describe(&self) -> Vec<(&'static str, String)> {
+        let mut out = vec![
+            ("objective", format!("{:?} (the osqp-qp objective)", self.formulation.objective)),
+            ("constraints", "sigma_i(y) <= -kappa with exact second-order cones".into()),
+            ("passes", "one".into()),
+        ];
+        out.extend(self.clarabel.describe());
+        out
+    }
+}
+
+/// `clarabel-qp`: the QP's objective under the exact cones (module docs).
+#[derive(Debug, Clone, Default)]
+pub struct ClarabelQp {
+    settings: ClarabelQpSettings,
+    last_report: Option<ClarabelReport>,
+    last_objective: Option<f64>,
+}
+
+impl ClarabelQp {
+    /// Registry name.
+    pub const NAME: &'static str = "clarabel-qp";
+
+    /// A solver with these settings, checked ([`ClarabelQpSettings::validate`]).
+    pub fn new(settings: ClarabelQpSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self { settings, last_report: None, last_objective: None })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ClarabelQpSettings {
+        &self.settings
+    }
+
+    /// Clarabel's numbers for the last solve.
+    pub fn last_report(&self) -> Option<&ClarabelReport> {
+        self.last_report.as_ref()
+    }
+
+    /// J at the last returned y (with the regularisation), when Clarabel converged.
+    pub fn last_objective(&self) -> Option<f64> {
+        self.last_objective
+    }
+}
+
+impl ForceSolver for ClarabelQp {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    /// One Clarabel pass; `start` is ignored (Clarabel has no warm start).
+    fn solve(&mut self, problem: &InternalForceProblem, _start: Option<&DVector<f64>>) -> Solution {
+        self.last_report = None;
+        self.last_objective = None;
+        let e = problem.dim();
+        let t0 = Instant::now();
+        let fail = |report: ClarabelReport, setup: f64| {
+            (Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, 0.0), report)
+        };
+        let form = match ConicForm::within_kappa(problem) {
+            Ok(f) => f,
+            Err(err) => {
+                let (sol, report) =
+                    fail(ClarabelReport::refused(format!("the conic form: {err}")), t0.elapsed().as_secs_f64());
+                self.last_report = Some(report);
+                return sol;
+            }
+        };
+        let f = self.settings.formulation;
+        let (P, q, constant) = f.objective.quadratic(problem, f.regularization);
+        let data = ClarabelData::new(&form).with_quadratic(&form, &P, &q);
+        let run = run_clarabel_data(&form, &data, &self.settings.clarabel, t0.elapsed().as_secs_f64());
+        let y = form.extract_y(&run.x);
+        let J = if y.iter().all(|v| v.is_finite()) { 0.5 * y.dot(&(&P * &y)) + q.dot(&y) } else { f64::NAN };
+        // the certificate compares J without its constant with Clarabel's dual objective
+        let outcome = match run.outcome(J, &self.settings.clarabel) {
+            Outcome::Converged => {
+                self.last_objective = Some(J + constant);
+                Outcome::Converged
+            }
+            Outcome::MaxIterations => Outcome::MaxIterations,
+            _ => Outcome::NumericalError,
+        };
+        self.last_report = Some(run.report.clone());
+        Solution::assess(Self::NAME, problem, outcome, y, run.iterations, run.setup_seconds, run.solve_seconds)
+    }
+}
