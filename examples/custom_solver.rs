@@ -101,7 +101,7 @@ const BFGS: SolverEntry = SolverEntry {
 
 fn main() -> Result<(), handforce::Error> {
     let registry = Registry::builtin().with(BFGS)?;
-    let config = BenchConfig { solvers: vec!["newton-ls".into(), "bfgs".into()], repeat: 1, warm: false, threads: 1 };
+    let config = BenchConfig { solvers: vec!["newton-ls".into(), "bfgs".into()], ..Default::default() };
     let mut records = Vec::new();
     for set in ["sphere3", "finger"] {
         let problems: Vec<_> = sets::load(set)?.into_iter().take(20).collect();

@@ -27,6 +27,18 @@ pub struct BenchConfig {
     pub warm: bool,
     /// Worker threads, 1..=256 (see [`run_set`]).
     pub threads: usize,
+    /// Run every solver at this tolerance ([`SolverEntry::with_tolerance`]); `None`: each
+    /// solver's default settings.
+    ///
+    /// [`SolverEntry::with_tolerance`]: handforce_solvers::registry::SolverEntry::with_tolerance
+    pub tolerance: Option<f64>,
+}
+
+impl Default for BenchConfig {
+    /// No solvers, one repeat, cold, one thread, default tolerances.
+    fn default() -> Self {
+        Self { solvers: Vec::new(), repeat: 1, warm: false, threads: 1, tolerance: None }
+    }
 }
 
 /// One (solver, instance) result.
@@ -46,6 +58,8 @@ pub struct BenchRecord {
     pub constraints: usize,
     /// Solver name.
     pub solver: String,
+    /// The tolerance the solver ran at (`bench --tolerances`), `null` for its defaults.
+    pub tolerance: Option<f64>,
     /// Status.
     pub status: Status,
     /// V at the returned y.
@@ -62,6 +76,9 @@ pub struct BenchRecord {
     pub setup_seconds: f64,
     /// Solve seconds (median over repeats).
     pub solve_seconds: f64,
+    /// Heap allocations inside the timed solve (the largest over repeats), for the solvers
+    /// that count them (the Newton family); `null` otherwise.
+    pub allocations: Option<u64>,
     /// The free vector y.
     pub y: Vec<f64>,
 }
@@ -123,7 +140,14 @@ fn run_chunk(
     registry: &Registry,
     done: &mut dyn FnMut(usize),
 ) -> Result<Vec<BenchRecord>, Error> {
-    let mut solvers = config.solvers.iter().map(|n| registry.create(n)).collect::<Result<Vec<_>, _>>()?;
+    let mut solvers = config
+        .solvers
+        .iter()
+        .map(|n| match config.tolerance {
+            None => registry.create(n),
+            Some(tol) => registry.create_at(n, tol),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
@@ -131,12 +155,14 @@ fn run_chunk(
         let index = offset + k;
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
         let mut last: Vec<Option<Solution>> = vec![None; solvers.len()];
+        let mut allocations: Vec<Option<u64>> = vec![None; solvers.len()];
         // interleaved: every solver once per round, so machine noise hits all alike
         for _ in 0..repeat {
             for (k, s) in solvers.iter_mut().enumerate() {
                 let start = if config.warm { previous[k].as_ref().and_then(|f| p.warm_start_from(f)) } else { None };
                 let sol = s.solve(p, start.as_ref());
                 times[k].push((sol.setup_seconds, sol.solve_seconds));
+                allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
                 last[k] = Some(sol);
             }
         }
@@ -153,6 +179,7 @@ fn run_chunk(
                 len: p.len(),
                 constraints: p.num_constraints(),
                 solver: sol.solver.clone(),
+                tolerance: config.tolerance,
                 status: sol.status,
                 objective: sol.objective,
                 gap: f64::NAN,
@@ -161,6 +188,7 @@ fn run_chunk(
                 iterations: sol.iterations,
                 setup_seconds: median(&setup),
                 solve_seconds: median(&solve),
+                allocations: allocations[k],
                 y: sol.y.iter().cloned().collect(),
             });
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
@@ -207,7 +235,7 @@ pub fn throughput(
     let mut out = Vec::new();
     for s in solvers {
         for &t in threads {
-            let config = BenchConfig { solvers: vec![s.clone()], repeat: 1, warm: false, threads: t };
+            let config = BenchConfig { solvers: vec![s.clone()], threads: t, ..Default::default() };
             let mut best = f64::INFINITY;
             for _ in 0..repeat.max(1) {
                 let t0 = std::time::Instant::now();
@@ -259,6 +287,35 @@ pub fn run_bench(
     Ok(records)
 }
 
+/// The tolerances of the report's work-precision pass and the default of
+/// `bench --tolerances` examples.
+pub const SWEEP_TOLERANCES: [f64; 4] = [1e-4, 1e-6, 1e-8, 1e-10];
+
+/// A work-precision sweep: [`run_bench`] once per tolerance with every solver of
+/// `config.solvers` that has a tolerance knob (the others are left out), each at that
+/// tolerance; the records carry it in `tolerance`, and gaps are recomputed over the whole
+/// sweep (V_best the smallest V found at any tolerance).
+pub fn tolerance_sweep(
+    sets: &[(String, Vec<InternalForceProblem>)],
+    config: &BenchConfig,
+    tolerances: &[f64],
+    registry: &Registry,
+    progress: &mut dyn Progress,
+) -> Result<Vec<BenchRecord>, Error> {
+    let solvers: Vec<String> =
+        config.solvers.iter().filter(|n| registry.get(n).is_ok_and(|e| e.with_tolerance.is_some())).cloned().collect();
+    let mut records = Vec::new();
+    if solvers.is_empty() {
+        return Ok(records);
+    }
+    for &tol in tolerances {
+        let at = BenchConfig { solvers: solvers.clone(), tolerance: Some(tol), ..config.clone() };
+        records.extend(run_bench(sets, &at, registry, progress)?);
+    }
+    recompute_gaps(&mut records);
+    Ok(records)
+}
+
 /// Write `bench.csv`, `bench.json`, `summary.json` and `summary.txt` of `records` to `dir`
 /// (created if missing).
 pub fn write_bench_files(dir: &Path, records: &[BenchRecord]) -> Result<(), Error> {
@@ -281,6 +338,8 @@ pub struct SummaryRow {
     pub set: String,
     /// Solver.
     pub solver: String,
+    /// The tolerance of its records (`None`: default settings).
+    pub tolerance: Option<f64>,
     /// Instances.
     pub instances: usize,
     /// Status `optimal`.
@@ -303,12 +362,14 @@ pub struct SummaryRow {
     pub worst_violation: f64,
 }
 
-/// Summarise records per (set, solver), keeping the order in which they first appear.
+/// Summarise records per (set, solver, tolerance), keeping the order in which they first
+/// appear.
 pub fn summarise(records: &[BenchRecord]) -> Vec<SummaryRow> {
-    let mut order: Vec<(String, String)> = Vec::new();
-    let mut groups: BTreeMap<(String, String), Vec<&BenchRecord>> = BTreeMap::new();
+    type Key = (String, String, Option<u64>);
+    let mut order: Vec<Key> = Vec::new();
+    let mut groups: BTreeMap<Key, Vec<&BenchRecord>> = BTreeMap::new();
     for r in records {
-        let key = (r.set.clone(), r.solver.clone());
+        let key = (r.set.clone(), r.solver.clone(), r.tolerance.map(f64::to_bits));
         if !groups.contains_key(&key) {
             order.push(key.clone());
         }
@@ -324,6 +385,7 @@ pub fn summarise(records: &[BenchRecord]) -> Vec<SummaryRow> {
             SummaryRow {
                 set: key.0.clone(),
                 solver: key.1.clone(),
+                tolerance: g[0].tolerance,
                 instances: g.len(),
                 solved: count(Status::Optimal),
                 violated: count(Status::Violated),
@@ -366,7 +428,10 @@ pub fn summary_table(rows: &[SummaryRow]) -> String {
         }
         s.push_str(&format!(
             "  {:<16} {:>6} {:>8} {:>10} {:>6} {:>12.1} {:>12.1} {:>6.0} {:>10.2e} {:>10.2e}\n",
-            r.solver,
+            match r.tolerance {
+                None => r.solver.clone(),
+                Some(t) => format!("{} @{t:e}", r.solver),
+            },
             r.solved,
             r.violated,
             r.infeasible,
@@ -382,7 +447,7 @@ pub fn summary_table(rows: &[SummaryRow]) -> String {
 }
 
 /// The columns of `bench.csv`, in order.
-pub const CSV_COLUMNS: [&str; 14] = [
+pub const CSV_COLUMNS: [&str; 16] = [
     "set",
     "instance",
     "index",
@@ -397,6 +462,8 @@ pub const CSV_COLUMNS: [&str; 14] = [
     "iterations",
     "setup_seconds",
     "solve_seconds",
+    "tolerance",
+    "allocations",
 ];
 
 /// Records as CSV (RFC 4180 through the `csv` crate: names with commas or quotes are
@@ -421,6 +488,8 @@ pub fn records_csv(records: &[BenchRecord]) -> String {
             r.iterations.to_string(),
             e(r.setup_seconds),
             e(r.solve_seconds),
+            r.tolerance.map(e).unwrap_or_default(),
+            r.allocations.map(|a| a.to_string()).unwrap_or_default(),
         ])
         .expect("writing to memory");
     }
@@ -448,6 +517,8 @@ mod tests {
             iterations: 3,
             setup_seconds: 1e-6,
             solve_seconds: 2e-6,
+            tolerance: None,
+            allocations: Some(0),
             y: vec![0.0, 1.0],
         }
     }

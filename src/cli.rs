@@ -12,7 +12,9 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use handforce_solvers::registry::Registry;
 
-use crate::bench::{recompute_gaps, run_bench, summarise, summary_table, write_bench_files, BenchConfig};
+use crate::bench::{
+    recompute_gaps, run_bench, summarise, summary_table, tolerance_sweep, write_bench_files, BenchConfig,
+};
 use crate::error::{Error, EXIT_USAGE};
 use crate::export::{export_all, Format};
 use crate::output::solution_json;
@@ -142,6 +144,12 @@ enum Command {
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
         external: Vec<PathBuf>,
+        /// A work-precision sweep: comma-separated tolerances in [1e-15, 1] (at most 16), e.g.
+        /// 1e-4,1e-6,1e-8,1e-10. Every chosen solver with a tolerance setting runs at each
+        /// (Newton's stopping test, Clarabel's gap and feasibility tolerances, OSQP's eps);
+        /// rows gain `tolerance`.
+        #[arg(long, value_parser = tolerance_list)]
+        tolerances: Option<Tolerances>,
     },
     /// Judge an outside solver's answers (JSON lines: instance, solver, y, ...) with
     /// handforce's own evaluator and status rule, with the gap to the built-in exact solvers.
@@ -163,6 +171,28 @@ fn bounded_count(text: &str, max: usize) -> Result<usize, String> {
         Ok(v) if (1..=max).contains(&v) => Ok(v),
         _ => Err(format!("must be a whole number in 1..={max}")),
     }
+}
+
+/// The values of `--tolerances`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tolerances(pub Vec<f64>);
+
+/// Comma-separated tolerances, each in [1e-15, 1], 1 to 16 of them.
+fn tolerance_list(text: &str) -> Result<Tolerances, String> {
+    let mut out = Vec::new();
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        match part.parse::<f64>() {
+            Ok(v) if (1e-15..=1.0).contains(&v) => out.push(v),
+            _ => return Err(format!("{part:?}: each tolerance must be a number in [1e-15, 1]")),
+        }
+        if out.len() > 16 {
+            return Err("at most 16 tolerances".into());
+        }
+    }
+    if out.is_empty() {
+        return Err("no tolerance given".into());
+    }
+    Ok(Tolerances(out))
 }
 
 fn repeat_count(text: &str) -> Result<usize, String> {
@@ -321,7 +351,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             let index = crate::job::run_report(&job, registry, &mut Bar::default())?;
             line(&mut out, &format!("report written: {}", index.display()))?;
         }
-        Command::Bench { sets: names, solvers, repeat, limit, threads, warm, json, out: dir, external } => {
+        Command::Bench { sets: names, solvers, repeat, limit, threads, warm, json, out: dir, external, tolerances } => {
             let solvers = registry.resolve(&solvers)?;
             let mut targets = select::resolve(&set_names(names))?;
             if let Some(k) = limit {
@@ -331,10 +361,20 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             }
             let answers = external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
             crate::error::ensure_dir(&dir)?;
-            let config =
-                BenchConfig { solvers: solvers.iter().map(|s| s.to_string()).collect(), repeat, warm, threads };
+            let solvers: Vec<String> = solvers.iter().map(|s| s.to_string()).collect();
+            let config = BenchConfig { solvers, repeat, warm, threads, tolerance: None };
             let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();
-            let mut records = run_bench(&loaded, &config, registry, &mut Bar::default())?;
+            let mut records = match &tolerances {
+                None => run_bench(&loaded, &config, registry, &mut Bar::default())?,
+                Some(Tolerances(list)) => {
+                    let records = tolerance_sweep(&loaded, &config, list, registry, &mut Bar::default())?;
+                    if records.is_empty() {
+                        let name = config.solvers.join(",");
+                        return Err(handforce_solvers::registry::SolverLookupError::NoTolerance { name }.into());
+                    }
+                    records
+                }
+            };
             for a in &answers {
                 records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
             }

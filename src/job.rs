@@ -81,7 +81,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         }
     }
     let answers = job.external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
-    let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, warm: false, threads: 1 };
+    let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, ..Default::default() };
     let mut records: Vec<BenchRecord> = Vec::new();
     for t in &targets {
         records.extend(run_set(&t.name, &t.problems, &config, registry, progress)?);

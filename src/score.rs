@@ -254,6 +254,7 @@ pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecor
                 len: p.len(),
                 constraints: p.num_constraints(),
                 solver,
+                tolerance: None,
                 status: Status::NumericalError,
                 objective: f64::NAN,
                 gap: f64::NAN,
@@ -262,6 +263,7 @@ pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecor
                 iterations: s.answer.iterations.unwrap_or(0),
                 setup_seconds: f64::NAN,
                 solve_seconds: s.answer.solve_seconds.unwrap_or(f64::NAN),
+                allocations: None,
                 y: s.answer.y.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
             };
             Some(match &s.result {

@@ -178,8 +178,7 @@ fn a_registered_solver_joins_every_table() {
     check_set("sphere3", &registry);
     // the bench and the report
     let problems: Vec<_> = sets::load("sphere3").unwrap().into_iter().take(5).collect();
-    let config =
-        BenchConfig { solvers: vec!["newton-ls".into(), "newton-ls-copy".into()], repeat: 1, warm: false, threads: 1 };
+    let config = BenchConfig { solvers: vec!["newton-ls".into(), "newton-ls-copy".into()], ..Default::default() };
     let records = run_set("sphere3", &problems, &config, &registry, &mut Silent).unwrap();
     assert_eq!(records.iter().filter(|r| r.solver == "newton-ls-copy").count(), 5);
     let dir = common::tmpdir("registered-solver");

@@ -286,3 +286,42 @@ fn bench_with_two_threads_gives_the_same_answers() {
     let o = bin().args(["bench", "--threads", "0", "--out"]).arg(dir.join("z")).output().unwrap();
     assert_usage_error(&o, "--threads");
 }
+
+#[test]
+fn a_tolerance_sweep_tags_rows_and_tighter_tolerances_close_the_gap() {
+    let dir = tmpdir("tolerances");
+    let o = bin()
+        .args(["bench", "--sets", "sphere3", "--limit", "6", "--repeat", "1", "--solvers", "newton-ls,clarabel-socp"])
+        .args(["--tolerances", "1e-3,1e-10", "--json", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows: Vec<serde_json::Value> =
+        String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(rows.len(), 2 * 2 * 6);
+    let gaps = |solver: &str, tol: f64| -> Vec<f64> {
+        rows.iter()
+            .filter(|r| r["solver"] == solver && r["tolerance"].as_f64() == Some(tol))
+            .map(|r| r["gap"].as_f64().unwrap())
+            .collect()
+    };
+    for solver in ["newton-ls", "clarabel-socp"] {
+        let (loose, tight) = (gaps(solver, 1e-3), gaps(solver, 1e-10));
+        assert_eq!((loose.len(), tight.len()), (6, 6), "{solver}");
+        // the stopping tests bound the gap: lambda^2/2 ~ V - V* for Newton, the duality gap
+        // (relative, after Clarabel's scaling) for Clarabel
+        assert!(tight.iter().all(|&g| g <= 1e-8), "{solver} at 1e-10: {tight:?}");
+        assert!(loose.iter().all(|&g| g <= 1e-1), "{solver} at 1e-3: {loose:?}");
+        assert!(loose.iter().sum::<f64>() > tight.iter().sum::<f64>(), "{solver}: {loose:?} vs {tight:?}");
+    }
+    // Newton rows count allocations in the timed solve; Clarabel's do not count
+    for r in &rows {
+        let expected = if r["solver"] == "newton-ls" { serde_json::json!(0) } else { serde_json::Value::Null };
+        assert_eq!(r["allocations"], expected, "{}", r["solver"]);
+    }
+    for bad in ["0", "1e-20", "nan", ",", "2"] {
+        let o = bin().args(["bench", "--tolerances", bad, "--out"]).arg(dir.join("z")).output().unwrap();
+        assert_usage_error(&o, "--tolerances");
+    }
+}

@@ -42,6 +42,8 @@ fn rec(
         iterations,
         setup_seconds: 1e-6,
         solve_seconds: us * 1e-6,
+        tolerance: None,
+        allocations: None,
         y: vec![0.0; dim],
     }
 }

@@ -89,6 +89,13 @@ pub fn installed() -> bool {
     allocations() > before
 }
 
+static INSTALLED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+
+/// [`installed`], checked once per process (cheap after the first call).
+pub fn is_counting() -> bool {
+    *INSTALLED.get_or_init(installed)
+}
+
 /// Run `f` and return its result with the number of allocations the calling thread made
 /// inside it.
 pub fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {

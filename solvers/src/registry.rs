@@ -76,6 +76,20 @@ pub enum SolverLookupError {
         /// The name.
         name: String,
     },
+    /// A tolerance was asked of a solver without a tolerance knob.
+    #[error("solver {name:?} has no tolerance setting")]
+    NoTolerance {
+        /// The name.
+        name: String,
+    },
+    /// The tolerance is out of the solver's range.
+    #[error("solver {name:?}: {source}")]
+    Settings {
+        /// The name.
+        name: String,
+        /// What is wrong.
+        source: SettingsError,
+    },
 }
 
 /// Okabe-Ito colours (colour-blind safe), one per built-in solver.
@@ -226,6 +240,20 @@ impl Registry {
     /// A fresh solver `name` with default settings.
     pub fn create(&self, name: &str) -> Result<Box<dyn ForceSolver>, SolverLookupError> {
         Ok((self.get(name)?.create)())
+    }
+
+    /// A fresh solver `name` at tolerance `tol` ([`SolverEntry::with_tolerance`]).
+    ///
+    /// ```
+    /// use handforce_solvers::registry::Registry;
+    /// let r = Registry::builtin();
+    /// assert!(r.create_at("newton-ls", 1e-6).is_ok());
+    /// assert!(r.create_at("newton-ls", f64::NAN).is_err());
+    /// ```
+    pub fn create_at(&self, name: &str, tol: f64) -> Result<Box<dyn ForceSolver>, SolverLookupError> {
+        let entry = self.get(name)?;
+        let make = entry.with_tolerance.ok_or_else(|| SolverLookupError::NoTolerance { name: name.to_string() })?;
+        make(tol).map_err(|source| SolverLookupError::Settings { name: name.to_string(), source })
     }
 
     /// Resolve a `--solver` argument: `all`, one name, or a comma-separated list (blanks

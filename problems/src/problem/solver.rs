@@ -88,6 +88,9 @@ pub struct Solution {
     /// warm-start projection ([`InternalForceProblem::warm_start_into`], about
     /// `2 N e + 2 e^2` flops) nor the judging of the answer in [`Solution::assess`].
     pub solve_seconds: f64,
+    /// Heap allocations inside the timed solve, when the solver counts them and the binary
+    /// counts allocations (`handforce_solvers::alloc_count`); `None` otherwise.
+    pub allocations: Option<u64>,
 }
 
 impl Solution {
@@ -128,6 +131,7 @@ impl Solution {
             iterations,
             setup_seconds,
             solve_seconds,
+            allocations: None,
         }
     }
 }

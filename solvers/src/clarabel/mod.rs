@@ -131,10 +131,13 @@ impl ClarabelSettings {
 
     /// The same settings at accuracy `tol`, for work-precision sweeps: gap and feasibility
     /// tolerances `tol`, and a certificate that such a run can meet (gap `max(current,
-    /// 10 tol)`, dual residual `max(current, tol)`).
+    /// 100 tol)`, dual residual `max(current, tol)`). The factor 100: Clarabel's tolerances
+    /// hold in its equilibrated, cost-scaled problem; measured on `finger` at tol 1e-4, V at
+    /// the returned y and the dual objective differ by up to 1.3e-3 relative (with y as good
+    /// as newton-ls's to 1e-6), which a certificate at 10 tol rejected on 10 of 30 instances.
     pub fn at_accuracy(&self, tol: f64) -> Self {
         Self {
-            certificate_gap: self.certificate_gap.max(10.0 * tol),
+            certificate_gap: self.certificate_gap.max(100.0 * tol),
             certificate_dual_residual: self.certificate_dual_residual.max(tol),
             ..self.with_tolerance(tol)
         }

@@ -302,16 +302,24 @@ impl<R: StepRule> ForceSolver for Newton<R> {
     }
 
     /// [`Newton::prepare`] (timed as `setup_seconds`), [`Newton::run`] (timed as
-    /// `solve_seconds`; it allocates nothing), and the result judged by `Solution::assess`
-    /// (allocates the solution's vectors; not timed).
+    /// `solve_seconds`; it allocates nothing: counted in `allocations` when the binary counts
+    /// allocations), and the result judged by `Solution::assess` (allocates the solution's
+    /// vectors; not timed).
     fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
         let t0 = Instant::now();
         self.prepare(problem, start);
         let setup = t0.elapsed().as_secs_f64();
+        let before = crate::alloc_count::allocations();
         let t1 = Instant::now();
         let report = self.run(problem);
         let solve = t1.elapsed().as_secs_f64();
-        Solution::assess(R::SOLVER, problem, report.outcome, self.y().clone(), report.iterations, setup, solve)
+        let allocations = crate::alloc_count::allocations() - before;
+        let mut sol =
+            Solution::assess(R::SOLVER, problem, report.outcome, self.y().clone(), report.iterations, setup, solve);
+        if crate::alloc_count::is_counting() {
+            sol.allocations = Some(allocations);
+        }
+        sol
     }
 }
 

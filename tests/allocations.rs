@@ -1,0 +1,39 @@
+//! The bench path counts heap allocations inside every Newton solve's timed part
+//! (`allocations` in bench rows), and there are none: the three Newton variants, cold and
+//! warm, on every built-in set (the first 40 instances of each), through the same
+//! `run_set` that `handforce bench` runs. This binary installs the counting allocator, as
+//! the `handforce` binary does.
+
+use handforce::bench::{run_set, BenchConfig};
+use handforce::progress::Silent;
+use handforce::sets;
+use handforce_solvers::alloc_count::{self, CountingAllocator};
+use handforce_solvers::registry::Registry;
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+#[test]
+fn newton_solves_allocate_nothing_in_the_bench_on_every_builtin_set() {
+    assert!(alloc_count::installed());
+    let registry = Registry::builtin();
+    let newton = ["newton-flow", "newton-ls", "newton-tr"];
+    let solvers: Vec<String> = newton.iter().map(|s| s.to_string()).chain(["clarabel-margin".to_string()]).collect();
+    for name in sets::names() {
+        let mut problems = sets::load(name).unwrap();
+        problems.truncate(40);
+        for warm in [false, true] {
+            let config = BenchConfig { solvers: solvers.clone(), repeat: 2, warm, ..Default::default() };
+            let records = run_set(name, &problems, &config, &registry, &mut Silent).unwrap();
+            assert_eq!(records.len(), problems.len() * solvers.len());
+            for r in &records {
+                if newton.contains(&r.solver.as_str()) {
+                    assert_eq!(r.allocations, Some(0), "{name} warm={warm} {} {}", r.solver, r.instance);
+                } else {
+                    // a solver that does not count says so, rather than claiming 0
+                    assert_eq!(r.allocations, None, "{}", r.solver);
+                }
+            }
+        }
+    }
+}
