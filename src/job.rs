@@ -39,6 +39,10 @@ pub struct ReportJob {
 /// How many instances the throughput pass solves (with 1 and 2 threads, twice each).
 pub const THROUGHPUT_INSTANCES: usize = 200;
 
+/// How many of the first instances of every target the work-precision sweep solves, at each
+/// of [`bench::SWEEP_TOLERANCES`], once each.
+pub const PRECISION_INSTANCES: usize = 30;
+
 /// How many of the first ticks of the trajectory set the warm pass solves (bounded by the
 /// job's `limit`).
 pub const WARM_TICKS: usize = 300;
@@ -120,6 +124,12 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         }
         progress.finish();
     }
+    // work-precision: every solver with a tolerance knob at every sweep tolerance, cold
+    let precision_n = job.limit.unwrap_or(usize::MAX).min(PRECISION_INSTANCES);
+    let firsts: Vec<(String, Vec<_>)> =
+        targets.iter().map(|t| (t.name.clone(), t.problems[..t.problems.len().min(precision_n)].to_vec())).collect();
+    let sweep = BenchConfig { repeat: 1, ..config.clone() };
+    let precision_records = bench::tolerance_sweep(&firsts, &sweep, &bench::SWEEP_TOLERANCES, registry, progress)?;
     for a in &answers {
         records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
     }
@@ -151,6 +161,14 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
             ("instances per set".into(), job.limit.map_or("all".into(), |k| format!("first {k}"))),
             ("timing".into(), "solve only; setup (workspace, conic data) reported separately".into()),
             (
+                "work-precision sweep".into(),
+                format!(
+                    "first {precision_n} instances of every set, cold, once each, every solver with a tolerance \
+                     setting at {}",
+                    bench::SWEEP_TOLERANCES.map(|t| format!("{t:e}")).join(", ")
+                ),
+            ),
+            (
                 "warm pass".into(),
                 match motion {
                     Some(t) if !warm_records.is_empty() => format!(
@@ -174,6 +192,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         solver_margins,
         warm_records,
         throughput,
+        precision_records,
         solvers: registry.entries().to_vec(),
         ..Default::default()
     };

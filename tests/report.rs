@@ -190,9 +190,27 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
                 })
             })
             .collect(),
+        precision_records: precision_records(),
         solvers: handforce_solvers::registry::BUILTIN.to_vec(),
         options: Default::default(),
     }
+}
+
+/// A sweep on sphere3: newton-ls closes its gap as the tolerance tightens (1e-5, then 1e-9,
+/// and slower), clarabel-margin minimises something else (gap 0.3 at both tolerances).
+fn precision_records() -> Vec<BenchRecord> {
+    let mut out = Vec::new();
+    for (tol, gap_ls, us) in [(1e-4, 1e-5, 40.0), (1e-8, 1e-9, 60.0)] {
+        for index in 0..3 {
+            for (solver, gap, us) in [("newton-ls", gap_ls, us), ("clarabel-margin", 0.3, 500.0)] {
+                let mut r = rec("sphere3", index, 4, solver, "optimal", us, 1.0 + gap, 10);
+                r.tolerance = Some(tol);
+                r.gap = gap;
+                out.push(r);
+            }
+        }
+    }
+    out
 }
 
 fn svg_files(dir: &Path) -> Vec<String> {
@@ -245,9 +263,20 @@ fn writes_every_figure_referenced_by_both_indexes() {
         "fig_contact_margins.svg",
         "fig_growth.svg",
         "fig_throughput.svg",
+        "fig_work_precision_gap_sphere3.svg",
+        "fig_work_precision_margin_sphere3.svg",
     ] {
         assert!(svgs.contains(&name.to_string()), "missing {name}: {svgs:?}");
     }
+    // the work-precision gap figure draws the minimiser of V and says why the other is left out
+    let wp = files.figures.iter().find(|f| f.file == "fig_work_precision_gap_sphere3.svg").unwrap();
+    assert!(
+        wp.caption.contains("newton-ls: gap 1.00e-5 at 40 us (tolerance 1e-4) to 1.00e-9 at 60 us (1e-8)"),
+        "{}",
+        wp.caption
+    );
+    assert!(wp.caption.contains("minimise another objective") && wp.caption.contains("clarabel-margin"));
+    assert!(wp.caption.contains("first 3 instances of sphere3"), "{}", wp.caption);
     // the title is escaped, configuration/versions/machine are shown
     assert!(html.contains("synthetic &lt;report&gt; &amp; test"));
     assert!(html.contains("paper.json") && html.contains("0.1.0") && html.contains("2 cores, test machine"));
@@ -290,7 +319,12 @@ fn missing_trajectory_is_skipped_and_said() {
     inp.solver_margins = None;
     let files = write_report(&dir, &inp).unwrap();
     let svgs = svg_files(&dir);
-    assert!(!svgs.iter().any(|n| n.contains("snapshots") || n.contains("tensions") || n.contains("margin")));
+    // the motion figures and the margins along the trajectory (not the work-precision ones)
+    let motion = |n: &&String| !n.starts_with("fig_work_precision");
+    assert!(!svgs
+        .iter()
+        .filter(motion)
+        .any(|n| n.contains("snapshots") || n.contains("tensions") || n.contains("margin")));
     assert!(svgs.contains(&"fig_performance_profile.svg".to_string()));
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
     assert!(html.contains("Not drawn"));

@@ -32,6 +32,9 @@ pub struct ReportInputs {
     /// controller pays per tick, compared with `records` on the same instances
     /// ([`crate::report::warm`]). Empty skips that figure.
     pub warm_records: Vec<BenchRecord>,
+    /// A work-precision sweep ([`crate::bench::tolerance_sweep`]): the same instances solved
+    /// at several tolerances, records tagged with `tolerance`. Empty skips those figures.
+    pub precision_records: Vec<BenchRecord>,
     /// Instances per second with 1 and 2 threads ([`crate::bench::throughput`]); empty skips
     /// that figure.
     pub throughput: Vec<Throughput>,

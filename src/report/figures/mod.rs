@@ -3,11 +3,13 @@
 //! its caption, and when it is skipped.
 
 mod feasibility;
+mod precision;
 mod solvers;
 mod throughput;
 mod trajectory;
 
 use feasibility::feasibility_figures;
+use precision::precision_figures;
 use solvers::{solver_figures, warm_figure};
 use throughput::throughput_figure;
 use trajectory::trajectory_figures;
@@ -83,6 +85,7 @@ pub(crate) fn build(inputs: &ReportInputs) -> Result<FigureSet, ReportError> {
     solver_figures(inputs, &solvers, &sets, &palette, size, &mut out)?;
     warm_figure(inputs, &solvers, &palette, size, &mut out)?;
     throughput_figure(inputs, &palette, size, &mut out)?;
+    precision_figures(inputs, &palette, size, &mut out)?;
     feasibility_figures(inputs, &palette, size, &mut out)?;
     Ok(out)
 }
