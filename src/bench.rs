@@ -20,7 +20,8 @@ use crate::Error;
 pub struct BenchConfig {
     /// Solver names (of the registry the run is given).
     pub solvers: Vec<String>,
-    /// Solves per (solver, instance); the reported time is their median.
+    /// Solves per (solver, instance); the reported time is their median. A solve slower than
+    /// [`REPEAT_BELOW_SECONDS`] is done once.
     pub repeat: usize,
     /// Warm start every solve from the same solver's answer on the previous instance of the
     /// set (a trajectory); the first instance is solved cold.
@@ -82,6 +83,12 @@ pub struct BenchRecord {
     /// The free vector y.
     pub y: Vec<f64>,
 }
+
+/// Solves slower than this (seconds, the first of an instance) are not repeated: machine
+/// noise (tens of microseconds) is small against them, and repeating them is what made the
+/// main job long (clarabel-socp at 80 ms on 1500 ticks, three times). Faster solves are
+/// repeated `BenchConfig::repeat` times and their median is reported.
+pub const REPEAT_BELOW_SECONDS: f64 = 2e-3;
 
 /// Run `config` on the instances of one set with the solvers of `registry`; `progress` is
 /// told after every instance (with several threads, after every chunk).
@@ -156,9 +163,13 @@ fn run_chunk(
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
         let mut last: Vec<Option<Solution>> = vec![None; solvers.len()];
         let mut allocations: Vec<Option<u64>> = vec![None; solvers.len()];
-        // interleaved: every solver once per round, so machine noise hits all alike
-        for _ in 0..repeat {
+        // interleaved: every solver once per round, so machine noise hits all alike; a solver
+        // whose first solve took longer than REPEAT_BELOW_SECONDS is timed once
+        for round in 0..repeat {
             for (k, s) in solvers.iter_mut().enumerate() {
+                if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
+                    continue;
+                }
                 let start = if config.warm { previous[k].as_ref().and_then(|f| p.warm_start_from(f)) } else { None };
                 let sol = s.solve(p, start.as_ref());
                 times[k].push((sol.setup_seconds, sol.solve_seconds));

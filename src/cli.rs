@@ -108,6 +108,10 @@ enum Command {
         /// Only the first K instances of each set (K >= 1).
         #[arg(long, value_parser = instance_count)]
         limit: Option<usize>,
+        /// Thin a set with more instances than K to every k-th one (at most K remain; the
+        /// trajectory keeps its time span).
+        #[arg(long, default_value_t = crate::job::MAX_PER_SET, value_parser = instance_count)]
+        max_per_set: usize,
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
         external: Vec<PathBuf>,
@@ -335,7 +339,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             line(&mut out, &serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
             eprintln!("recorded {} ticks in {:.1} s to {}", summary.ticks, summary.wall_seconds, dir.display());
         }
-        Command::Report { out: dir, sets: names, solvers, repeat, limit, external } => {
+        Command::Report { out: dir, sets: names, solvers, repeat, limit, max_per_set, external } => {
             let solvers = registry.resolve(&solvers)?;
             let names = set_names(names);
             select::resolve(&names)?;
@@ -346,6 +350,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 solvers: solvers.iter().map(|s| s.to_string()).collect(),
                 repeat,
                 limit,
+                max_per_set,
                 external,
             };
             let index = crate::job::run_report(&job, registry, &mut Bar::default())?;

@@ -30,14 +30,22 @@ pub struct ReportJob {
     pub solvers: Vec<String>,
     /// Repeats per (solver, instance).
     pub repeat: usize,
-    /// At most this many instances per set.
+    /// At most this many instances per set (the first ones).
     pub limit: Option<usize>,
+    /// A set with more instances than this is thinned to every k-th instance, k the
+    /// smallest that leaves at most this many (a trajectory keeps its whole time span; the
+    /// warm pass still runs on consecutive ticks). Default [`MAX_PER_SET`].
+    pub max_per_set: usize,
     /// Answers files of outside solvers ([`crate::score`]).
     pub external: Vec<PathBuf>,
 }
 
 /// How many instances the throughput pass solves (with 1 and 2 threads, twice each).
-pub const THROUGHPUT_INSTANCES: usize = 200;
+pub const THROUGHPUT_INSTANCES: usize = 100;
+
+/// The default [`ReportJob::max_per_set`]: `paper-ellipse` (1500 ticks) is benchmarked on
+/// every third tick, which keeps the main job under 5 minutes on a 2-core machine.
+pub const MAX_PER_SET: usize = 500;
 
 /// How many of the first instances of every target the work-precision sweep solves, at each
 /// of [`bench::SWEEP_TOLERANCES`], once each.
@@ -87,8 +95,19 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
     let answers = job.external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
     let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, ..Default::default() };
     let mut records: Vec<BenchRecord> = Vec::new();
+    let mut thinned = Vec::new();
     for t in &targets {
-        records.extend(run_set(&t.name, &t.problems, &config, registry, progress)?);
+        let every = t.problems.len().div_ceil(job.max_per_set.max(1)).max(1);
+        let chosen: Vec<_> = t.problems.iter().step_by(every).cloned().collect();
+        if every > 1 {
+            thinned.push(format!("{}: every {every}th of {} ({})", t.name, t.problems.len(), chosen.len()));
+        }
+        let mut recs = run_set(&t.name, &chosen, &config, registry, progress)?;
+        // positions in the whole set, so that the margin figure finds each tick's time
+        for r in &mut recs {
+            r.index *= every;
+        }
+        records.extend(recs);
     }
     let motion = targets.iter().find(|t| t.recording.is_some());
     let (hand_label, trajectory) = match motion.map(trajectory_of).transpose()?.flatten() {
@@ -158,7 +177,22 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                 },
             ),
             ("repeats per (solver, instance)".into(), format!("{} (median solve time, interleaved)", job.repeat)),
-            ("instances per set".into(), job.limit.map_or("all".into(), |k| format!("first {k}"))),
+            (
+                "instances per set".into(),
+                format!(
+                    "{}{}",
+                    job.limit.map_or("all".into(), |k| format!("first {k}")),
+                    if thinned.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; thinned to at most {} per set: {}", job.max_per_set, thinned.join(", "))
+                    }
+                ),
+            ),
+            (
+                "repeats".into(),
+                format!("solves slower than {} ms are timed once", crate::bench::REPEAT_BELOW_SECONDS * 1e3),
+            ),
             ("timing".into(), "solve only; setup (workspace, conic data) reported separately".into()),
             (
                 "work-precision sweep".into(),
