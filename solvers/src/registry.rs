@@ -147,9 +147,8 @@ pub const BUILTIN: &[SolverEntry] = &[
         with_tolerance: Some(|tol| {
             let d = ClarabelSocpSettings::default();
             let clarabel = d.clarabel.at_accuracy(tol);
-            clarabel.validate()?;
             let estimate_tolerance = d.estimate_tolerance.max(tol);
-            Ok(Box::new(ClarabelSocp::new(ClarabelSocpSettings { clarabel, estimate_tolerance, ..d })))
+            boxed(ClarabelSocp::new(ClarabelSocpSettings { clarabel, estimate_tolerance, ..d }))
         }),
     },
     SolverEntry {
@@ -161,9 +160,7 @@ pub const BUILTIN: &[SolverEntry] = &[
         create: || Box::new(ClarabelMargin::default()),
         with_tolerance: Some(|tol| {
             let d = ClarabelMarginSettings::default();
-            let clarabel = d.clarabel.at_accuracy(tol);
-            clarabel.validate()?;
-            Ok(Box::new(ClarabelMargin::new(ClarabelMarginSettings { clarabel, ..d })))
+            boxed(ClarabelMargin::new(ClarabelMarginSettings { clarabel: d.clarabel.at_accuracy(tol), ..d }))
         }),
     },
     SolverEntry {

@@ -330,7 +330,7 @@ fn one_uniform_pass_suffices_on_the_reference() {
     let inst = read_instance(&data("reference-sphere3.json")).unwrap();
     let reference = inst.reference.unwrap();
     let settings = ClarabelSocpSettings { max_rescales: 0, ..ClarabelSocpSettings::default() };
-    let mut solver = ClarabelSocp::new(settings);
+    let mut solver = ClarabelSocp::new(settings).unwrap();
     let sol = solver.solve(&inst.problem, None);
     assert_eq!(sol.status, Status::Optimal);
     assert_eq!(solver.last_report().unwrap().passes, 1);
@@ -355,4 +355,26 @@ fn a_refusal_is_reported_with_its_reason() {
     assert!(report.status.is_none());
     let why = report.refusal.as_deref().expect("a reason");
     assert!(why.starts_with("the max-margin conic form: ") && why.contains("no constraints"), "{why}");
+}
+
+#[test]
+fn bad_clarabel_settings_are_refused_when_the_solver_is_built() {
+    use handforce_solvers::clarabel::{ClarabelMargin, ClarabelMarginSettings, ClarabelSettings};
+    let bad = ClarabelSettings { tol_gap_rel: -1.0, ..ClarabelSettings::default() };
+    let err = ClarabelSocp::new(ClarabelSocpSettings { clarabel: bad, ..Default::default() }).unwrap_err();
+    assert_eq!(err.field, "tol_gap_rel");
+    let err =
+        ClarabelSocp::new(ClarabelSocpSettings { estimate_tolerance: f64::NAN, ..Default::default() }).unwrap_err();
+    assert_eq!(err.field, "estimate_tolerance");
+    let err = ClarabelMargin::new(ClarabelMarginSettings { infeasibility_tolerance: -1.0, ..Default::default() })
+        .unwrap_err();
+    assert_eq!(err.field, "infeasibility_tolerance");
+    let bad = ClarabelSettings { max_step_fraction: 0.0, ..ClarabelSettings::default() };
+    assert!(ClarabelMargin::new(ClarabelMarginSettings { clarabel: bad, ..Default::default() }).is_err());
+    // the defaults and the tolerance knob's settings are valid
+    assert!(ClarabelSocp::new(ClarabelSocpSettings::default()).is_ok());
+    let r = handforce_solvers::registry::Registry::builtin();
+    for name in ["clarabel-socp", "clarabel-margin", "clarabel-qp"] {
+        assert!(r.create_at(name, 1e-4).is_ok() && r.create_at(name, 0.0).is_err(), "{name}");
+    }
 }

@@ -26,6 +26,7 @@ use handforce_problems::problem::conic::ConicForm;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
 use super::{run_clarabel, ClarabelReport, ClarabelSettings};
+use crate::settings::SettingsError;
 
 /// Settings of [`ClarabelMargin`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,6 +45,13 @@ pub struct ClarabelMarginSettings {
 }
 
 impl ClarabelMarginSettings {
+    /// Check every setting: [`ClarabelSettings::validate`] and the infeasibility tolerance
+    /// finite and >= 0.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        crate::settings::nonnegative("infeasibility_tolerance", self.infeasibility_tolerance)?;
+        self.clarabel.validate()
+    }
+
     /// Every setting as `name = value` pairs, for settings tables.
     pub fn describe(&self) -> Vec<(&'static str, String)> {
         let mut out = self.clarabel.describe();
@@ -87,8 +95,9 @@ impl ClarabelMargin {
     pub const NAME: &'static str = "clarabel-margin";
 
     /// A solver with these settings.
-    pub fn new(settings: ClarabelMarginSettings) -> Self {
-        Self { settings, last_margin: None, last_report: None }
+    pub fn new(settings: ClarabelMarginSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self { settings, last_margin: None, last_report: None })
     }
 
     /// The settings.

@@ -51,6 +51,7 @@ use std::time::Instant;
 use nalgebra::DVector;
 
 use super::{run_clarabel, ClarabelReport, ClarabelSettings};
+use crate::settings::SettingsError;
 use handforce_problems::problem::conic::{ConicForm, TermScale};
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
@@ -67,6 +68,13 @@ pub struct ClarabelSocpSettings {
 }
 
 impl ClarabelSocpSettings {
+    /// Check every setting: [`ClarabelSettings::validate`] and the estimate tolerance finite
+    /// and > 0.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        crate::settings::positive("estimate_tolerance", self.estimate_tolerance)?;
+        self.clarabel.validate()
+    }
+
     /// Every setting as `name = value` pairs, for settings tables.
     pub fn describe(&self) -> Vec<(&'static str, String)> {
         let mut out = vec![(
@@ -100,8 +108,9 @@ impl ClarabelSocp {
     pub const NAME: &'static str = "clarabel-socp";
 
     /// A solver with these settings.
-    pub fn new(settings: ClarabelSocpSettings) -> Self {
-        Self { settings, last_report: None }
+    pub fn new(settings: ClarabelSocpSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self { settings, last_report: None })
     }
 
     /// The settings.
