@@ -294,6 +294,10 @@ fn writes_every_figure_referenced_by_both_indexes() {
     assert!(found.contains("without an answer on every instance: newton-tr (0.8x)"), "{found}");
     // exact solvers: worst relative difference 1e-10 (newton-tr on sphere3) < 1e-6
     assert!(found.contains("agree on all"), "{found}");
+    // at matched accuracy only newton-ls's 1e-8 rows qualify (gap 1e-9; 1e-5 at 1e-4 does
+    // not, clarabel-margin's 0.3 never does)
+    assert!(found.contains("At matched accuracy on sphere3"), "{found}");
+    assert!(found.contains("newton-ls is fastest at tolerance 1e-8 (median 60 us)."), "{found}");
     assert!(html.contains(&files.findings[0]), "{}", files.findings[0]);
     assert!(files.findings[0].contains("48 (solver, instance) results"), "{}", files.findings[0]);
 }

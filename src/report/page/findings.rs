@@ -224,6 +224,8 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         }
     }
 
+    out.extend(matched_accuracy(inputs));
+
     // the motion
     if let Some(t) = &inputs.trajectory {
         let n = t.time_s.len();
@@ -277,6 +279,60 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         }
         s.push('.');
         out.push(s);
+    }
+    out
+}
+
+/// Every answer of a sweep row must be optimal and within this relative gap of the best V
+/// for the row to count as accurate.
+pub const MATCHED_GAP: f64 = 1e-6;
+
+/// One sentence per set of the work-precision sweep: the solvers whose every answer was
+/// optimal and within [`MATCHED_GAP`] of the best V at some tolerance, each at its fastest
+/// such tolerance, fastest first (the comparison at matched accuracy).
+fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
+    let rows = crate::bench::summarise(&inputs.precision_records);
+    let mut sets: Vec<&str> = Vec::new();
+    for r in &rows {
+        if !sets.contains(&r.set.as_str()) {
+            sets.push(&r.set);
+        }
+    }
+    let mut out = Vec::new();
+    for set in sets {
+        // per solver, its fastest accurate row
+        let mut best: Vec<&SummaryRow> = Vec::new();
+        for r in rows.iter().filter(|r| r.set == set && r.solved == r.instances && r.worst_gap <= MATCHED_GAP) {
+            match best.iter_mut().find(|b| b.solver == r.solver) {
+                Some(b) if r.median_solve_seconds < b.median_solve_seconds => *b = r,
+                Some(_) => {}
+                None => best.push(r),
+            }
+        }
+        best.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
+        let Some(first) = best.first() else { continue };
+        let tol = |r: &SummaryRow| r.tolerance.map_or("default".to_string(), |t| format!("{t:e}"));
+        let others: Vec<String> = best[1..]
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} {}x (tolerance {})",
+                    r.solver,
+                    fmt_sig(r.median_solve_seconds / first.median_solve_seconds),
+                    tol(r)
+                )
+            })
+            .collect();
+        out.push(format!(
+            "At matched accuracy on {set} (the work-precision sweep, first {} instances: every answer optimal and \
+             within {} of the best V), {} is fastest at tolerance {} (median {} us){}.",
+            first.instances,
+            fmt_sig(MATCHED_GAP),
+            first.solver,
+            tol(first),
+            fmt_sig(first.median_solve_seconds * 1e6),
+            if others.is_empty() { String::new() } else { format!("; then {}", others.join(", ")) }
+        ));
     }
     out
 }
