@@ -180,11 +180,7 @@ pub const BUILTIN: &[SolverEntry] = &[
         colour: colours::ORANGE,
         settings: || OsqpQpSettings::default().describe(),
         create: || Box::new(OsqpQp::default()),
-        with_tolerance: Some(|tol| {
-            let s = OsqpQpSettings::default().with_tolerance(tol);
-            s.validate().map_err(|e| SettingsError::new("eps_abs", e.to_string()))?;
-            Ok(Box::new(OsqpQp::new(s)))
-        }),
+        with_tolerance: Some(|tol| boxed(OsqpQp::new(OsqpQpSettings::default().with_tolerance(tol)))),
     },
 ];
 

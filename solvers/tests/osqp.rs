@@ -13,8 +13,8 @@
 use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::{ContactLimits, ForceSolver, InternalForceProblem, Status};
-use handforce_solvers::qp::osqp::{OsqpQp, OsqpQpError, OsqpQpSettings, QpReport, QpStatus};
-use handforce_solvers::qp::{ForceBound, PolyhedralQp, QpFormulation, QpObjective};
+use handforce_solvers::qp::osqp::{OsqpQp, OsqpQpSettings, QpReport, QpStatus};
+use handforce_solvers::qp::{ForceBound, PolyhedralQp, QpError, QpFormulation, QpObjective};
 
 // ---------------------------------------------------------------- helpers
 
@@ -36,7 +36,7 @@ fn precise(objective: QpObjective) -> OsqpQpSettings {
 }
 
 fn solve(settings: OsqpQpSettings, p: &InternalForceProblem) -> (handforce_problems::Solution, QpReport) {
-    OsqpQp::new(settings).solve_with_report(p, None)
+    OsqpQp::new(settings).expect("valid settings").solve_with_report(p, None)
 }
 
 // ---------------------------------------------------------------- the polyhedron
@@ -260,7 +260,7 @@ fn qp_infeasible_but_truly_feasible_is_not_reported_infeasible() {
         formulation: QpFormulation { force_bound: ForceBound::OneNorm, ..Default::default() },
         ..Default::default()
     };
-    let mut solver = OsqpQp::new(settings);
+    let mut solver = OsqpQp::new(settings).expect("valid settings");
     let sol = solver.solve(&p, None);
     let rep = solver.last_report().unwrap();
     assert_eq!(rep.status, QpStatus::PrimalInfeasible);
@@ -314,15 +314,16 @@ fn bad_settings_give_typed_errors_not_panics() {
         ),
     ];
     for (settings, field) in cases {
-        assert!(matches!(settings.validate(), Err(OsqpQpError::Settings { field: f, .. }) if f == field));
-        let (sol, rep) = solve(settings, &p);
-        assert_eq!(sol.status, Status::NumericalError);
-        assert!(
-            matches!(rep.status, QpStatus::Failed(OsqpQpError::Settings { field: f, .. }) if f == field),
-            "{:?}",
-            rep.status
-        );
+        assert_eq!(settings.validate().map_err(|e| e.field), Err(field));
+        // Refused when the solver is built, before any solve.
+        assert_eq!(OsqpQp::new(settings).map(|_| ()).map_err(|e| e.field), Err(field));
     }
+    // The formulation is checked again where the QP is built (it is public on its own).
+    let bad = QpFormulation { regularization: f64::NAN, ..Default::default() };
+    assert!(matches!(
+        PolyhedralQp::build(&p, &bad),
+        Err(QpError::Settings(e)) if e.field == "regularization"
+    ));
     assert!(OsqpQpSettings::default().validate().is_ok());
     // A start of the wrong length is ignored, as by every solver.
     let mut solver = OsqpQp::default();
@@ -357,7 +358,8 @@ fn warm_start_and_workspace_reuse_give_the_same_answer() {
         assert!(sol.setup_seconds >= 0.0 && sol.solve_seconds >= 0.0);
     }
     // Without reuse every call sets OSQP up again.
-    let mut solver = OsqpQp::new(OsqpQpSettings { reuse_workspace: false, ..Default::default() });
+    let mut solver =
+        OsqpQp::new(OsqpQpSettings { reuse_workspace: false, ..Default::default() }).expect("valid settings");
     solver.solve(&a, None);
     solver.solve(&a, None);
     assert!(!solver.last_report().unwrap().reused_workspace);

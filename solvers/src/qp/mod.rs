@@ -99,6 +99,7 @@ pub mod osqp;
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
+use crate::settings::{nonnegative, SettingsError};
 use handforce_problems::problem::ConstraintKind;
 use handforce_problems::{ContactLimits, InternalForceProblem};
 
@@ -111,13 +112,8 @@ pub const MAX_SIGN_ROWS: usize = 1 << 16;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum QpError {
     /// A setting is out of its admissible range.
-    #[error("setting `{field}`: {reason}")]
-    Settings {
-        /// Name of the setting.
-        field: &'static str,
-        /// Why it is wrong.
-        reason: String,
-    },
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
     /// The sign expansion of one contact would exceed [`MAX_SIGN_ROWS`] rows.
     #[error("contact {contact} (`{name}`): {components} force/moment components need 2^{exponent} sign rows (limit {limit})")]
     TooManyRows {
@@ -346,12 +342,7 @@ impl PolyhedralQp {
     /// Build the QP of `problem` (module docs) as `formulation` says.
     pub fn build(problem: &InternalForceProblem, formulation: &QpFormulation) -> Result<Self, QpError> {
         let QpFormulation { force_bound: bound, objective, regularization } = *formulation;
-        if !(regularization.is_finite() && regularization >= 0.0) {
-            return Err(QpError::Settings {
-                field: "regularization",
-                reason: format!("must be finite and >= 0, found {regularization}"),
-            });
-        }
+        nonnegative("regularization", regularization)?;
         let fp = problem.particular();
         let E = problem.internal_basis();
         let e = problem.dim();

@@ -101,6 +101,7 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 
 use super::{PolyhedralQp, QpError, QpFormulation, QpRow};
+use crate::settings::{nonnegative, positive, SettingsError};
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
 /// The QP's errors, under the name this adapter has always used.
@@ -170,36 +171,22 @@ impl OsqpQpSettings {
         Self { eps_abs: tol, eps_rel: tol, ..self }
     }
 
-    /// Check every setting: tolerances finite and >= 0, not both zero; `max_iter >= 1`;
-    /// `formulation.regularization` finite and >= 0.
-    pub fn validate(&self) -> Result<(), OsqpQpError> {
-        let nonneg = |field: &'static str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(OsqpQpError::Settings { field, reason: format!("must be finite and >= 0, found {v}") })
-            }
-        };
-        nonneg("eps_abs", self.eps_abs)?;
-        nonneg("eps_rel", self.eps_rel)?;
+    /// Check every setting: tolerances finite and >= 0, not both zero; `rho` finite and > 0;
+    /// `formulation.regularization` finite and >= 0; the iteration counts within OSQP's C
+    /// `int` (and >= 1 where 0 has no meaning). The error names the setting that failed.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        nonnegative("eps_abs", self.eps_abs)?;
+        nonnegative("eps_rel", self.eps_rel)?;
         if self.eps_abs == 0.0 && self.eps_rel == 0.0 {
-            return Err(OsqpQpError::Settings {
-                field: "eps_abs",
-                reason: "eps_abs and eps_rel cannot both be 0".into(),
-            });
+            return Err(SettingsError::new("eps_abs", "eps_abs and eps_rel cannot both be 0"));
         }
-        nonneg("regularization", self.formulation.regularization)?;
-        if !(self.rho.is_finite() && self.rho > 0.0) {
-            return Err(OsqpQpError::Settings {
-                field: "rho",
-                reason: format!("must be finite and > 0, found {}", self.rho),
-            });
-        }
+        nonnegative("regularization", self.formulation.regularization)?;
+        positive("rho", self.rho)?;
         let c_int = |field: &'static str, v: Option<u32>, zero_ok: bool| match v {
-            Some(k) if k > i32::MAX as u32 || (k == 0 && !zero_ok) => Err(OsqpQpError::Settings {
+            Some(k) if k > i32::MAX as u32 || (k == 0 && !zero_ok) => Err(SettingsError::new(
                 field,
-                reason: format!("must be in {}..={}, found {k}", if zero_ok { 0 } else { 1 }, i32::MAX),
-            }),
+                format!("must be in {}..={}, found {k}", if zero_ok { 0 } else { 1 }, i32::MAX),
+            )),
             _ => Ok(()),
         };
         c_int("scaling_iterations", self.scaling_iterations, true)?;
@@ -421,8 +408,8 @@ struct Previous {
 /// `osqp-qp`: the polyhedral mid-range QP of [`crate::qp`], solved by OSQP 0.6 (module docs).
 #[derive(Default)]
 pub struct OsqpQp {
-    /// Settings.
-    pub settings: OsqpQpSettings,
+    /// Settings, checked by [`OsqpQp::new`].
+    settings: OsqpQpSettings,
     cache: Option<Cached>,
     previous: Option<Previous>,
     last: Option<QpReport>,
@@ -442,9 +429,23 @@ impl OsqpQp {
     /// Registry name.
     pub const NAME: &'static str = "osqp-qp";
 
-    /// A solver with the given settings (checked at each solve, see [`OsqpQpSettings::validate`]).
-    pub fn new(settings: OsqpQpSettings) -> Self {
-        Self { settings, cache: None, previous: None, last: None }
+    /// A solver with the given settings, or the [`SettingsError`] naming the first setting
+    /// out of range ([`OsqpQpSettings::validate`]).
+    ///
+    /// ```
+    /// use handforce_solvers::qp::osqp::{OsqpQp, OsqpQpSettings};
+    /// assert!(OsqpQp::new(OsqpQpSettings::default()).is_ok());
+    /// let err = OsqpQp::new(OsqpQpSettings { rho: 0.0, ..Default::default() }).unwrap_err();
+    /// assert_eq!(err.field, "rho");
+    /// ```
+    pub fn new(settings: OsqpQpSettings) -> Result<Self, SettingsError> {
+        settings.validate()?;
+        Ok(Self { settings, cache: None, previous: None, last: None })
+    }
+
+    /// The settings this solver runs with.
+    pub fn settings(&self) -> &OsqpQpSettings {
+        &self.settings
     }
 
     /// The report of the last solve, if any.
@@ -487,9 +488,6 @@ impl OsqpQp {
             (sol, report)
         };
 
-        if let Err(err) = self.settings.validate() {
-            return finish(fallback(), failed(err, 0), t0.elapsed().as_secs_f64(), 0.0);
-        }
         let qp = match PolyhedralQp::build(problem, &self.settings.formulation) {
             Ok(qp) => qp,
             Err(err) => return finish(fallback(), failed(err, 0), t0.elapsed().as_secs_f64(), 0.0),
