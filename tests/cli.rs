@@ -7,7 +7,7 @@ use std::process::Output;
 use serde_json::Value;
 
 mod common;
-use common::{bin, stderr, tmpdir};
+use common::{bench, bin, stderr, tmpdir};
 
 fn reference() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tests/data/reference-sphere3.json")
@@ -257,18 +257,7 @@ fn report_bad_arguments_exit_with_code_2() {
 fn bench_with_two_threads_gives_the_same_answers() {
     let dir = tmpdir("threads");
     let run = |threads: &str| -> Vec<serde_json::Value> {
-        let o = bin()
-            .args([
-                "bench",
-                "--sets",
-                "finger",
-                "--limit",
-                "12",
-                "--repeat",
-                "1",
-                "--solvers",
-                "newton-ls,clarabel-margin",
-            ])
+        let o = bench("finger", 12, "newton-ls,clarabel-margin")
             .args(["--json", "--threads", threads, "--out"])
             .arg(dir.join(threads))
             .output()

@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::{assert_usage_error, bin, stderr, tmpdir};
+use common::{assert_usage_error, bench, bin, stderr, tmpdir};
 use handforce_problems::hand::PAPER_TOML;
 use serde_json::Value;
 
@@ -117,22 +117,7 @@ fn empty_or_repeated_solver_lists() {
         let o = bin().args(["bench", "--sets", "finger", "--solvers", spec, "--out", s(&dir)]).output().unwrap();
         assert_usage_error(&o, &["no solver named"]);
     }
-    let o = bin()
-        .args([
-            "bench",
-            "--sets",
-            "finger",
-            "--limit",
-            "2",
-            "--repeat",
-            "1",
-            "--solvers",
-            "newton-ls,newton-ls",
-            "--json",
-        ])
-        .args(["--out", s(&dir)])
-        .output()
-        .unwrap();
+    let o = bench("finger", 2, "newton-ls,newton-ls").args(["--json", "--out", s(&dir)]).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(String::from_utf8(o.stdout).unwrap().lines().count(), 2, "one row per instance, not two");
 }

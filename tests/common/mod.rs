@@ -63,3 +63,11 @@ pub fn assert_usage_error(o: &Output, needles: &[&str]) {
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// `handforce bench --sets <sets> --limit <limit> --repeat 1 --solvers <solvers>`: a short
+/// benchmark run; the caller adds the output folder and any other flags.
+pub fn bench(sets: &str, limit: usize, solvers: &str) -> Command {
+    let mut c = bin();
+    c.args(["bench", "--sets", sets, "--limit", &limit.to_string(), "--repeat", "1", "--solvers", solvers]);
+    c
+}
