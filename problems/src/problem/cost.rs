@@ -10,25 +10,26 @@ use super::{ConstraintKind, ContactBlock, InternalForceProblem, TightLimit};
 /// Scratch space for [`InternalForceProblem`] evaluations; build once, reuse for every call.
 #[derive(Debug, Clone)]
 pub struct CostWorkspace {
-    x: Vec<DVector<f64>>,
-    gl: Vec<DVector<f64>>,
-    hl: Vec<DMatrix<f64>>,
-    tmp: Vec<DMatrix<f64>>,
-    t: DVector<f64>,
+    /// The local forces of every stacked row, `x = f_p + E y` (contacts, then tendons).
+    x: DVector<f64>,
+    /// dV/dx per stacked row.
+    gl: DVector<f64>,
+    /// One contact's local Hessian (at most 6 x 6), then its factor.
+    hl: DMatrix<f64>,
+    /// The stacked, scaled rows `B` (stacked length x e) with `hess V = B^T B`.
+    B: DMatrix<f64>,
+    /// Rows of every contact block, to check that a problem fits.
+    layout: Vec<usize>,
 }
 
 impl CostWorkspace {
     /// Whether this scratch has the shape `problem` needs (same e, same contact blocks,
     /// same number of tendons), so that it can be reused from one control tick to the next.
     pub fn fits(&self, problem: &InternalForceProblem) -> bool {
-        self.x.len() == problem.blocks.len()
-            && self.t.len() == problem.data.tendons.len()
-            && self
-                .x
-                .iter()
-                .zip(self.tmp.iter())
-                .zip(problem.blocks.iter())
-                .all(|((x, tmp), b)| x.len() == b.n_force + b.n_moment && tmp.ncols() == problem.dim())
+        self.x.len() == problem.stacked_len()
+            && self.B.ncols() == problem.dim()
+            && self.layout.len() == problem.blocks.len()
+            && self.layout.iter().zip(problem.blocks.iter()).all(|(&l, b)| l == b.len())
     }
 }
 
@@ -46,25 +47,31 @@ pub struct Assessment {
 impl InternalForceProblem {
     /// Preallocated scratch for this problem's evaluations.
     pub fn workspace(&self) -> CostWorkspace {
-        let e = self.dim();
-        let l = |b: &ContactBlock| b.n_force + b.n_moment;
+        let n = self.stacked_len();
+        let lmax = self.blocks.iter().map(ContactBlock::len).max().unwrap_or(0);
         CostWorkspace {
-            x: self.blocks.iter().map(|b| DVector::zeros(l(b))).collect(),
-            gl: self.blocks.iter().map(|b| DVector::zeros(l(b))).collect(),
-            hl: self.blocks.iter().map(|b| DMatrix::zeros(l(b), l(b))).collect(),
-            tmp: self.blocks.iter().map(|b| DMatrix::zeros(l(b), e)).collect(),
-            t: DVector::zeros(self.data.tendons.len()),
+            x: DVector::zeros(n),
+            gl: DVector::zeros(n),
+            hl: DMatrix::zeros(lmax, lmax),
+            B: DMatrix::zeros(n, self.dim()),
+            layout: self.blocks.iter().map(ContactBlock::len).collect(),
         }
     }
 
-    /// Fill the gathered local forces of every block and the tendon tensions.
+    /// Fill the local forces of every stacked row, `x = f_p + E y` (one product).
     fn gather(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
-        for (b, x) in self.blocks.iter().zip(ws.x.iter_mut()) {
-            x.copy_from(&b.fp);
-            x.gemv(1.0, &b.E, y, 1.0);
-        }
-        ws.t.copy_from(&self.tendon_fp);
-        ws.t.gemv(1.0, &self.tendon_E, y, 1.0);
+        ws.x.copy_from(&self.stacked_fp);
+        ws.x.gemv(1.0, &self.stacked_E, y, 1.0);
+    }
+
+    /// The tendon tensions of the last [`Self::gather`].
+    fn tensions<'a>(&self, ws: &'a CostWorkspace) -> &'a [f64] {
+        &ws.x.as_slice()[self.tendon_offset..]
+    }
+
+    /// The local forces of contact block `b` of the last [`Self::gather`].
+    fn local<'a>(b: &ContactBlock, ws: &'a CostWorkspace) -> &'a [f64] {
+        &ws.x.as_slice()[b.offset..b.offset + b.len()]
     }
 
     /// Every sigma (eq. 25) and nu (eq. 26) at `y`, in the order of [`Self::constraint_kinds`].
@@ -73,14 +80,15 @@ impl InternalForceProblem {
         self.gather(y, ws);
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
         let mut k = 0;
-        for (b, x) in self.blocks.iter().zip(ws.x.iter()) {
+        for b in &self.blocks {
+            let x = Self::local(b, ws);
             let (nf, nm) = block_norms(b, x, eps2);
             for row in &b.table {
                 out[k] = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
                 k += 1;
             }
         }
-        for (t, lim) in ws.t.iter().zip(self.data.tendons.iter()) {
+        for (t, lim) in self.tensions(ws).iter().zip(self.data.tendons.iter()) {
             for row in lim.table_two() {
                 out[k] = row.rho * t + row.eta;
                 k += 1;
@@ -116,13 +124,14 @@ impl InternalForceProblem {
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
         let phi = &self.barrier;
         let mut v = 0.0;
-        for (b, x) in self.blocks.iter().zip(ws.x.iter()) {
+        for b in &self.blocks {
+            let x = Self::local(b, ws);
             let (nf, nm) = block_norms(b, x, eps2);
             for (row, w) in b.table.iter().zip(b.weights.iter()) {
                 v += w * phi.value(row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta);
             }
         }
-        for (t, lim) in ws.t.iter().zip(self.data.tendons.iter()) {
+        for (t, lim) in self.tensions(ws).iter().zip(self.data.tendons.iter()) {
             for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
                 v += w * phi.value(row.rho * t + row.eta);
             }
@@ -135,7 +144,18 @@ impl InternalForceProblem {
     /// With `x_c = f_p,c + E_c y` the rows of one contact, `grad V = sum_c E_c^T grad_x V_c`
     /// and `hess V = sum_c E_c^T hess_x V_c E_c`, where for each row of Table I
     /// `hess_x phi(sigma) = phi'' grad sigma grad sigma^T + phi' hess sigma` and
-    /// `hess ||x||_eps = (I - x x^T / ||x||_eps^2) / ||x||_eps`. Allocates nothing.
+    /// `hess ||x||_eps = (I - x x^T / ||x||_eps^2) / ||x||_eps`; a tendon adds
+    /// `phi'' rho^2 E_h^T E_h` (Table II).
+    ///
+    /// Assembled as one rank-k update (BLAS `syrk`): every local Hessian is positive
+    /// semidefinite (phi is convex and increasing, every sigma convex in x), so it factors as
+    /// `hess_x V_c = L_c L_c^T`; the rows `B_c = L_c^T E_c` (and `sqrt(phi'' rho^2) E_h` for a
+    /// tendon) are stacked into B and `hess V = B^T B` is one product
+    /// ([`kernels::syrk_lower`](super::kernels::syrk_lower)). Likewise `x = f_p + E y` and
+    /// `grad V = E^T grad_x V` are one product each over the stacked rows. With n =
+    /// [`Self::stacked_len`] rows, l_c the rows of contact c and e = [`Self::dim`], a call
+    /// costs about `n e (e + 1) + 4 n e + sum_c l_c (l_c + 1) e` flops
+    /// (syrk, the two products, `L_c^T E_c`) plus O(n) scalar work. Allocates nothing.
     pub fn value_grad_hess(
         &self,
         y: &DVector<f64>,
@@ -144,17 +164,17 @@ impl InternalForceProblem {
         H: &mut DMatrix<f64>,
     ) -> f64 {
         self.gather(y, ws);
-        g.fill(0.0);
-        H.fill(0.0);
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
         let phi = &self.barrier;
+        let e = self.dim();
         let mut v = 0.0;
-        for (i, b) in self.blocks.iter().enumerate() {
-            let x = &ws.x[i];
-            let gl = &mut ws.gl[i];
-            let hl = &mut ws.hl[i];
+        for b in &self.blocks {
+            let (off, l) = (b.offset, b.len());
+            let x = &ws.x.as_slice()[off..off + l];
+            let gl = &mut ws.gl.as_mut_slice()[off..off + l];
+            let hl = &mut ws.hl;
             let (nf, nm) = block_norms(b, x, eps2);
-            let (nfo, nmo) = (b.n_force, b.n_moment);
+            let nfo = b.n_force;
             gl.fill(0.0);
             hl.fill(0.0);
             let mut c_force = 0.0; // sum w phi' alpha: multiplies hess ||f||_eps
@@ -163,8 +183,7 @@ impl InternalForceProblem {
                 let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
                 let p = phi.eval(s);
                 v += w * p.value;
-                // grad sigma, written into the scratch column of tmp? keep it explicit:
-                // grad = alpha f/nf (force part) + beta m/nm (moment part) + gamma e_normal
+                // grad sigma = alpha f/nf (force part) + beta m/nm (moment part) + gamma e_normal
                 let ds = w * p.slope;
                 let dds = w * p.curvature;
                 let ga = if nf > 0.0 { row.alpha / nf } else { 0.0 };
@@ -176,11 +195,11 @@ impl InternalForceProblem {
                     }
                     d
                 };
-                for j in 0..nfo + nmo {
+                for j in 0..l {
                     let dj = grad(j);
                     gl[j] += ds * dj;
                     if dj != 0.0 {
-                        for k in 0..nfo + nmo {
+                        for k in j..l {
                             hl[(k, j)] += dds * dj * grad(k);
                         }
                     }
@@ -192,16 +211,22 @@ impl InternalForceProblem {
                 add_norm_hessian(hl, x, 0, nfo, nf, c_force);
             }
             if nm > 0.0 && c_moment != 0.0 {
-                add_norm_hessian(hl, x, nfo, nmo, nm, c_moment);
+                add_norm_hessian(hl, x, nfo, b.n_moment, nm, c_moment);
             }
-            g.gemv_tr(1.0, &b.E, gl, 1.0);
-            let tmp = &mut ws.tmp[i];
-            tmp.gemm(1.0, hl, &b.E, 0.0);
-            H.gemm_tr(1.0, &b.E, tmp, 1.0);
+            // B_c = L_c^T E_c, L_c the factor of the lower triangle of hl
+            super::kernels::factor_semidefinite(hl, l);
+            let n = self.stacked_len();
+            for j in 0..e {
+                let ec = &self.stacked_E.as_slice()[j * n + off..j * n + off + l];
+                let bc = &mut ws.B.as_mut_slice()[j * n + off..j * n + off + l];
+                for k in 0..l {
+                    bc[k] = (k..l).map(|i| hl[(i, k)] * ec[i]).sum();
+                }
+            }
         }
-        let e = self.dim();
+        let t0 = self.tendon_offset;
         for (h, lim) in self.data.tendons.iter().enumerate() {
-            let t = ws.t[h];
+            let t = ws.x[t0 + h];
             let mut d1 = 0.0;
             let mut d2 = 0.0;
             for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
@@ -210,17 +235,15 @@ impl InternalForceProblem {
                 d1 += w * p.slope * row.rho;
                 d2 += w * p.curvature * row.rho * row.rho;
             }
+            ws.gl[t0 + h] = d1;
+            let r = d2.max(0.0).sqrt();
             for j in 0..e {
-                let ej = self.tendon_E[(h, j)];
-                if ej == 0.0 {
-                    continue;
-                }
-                g[j] += d1 * ej;
-                for k in 0..e {
-                    H[(k, j)] += d2 * ej * self.tendon_E[(h, k)];
-                }
+                ws.B[(t0 + h, j)] = r * self.stacked_E[(t0 + h, j)];
             }
         }
+        g.gemv_tr(1.0, &self.stacked_E, &ws.gl, 0.0);
+        super::kernels::syrk_lower(&ws.B, H);
+        super::kernels::mirror_lower(H);
         v
     }
 
@@ -241,7 +264,7 @@ impl InternalForceProblem {
 
 /// `||f||_eps` and `||m||_eps` of one block (the moment norm is 0 when there is no moment).
 #[inline]
-fn block_norms(b: &ContactBlock, x: &DVector<f64>, eps2: f64) -> (f64, f64) {
+fn block_norms(b: &ContactBlock, x: &[f64], eps2: f64) -> (f64, f64) {
     let mut sf = eps2;
     for j in 0..b.n_force {
         sf += x[j] * x[j];
@@ -258,14 +281,15 @@ fn block_norms(b: &ContactBlock, x: &DVector<f64>, eps2: f64) -> (f64, f64) {
     (sf.sqrt(), nm)
 }
 
-/// hl[range, range] += c (I - x x^T / n^2) / n for the sub-vector x[start..start+len] with norm n.
+/// The lower triangle of hl[range, range] += c (I - x x^T / n^2) / n for the sub-vector
+/// x[start..start+len] with norm n.
 #[inline]
-fn add_norm_hessian(hl: &mut DMatrix<f64>, x: &DVector<f64>, start: usize, len: usize, n: f64, c: f64) {
+fn add_norm_hessian(hl: &mut DMatrix<f64>, x: &[f64], start: usize, len: usize, n: f64, c: f64) {
     let inv = 1.0 / n;
     let inv3 = inv * inv * inv;
     for j in start..start + len {
         hl[(j, j)] += c * inv;
-        for k in start..start + len {
+        for k in j..start + len {
             hl[(k, j)] -= c * x[k] * x[j] * inv3;
         }
     }

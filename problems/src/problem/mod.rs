@@ -17,6 +17,7 @@
 pub mod barrier;
 pub mod conic;
 pub mod instance;
+pub mod kernels;
 pub mod solver;
 pub mod synthetic;
 
@@ -34,17 +35,24 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use crate::problem::barrier::Barrier;
 
-/// One contact's rows of `f_p` and `E`, gathered once so that evaluation touches only them.
+/// One contact's rows in the stacked layout ([`InternalForceProblem`]'s `stacked_E`).
 #[derive(Debug, Clone)]
 struct ContactBlock {
-    /// force components first, then moment components
+    /// first stacked row of the block: force components first, then moment components
+    offset: usize,
     n_force: usize,
     n_moment: usize,
+    /// position of the normal component within the block
     normal: usize,
-    fp: DVector<f64>,
-    E: DMatrix<f64>,
     table: [SigmaCoefficients; 3],
     weights: [f64; 3],
+}
+
+impl ContactBlock {
+    /// Rows of the block, `n_force + n_moment`.
+    fn len(&self) -> usize {
+        self.n_force + self.n_moment
+    }
 }
 
 /// A validated internal-force problem with its cost evaluator.
@@ -53,8 +61,14 @@ pub struct InternalForceProblem {
     data: ProblemData,
     barrier: Barrier,
     blocks: Vec<ContactBlock>,
-    tendon_fp: DVector<f64>,
-    tendon_E: DMatrix<f64>,
+    /// The rows of `f_p` that enter a constraint, gathered once in the layout the kernels
+    /// want: every contact's rows (force, then moment components), then every tendon's.
+    stacked_fp: DVector<f64>,
+    /// The same rows of `E` (column-major, `stacked_len x e`), so that the local forces of
+    /// every block are one product `stacked_fp + stacked_E y`.
+    stacked_E: DMatrix<f64>,
+    /// First stacked row of the tendons.
+    tendon_offset: usize,
     /// Cholesky factor of `E^T E`, for the warm-start projection (`None` when it is
     /// numerically singular).
     gram: Option<Cholesky<f64, Dyn>>,
@@ -63,34 +77,32 @@ pub struct InternalForceProblem {
 impl InternalForceProblem {
     fn build(data: ProblemData) -> Self {
         let e = data.internal_basis.ncols();
-        let gather = |rows: &[usize]| {
-            let fp = DVector::from_iterator(rows.len(), rows.iter().map(|&r| data.particular[r]));
-            let E = DMatrix::from_fn(rows.len(), e, |i, j| data.internal_basis[(rows[i], j)]);
-            (fp, E)
-        };
-        let blocks = data
-            .contacts
-            .iter()
-            .map(|c| {
-                let rows: Vec<usize> = c.force.iter().chain(c.moment.iter()).cloned().collect();
-                let (fp, E) = gather(&rows);
-                let normal = c.force.iter().position(|&i| i == c.normal).unwrap_or(0);
-                ContactBlock {
-                    n_force: c.force.len(),
-                    n_moment: c.moment.len(),
-                    normal,
-                    fp,
-                    E,
-                    table: c.table_one(),
-                    weights: c.weights,
-                }
-            })
-            .collect();
-        let trows: Vec<usize> = data.tendons.iter().map(|t| t.index).collect();
-        let (tendon_fp, tendon_E) = gather(&trows);
+        let mut rows: Vec<usize> = Vec::new();
+        let mut blocks = Vec::with_capacity(data.contacts.len());
+        for c in &data.contacts {
+            blocks.push(ContactBlock {
+                offset: rows.len(),
+                n_force: c.force.len(),
+                n_moment: c.moment.len(),
+                normal: c.force.iter().position(|&i| i == c.normal).unwrap_or(0),
+                table: c.table_one(),
+                weights: c.weights,
+            });
+            rows.extend(c.force.iter().chain(c.moment.iter()));
+        }
+        let tendon_offset = rows.len();
+        rows.extend(data.tendons.iter().map(|t| t.index));
+        let stacked_fp = DVector::from_iterator(rows.len(), rows.iter().map(|&r| data.particular[r]));
+        let stacked_E = DMatrix::from_fn(rows.len(), e, |i, j| data.internal_basis[(rows[i], j)]);
         let E = &data.internal_basis;
         let gram = (E.transpose() * E).cholesky();
-        Self { barrier: Barrier::new(data.kappa), data, blocks, tendon_fp, tendon_E, gram }
+        Self { barrier: Barrier::new(data.kappa), data, blocks, stacked_fp, stacked_E, tendon_offset, gram }
+    }
+
+    /// Rows in the stacked layout: the force and moment components of every contact, then
+    /// every tendon (the rows of `B` in [`Self::value_grad_hess`]).
+    pub fn stacked_len(&self) -> usize {
+        self.stacked_fp.len()
     }
 
     /// The problem's data.
