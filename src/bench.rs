@@ -80,8 +80,21 @@ pub struct BenchRecord {
     /// Heap allocations inside the timed solve (the largest over repeats), for the solvers
     /// that count them (the Newton family); `null` otherwise.
     pub allocations: Option<u64>,
+    /// The flop rate of a Newton solve of at least one iteration; `null` for other solvers.
+    pub flops: Option<FlopRate>,
     /// The free vector y.
     pub y: Vec<f64>,
+}
+
+/// The flop rate of one Newton solve against the core's peak, measured in the same run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FlopRate {
+    /// Flops of one iteration ([`iteration_flops`](handforce_solvers::newton::iteration_flops)).
+    pub iteration_flops: f64,
+    /// Achieved GFLOP/s: `iteration_flops * iterations / solve_seconds`.
+    pub gflops: f64,
+    /// The core's peak GFLOP/s ([`crate::peak::peak_gflops`]), measured once per process.
+    pub peak_gflops: f64,
 }
 
 /// Solves slower than this (seconds, the first of an instance) are not repeated: machine
@@ -182,6 +195,16 @@ fn run_chunk(
         for (k, sol) in sols.iter().enumerate() {
             let setup: Vec<f64> = times[k].iter().map(|t| t.0).collect();
             let solve: Vec<f64> = times[k].iter().map(|t| t.1).collect();
+            let solve_seconds = median(&solve);
+            let newton = handforce_solvers::newton::NAMES.contains(&sol.solver.as_str());
+            let flops = (newton && sol.iterations > 0 && solve_seconds > 0.0).then(|| {
+                let iteration_flops = handforce_solvers::newton::iteration_flops(p);
+                FlopRate {
+                    iteration_flops,
+                    gflops: iteration_flops * sol.iterations as f64 / solve_seconds * 1e-9,
+                    peak_gflops: crate::peak::peak_gflops(),
+                }
+            });
             out.push(BenchRecord {
                 set: set.to_string(),
                 instance: p.name().to_string(),
@@ -198,8 +221,9 @@ fn run_chunk(
                 min_margin: sol.min_margin,
                 iterations: sol.iterations,
                 setup_seconds: median(&setup),
-                solve_seconds: median(&solve),
+                solve_seconds,
                 allocations: allocations[k],
+                flops,
                 y: sol.y.iter().cloned().collect(),
             });
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
@@ -530,6 +554,7 @@ mod tests {
             solve_seconds: 2e-6,
             tolerance: None,
             allocations: Some(0),
+            flops: None,
             y: vec![0.0, 1.0],
         }
     }

@@ -22,6 +22,7 @@ pub mod error;
 pub mod export;
 pub mod job;
 pub mod output;
+pub mod peak;
 pub mod progress;
 pub mod record;
 pub mod report;

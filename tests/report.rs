@@ -44,6 +44,7 @@ fn rec(
         solve_seconds: us * 1e-6,
         tolerance: None,
         allocations: None,
+        flops: None,
         y: vec![0.0; dim],
     }
 }

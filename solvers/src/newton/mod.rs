@@ -141,6 +141,9 @@ pub type LineSearchSettings = NewtonSettings<Armijo>;
 /// Settings of `newton-tr`.
 pub type TrustRegionSettings = NewtonSettings<Dogleg>;
 
+/// The registry names of the three Newton solvers.
+pub const NAMES: [&str; 3] = [FixedStep::SOLVER, Armijo::SOLVER, Dogleg::SOLVER];
+
 /// `newton-flow`: the paper's method (see [`FixedStep`]).
 pub type NewtonFlow = Newton<FixedStep>;
 /// `newton-ls`: damped Newton with an Armijo line search (see [`Armijo`]).
@@ -166,6 +169,45 @@ impl NewtonReport {
     fn failed(iterations: usize) -> Self {
         Self { outcome: Outcome::NumericalError, iterations, value: f64::NAN, lambda2: f64::NAN }
     }
+}
+
+/// Floating-point operations of one Newton iteration on `problem`, counted from its
+/// dimensions: with e = [`InternalForceProblem::dim`], n =
+/// [`InternalForceProblem::stacked_len`] (the force and moment rows of every contact plus
+/// one row per tendon) and l_c the rows of contact c,
+///
+/// ```text
+/// F = n e (e + 1)            H = B^T B, the rank-n update (syrk, lower triangle)
+///   + 4 n e                  x = f_p + E y and g = E^T grad_x V
+///   + sum_c l_c (l_c + 1) e  B_c = L_c^T E_c, the scaled contact rows
+///   + e^3 / 3 + 2 e^2        Cholesky of H and the two triangular solves
+///   + 2 n e                  one line-search value (x = f_p + E y at the trial point)
+/// ```
+///
+/// The O(n) scalar work of the barrier (norms, phi and its derivatives, the local
+/// Hessians) and extra line-search trials are not counted: F is the dense floor of an
+/// iteration that takes its first trial step. `paper-ellipse` (e = 15): 30,465 flops.
+///
+/// ```
+/// use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
+/// use handforce_solvers::newton::iteration_flops;
+/// let shape = SyntheticShape { contacts: 2, moments: 0, tendons: 1, free: 3, norm_smoothing: 1e-3 };
+/// let p = synthetic_problem(1, shape);
+/// // n = 2 * 3 + 1 = 7, e = 3, two blocks of 3 rows
+/// assert_eq!(iteration_flops(&p), (7 * 3 * 4 + 6 * 7 * 3 + 2 * 12 * 3 + 9 + 18) as f64);
+/// ```
+pub fn iteration_flops(problem: &InternalForceProblem) -> f64 {
+    let e = problem.dim() as f64;
+    let n = problem.stacked_len() as f64;
+    let blocks: f64 = problem
+        .contacts()
+        .iter()
+        .map(|c| {
+            let l = (c.force.len() + c.moment.len()) as f64;
+            l * (l + 1.0) * e
+        })
+        .sum();
+    n * e * (e + 1.0) + 6.0 * n * e + blocks + e * e * e / 3.0 + 2.0 * e * e
 }
 
 /// The decrement stopping test of the family.

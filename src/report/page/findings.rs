@@ -225,6 +225,7 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
     }
 
     out.extend(matched_accuracy(inputs));
+    out.extend(flop_rate(records));
 
     // the motion
     if let Some(t) = &inputs.trajectory {
@@ -281,6 +282,38 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         out.push(s);
     }
     out
+}
+
+/// One sentence: the achieved GFLOP/s per Newton iteration (median over the instances of the
+/// set with the largest e) against the core's peak measured in the same run.
+fn flop_rate(records: &[crate::bench::BenchRecord]) -> Option<String> {
+    let rated: Vec<_> = records.iter().filter_map(|r| Some((r, r.flops?))).collect();
+    let (big, _) = rated.iter().max_by_key(|(r, _)| r.dim)?;
+    let (set, dim) = (big.set.as_str(), big.dim);
+    let mut solvers: Vec<&str> = Vec::new();
+    for (r, _) in rated.iter().filter(|(r, _)| r.set == set) {
+        if !solvers.contains(&r.solver.as_str()) {
+            solvers.push(&r.solver);
+        }
+    }
+    let peak = rated.iter().map(|(_, f)| f.peak_gflops).fold(0.0, f64::max);
+    let parts: Vec<String> = solvers
+        .iter()
+        .map(|s| {
+            let g: Vec<f64> =
+                rated.iter().filter(|(r, _)| r.set == set && r.solver == *s).map(|(_, f)| f.gflops).collect();
+            let m = crate::bench::median(&g);
+            format!("{s} {} GFLOP/s ({}% of peak)", fmt_sig(m), fmt_sig(100.0 * m / peak))
+        })
+        .collect();
+    Some(format!(
+        "Per Newton iteration on {set} (e = {dim}, {} flops an iteration by the count of \
+         `newton::iteration_flops`), median over instances: {}; the peak, a 64 x 64 syrk in the \
+         same run, was {} GFLOP/s.",
+        fmt_sig(big.flops.map_or(f64::NAN, |f| f.iteration_flops)),
+        parts.join(", "),
+        fmt_sig(peak)
+    ))
 }
 
 /// Every answer of a sweep row must be optimal and within this relative gap of the best V
