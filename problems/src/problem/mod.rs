@@ -218,6 +218,41 @@ impl InternalForceProblem {
         y0.iter().all(|v| v.is_finite())
     }
 
+    /// A cold start better than `y = 0`: the projection ([`Self::warm_start_into`]) of the
+    /// forces at the middle of every limit, written into `y0` (length e). `fbar` (length N)
+    /// is scratch: it is set to `f_p`, then every contact's normal component to
+    /// `(f_min + f_max) / 2` and its other force and moment components to 0 (the axis of the
+    /// friction cone), and every tendon's tension to `(t_min + t_max) / 2`. Returns `false`
+    /// (leaving `y0` unspecified) when a size differs, `E^T E` is singular or the result is
+    /// not finite (e.g. an infinite limit). Allocates nothing; costs `2 N e + 2 e^2` flops.
+    ///
+    /// ```
+    /// use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
+    /// let shape = SyntheticShape { contacts: 3, moments: 1, tendons: 2, free: 4, norm_smoothing: 1e-3 };
+    /// let p = synthetic_problem(3, shape);
+    /// let (mut f, mut y0) = (nalgebra::DVector::zeros(p.len()), nalgebra::DVector::zeros(p.dim()));
+    /// assert!(p.centre_start_into(&mut f, &mut y0));
+    /// // y0 is the least-squares fit of E y0 = f - f_p: the residual is orthogonal to E
+    /// let r = p.fbar(&y0) - &f;
+    /// assert!((p.internal_basis().transpose() * r).norm() < 1e-9 * f.norm());
+    /// ```
+    pub fn centre_start_into(&self, fbar: &mut DVector<f64>, y0: &mut DVector<f64>) -> bool {
+        if fbar.len() != self.len() {
+            return false;
+        }
+        fbar.copy_from(&self.data.particular);
+        for c in &self.data.contacts {
+            for &i in c.force.iter().chain(c.moment.iter()) {
+                fbar[i] = 0.0;
+            }
+            fbar[c.normal] = 0.5 * (c.f_min + c.f_max);
+        }
+        for t in &self.data.tendons {
+            fbar[t.index] = 0.5 * (t.t_min + t.t_max);
+        }
+        self.warm_start_into(fbar, y0)
+    }
+
     /// fbar(y) = f_p + E y (eq. 24).
     pub fn fbar(&self, y: &DVector<f64>) -> DVector<f64> {
         let mut f = self.data.particular.clone();

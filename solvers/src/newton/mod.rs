@@ -281,7 +281,9 @@ impl<R: StepRule> Newton<R> {
     }
 
     /// The timed part of [`ForceSolver::solve`] (its `solve_seconds`): from the start given
-    /// to the last [`Self::prepare`], or cold from y = 0 (fbar = f_p), iterate to the
+    /// to the last [`Self::prepare`], or cold from the best of `t y_c`, `t` in 1, 1/2, 1/4,
+    /// 1/8, 0, with `y_c` the projection of the forces at the middle of every limit
+    /// ([`InternalForceProblem::centre_start_into`], computed inside this time), iterate to the
     /// result, which [`Self::y`] then returns. Allocates nothing. `problem` must be the one
     /// given to `prepare` (or one of the same structure).
     ///
@@ -291,7 +293,7 @@ impl<R: StepRule> Newton<R> {
         let ws = self.workspace.as_mut().expect("Newton::run before Newton::prepare");
         assert!(ws.fits(problem), "Newton::run: the problem's structure differs from the prepared one");
         if self.cold {
-            self.y.fill(0.0);
+            ws.cold_start(problem, &mut self.y);
         }
         Self::solve_in_place(&self.settings, ws, problem, &mut self.y)
     }

@@ -28,6 +28,8 @@ pub struct NewtonWorkspace {
     pub(crate) trial: DVector<f64>,
     /// a step (trust region)
     pub(crate) p: DVector<f64>,
+    /// forces (length N): scratch of the cold start
+    pub(crate) fbar: DVector<f64>,
 }
 
 impl NewtonWorkspace {
@@ -42,12 +44,36 @@ impl NewtonWorkspace {
             d: DVector::zeros(e),
             trial: DVector::zeros(e),
             p: DVector::zeros(e),
+            fbar: DVector::zeros(problem.len()),
         }
     }
 
     /// Whether this scratch can serve `problem`.
     pub fn fits(&self, problem: &InternalForceProblem) -> bool {
-        self.g.len() == problem.dim() && self.cost.fits(problem)
+        self.g.len() == problem.dim() && self.fbar.len() == problem.len() && self.cost.fits(problem)
+    }
+
+    /// The cold start, written into `y`: of `t y_c` for t in 1, 1/2, 1/4, 1/8 and 0, the one
+    /// with the smallest V, where `y_c` is the projection of the forces at the middle of every
+    /// limit ([`InternalForceProblem::centre_start_into`]); `y = 0` when that projection
+    /// fails. Five evaluations of V: a few percent of one Newton iteration.
+    pub(crate) fn cold_start(&mut self, problem: &InternalForceProblem, y: &mut DVector<f64>) {
+        y.fill(0.0);
+        if !problem.centre_start_into(&mut self.fbar, &mut self.p) {
+            return;
+        }
+        let mut best = problem.value(y, &mut self.cost);
+        let mut t = 1.0;
+        for _ in 0..4 {
+            self.trial.copy_from(&self.p);
+            self.trial *= t;
+            let v = problem.value(&self.trial, &mut self.cost);
+            if v < best {
+                best = v;
+                y.copy_from(&self.trial);
+            }
+            t *= 0.5;
+        }
     }
 
     /// Evaluate V, g, H at `y`, factor H (with a growing diagonal shift if it is not
