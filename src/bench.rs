@@ -73,7 +73,9 @@ pub struct BenchRecord {
     pub min_margin: f64,
     /// Iterations.
     pub iterations: usize,
-    /// Setup seconds (median over repeats).
+    /// Setup seconds (median over repeats); with `--warm` they include the projection of the
+    /// previous answer onto this instance's basis
+    /// ([`InternalForceProblem::warm_start_into`], timed by the bench).
     pub setup_seconds: f64,
     /// Solve seconds (median over repeats).
     pub solve_seconds: f64,
@@ -171,6 +173,8 @@ fn run_chunk(
     let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
+    // the warm start of each solver, projected in place (warm_start_into allocates nothing)
+    let mut y0 = nalgebra::DVector::zeros(0);
     for (k, p) in problems.iter().enumerate() {
         let index = offset + k;
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
@@ -183,9 +187,18 @@ fn run_chunk(
                 if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
                     continue;
                 }
-                let start = if config.warm { previous[k].as_ref().and_then(|f| p.warm_start_from(f)) } else { None };
-                let sol = s.solve(p, start.as_ref());
-                times[k].push((sol.setup_seconds, sol.solve_seconds));
+                // the projection of the previous answer is timed and counted in setup_seconds
+                let t0 = std::time::Instant::now();
+                let warm = config.warm
+                    && previous[k].as_ref().is_some_and(|f| {
+                        if y0.len() != p.dim() {
+                            y0 = nalgebra::DVector::zeros(p.dim());
+                        }
+                        p.warm_start_into(f, &mut y0)
+                    });
+                let projection = t0.elapsed().as_secs_f64();
+                let sol = s.solve(p, warm.then_some(&y0));
+                times[k].push((sol.setup_seconds + if warm { projection } else { 0.0 }, sol.solve_seconds));
                 allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
                 last[k] = Some(sol);
             }

@@ -87,6 +87,12 @@ pub struct Solution {
     /// cold start, which it computes inside this time). Neither time includes the caller's
     /// warm-start projection ([`InternalForceProblem::warm_start_into`], about
     /// `2 N e + 2 e^2` flops) nor the judging of the answer in [`Solution::assess`].
+    ///
+    /// A control tick is therefore: the projection (the caller's), `setup_seconds`,
+    /// `solve_seconds`, then the judging (untimed, allocating the solution). `handforce
+    /// bench --warm` times the projection itself and adds it to the row's `setup_seconds`, so
+    /// that a warm row's `setup_seconds + solve_seconds` is everything a tick costs before
+    /// the judging.
     pub solve_seconds: f64,
     /// Heap allocations inside the timed solve, when the solver counts them and the binary
     /// counts allocations (`handforce_solvers::alloc_count`); `None` otherwise.
