@@ -164,9 +164,13 @@ fn an_overflowing_hessian_ends_the_solve() {
         Box::new(NewtonTrustRegion::default()),
         Box::new(NewtonFlow::default()),
     ];
+    // started at y = 0, where phi'' overflows (the cold start, in the middle of the limits,
+    // is far enough inside for a finite Hessian: it converges)
+    let zero = DVector::zeros(1);
     for mut s in solvers {
-        let sol = s.solve(&p, None);
+        let sol = s.solve(&p, Some(&zero));
         assert_eq!(sol.status, Status::NumericalError, "{}", s.name());
         assert_eq!(sol.iterations, 0, "{}", s.name());
+        assert!(s.solve(&p, None).objective.is_finite(), "{} cold", s.name());
     }
 }
