@@ -265,16 +265,9 @@ impl InternalForceProblem {
 /// `||f||_eps` and `||m||_eps` of one block (the moment norm is 0 when there is no moment).
 #[inline]
 fn block_norms(b: &ContactBlock, x: &[f64], eps2: f64) -> (f64, f64) {
-    let mut sf = eps2;
-    for j in 0..b.n_force {
-        sf += x[j] * x[j];
-    }
+    let sf = x[..b.n_force].iter().fold(eps2, |s, v| s + v * v);
     let nm = if b.n_moment > 0 {
-        let mut sm = eps2;
-        for j in b.n_force..b.n_force + b.n_moment {
-            sm += x[j] * x[j];
-        }
-        sm.sqrt()
+        x[b.n_force..b.n_force + b.n_moment].iter().fold(eps2, |s, v| s + v * v).sqrt()
     } else {
         0.0
     };

@@ -107,22 +107,17 @@ pub fn mirror_lower(h: &mut DMatrix<f64>) {
     }
 }
 
-/// Overwrite the leading `l x l` lower triangle of the symmetric positive semidefinite `a`
-/// with a factor L, `a = L L^T`, tolerating a singular `a`: a pivot at or below
-/// `1e-13 max_i a_ii` (rounding of an exact zero) gives a zero column of L. Entries above
-/// the diagonal are left untouched. Costs about `l^3 / 3` flops; `l` is at most 6 here (3
-/// force and 3 moment components of one contact).
+/// Cholesky factorisation of the leading `l x l` block of `a` in place: its lower triangle
+/// becomes L with `a = L L^T`; entries above the diagonal are left untouched. Costs about
+/// `l^3 / 3` flops. What a pivot `d` that is not a finite number above `floor` does:
 ///
-/// ```
-/// use handforce_problems::problem::kernels::factor_semidefinite;
-/// // rank one: [1 2; 2 4] = [1; 2] [1 2]
-/// let mut a = nalgebra::DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
-/// factor_semidefinite(&mut a, 2);
-/// assert_eq!((a[(0, 0)], a[(1, 0)], a[(1, 1)]), (1.0, 2.0, 0.0));
-/// ```
-pub fn factor_semidefinite(a: &mut DMatrix<f64>, l: usize) {
-    let scale = (0..l).fold(0.0f64, |m, i| m.max(a[(i, i)].abs()));
-    let tol = 1e-13 * scale;
+/// - `floor = None` (positive definite expected): the factorisation stops and returns
+///   `false`, `a` partly overwritten (a pivot `<= 0` or non-finite);
+/// - `floor = Some(r)` (positive semidefinite, see [`factor_semidefinite`]): a pivot at or
+///   below `r max_i a_ii` gives a zero column of L (NaN for a non-finite pivot) and the
+///   factorisation goes on; it returns `true`.
+pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, floor: Option<f64>) -> bool {
+    let tol = floor.map_or(0.0, |r| r * (0..l).fold(0.0f64, |m, i| m.max(a[(i, i)].abs())));
     for j in 0..l {
         let mut d = a[(j, j)];
         for k in 0..j {
@@ -138,12 +133,32 @@ pub fn factor_semidefinite(a: &mut DMatrix<f64>, l: usize) {
                 }
                 a[(i, j)] = s / r;
             }
+        } else if floor.is_none() {
+            return false;
         } else {
             for i in j..l {
                 a[(i, j)] = if d.is_finite() { 0.0 } else { f64::NAN };
             }
         }
     }
+    true
+}
+
+/// Overwrite the leading `l x l` lower triangle of the symmetric positive semidefinite `a`
+/// with a factor L, `a = L L^T`, tolerating a singular `a`: a pivot at or below
+/// `1e-13 max_i a_ii` (rounding of an exact zero) gives a zero column of L
+/// ([`cholesky_leading`] with that floor). `l` is at most 6 here (3 force and 3 moment
+/// components of one contact).
+///
+/// ```
+/// use handforce_problems::problem::kernels::factor_semidefinite;
+/// // rank one: [1 2; 2 4] = [1; 2] [1 2]
+/// let mut a = nalgebra::DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
+/// factor_semidefinite(&mut a, 2);
+/// assert_eq!((a[(0, 0)], a[(1, 0)], a[(1, 1)]), (1.0, 2.0, 0.0));
+/// ```
+pub fn factor_semidefinite(a: &mut DMatrix<f64>, l: usize) {
+    cholesky_leading(a, l, Some(1e-13));
 }
 
 #[cfg(test)]

@@ -2,33 +2,16 @@
 //! (e x e with e ~ 5..60), in the in-place style of faer's `llt`: the factor overwrites
 //! caller-owned storage.
 
+use handforce_problems::problem::kernels;
 use nalgebra::{DMatrix, DVector};
 
 /// Overwrite the lower triangle of `a` with its Cholesky factor L (a = L L^T).
 /// Returns `false` (leaving `a` partly overwritten) when `a` is not numerically positive
-/// definite. The strict upper triangle is left untouched.
+/// definite. The strict upper triangle is left untouched. (The one Cholesky loop of
+/// handforce, [`kernels::cholesky_leading`], without a floor.)
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
-    let n = a.nrows();
-    debug_assert_eq!(n, a.ncols());
-    for j in 0..n {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    true
+    debug_assert_eq!(a.nrows(), a.ncols());
+    kernels::cholesky_leading(a, a.nrows(), None)
 }
 
 /// Solve L L^T x = b in place (`x` holds b on entry), L from [`cholesky_in_place`].
