@@ -73,15 +73,30 @@ pub struct BenchRecord {
     pub min_margin: f64,
     /// Iterations.
     pub iterations: usize,
-    /// Setup seconds (median over repeats).
+    /// Setup seconds (median over repeats); with `--warm` they include the projection of the
+    /// previous answer onto this instance's basis
+    /// ([`InternalForceProblem::warm_start_into`], timed by the bench).
     pub setup_seconds: f64,
     /// Solve seconds (median over repeats).
     pub solve_seconds: f64,
     /// Heap allocations inside the timed solve (the largest over repeats), for the solvers
     /// that count them (the Newton family); `null` otherwise.
     pub allocations: Option<u64>,
+    /// The flop rate of a Newton solve of at least one iteration; `null` for other solvers.
+    pub flops: Option<FlopRate>,
     /// The free vector y.
     pub y: Vec<f64>,
+}
+
+/// The flop rate of one Newton solve against the core's peak, measured in the same run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FlopRate {
+    /// Flops of one iteration ([`iteration_flops`](handforce_solvers::newton::iteration_flops)).
+    pub iteration_flops: f64,
+    /// Achieved GFLOP/s: `iteration_flops * iterations / solve_seconds`.
+    pub gflops: f64,
+    /// The core's peak GFLOP/s ([`crate::peak::peak_gflops`]), measured once per process.
+    pub peak_gflops: f64,
 }
 
 /// Solves slower than this (seconds, the first of an instance) are not repeated: machine
@@ -158,6 +173,8 @@ fn run_chunk(
     let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
+    // the warm start of each solver, projected in place (warm_start_into allocates nothing)
+    let mut y0 = nalgebra::DVector::zeros(0);
     for (k, p) in problems.iter().enumerate() {
         let index = offset + k;
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
@@ -170,9 +187,18 @@ fn run_chunk(
                 if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
                     continue;
                 }
-                let start = if config.warm { previous[k].as_ref().and_then(|f| p.warm_start_from(f)) } else { None };
-                let sol = s.solve(p, start.as_ref());
-                times[k].push((sol.setup_seconds, sol.solve_seconds));
+                // the projection of the previous answer is timed and counted in setup_seconds
+                let t0 = std::time::Instant::now();
+                let warm = config.warm
+                    && previous[k].as_ref().is_some_and(|f| {
+                        if y0.len() != p.dim() {
+                            y0 = nalgebra::DVector::zeros(p.dim());
+                        }
+                        p.warm_start_into(f, &mut y0)
+                    });
+                let projection = t0.elapsed().as_secs_f64();
+                let sol = s.solve(p, warm.then_some(&y0));
+                times[k].push((sol.setup_seconds + if warm { projection } else { 0.0 }, sol.solve_seconds));
                 allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
                 last[k] = Some(sol);
             }
@@ -182,6 +208,16 @@ fn run_chunk(
         for (k, sol) in sols.iter().enumerate() {
             let setup: Vec<f64> = times[k].iter().map(|t| t.0).collect();
             let solve: Vec<f64> = times[k].iter().map(|t| t.1).collect();
+            let solve_seconds = median(&solve);
+            let newton = handforce_solvers::newton::NAMES.contains(&sol.solver.as_str());
+            let flops = (newton && sol.iterations > 0 && solve_seconds > 0.0).then(|| {
+                let iteration_flops = handforce_solvers::newton::iteration_flops(p);
+                FlopRate {
+                    iteration_flops,
+                    gflops: iteration_flops * sol.iterations as f64 / solve_seconds * 1e-9,
+                    peak_gflops: crate::peak::peak_gflops(),
+                }
+            });
             out.push(BenchRecord {
                 set: set.to_string(),
                 instance: p.name().to_string(),
@@ -198,8 +234,9 @@ fn run_chunk(
                 min_margin: sol.min_margin,
                 iterations: sol.iterations,
                 setup_seconds: median(&setup),
-                solve_seconds: median(&solve),
+                solve_seconds,
                 allocations: allocations[k],
+                flops,
                 y: sol.y.iter().cloned().collect(),
             });
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
@@ -530,6 +567,7 @@ mod tests {
             solve_seconds: 2e-6,
             tolerance: None,
             allocations: Some(0),
+            flops: None,
             y: vec![0.0, 1.0],
         }
     }
