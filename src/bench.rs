@@ -80,6 +80,10 @@ pub struct BenchRecord {
     /// Heap allocations inside the timed solve (the largest over repeats), for the solvers
     /// that count them (the Newton family); `null` otherwise.
     pub allocations: Option<u64>,
+    /// Passes of the solver's inner method, for solvers that solve in passes
+    /// ([`Solution::passes`]: the Clarabel solvers); `null` otherwise. `iterations` is the
+    /// sum over the passes.
+    pub passes: Option<usize>,
     /// The free vector y.
     pub y: Vec<f64>,
 }
@@ -200,6 +204,7 @@ fn run_chunk(
                 setup_seconds: median(&setup),
                 solve_seconds: median(&solve),
                 allocations: allocations[k],
+                passes: sol.passes,
                 y: sol.y.iter().cloned().collect(),
             });
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
@@ -458,7 +463,7 @@ pub fn summary_table(rows: &[SummaryRow]) -> String {
 }
 
 /// The columns of `bench.csv`, in order.
-pub const CSV_COLUMNS: [&str; 16] = [
+pub const CSV_COLUMNS: [&str; 17] = [
     "set",
     "instance",
     "index",
@@ -475,6 +480,7 @@ pub const CSV_COLUMNS: [&str; 16] = [
     "solve_seconds",
     "tolerance",
     "allocations",
+    "passes",
 ];
 
 /// Records as CSV (RFC 4180 through the `csv` crate: names with commas or quotes are
@@ -501,6 +507,7 @@ pub fn records_csv(records: &[BenchRecord]) -> String {
             e(r.solve_seconds),
             r.tolerance.map(e).unwrap_or_default(),
             r.allocations.map(|a| a.to_string()).unwrap_or_default(),
+            r.passes.map(|a| a.to_string()).unwrap_or_default(),
         ])
         .expect("writing to memory");
     }
@@ -530,6 +537,7 @@ mod tests {
             solve_seconds: 2e-6,
             tolerance: None,
             allocations: Some(0),
+            passes: None,
             y: vec![0.0, 1.0],
         }
     }

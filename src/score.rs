@@ -264,6 +264,7 @@ pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecor
                 setup_seconds: f64::NAN,
                 solve_seconds: s.answer.solve_seconds.unwrap_or(f64::NAN),
                 allocations: None,
+                passes: None,
                 y: s.answer.y.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
             };
             Some(match &s.result {

@@ -304,7 +304,8 @@ fn cbf_export_parses_and_solves_to_newton_optimum() {
             })
             .collect();
         assert_eq!(cbf.con_cones, want);
-        assert_eq!(cbf.a.len(), form.A.nnz());
+        // CBF lists the nonzero coefficients; the form also stores structural zeros
+        assert_eq!(cbf.a.len(), form.A.values.iter().filter(|v| **v != 0.0).count());
         assert!(cbf.a.iter().all(|t| t.2 != 0.0) && cbf.b.values().all(|v| *v != 0.0));
         assert!(cbf.obj_a.values().all(|v| *v != 0.0));
         assert_eq!(cbf.y_indices(), form.y_indices);

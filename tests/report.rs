@@ -44,6 +44,7 @@ fn rec(
         solve_seconds: us * 1e-6,
         tolerance: None,
         allocations: None,
+        passes: None,
         y: vec![0.0; dim],
     }
 }

@@ -7,7 +7,7 @@
 //! - phi(s) = min_u h(u) + g(s - u) by brute force over u (the identity the form relies on);
 //! - the max-margin form's lift gives `-min_i(-sigma_i)` and is feasible;
 //! - structure: cone dimensions sum to m, names and roles cover every row and variable,
-//!   `SparseMatrix::from_triplets` sums duplicates and drops zeros.
+//!   `SparseMatrix::from_triplets` sums duplicates and keeps explicit (structural) zeros.
 
 #![allow(non_snake_case)]
 
@@ -156,7 +156,7 @@ fn structure_is_consistent() {
                 let rows = &form.A.row_idx[form.A.col_ptr[j]..form.A.col_ptr[j + 1]];
                 assert!(rows.windows(2).all(|w| w[0] < w[1]), "rows sorted within a column");
             }
-            assert!(form.A.values.iter().all(|v| *v != 0.0 && v.is_finite()));
+            assert!(form.A.values.iter().all(|v| v.is_finite()));
             for (j, &ix) in form.y_indices.iter().enumerate() {
                 assert_eq!(form.variables[ix].role, VariableRole::Y { index: j });
             }
@@ -196,16 +196,17 @@ fn structure_is_consistent() {
 }
 
 #[test]
-fn sparse_from_triplets_sums_and_drops() {
+fn sparse_from_triplets_sums_and_keeps_structural_zeros() {
     let a = SparseMatrix::from_triplets(
         3,
         2,
         &[(2, 1, 1.0), (0, 0, 2.0), (2, 1, 0.5), (1, 0, 0.0), (1, 1, 3.0), (1, 1, -3.0)],
     )
     .unwrap();
-    assert_eq!(a.col_ptr, vec![0, 1, 2]);
-    assert_eq!(a.row_idx, vec![0, 2]);
-    assert_eq!(a.values, vec![2.0, 1.5]);
+    // (1, 0) given as 0 and (1, 1) summing to 0 are stored: the pattern is the positions given
+    assert_eq!(a.col_ptr, vec![0, 2, 4]);
+    assert_eq!(a.row_idx, vec![0, 1, 1, 2]);
+    assert_eq!(a.values, vec![2.0, 0.0, 0.0, 1.5]);
     let d = a.to_dense();
     assert_eq!(d, DMatrix::from_row_slice(3, 2, &[2.0, 0.0, 0.0, 0.0, 0.0, 1.5]));
     assert_eq!(a.mul_vec(&[1.0, 2.0]), vec![2.0, 0.0, 3.0]);

@@ -91,6 +91,11 @@ pub struct Solution {
     /// Heap allocations inside the timed solve, when the solver counts them and the binary
     /// counts allocations (`handforce_solvers::alloc_count`); `None` otherwise.
     pub allocations: Option<u64>,
+    /// Runs of the solver's inner method behind this answer, for solvers that solve in
+    /// passes (`clarabel-socp`: the estimate pass and the rescaled tight passes; 1 for the
+    /// other Clarabel solvers; `iterations` is then summed over the passes); `None` for
+    /// solvers with one loop.
+    pub passes: Option<usize>,
 }
 
 impl Solution {
@@ -132,6 +137,7 @@ impl Solution {
             setup_seconds,
             solve_seconds,
             allocations: None,
+            passes: None,
         }
     }
 }

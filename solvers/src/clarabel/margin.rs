@@ -25,7 +25,7 @@ use nalgebra::DVector;
 use handforce_problems::problem::conic::ConicForm;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
-use super::{run_clarabel, ClarabelReport, ClarabelSettings};
+use super::{ClarabelCache, ClarabelReport, ClarabelSettings};
 use crate::settings::SettingsError;
 
 /// Settings of [`ClarabelMargin`].
@@ -88,6 +88,7 @@ pub struct ClarabelMargin {
     settings: ClarabelMarginSettings,
     last_margin: Option<f64>,
     last_report: Option<ClarabelReport>,
+    cache: ClarabelCache,
 }
 
 impl ClarabelMargin {
@@ -97,7 +98,7 @@ impl ClarabelMargin {
     /// A solver with these settings.
     pub fn new(settings: ClarabelMarginSettings) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, last_margin: None, last_report: None })
+        Ok(Self { settings, last_margin: None, last_report: None, cache: ClarabelCache::new() })
     }
 
     /// The settings.
@@ -116,13 +117,20 @@ impl ClarabelMargin {
         self.last_report.as_ref()
     }
 
-    /// Solve the max-margin program and return the solution with `s*`.
+    /// Solve the max-margin program and return the solution with `s*`, with a new Clarabel
+    /// solver (cold; [`Self::solve_margin_reusing`] for the next tick of a trajectory).
+    pub fn solve_margin(&mut self, problem: &InternalForceProblem) -> MarginSolve {
+        self.solve_margin_reusing(problem, false)
+    }
+
+    /// [`Self::solve_margin`], through the Clarabel solver of the previous solve when `reuse`
+    /// and the program has its structure (module docs of [`super`]).
     ///
     /// The margin reported is the one the returned y achieves, `min_i -sigma_i(y)`
     /// recomputed by handforce's evaluator (a lower bound on `s*`); Clarabel's dual objective
     /// `d` of `min -s` gives the upper bound `s* <= -d`. Infeasibility is claimed only on the
     /// upper bound: `-d < -infeasibility_tolerance` means no y reaches margin 0.
-    pub fn solve_margin(&mut self, problem: &InternalForceProblem) -> MarginSolve {
+    pub fn solve_margin_reusing(&mut self, problem: &InternalForceProblem, reuse: bool) -> MarginSolve {
         self.last_margin = None;
         self.last_report = None;
         let e = problem.dim();
@@ -137,7 +145,7 @@ impl ClarabelMargin {
                 return MarginSolve { solution, margin: None, upper_bound: None };
             }
         };
-        let run = run_clarabel(&form, &self.settings.clarabel, t0.elapsed().as_secs_f64());
+        let run = self.cache.run_form(&form, &self.settings.clarabel, reuse, t0.elapsed().as_secs_f64());
         self.last_report = Some(run.report.clone());
         let y = form.extract_y(&run.x);
         let achieved = if y.iter().all(|v| v.is_finite()) { problem.assess(&y).min_margin } else { f64::NAN };
@@ -158,6 +166,7 @@ impl ClarabelMargin {
         self.last_margin = margin;
         let solution =
             Solution::assess(Self::NAME, problem, outcome, y, run.iterations, run.setup_seconds, run.solve_seconds);
+        let solution = Solution { passes: Some(run.report.passes), ..solution };
         let upper_bound = margin.map(|_| upper);
         MarginSolve { solution, margin, upper_bound }
     }
@@ -168,8 +177,10 @@ impl ForceSolver for ClarabelMargin {
         Self::NAME
     }
 
-    /// [`ClarabelMargin::solve_margin`]; `start` is ignored (Clarabel has no warm start).
-    fn solve(&mut self, problem: &InternalForceProblem, _start: Option<&DVector<f64>>) -> Solution {
-        self.solve_margin(problem).solution
+    /// [`ClarabelMargin::solve_margin_reusing`], reusing the previous Clarabel solver when a
+    /// start is given (the next tick of a trajectory); the start's values are ignored
+    /// (Clarabel has no warm start).
+    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
+        self.solve_margin_reusing(problem, start.is_some()).solution
     }
 }

@@ -1,7 +1,18 @@
 //! Clarabel behind handforce's solvers: the settings and the duality certificate shared by
 //! `clarabel-socp` ([`socp`]), `clarabel-margin` ([`margin`]) and `clarabel-qp` ([`qp`]), the
 //! conversion of a [`ConicForm`] into Clarabel's data, and one run of Clarabel's
-//! interior-point method.
+//! interior-point method through a solver kept between runs ([`ClarabelCache`]).
+//!
+//! # Along a trajectory
+//!
+//! Every Clarabel solver keeps its Clarabel solver between solves. A solve given a start
+//! (`ForceSolver::solve(problem, Some(y0))`: the next tick of a trajectory, what `record` and
+//! `bench --warm` do) reuses it when the new problem has the same structure, through
+//! Clarabel's data updates ([`ClarabelCache`]), so its `setup_seconds` is the time to build
+//! the conic form and overwrite the data. A solve without a start is cold: nothing carried
+//! over, a new Clarabel solver is built (and kept), so cold times stay those of one
+//! independent solve. Clarabel's iterates are never warm started (it has no such option);
+//! the start's values are ignored.
 
 #![allow(non_snake_case)]
 
@@ -77,10 +88,15 @@ impl Default for ClarabelSettings {
 }
 
 impl ClarabelSettings {
-    /// Clarabel's settings: these tolerances, `verbose(false)`, everything else default.
+    /// Clarabel's settings: these tolerances, `verbose(false)`, presolve off and structural
+    /// zeros kept (`presolve_enable = false`, `input_sparse_dropzeros = false`: what
+    /// Clarabel's data updates need, see [`ClarabelCache`]; the forms here have no infinite
+    /// bounds for presolve to remove, so neither changes a solve), everything else default.
     pub fn to_clarabel(&self) -> DefaultSettings<f64> {
         DefaultSettingsBuilder::default()
             .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
             .max_iter(self.max_iter)
             .tol_gap_abs(self.tol_gap_abs)
             .tol_gap_rel(self.tol_gap_rel)
@@ -160,6 +176,11 @@ impl ClarabelSettings {
             ("max_step_fraction", self.max_step_fraction.to_string()),
             ("static_regularization", format!("{:e}", self.static_regularization)),
             ("refinement tolerance", format!("{:e}", self.refinement_tolerance)),
+            (
+                "presolve / reuse",
+                "presolve off; a warm solve updates the kept Clarabel solver (update_P/q/A/b) when the structure is the same"
+                    .into(),
+            ),
             (
                 "certificate",
                 format!(
@@ -267,6 +288,9 @@ pub struct ClarabelReport {
     pub primal_residual: f64,
     /// Number of Clarabel runs behind this solve (passes).
     pub passes: usize,
+    /// How many of those runs updated the data of a kept solver instead of building one
+    /// ([`ClarabelCache`]).
+    pub reused: usize,
 }
 
 impl ClarabelReport {
@@ -280,6 +304,7 @@ impl ClarabelReport {
             dual_residual: f64::NAN,
             primal_residual: f64::NAN,
             passes: 0,
+            reused: 0,
         }
     }
 }
@@ -293,7 +318,7 @@ pub(crate) struct ConicRun {
     pub x: Vec<f64>,
     /// Interior-point iterations.
     pub iterations: usize,
-    /// Setup seconds (Clarabel's setup, plus `form_seconds` given to [`run_clarabel`]).
+    /// Setup seconds (Clarabel's setup, plus the `form_seconds` given to [`ClarabelCache::run`]).
     pub setup_seconds: f64,
     /// Solve seconds.
     pub solve_seconds: f64,
@@ -343,58 +368,181 @@ impl ConicRun {
     }
 }
 
-/// Build Clarabel from `form` (the time already spent building `form` is `form_seconds`)
-/// and solve.
-pub(crate) fn run_clarabel(form: &ConicForm, settings: &ClarabelSettings, form_seconds: f64) -> ConicRun {
-    let t0 = Instant::now();
-    let data = ClarabelData::new(form);
-    run_clarabel_data(form, &data, settings, form_seconds + t0.elapsed().as_secs_f64())
+/// The structure of Clarabel's data that its data updates keep: dimensions, the sparsity
+/// patterns of P (upper triangle) and A (explicit zeros included), the cones, and the settings
+/// the solver was built with.
+#[derive(Debug, Clone, PartialEq)]
+struct Structure {
+    P: (usize, Vec<usize>, Vec<usize>),
+    A: (usize, usize, Vec<usize>, Vec<usize>),
+    cones: Vec<SupportedConeT<f64>>,
+    settings: ClarabelSettings,
 }
 
-/// [`run_clarabel`] on data already converted (and possibly given a quadratic objective).
-pub(crate) fn run_clarabel_data(
-    form: &ConicForm,
-    data: &ClarabelData,
-    settings: &ClarabelSettings,
-    form_seconds: f64,
-) -> ConicRun {
-    let t0 = Instant::now();
-    let solver = match settings.validate() {
-        Ok(()) => {
-            data.solver(settings.to_clarabel()).map_err(|e| format!("Clarabel refused the data or the settings: {e}"))
+impl Structure {
+    fn of(data: &ClarabelData, settings: &ClarabelSettings) -> Self {
+        Self {
+            P: (data.P.n, data.P.colptr.clone(), data.P.rowval.clone()),
+            A: (data.A.m, data.A.n, data.A.colptr.clone(), data.A.rowval.clone()),
+            cones: data.cones.clone(),
+            settings: *settings,
         }
-        Err(e) => Err(e.to_string()),
-    };
-    let setup_seconds = form_seconds + t0.elapsed().as_secs_f64();
-    let mut solver = match solver {
-        Ok(s) => s,
-        Err(reason) => {
-            return ConicRun {
-                report: ClarabelReport { passes: 1, ..ClarabelReport::refused(reason) },
-                x: vec![f64::NAN; form.num_vars()],
-                iterations: 0,
-                setup_seconds,
-                solve_seconds: 0.0,
+    }
+
+    /// Same structure as `data` run with `settings` (no allocation).
+    fn fits(&self, data: &ClarabelData, settings: &ClarabelSettings) -> bool {
+        self.settings == *settings
+            && self.P.0 == data.P.n
+            && self.P.1 == data.P.colptr
+            && self.P.2 == data.P.rowval
+            && self.A.0 == data.A.m
+            && self.A.1 == data.A.n
+            && self.A.2 == data.A.colptr
+            && self.A.3 == data.A.rowval
+            && self.cones == data.cones
+    }
+}
+
+/// A Clarabel solver kept between solves, for trajectories.
+///
+/// Clarabel's setup (equilibration, the KKT matrix, its ordering and symbolic
+/// factorisation) depends on the structure of the data only, and consecutive ticks of a
+/// trajectory have the same structure: the same hand and contacts give the same dimensions,
+/// cones and sparsity patterns (the conic form keeps every entry of E as an explicit entry,
+/// zero or not, so the pattern does not depend on the values). [`ClarabelCache::run`] with
+/// `reuse` keeps the solver of the previous run when the new data has its structure and
+/// the same settings, and overwrites its data with Clarabel's `update_P`, `update_q`,
+/// `update_A` and `update_b` instead of building a new solver. The updates reapply the
+/// equilibration computed when the solver was built (Clarabel does not recompute it), so
+/// the scaling is that of the first tick of the run of same-structure ticks; the answer is
+/// the same to the solver's tolerance (the tests compare reuse with fresh builds). The
+/// updates need presolve off and no dropped structural zeros:
+/// [`ClarabelSettings::to_clarabel`] sets `presolve_enable = false` and
+/// `input_sparse_dropzeros = false` (and the default build has no chordal decomposition).
+/// Any other structure, other settings, or an update Clarabel refuses builds a new solver.
+///
+/// Clarabel has no warm start of its iterates: a reused solver still starts every solve
+/// from its default start, so only the setup is saved.
+#[derive(Default)]
+pub struct ClarabelCache {
+    kept: Option<(DefaultSolver<f64>, Structure)>,
+}
+
+impl Clone for ClarabelCache {
+    /// A clone starts empty (its first run builds a solver).
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl std::fmt::Debug for ClarabelCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClarabelCache").field("holds_solver", &self.kept.is_some()).finish()
+    }
+}
+
+impl ClarabelCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Whether a solver is kept.
+    pub fn holds_solver(&self) -> bool {
+        self.kept.is_some()
+    }
+
+    /// Forget the kept solver.
+    pub fn clear(&mut self) {
+        self.kept = None;
+    }
+
+    /// Update the kept solver with `data` if it has the same structure and settings; false
+    /// (and the cache emptied) otherwise.
+    fn update(&mut self, data: &ClarabelData, settings: &ClarabelSettings) -> bool {
+        let ok = match self.kept.as_mut() {
+            Some((solver, structure)) if structure.fits(data, settings) => solver
+                .update_P(&data.P.nzval)
+                .and_then(|()| solver.update_q(&data.q))
+                .and_then(|()| solver.update_A(&data.A.nzval))
+                .and_then(|()| solver.update_b(&data.b))
+                .is_ok(),
+            _ => false,
+        };
+        if !ok {
+            self.kept = None;
+        }
+        ok
+    }
+
+    /// Solve `data` (converted from `form`; the time already spent building both is
+    /// `form_seconds`) with `settings`: with `reuse`, through the kept solver when the
+    /// structure allows (type docs), else with a new solver, which is kept for the next run.
+    pub(crate) fn run(
+        &mut self,
+        form: &ConicForm,
+        data: &ClarabelData,
+        settings: &ClarabelSettings,
+        reuse: bool,
+        form_seconds: f64,
+    ) -> ConicRun {
+        let t0 = Instant::now();
+        let reused = reuse && self.update(data, settings);
+        if !reused {
+            self.kept = None;
+            let built = match settings.validate() {
+                Ok(()) => data
+                    .solver(settings.to_clarabel())
+                    .map_err(|e| format!("Clarabel refused the data or the settings: {e}")),
+                Err(e) => Err(e.to_string()),
+            };
+            match built {
+                Ok(solver) => self.kept = Some((solver, Structure::of(data, settings))),
+                Err(reason) => {
+                    return ConicRun {
+                        report: ClarabelReport { passes: 1, ..ClarabelReport::refused(reason) },
+                        x: vec![f64::NAN; form.num_vars()],
+                        iterations: 0,
+                        setup_seconds: form_seconds + t0.elapsed().as_secs_f64(),
+                        solve_seconds: 0.0,
+                    }
+                }
             }
         }
-    };
-    let t1 = Instant::now();
-    solver.solve();
-    let solve_seconds = t1.elapsed().as_secs_f64();
-    let sol = &solver.solution;
-    ConicRun {
-        report: ClarabelReport {
-            status: Some(sol.status),
-            refusal: None,
-            primal_objective: sol.obj_val + form.constant,
-            dual_objective: sol.obj_val_dual + form.constant,
-            dual_residual: sol.r_dual,
-            primal_residual: sol.r_prim,
-            passes: 1,
-        },
-        x: sol.x.clone(),
-        iterations: sol.iterations as usize,
-        setup_seconds,
-        solve_seconds,
+        let setup_seconds = form_seconds + t0.elapsed().as_secs_f64();
+        let Some((solver, _)) = self.kept.as_mut() else { unreachable!("a solver was kept or the run returned") };
+        let t1 = Instant::now();
+        solver.solve();
+        let solve_seconds = t1.elapsed().as_secs_f64();
+        let sol = &solver.solution;
+        ConicRun {
+            report: ClarabelReport {
+                status: Some(sol.status),
+                refusal: None,
+                primal_objective: sol.obj_val + form.constant,
+                dual_objective: sol.obj_val_dual + form.constant,
+                dual_residual: sol.r_dual,
+                primal_residual: sol.r_prim,
+                passes: 1,
+                reused: usize::from(reused),
+            },
+            x: sol.x.clone(),
+            iterations: sol.iterations as usize,
+            setup_seconds,
+            solve_seconds,
+        }
+    }
+
+    /// [`Self::run`] on `form` converted to Clarabel's data (zero P).
+    pub(crate) fn run_form(
+        &mut self,
+        form: &ConicForm,
+        settings: &ClarabelSettings,
+        reuse: bool,
+        form_seconds: f64,
+    ) -> ConicRun {
+        let t0 = Instant::now();
+        let data = ClarabelData::new(form);
+        self.run(form, &data, settings, reuse, form_seconds + t0.elapsed().as_secs_f64())
     }
 }

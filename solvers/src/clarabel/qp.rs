@@ -34,8 +34,8 @@ use nalgebra::DVector;
 use handforce_problems::problem::conic::ConicForm;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
-use super::{run_clarabel_data, ClarabelData, ClarabelReport, ClarabelSettings};
-use crate::qp::QpFormulation;
+use super::{ClarabelCache, ClarabelData, ClarabelReport, ClarabelSettings};
+use crate::qp::{quadratic_value, QpFormulation};
 use crate::settings::SettingsError;
 
 /// Settings of [`ClarabelQp`].
@@ -85,6 +85,7 @@ pub struct ClarabelQp {
     settings: ClarabelQpSettings,
     last_report: Option<ClarabelReport>,
     last_objective: Option<f64>,
+    cache: ClarabelCache,
 }
 
 impl ClarabelQp {
@@ -94,7 +95,7 @@ impl ClarabelQp {
     /// A solver with these settings, checked ([`ClarabelQpSettings::validate`]).
     pub fn new(settings: ClarabelQpSettings) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, last_report: None, last_objective: None })
+        Ok(Self { settings, last_report: None, last_objective: None, cache: ClarabelCache::new() })
     }
 
     /// The settings.
@@ -118,8 +119,10 @@ impl ForceSolver for ClarabelQp {
         Self::NAME
     }
 
-    /// One Clarabel pass; `start` is ignored (Clarabel has no warm start).
-    fn solve(&mut self, problem: &InternalForceProblem, _start: Option<&DVector<f64>>) -> Solution {
+    /// One Clarabel pass, through the Clarabel solver of the previous solve when a start is
+    /// given and the structure allows (module docs of [`super`]); the start's values are
+    /// ignored (Clarabel has no warm start).
+    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
         self.last_report = None;
         self.last_objective = None;
         let e = problem.dim();
@@ -139,9 +142,9 @@ impl ForceSolver for ClarabelQp {
         let f = self.settings.formulation;
         let (P, q, constant) = f.objective.quadratic(problem, f.regularization);
         let data = ClarabelData::new(&form).with_quadratic(&form, &P, &q);
-        let run = run_clarabel_data(&form, &data, &self.settings.clarabel, t0.elapsed().as_secs_f64());
+        let run = self.cache.run(&form, &data, &self.settings.clarabel, start.is_some(), t0.elapsed().as_secs_f64());
         let y = form.extract_y(&run.x);
-        let J = if y.iter().all(|v| v.is_finite()) { 0.5 * y.dot(&(&P * &y)) + q.dot(&y) } else { f64::NAN };
+        let J = quadratic_value(&P, &q, 0.0, &y);
         // the certificate compares J without its constant with Clarabel's dual objective
         let outcome = match run.outcome(J, &self.settings.clarabel) {
             Outcome::Converged => {
@@ -152,6 +155,8 @@ impl ForceSolver for ClarabelQp {
             _ => Outcome::NumericalError,
         };
         self.last_report = Some(run.report.clone());
-        Solution::assess(Self::NAME, problem, outcome, y, run.iterations, run.setup_seconds, run.solve_seconds)
+        let solution =
+            Solution::assess(Self::NAME, problem, outcome, y, run.iterations, run.setup_seconds, run.solve_seconds);
+        Solution { passes: Some(run.report.passes), ..solution }
     }
 }

@@ -28,6 +28,20 @@
 //! values spanning 1e-4..1e9) no pass is certified and the status is `numerical_error`
 //! with V about 1e-4 above Newton's; `clarabel-margin` certifies those infeasible.
 //!
+//! # Reuse along a trajectory
+//!
+//! The solver keeps two Clarabel solvers ([`ClarabelCache`]): one for the estimate pass
+//! (uniform scales, loose tolerance) and one for the tight passes (rescaled forms, tight
+//! tolerances). The forms of all passes of all ticks of a trajectory have one structure (the
+//! scales change values only), but the two kinds of pass differ in settings and in the
+//! magnitude of their data, and Clarabel's updates keep the equilibration of the data the
+//! solver was built with; so each kind keeps its own solver, equilibrated on data of its
+//! kind. A second or third tight pass always updates the tight solver of the pass before it
+//! (same problem, scales moved a little). On a warm solve (a start given: the next tick) the
+//! estimate pass and the first tight pass update the previous tick's solvers too; a cold
+//! solve builds both afresh. The passes and how many of them reused a solver are in
+//! [`ClarabelReport::passes`] and [`ClarabelReport::reused`].
+//!
 //! On the sphere3 and finger sets, pass 2 is certified on almost every instance (V to
 //! ~1e-12, y to ~1e-7 against Newton). Iterations, setup and solve times are summed over
 //! the passes; setup is building the forms and Clarabel's setup, solve is Clarabel's
@@ -44,13 +58,13 @@
 //! the 1e-7 acceptance on V) with a dual residual below `certificate_dual_residual`. See
 //! [`ClarabelSettings`] for Clarabel's own tolerances (1e-10; its defaults are 1e-8).
 //! min V is always feasible and bounded, so an infeasibility status from Clarabel is a
-//! numerical error here. Clarabel has no warm start: the `start` argument is ignored.
+//! numerical error here. Clarabel has no warm start: the values of `start` are ignored.
 
 use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::{run_clarabel, ClarabelReport, ClarabelSettings};
+use super::{ClarabelCache, ClarabelReport, ClarabelSettings};
 use crate::settings::SettingsError;
 use handforce_problems::problem::conic::{ConicForm, TermScale};
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
@@ -101,6 +115,10 @@ impl Default for ClarabelSocpSettings {
 pub struct ClarabelSocp {
     settings: ClarabelSocpSettings,
     last_report: Option<ClarabelReport>,
+    /// The Clarabel solver of the estimate pass (uniform scales, loose tolerance).
+    estimate: ClarabelCache,
+    /// The Clarabel solver of the tight passes (rescaled forms, tight tolerances).
+    tight: ClarabelCache,
 }
 
 impl ClarabelSocp {
@@ -110,7 +128,7 @@ impl ClarabelSocp {
     /// A solver with these settings.
     pub fn new(settings: ClarabelSocpSettings) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, last_report: None })
+        Ok(Self { settings, last_report: None, estimate: ClarabelCache::new(), tight: ClarabelCache::new() })
     }
 
     /// The settings.
@@ -139,16 +157,18 @@ impl ForceSolver for ClarabelSocp {
         Self::NAME
     }
 
-    /// Solve min V in passes (module docs); `start` is ignored (Clarabel has no warm start).
-    /// A problem without any constraint has V = 0 everywhere and returns y = 0 at once.
-    fn solve(&mut self, problem: &InternalForceProblem, _start: Option<&DVector<f64>>) -> Solution {
+    /// Solve min V in passes (module docs), reusing the Clarabel solvers of the previous solve
+    /// when a start is given ("Reuse along a trajectory"); the start's values are ignored
+    /// (Clarabel has no warm start). A problem without any constraint has V = 0 everywhere
+    /// and returns y = 0 at once.
+    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
         self.last_report = None;
         let e = problem.dim();
         if problem.num_constraints() == 0 {
             return Solution::assess(Self::NAME, problem, Outcome::Converged, DVector::zeros(e), 0, 0.0, 0.0);
         }
         let tight = self.settings.clarabel;
-        let (mut setup, mut solve, mut iterations, mut passes) = (0.0, 0.0, 0usize, 0usize);
+        let (mut setup, mut solve, mut iterations, mut passes, mut reused) = (0.0, 0.0, 0usize, 0usize, 0usize);
         let mut scales = vec![TermScale::uniform(problem.kappa()); problem.num_constraints()];
         // the certified pass, or else the pass with the lowest V(y) (reported as not converged)
         let mut best: Option<(Outcome, DVector<f64>, ClarabelReport, f64)> = None;
@@ -164,11 +184,20 @@ impl ForceSolver for ClarabelSocp {
             };
             let estimate = pass == 0 && self.settings.max_rescales > 0;
             let settings = if estimate { tight.with_tolerance(self.settings.estimate_tolerance) } else { tight };
-            let run = run_clarabel(&form, &settings, t0.elapsed().as_secs_f64());
+            // the first pass of each kind reuses only on a warm solve; a later tight pass
+            // reuses the tight solver of this solve's previous pass
+            let (cache, reuse) = if estimate {
+                (&mut self.estimate, start.is_some())
+            } else {
+                let first_tight = pass == usize::from(self.settings.max_rescales > 0);
+                (&mut self.tight, start.is_some() || !first_tight)
+            };
+            let run = cache.run_form(&form, &settings, reuse, t0.elapsed().as_secs_f64());
             setup += run.setup_seconds;
             solve += run.solve_seconds;
             iterations += run.iterations;
             passes += 1;
+            reused += run.report.reused;
             let y = form.extract_y(&run.x);
             let value = value_at(problem, &y);
             // min V is always feasible (V is finite everywhere): an infeasibility
@@ -199,12 +228,16 @@ impl ForceSolver for ClarabelSocp {
         match best {
             Some((outcome, y, mut report, _)) => {
                 report.passes = passes;
+                report.reused = reused;
                 self.last_report = Some(report);
-                Solution::assess(Self::NAME, problem, outcome, y, iterations, setup, solve)
+                let solution = Solution::assess(Self::NAME, problem, outcome, y, iterations, setup, solve);
+                Solution { passes: Some(passes), ..solution }
             }
             None => {
                 self.last_report = refusal.map(ClarabelReport::refused);
-                Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, solve)
+                let solution =
+                    Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, solve);
+                Solution { passes: Some(passes), ..solution }
             }
         }
     }

@@ -221,7 +221,8 @@ impl QpObjective {
         }
     }
 
-    /// J without the regularisation as `1/2 y^T P y + q^T y + constant` over y.
+    /// J with the regularisation as `1/2 y^T P y + q^T y + constant` over y (evaluate it
+    /// with [`quadratic_value`]).
     pub fn quadratic(self, problem: &InternalForceProblem, regularization: f64) -> (DMatrix<f64>, DVector<f64>, f64) {
         let fp = problem.particular();
         let E = problem.internal_basis();
@@ -239,6 +240,26 @@ impl QpObjective {
         }
         (P, q, constant)
     }
+}
+
+/// `1/2 y^T P y + q^T y + constant`: the value of the quadratic `(P, q, constant)` that
+/// [`QpObjective::quadratic`] returns, the one evaluator of J for `osqp-qp`
+/// ([`PolyhedralQp::objective`]) and `clarabel-qp`. NaN when y is not finite.
+///
+/// ```
+/// use handforce_solvers::qp::quadratic_value;
+/// use nalgebra::{DMatrix, DVector};
+/// let P = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 4.0]);
+/// let q = DVector::from_vec(vec![1.0, -1.0]);
+/// let y = DVector::from_vec(vec![1.0, 1.0]);
+/// // 1/2 (2 + 4) + (1 - 1) + 0.5
+/// assert_eq!(quadratic_value(&P, &q, 0.5, &y), 3.5);
+/// ```
+pub fn quadratic_value(P: &DMatrix<f64>, q: &DVector<f64>, constant: f64, y: &DVector<f64>) -> f64 {
+    if !y.iter().all(|v| v.is_finite()) {
+        return f64::NAN;
+    }
+    0.5 * y.dot(&(P * y)) + q.dot(y) + constant
 }
 
 /// Half of `max - min`, or 1 when the range is empty or not finite (then the term only
@@ -456,7 +477,7 @@ impl PolyhedralQp {
 
     /// J(y), the QP's objective.
     pub fn objective(&self, y: &DVector<f64>) -> f64 {
-        0.5 * y.dot(&(&self.P * y)) + self.q.dot(y) + self.constant
+        quadratic_value(&self.P, &self.q, self.constant, y)
     }
 
     /// `A y - u`: row r is feasible when its entry is <= 0.

@@ -224,6 +224,7 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         }
     }
 
+    out.extend(passes_spent(records));
     out.extend(matched_accuracy(inputs));
 
     // the motion
@@ -281,6 +282,43 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         out.push(s);
     }
     out
+}
+
+/// One sentence on the solvers that solve in passes (a record with `passes` > 1, e.g.
+/// `clarabel-socp`'s estimate and rescaled passes): per set, the median and largest number of
+/// passes per instance and the median of the interior-point iterations summed over them.
+fn passes_spent(records: &[crate::bench::BenchRecord]) -> Option<String> {
+    let (solvers, sets) = order(records);
+    let mut parts = Vec::new();
+    for s in &solvers {
+        let mine: Vec<_> = records.iter().filter(|r| &r.solver == s).collect();
+        if !mine.iter().any(|r| r.passes.is_some_and(|p| p > 1)) {
+            continue;
+        }
+        let per_set: Vec<String> = sets
+            .iter()
+            .filter_map(|set| {
+                let rows: Vec<_> = mine.iter().filter(|r| &r.set == set && r.passes.is_some()).collect();
+                if rows.is_empty() {
+                    return None;
+                }
+                let passes: Vec<f64> = rows.iter().filter_map(|r| r.passes).map(|p| p as f64).collect();
+                let iterations: Vec<f64> = rows.iter().map(|r| r.iterations as f64).collect();
+                let most = rows.iter().filter_map(|r| r.passes).max().unwrap_or(0);
+                Some(format!(
+                    "on {set} a median of {} passes (at most {most}) and {} interior-point iterations in all",
+                    fmt_sig(crate::bench::median(&passes)),
+                    fmt_sig(crate::bench::median(&iterations))
+                ))
+            })
+            .collect();
+        parts.push(format!("{s} {}", per_set.join(", ")));
+    }
+    if parts.is_empty() {
+        None
+    } else {
+        Some(format!("Solvers that run in passes spent, per instance: {}.", parts.join("; ")))
+    }
 }
 
 /// Every answer of a sweep row must be optimal and within this relative gap of the best V

@@ -121,9 +121,10 @@ pub(super) fn add_y_and_norms(
     let fp = problem.particular();
     let E = problem.internal_basis();
     let y: Vec<usize> = (0..e).map(|j| bld.var(format!("y[{j}]"), VariableRole::Y { index: j }, 0.0)).collect();
-    // fbar_i(y) = fp_i + E_i y as slack terms
+    // fbar_i(y) = fp_i + E_i y as slack terms: every entry of E_i, zero or not, so that the
+    // sparsity pattern depends on the structure only (SparseMatrix type docs)
     let fbar_row = |i: usize| -> (Vec<(usize, f64)>, f64) {
-        let terms = (0..e).filter(|&j| E[(i, j)] != 0.0).map(|j| (y[j], E[(i, j)])).collect();
+        let terms = (0..e).map(|j| (y[j], E[(i, j)])).collect();
         (terms, fp[i])
     };
     // norm cone ||(x_1.., eps)|| <= a : slack (a, x_1, .., x_k, eps)
@@ -158,6 +159,10 @@ pub(super) fn add_y_and_norms(
                 ));
             }
             let (mut terms, fz0) = fbar_row(ct.normal);
+            // gamma = 0 (the max-force row) is structural: no f_z terms
+            if row.gamma == 0.0 {
+                terms.clear();
+            }
             for t in terms.iter_mut() {
                 t.1 *= row.gamma;
             }
@@ -186,6 +191,9 @@ pub(super) fn add_y_and_norms(
         let kinds = [ConstraintKind::MaxTension, ConstraintKind::MinTension];
         for (row, kind) in t.table_two().iter().zip(kinds) {
             let (mut terms, t0) = fbar_row(t.index);
+            if row.rho == 0.0 {
+                terms.clear();
+            }
             for x in terms.iter_mut() {
                 x.1 *= row.rho;
             }

@@ -4,8 +4,11 @@ use crate::error::ProblemError;
 
 /// A sparse matrix in compressed sparse column form (Clarabel's `CscMatrix` layout):
 /// the nonzeros of column `j` are `values[col_ptr[j]..col_ptr[j+1]]` in rows
-/// `row_idx[col_ptr[j]..col_ptr[j+1]]`, rows strictly increasing within a column, no
-/// explicit zeros.
+/// `row_idx[col_ptr[j]..col_ptr[j+1]]`, rows strictly increasing within a column.
+///
+/// Stored entries are *structural*: an entry whose value happens to be zero is kept, so that
+/// the pattern depends on which coefficients the program has, not on their values, and
+/// consecutive instances of a trajectory share it (what Clarabel's data updates need).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SparseMatrix {
     /// Number of rows m.
@@ -21,8 +24,9 @@ pub struct SparseMatrix {
 }
 
 impl SparseMatrix {
-    /// Build from `(row, col, value)` triplets: duplicates are summed, zeros dropped.
-    /// Triplets outside `nrows x ncols` give [`ProblemError::Dimension`].
+    /// Build from `(row, col, value)` triplets: duplicates are summed, every position given
+    /// is stored, zero or not (type docs). Triplets outside `nrows x ncols` give
+    /// [`ProblemError::Dimension`].
     pub fn from_triplets(nrows: usize, ncols: usize, triplets: &[(usize, usize, f64)]) -> Result<Self, ProblemError> {
         let mut t: Vec<(usize, usize, f64)> = Vec::with_capacity(triplets.len());
         for &(i, j, v) in triplets {
@@ -48,11 +52,9 @@ impl SparseMatrix {
                 v += t[k].2;
                 k += 1;
             }
-            if v != 0.0 {
-                row_idx.push(i);
-                values.push(v);
-                cols.push(j);
-            }
+            row_idx.push(i);
+            values.push(v);
+            cols.push(j);
         }
         for &j in &cols {
             col_ptr[j + 1] += 1;
@@ -63,12 +65,13 @@ impl SparseMatrix {
         Ok(Self { nrows, ncols, col_ptr, row_idx, values })
     }
 
-    /// Number of stored nonzeros.
+    /// Number of stored entries (structural, some may be zero).
     pub fn nnz(&self) -> usize {
         self.values.len()
     }
 
-    /// Every nonzero as `(row, col, value)`, column by column (CBF's `ACOORD` order is free).
+    /// Every stored entry as `(row, col, value)`, column by column (CBF's `ACOORD` order is
+    /// free).
     pub fn triplets(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
         (0..self.ncols).flat_map(move |j| {
             (self.col_ptr[j]..self.col_ptr[j + 1]).map(move |k| (self.row_idx[k], j, self.values[k]))
