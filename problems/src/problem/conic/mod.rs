@@ -223,6 +223,41 @@ pub struct Variable {
 }
 
 /// A conic program `min q^T x + constant s.t. A x + s = b, s in K` (Clarabel's convention).
+///
+/// # Size
+///
+/// Per piece of the problem (e = dim y; a contact has nf force and nm moment components;
+/// `[eps]` is 1 when `norm_smoothing > 0`, else 0; the orthant rows of all pieces form one
+/// nonnegative cone, counted once):
+///
+/// | piece | variables | rows | cones |
+/// |---|---|---|---|
+/// | y | e | 0 | 0 |
+/// | force norm `a_c >= \|(f_c, eps)\|` (every contact) | 1 | 1 + nf + [eps] | 1 SOC |
+/// | moment norm `b_c >= \|(m_c, eps)\|` (contacts with moments: soft-finger torsion, line-contact moments) | 1 | 1 + nm + [eps] | 1 SOC |
+/// | min V, each barrier term (max force, min normal force, friction, max and min tension alike) | 5 (`w', z', t', v', r'`) | 12: 3 orthant, 3 x 3 for `w'z' >= 1`, `2t' >= z'^2`, `r' >= v'^2` | 3 SOC |
+/// | max margin: the margin s, then each barrier term | 1, then 0 | 0, then 1 orthant | 0 |
+/// | within kappa: each barrier term | 0 | 1 orthant | 0 |
+///
+/// The Table I and II rows are linear in y and the norm variables, so the kinds of term
+/// differ only in which norms they use (max force `a_c`; min normal force none; friction
+/// `a_c` and `b_c`; tendons none), not in their size. On `paper-ellipse` (e = 15, 12
+/// contacts of which 9 have moments, 24 tendons: 84 barrier terms, smoothing on) the min-V
+/// form has 15 + 21 + 5 x 84 = 456 variables, 93 + 12 x 84 = 1101 rows and
+/// 1 + 21 + 3 x 84 = 274 cones (one orthant of 252 rows and 273 SOCs).
+///
+/// CVXPY 1.9.3 on the same model (`benches/cvxpy_form.py`: the same infimal convolution
+/// written with `cp.power(w, -2)`, `cp.square(v)` and `cp.norm`, paper-ellipse/t0000) hands
+/// Clarabel 372 variables, 849 rows and 190 cones (252 orthant rows, 189 SOCs of dimension 3
+/// to 5) and a quadratic objective (84 diagonal entries of P): it writes `1/(2 w^2)` with the
+/// same two 3-dimensional cones as here and keeps the square of `v` in P instead of a cone
+/// and a variable `r'`. This form keeps every square in a cone so that the Conic Benchmark
+/// Format, which has no quadratic objective, can carry it. A variant with one 4-dimensional
+/// cone per term for both squares (`2t >= z^2 + 3v^2/kappa^4`: 372 variables, 933 rows, 190
+/// cones, CVXPY's counts without P) was tried and left out: with the balanced scales the
+/// coefficient of v' in that cone grows as `c/kappa` inside Omega, and `clarabel-socp`
+/// then lost accuracy (a one-tendon closed form off by 7.5e-6 in y, `sphere3/infeasible-00`
+/// not certified).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConicForm {
     /// Which program.
