@@ -84,6 +84,10 @@ pub struct BenchRecord {
     pub allocations: Option<u64>,
     /// The flop rate of a Newton solve of at least one iteration; `null` for other solvers.
     pub flops: Option<FlopRate>,
+    /// Passes of the solver's inner method, for solvers that solve in passes
+    /// ([`Solution::passes`]: the Clarabel solvers); `null` otherwise. `iterations` is the
+    /// sum over the passes.
+    pub passes: Option<usize>,
     /// The free vector y.
     pub y: Vec<f64>,
 }
@@ -237,6 +241,7 @@ fn run_chunk(
                 solve_seconds,
                 allocations: allocations[k],
                 flops,
+                passes: sol.passes,
                 y: sol.y.iter().cloned().collect(),
             });
             previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
@@ -495,7 +500,7 @@ pub fn summary_table(rows: &[SummaryRow]) -> String {
 }
 
 /// The columns of `bench.csv`, in order.
-pub const CSV_COLUMNS: [&str; 16] = [
+pub const CSV_COLUMNS: [&str; 17] = [
     "set",
     "instance",
     "index",
@@ -512,6 +517,7 @@ pub const CSV_COLUMNS: [&str; 16] = [
     "solve_seconds",
     "tolerance",
     "allocations",
+    "passes",
 ];
 
 /// Records as CSV (RFC 4180 through the `csv` crate: names with commas or quotes are
@@ -538,6 +544,7 @@ pub fn records_csv(records: &[BenchRecord]) -> String {
             e(r.solve_seconds),
             r.tolerance.map(e).unwrap_or_default(),
             r.allocations.map(|a| a.to_string()).unwrap_or_default(),
+            r.passes.map(|a| a.to_string()).unwrap_or_default(),
         ])
         .expect("writing to memory");
     }
@@ -568,6 +575,7 @@ mod tests {
             tolerance: None,
             allocations: Some(0),
             flops: None,
+            passes: None,
             y: vec![0.0, 1.0],
         }
     }

@@ -265,6 +265,7 @@ pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecor
                 solve_seconds: s.answer.solve_seconds.unwrap_or(f64::NAN),
                 allocations: None,
                 flops: None,
+                passes: None,
                 y: s.answer.y.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
             };
             Some(match &s.result {

@@ -45,6 +45,7 @@ fn rec(
         tolerance: None,
         allocations: None,
         flops: None,
+        passes: None,
         y: vec![0.0; dim],
     }
 }
