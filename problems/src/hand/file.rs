@@ -1,13 +1,15 @@
 //! The serde shape of a hand file (TOML), before validation. See the [`crate::hand`] module
 //! documentation for the meaning of every field; [`crate::hand::Hand::from_toml_str`] turns
-//! a [`HandFile`] into a validated [`crate::hand::Hand`].
+//! a [`HandFile`] into a validated [`crate::hand::Hand`]. The types also serialise, so that a
+//! program can write a hand file ([`crate::hand::generate`] does) and read it back through the
+//! same parse and validation.
 
 use std::collections::BTreeMap;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The whole file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandFile {
     /// Must be `"handforce.hand"`.
@@ -36,7 +38,7 @@ pub struct HandFile {
 }
 
 /// `[world]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
     /// Gravity acceleration in the palm frame (m/s^2).
@@ -44,7 +46,7 @@ pub struct WorldSpec {
 }
 
 /// `[problem]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemSpec {
     /// Margin kappa > 0 (N) of eqs. (27)-(29).
@@ -54,7 +56,7 @@ pub struct ProblemSpec {
 }
 
 /// `[control]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControlSpec {
     /// Control rate (Hz): one force distribution per tick.
@@ -66,17 +68,17 @@ pub struct ControlSpec {
     /// Derivative gain Kv (1/s) of eq. (34) on the object's twist error.
     pub kv: f64,
     /// Kp (1/s^2) on the pose errors of the hand's bodies (default: `kp`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kp_hand: Option<f64>,
     /// Kv (1/s) on the twist errors of the hand's bodies (default: `kv`).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kv_hand: Option<f64>,
     /// Gain (1/s) of the null-space posture term of the differential IK (>= 0).
     pub posture_gain: f64,
 }
 
 /// `[task]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TaskSpec {
     /// Duration of one revolution (s).
@@ -90,7 +92,7 @@ pub struct TaskSpec {
 }
 
 /// `[object]`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectSpec {
     /// Body name.
@@ -100,7 +102,7 @@ pub struct ObjectSpec {
     /// Sphere radius (m); the inertia is the solid sphere's unless `inertia` is given.
     pub radius: f64,
     /// Principal moments (kg m^2), optional.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertia: Option<[f64; 3]>,
     /// Barycenter at the nominal grasp (palm frame, m).
     pub centre: [f64; 3],
@@ -110,7 +112,7 @@ pub struct ObjectSpec {
 
 /// `[finger_types.<name>]`: one finger, in its finger frame F (x distal, z dorsal, y = z x x,
 /// origin at the base point) and the phalanges' body frames.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FingerTypeSpec {
     /// The phalanges, proximal to distal (a chain).
@@ -124,7 +126,7 @@ pub struct FingerTypeSpec {
 }
 
 /// One phalanx.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhalanxSpec {
     /// Local name (`p1`); the body is `<finger>/<name>`.
@@ -136,23 +138,23 @@ pub struct PhalanxSpec {
 }
 
 /// A surface in a body frame (the palm's surfaces in the finger frame F).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceSpec {
     /// `sphere`, `cylinder`, `hyperboloid` or `plane`.
     #[serde(rename = "type")]
     pub kind: String,
     /// Radius (sphere, cylinder).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius: Option<f64>,
     /// Waist radius (hyperboloid).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub a: Option<f64>,
     /// Axial scale (hyperboloid).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub b: Option<f64>,
     /// `convex` (default) or `concave`.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub side: Option<String>,
     /// Origin of the surface's own frame.
     pub origin: [f64; 3],
@@ -163,13 +165,13 @@ pub struct SurfaceSpec {
 }
 
 /// Table I data of one connection.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsSpec {
     /// Friction coefficient mu > 0.
     pub mu: f64,
     /// Torsional friction mu_t (m), for kinds that transmit moments.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torsion_mu: Option<f64>,
     /// Minimum normal force (N).
     pub f_min: f64,
@@ -180,7 +182,7 @@ pub struct LimitsSpec {
 }
 
 /// One joint between consecutive phalanges (or palm and the first phalanx).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointSpec {
     /// Local name (`mcp`); the connection is `<finger>/<name>`.
@@ -204,7 +206,7 @@ pub struct JointSpec {
 }
 
 /// The fingerpad.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PadSpec {
     /// Local name (`pad`).
@@ -224,7 +226,7 @@ pub struct PadSpec {
 }
 
 /// One route point.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RouteSpec {
     /// `palm` or a phalanx of this finger (local name).
@@ -234,7 +236,7 @@ pub struct RouteSpec {
 }
 
 /// One tendon.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TendonSpec {
     /// Local name (`t1`); the tendon is `<finger>/<name>`.
@@ -252,7 +254,7 @@ pub struct TendonSpec {
 }
 
 /// One finger instance.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FingerSpec {
     /// Name (`finger1`).

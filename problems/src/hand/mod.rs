@@ -4,7 +4,9 @@
 //! embedded in the crate ([`PAPER_TOML`], [`Hand::paper`]); every number the paper leaves
 //! open lives there with a comment saying where it comes from. A user can describe another
 //! hand (other finger count, other routing, other surfaces) without recompiling and load it
-//! with [`Hand::from_path`].
+//! with [`Hand::from_path`]. [`generate`] writes the hand files of a family of bigger (and
+//! smaller) hands with the paper's pattern: 2 to 10 fingers of 2 to 4 phalanges
+//! ([`Hand::generated`]).
 //!
 //! # Model
 //!
@@ -64,6 +66,7 @@
 
 mod build;
 pub mod file;
+pub mod generate;
 mod validate;
 
 pub use build::{ConnectionFrame, HandState};
@@ -238,6 +241,14 @@ impl Hand {
         let text = crate::io::read_text(path)
             .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })?;
         Self::from_toml_str(&text).map_err(|e| e.in_file(path, None))
+    }
+
+    /// The hand of `fingers` fingers of `phalanges` phalanges with the paper's pattern:
+    /// [`generate::generate_toml`] read back through [`Hand::from_toml_str`] (the same parse,
+    /// validation and build as a user's file). Out-of-range counts are
+    /// [`ProblemError::Invalid`] naming `fingers` or `phalanges`.
+    pub fn generated(fingers: usize, phalanges: usize) -> Result<Self, ProblemError> {
+        Self::from_toml_str(&generate::generate_toml(fingers, phalanges)?)
     }
 
     /// The paper's hand ([`PAPER_TOML`]).
