@@ -1,6 +1,6 @@
 //! The command-line interface: the only module that knows clap and exit codes. Each verb
 //! is a library function ([`crate::solve`], [`crate::export`], [`crate::bench`],
-//! [`crate::record`], [`crate::job`]) returning [`crate::Error`]; here its arguments are
+//! [`crate::record`], [`crate::job`], [`crate::hand`]) returning [`crate::Error`]; here its arguments are
 //! parsed, its output printed, and its error turned into one line on stderr and the exit
 //! code of [`crate::Error::exit_code`] (2 for every user error: unknown set or solver,
 //! malformed instance, unwritable output). Nothing panics on bad input.
@@ -89,6 +89,19 @@ enum Command {
         /// Also write the summary JSON here.
         #[arg(long)]
         summary_json: Option<PathBuf>,
+    },
+    /// Write the hand file of a generated hand: FINGERS fingers round the ball, each of
+    /// PHALANGES phalanges with the paper's joints and 2 PHALANGES + 2 tendons (for `record --hand`).
+    Hand {
+        /// Fingers, 2..=10, evenly spaced round the object.
+        #[arg(long, default_value_t = 3)]
+        fingers: usize,
+        /// Phalanges per finger, 2..=4.
+        #[arg(long, default_value_t = 3)]
+        phalanges: usize,
+        /// The hand file to write (TOML).
+        #[arg(long)]
+        out: PathBuf,
     },
     /// The main job: benchmark every solver on every set and write the report (SVG + index.html).
     Report {
@@ -338,6 +351,17 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             let summary = crate::record::run_record(&opts, registry, &mut Bar::default())?;
             line(&mut out, &serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
             eprintln!("recorded {} ticks in {:.1} s to {}", summary.ticks, summary.wall_seconds, dir.display());
+        }
+        Command::Hand { fingers, phalanges, out: path } => {
+            let hand = crate::hand::write_hand(fingers, phalanges, &path)?;
+            eprintln!(
+                "wrote hand {:?} ({} bodies, {} connections, {} tendons) to {}",
+                hand.name,
+                hand.num_bodies(),
+                hand.connections.len(),
+                hand.tendons.len(),
+                path.display()
+            );
         }
         Command::Report { out: dir, sets: names, solvers, repeat, limit, max_per_set, external } => {
             let solvers = registry.resolve(&solvers)?;

@@ -5,7 +5,10 @@
 //! behind it: a recording folder of `handforce record` (its `hand.toml`, `layout.json` and
 //! `states.jsonl`), or the built-in `paper-ellipse` (the default run, simulated once per
 //! process). That set also gets the warm-started pass (the controller's view) and the
-//! per-solver margin figure. Answers of outside solvers (`--external`, [`crate::score`])
+//! per-solver margin figure. The scale sets (`scale-f2` ... `scale-f10`, [`crate::sets::scale`])
+//! are benchmarked on their first [`SCALE_INSTANCES`] ticks, cold and warm-started from tick to
+//! tick, for the cost-of-growth figures; they are left out of the work-precision sweep.
+//! Answers of outside solvers (`--external`, [`crate::score`])
 //! join the tables and plots beside the built-in solvers, their names marked
 //! [`crate::score::OUTSIDE`].
 
@@ -50,6 +53,13 @@ pub const MAX_PER_SET: usize = 500;
 /// How many of the first instances of every target the work-precision sweep solves, at each
 /// of [`bench::SWEEP_TOLERANCES`], once each.
 pub const PRECISION_INSTANCES: usize = 30;
+
+/// How many of the first (consecutive) ticks of each scale set the job benchmarks, cold and
+/// warm: the growth figures need medians per size. On `scale-f10` (e = 64) one cold solve
+/// takes about 0.6 s with `clarabel-socp` and 0.5 s with `newton-flow` on a busy 2-core machine
+/// (measured in release), so 6 ticks of every scale set, cold and warm, add about 40 s to the
+/// job, the six recordings included (18 s).
+pub const SCALE_INSTANCES: usize = 6;
 
 /// How many of the first ticks of the trajectory set the warm pass solves (bounded by the
 /// job's `limit`).
@@ -96,7 +106,14 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
     let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, ..Default::default() };
     let mut records: Vec<BenchRecord> = Vec::new();
     let mut thinned = Vec::new();
+    let mut scale_cold: Vec<(String, Vec<_>)> = Vec::new();
     for t in &targets {
+        if sets::scale::is_scale_set(&t.name) {
+            let chosen = t.problems[..t.problems.len().min(SCALE_INSTANCES)].to_vec();
+            records.extend(run_set(&t.name, &chosen, &config, registry, progress)?);
+            scale_cold.push((t.name.clone(), chosen));
+            continue;
+        }
         let every = t.problems.len().div_ceil(job.max_per_set.max(1)).max(1);
         let chosen: Vec<_> = t.problems.iter().step_by(every).cloned().collect();
         if every > 1 {
@@ -125,6 +142,15 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
             r.set = t.name.clone();
         }
     }
+    // the scale sets warm, after the motion's (the warm figure draws the first warm set)
+    let warm = BenchConfig { warm: true, ..config.clone() };
+    for (name, ticks) in &scale_cold {
+        let mut recs = run_set(&format!("{name} (warm)"), ticks, &warm, registry, progress)?;
+        for r in &mut recs {
+            r.set = name.clone();
+        }
+        warm_records.extend(recs);
+    }
     // throughput with 1 and 2 threads on the first ticks of the motion (or the first set)
     let mut throughput = Vec::new();
     if let Some(t) = motion.or(targets.first()) {
@@ -145,8 +171,11 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
     }
     // work-precision: every solver with a tolerance knob at every sweep tolerance, cold
     let precision_n = job.limit.unwrap_or(usize::MAX).min(PRECISION_INSTANCES);
-    let firsts: Vec<(String, Vec<_>)> =
-        targets.iter().map(|t| (t.name.clone(), t.problems[..t.problems.len().min(precision_n)].to_vec())).collect();
+    let firsts: Vec<(String, Vec<_>)> = targets
+        .iter()
+        .filter(|t| !sets::scale::is_scale_set(&t.name))
+        .map(|t| (t.name.clone(), t.problems[..t.problems.len().min(precision_n)].to_vec()))
+        .collect();
     let sweep = BenchConfig { repeat: 1, ..config.clone() };
     let precision_records = bench::tolerance_sweep(&firsts, &sweep, &bench::SWEEP_TOLERANCES, registry, progress)?;
     for a in &answers {
@@ -190,6 +219,19 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                 ),
             ),
             (
+                "scale sets".into(),
+                if scale_cold.is_empty() {
+                    "none".into()
+                } else {
+                    format!(
+                        "first {} ticks of each of {}, cold and warm-started (cost-of-growth figures); not in the \
+                         work-precision sweep",
+                        SCALE_INSTANCES,
+                        scale_cold.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
+                    )
+                },
+            ),
+            (
                 "repeats".into(),
                 format!("solves slower than {} ms are timed once", crate::bench::REPEAT_BELOW_SECONDS * 1e3),
             ),
@@ -197,7 +239,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
             (
                 "work-precision sweep".into(),
                 format!(
-                    "first {precision_n} instances of every set, cold, once each, every solver with a tolerance \
+                    "first {precision_n} instances of every set but the scale sets, cold, once each, every solver with a tolerance \
                      setting at {}",
                     bench::SWEEP_TOLERANCES.map(|t| format!("{t:e}")).join(", ")
                 ),

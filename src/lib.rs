@@ -10,7 +10,7 @@
 //! |---|---|
 //! | [`sets`] | the one table of built-in problem sets |
 //! | [`select`] | what a target on the command line names |
-//! | [`solve`], [`export`], [`bench`](mod@bench), [`record`], [`job`], [`score`] | the verbs `solve`, `export`, `bench`, `record`, `report`, `score` |
+//! | [`solve`], [`export`], [`bench`](mod@bench), [`record`], [`job`], [`score`], [`hand`] | the verbs `solve`, `export`, `bench`, `record`, `report`, `score`, `hand` |
 //! | [`report`] | the SVG figures and index pages |
 //! | [`output`] | the JSON rows of `solve --json` |
 //! | [`error`], [`progress`] | the one error type, progress reporting |
@@ -20,6 +20,7 @@ pub mod bench;
 pub mod cli;
 pub mod error;
 pub mod export;
+pub mod hand;
 pub mod job;
 pub mod output;
 pub mod progress;

@@ -1,6 +1,7 @@
 //! The bench path counts heap allocations inside every Newton solve's timed part
 //! (`allocations` in bench rows), and there are none: the three Newton variants, cold and
-//! warm, on every built-in set (the first 40 instances of each), through the same
+//! warm, on every built-in set (the first 40 instances of each; of the scale sets, whose
+//! recordings and e = 64 solves are slow, the smallest and the largest, 3 ticks each), through the same
 //! `run_set` that `handforce bench` runs. This binary installs the counting allocator, as
 //! the `handforce` binary does.
 
@@ -19,9 +20,10 @@ fn newton_solves_allocate_nothing_in_the_bench_on_every_builtin_set() {
     let registry = Registry::builtin();
     let newton = ["newton-flow", "newton-ls", "newton-tr"];
     let solvers: Vec<String> = newton.iter().map(|s| s.to_string()).chain(["clarabel-margin".to_string()]).collect();
-    for name in sets::names() {
+    let skipped = ["scale-f3", "scale-f4", "scale-f6", "scale-f8"];
+    for name in sets::names().into_iter().filter(|n| !skipped.contains(n)) {
         let mut problems = sets::load(name).unwrap();
-        problems.truncate(40);
+        problems.truncate(if sets::scale::is_scale_set(name) { 3 } else { 40 });
         for warm in [false, true] {
             let config = BenchConfig { solvers: solvers.clone(), repeat: 2, warm, ..Default::default() };
             let records = run_set(name, &problems, &config, &registry, &mut Silent).unwrap();

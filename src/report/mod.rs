@@ -8,10 +8,14 @@
 //! 2. the tendon tensions of one finger: tendons 1 and 3, and tendons 2, 4-8 (Figs. 5-6);
 //! 3. the hand and the object at a few instants, in an oblique projection (Fig. 3);
 //! 4. Dolan-More performance profiles of solve time ([`profile`]);
-//! 5. the solve-time distribution of each solver on each set (empirical CDF, log axis);
+//! 5. the solve-time distribution of each solver on each set but the scale sets (empirical
+//!    CDF, log axis);
 //! 6. iterations and optimality gap per solver and set (box plots, the gap on a log axis);
 //! 7. feasibility: the smallest margin per solver along the trajectory, contact margins;
-//! 8. the cost of growth: median solve time vs problem size, log-log;
+//! 8. the cost of growth: median solve time and iterations vs problem size (e, and the number
+//!    of barrier terms), log-log, cold and warm, with each solver's fitted exponent: over the
+//!    scale sets (`scale-f2` ... `scale-f10`, one family of hands) when the run has them,
+//!    else over every set;
 //! 9. the controller's view: cold against warm-started solve times on consecutive ticks of
 //!    the trajectory, with the 1 kHz budget ([`warm`]);
 //!

@@ -20,9 +20,8 @@ use std::sync::OnceLock;
 
 use handforce_problems::hand::Hand;
 use handforce_problems::sets::SetEntry;
-use handforce_problems::sim::{simulate, Recording, SimulationOptions};
-use handforce_problems::{InternalForceProblem, ProblemData, ProblemError};
-use handforce_solvers::registry::Registry;
+use handforce_problems::sim::{Recording, SimulationOptions};
+use handforce_problems::{InternalForceProblem, ProblemError};
 
 /// The set's name.
 pub const NAME: &str = "paper-ellipse";
@@ -51,11 +50,8 @@ pub fn recording() -> Result<&'static (Hand, Recording), ProblemError> {
     RUN.get_or_init(|| {
         let run = || -> Result<(Hand, Recording), ProblemError> {
             let hand = Hand::paper()?;
-            let mut options = SimulationOptions::from_hand(&hand);
-            options.keep_problems = true;
-            let mut solver = Registry::builtin().create(SOLVER).expect("newton-ls is built in");
-            let rec = simulate(&hand, solver.as_mut(), &options, &mut |_, _| {})?;
-            Ok((hand, rec))
+            let options = SimulationOptions::from_hand(&hand);
+            super::record_run(hand, options)
         };
         run().map_err(|e| e.to_string())
     })
@@ -65,10 +61,5 @@ pub fn recording() -> Result<&'static (Hand, Recording), ProblemError> {
 
 /// The instances, one per tick, named `paper-ellipse/t0000`, ...
 pub fn instances() -> Result<Vec<InternalForceProblem>, ProblemError> {
-    let (_, rec) = recording()?;
-    rec.problems
-        .iter()
-        .enumerate()
-        .map(|(k, p)| InternalForceProblem::new(ProblemData { name: format!("{NAME}/t{k:04}"), ..p.data().clone() }))
-        .collect()
+    super::tick_instances(NAME, &recording()?.1)
 }

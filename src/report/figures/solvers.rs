@@ -11,6 +11,7 @@ use crate::report::profile::PerformanceProfile;
 use crate::report::stats::{ecdf, fmt_sig};
 use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
 use crate::report::{ReportError, Section};
+use crate::sets::scale::is_scale_set;
 
 pub(super) const T_WARM: &str = "Cold and warm starts along the trajectory";
 
@@ -147,9 +148,10 @@ pub(super) fn solver_figures(
     );
     out.figures.push(figure("fig_performance_profile.svg", S, T_PROFILE, caption, svg));
 
-    // solve-time distributions, one plot per set
+    // solve-time distributions, one plot per set (not the scale sets: the growth figures
+    // summarise them, six more plots would crowd the page)
     let mut used_files: Vec<String> = Vec::new();
-    for set in sets {
+    for set in sets.iter().filter(|s| !is_scale_set(s)) {
         let mut file = format!("fig_solve_time_{}.svg", slug(set));
         let mut k = 2;
         while used_files.contains(&file) {
@@ -238,17 +240,21 @@ pub(super) fn solver_figures(
     out.figures.push(figure("fig_gap.svg", S, T_GAP, caption, svg));
 
     // cost of growth: time against e (or N), iterations against e, time against the number
-    // of barrier terms; cold lines solid, warm-started ones dashed
+    // of barrier terms; cold lines solid, warm-started ones dashed. Over the scale sets (one
+    // family of hands, n fingers) when the run has any, else over every set.
+    let scale: Vec<String> = sets.iter().filter(|s| is_scale_set(s)).cloned().collect();
+    let (growth_sets, over): (&[String], String) = if scale.is_empty() {
+        (sets, "every set".to_string())
+    } else {
+        (&scale, format!("the scale sets ({} to {})", scale[0], scale[scale.len() - 1]))
+    };
+    let in_growth = |r: &&BenchRecord| growth_sets.contains(&r.set);
+    let cold_growth: Vec<BenchRecord> = records.iter().filter(in_growth).cloned().collect();
+    let warm_growth: Vec<BenchRecord> = inputs.warm_records.iter().filter(in_growth).cloned().collect();
     let (size_name, size_of): (&str, fn(&BenchRecord) -> usize) = match opt.growth_size {
         SizeAxis::Dim => ("e, free parameters", |r| r.dim),
         SizeAxis::Len => ("N, length of fbar", |r| r.len),
     };
-    let mut sizes: Vec<String> = Vec::new();
-    for set in sets {
-        let v: Vec<usize> = records.iter().filter(|r| &r.set == set).map(size_of).collect();
-        let (lo, hi) = (v.iter().min().copied().unwrap_or(0), v.iter().max().copied().unwrap_or(0));
-        sizes.push(if lo == hi { format!("{set} {lo}") } else { format!("{set} {lo}-{hi}") });
-    }
     let terms: fn(&BenchRecord) -> usize = |r| r.constraints;
     let time: fn(&BenchRecord) -> f64 = |r| r.solve_seconds * 1e6;
     let iterations: fn(&BenchRecord) -> f64 = |r| r.iterations as f64;
@@ -265,13 +271,25 @@ pub(super) fn solver_figures(
         ),
     ];
     for (title, file, x_name, x_of, y_name, y_of) in growth {
+        let sizes: Vec<String> = growth_sets
+            .iter()
+            .map(|set| {
+                let v: Vec<usize> = cold_growth.iter().filter(|r| &r.set == set).map(x_of).collect();
+                let (lo, hi) = (v.iter().min().copied().unwrap_or(0), v.iter().max().copied().unwrap_or(0));
+                if lo == hi {
+                    format!("{set} {lo}")
+                } else {
+                    format!("{set} {lo}-{hi}")
+                }
+            })
+            .collect();
         let mut c = XyChart::new(
             title,
             Axis::log10(format!("{x_name} (log scale)"), 0.5),
             Axis::log10(y_name, floor_us.min(0.5)),
         );
         let mut slopes = Vec::new();
-        for (mode, recs) in [("cold", records.as_slice()), ("warm", inputs.warm_records.as_slice())] {
+        for (mode, recs) in [("cold", cold_growth.as_slice()), ("warm", warm_growth.as_slice())] {
             for s in solvers {
                 let mut by: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
                 for r in recs.iter().filter(|r| &r.solver == s) {
@@ -290,8 +308,8 @@ pub(super) fn solver_figures(
         }
         let (svg, clamps) = render_xy(&c, size, file)?;
         let caption = format!(
-            "Median over all instances of the same size ({x_name}; per set: {}), log-log, cold (solid) and, where \
-             several sizes were run warm-started from tick to tick, warm (dashed). {}{}",
+            "Median over all instances of the same size of {over} ({x_name}; per set: {}), log-log, cold (solid) \
+             and, where several sizes were run warm-started from tick to tick, warm (dashed). {}{}",
             sizes.join(", "),
             if slopes.is_empty() {
                 "Only one size was run, so no growth rate can be fitted.".to_string()
