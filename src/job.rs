@@ -57,8 +57,8 @@ pub const PRECISION_INSTANCES: usize = 30;
 /// How many of the first (consecutive) ticks of each scale set the job benchmarks, cold and
 /// warm: the growth figures need medians per size. On `scale-f10` (e = 64) one cold solve
 /// takes about 0.6 s with `clarabel-socp` and 0.5 s with `newton-flow` on a busy 2-core machine
-/// (measured in release), so 6 ticks of every scale set, cold and warm, add about 40 s to the
-/// job, the six recordings included (18 s).
+/// (measured in release), so 6 ticks of every scale set, cold and warm, add about 50 s to the
+/// job (measured: `report --sets` of the six scale sets alone, recordings included, 50 s).
 pub const SCALE_INSTANCES: usize = 6;
 
 /// How many of the first ticks of the trajectory set the warm pass solves (bounded by the
