@@ -196,12 +196,12 @@ impl Phalanges {
     }
 
     /// x of a point `d` from the proximal end of phalanx j (barycentric frame, x distal).
-    fn from_base(&self, j: usize, d: f64) -> f64 {
+    fn x_from_base(&self, j: usize, d: f64) -> f64 {
         round(-self.length[j] / 2.0 + d, 5)
     }
 
     /// x of a point `d` from the distal end of phalanx j.
-    fn from_tip(&self, j: usize, d: f64) -> f64 {
+    fn x_from_tip(&self, j: usize, d: f64) -> f64 {
         round(self.length[j] / 2.0 - d, 5)
     }
 }
@@ -246,7 +246,7 @@ fn finger_type(p: usize) -> FingerTypeSpec {
         name: "mcp".into(),
         kind: "point-contact".into(),
         proximal_surface: hyperboloid(0.008, 0.012, -0.008, [0.0, 1.0, 0.0], 1.0),
-        distal_surface: hyperboloid(0.006, 0.010, ph.from_base(0, 0.006), [0.0, 0.0, 1.0], -1.0),
+        distal_surface: hyperboloid(0.006, 0.010, ph.x_from_base(0, 0.006), [0.0, 0.0, 1.0], -1.0),
         home_psi_deg: 90.0,
         rolling: vec![[0.0, -1.0], [1.0, 0.0]],
         stiffness: vec![2.0e4; 3],
@@ -258,8 +258,8 @@ fn finger_type(p: usize) -> FingerTypeSpec {
         joints.push(JointSpec {
             name: joint_name(j, p),
             kind: "line-contact".into(),
-            proximal_surface: cylinder(r, ph.from_tip(j - 1, r), 1.0),
-            distal_surface: cylinder(r, ph.from_base(j, r), -1.0),
+            proximal_surface: cylinder(r, ph.x_from_tip(j - 1, r), 1.0),
+            distal_surface: cylinder(r, ph.x_from_base(j, r), -1.0),
             home_psi_deg: 180.0,
             rolling: vec![[0.0, -1.0]],
             stiffness: vec![2.0e4, 2.0e4, 2.0e4, 2.0, 2.0],
@@ -274,7 +274,7 @@ fn finger_type(p: usize) -> FingerTypeSpec {
         kind: "soft-finger".into(),
         surface: SurfaceSpec {
             radius: Some(0.007),
-            ..surface("sphere", [ph.from_tip(last, 0.007), 0.0, -0.002], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0])
+            ..surface("sphere", [ph.x_from_tip(last, 0.007), 0.0, -0.002], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0])
         },
         stiffness: vec![5.0e3, 5.0e3, 5.0e3, 0.5],
         damping: vec![5.0, 5.0, 5.0, 2e-4],
@@ -296,11 +296,11 @@ fn finger_type(p: usize) -> FingerTypeSpec {
             // the MCP extensor crosses the joint obliquely: -2 mm lateral on p1, +2 mm at the palm
             let oblique = if j == 0 && !flexor { 0.002 } else { 0.0 };
             let mut route =
-                vec![point(Phalanges::name(j), [ph.from_base(j, at(ATTACH, ph.t[j])), -oblique, arm(ph.t[j])])];
+                vec![point(Phalanges::name(j), [ph.x_from_base(j, at(ATTACH, ph.t[j])), -oblique, arm(ph.t[j])])];
             for k in (0..j).rev() {
                 let z = arm(ph.t[k]);
-                route.push(point(Phalanges::name(k), [ph.from_tip(k, at(SHEATH_DISTAL, ph.t[k])), 0.0, z]));
-                route.push(point(Phalanges::name(k), [ph.from_base(k, at(SHEATH_PROXIMAL, ph.t[k])), 0.0, z]));
+                route.push(point(Phalanges::name(k), [ph.x_from_tip(k, at(SHEATH_DISTAL, ph.t[k])), 0.0, z]));
+                route.push(point(Phalanges::name(k), [ph.x_from_base(k, at(SHEATH_PROXIMAL, ph.t[k])), 0.0, z]));
             }
             route.push(point("palm".into(), [-0.006, oblique, if flexor { -0.010 } else { 0.008 }]));
             let t_max = match (flexor, j) {
@@ -314,7 +314,7 @@ fn finger_type(p: usize) -> FingerTypeSpec {
     for side in [1.0, -1.0] {
         // abductor: lateral +y, dorsal; adductor: lateral -y, palmar
         let route = vec![
-            point(Phalanges::name(0), [ph.from_base(0, 0.010), side * 0.006, side * 0.003]),
+            point(Phalanges::name(0), [ph.x_from_base(0, 0.010), side * 0.006, side * 0.003]),
             point("palm".into(), [-0.008, side * 0.009, side * 0.008]),
         ];
         tendons.push(tendon(format!("t{}", tendons.len() + 1), route, 20.0));
