@@ -39,11 +39,12 @@ fn clarabel_socp_reuse_matches_fresh_builds() {
         );
         assert!((&reused.y - &fresh.y).amax() <= 1e-5 * fresh.y.amax().max(1.0), "{}: y differs", p.name());
         assert_eq!(reused.passes, Some(report.passes));
-        if k == 0 {
-            // cold: both solvers built; a second tight pass would update the first
-            assert_eq!(report.reused, report.passes - 2);
-        } else {
-            assert_eq!(report.reused, report.passes, "{}: every pass updates a kept solver", p.name());
+        match k {
+            // cold: one-off builds, nothing kept
+            0 => assert_eq!(report.reused, 0),
+            // the first warm tick builds both kept solvers; a later tight pass updates
+            1 => assert_eq!(report.reused, report.passes - 2),
+            _ => assert_eq!(report.reused, report.passes, "{}: every pass updates a kept solver", p.name()),
         }
     }
 }
@@ -63,7 +64,8 @@ fn clarabel_qp_reuse_matches_fresh_builds() {
         // each J is certified to 1e-6 of Clarabel's dual bound
         let (a, b) = (j_reused.unwrap(), fresh_solver.last_objective().unwrap());
         assert!(rel(a, b) <= 2e-6, "{}: J {a} vs {b}", p.name());
-        assert_eq!(report.reused, usize::from(k > 0), "{}", p.name());
+        // the cold first tick keeps nothing; the first warm tick builds the kept solver
+        assert_eq!(report.reused, usize::from(k > 1), "{}", p.name());
     }
 }
 
@@ -79,7 +81,7 @@ fn clarabel_margin_reuse_matches_fresh_builds() {
         // both margins certified to 1e-4 N
         let (a, b) = (reused.margin.unwrap(), fresh.margin.unwrap());
         assert!((a - b).abs() <= 2e-4 * b.abs().max(1.0), "{}: s* {a} vs {b}", p.name());
-        assert_eq!(report.reused, usize::from(k > 0), "{}", p.name());
+        assert_eq!(report.reused, usize::from(k > 1), "{}", p.name());
     }
 }
 
@@ -88,7 +90,8 @@ fn a_change_of_structure_builds_a_new_solver() {
     let finger = consecutive("finger", 1).remove(0);
     let sphere = consecutive("sphere3", 1).remove(0);
     let mut kept = ClarabelSocp::default();
-    kept.solve(&finger, None);
+    // a warm solve keeps its solvers (a cold one keeps nothing)
+    kept.solve(&finger, Some(&nalgebra::DVector::zeros(finger.dim())));
     let warm = kept.solve(&sphere, Some(&nalgebra::DVector::zeros(sphere.dim())));
     let report = kept.last_report().unwrap().clone();
     // the estimate and the first tight pass are built anew; only later tight passes update
@@ -98,7 +101,8 @@ fn a_change_of_structure_builds_a_new_solver() {
     assert!(rel(warm.objective, fresh.objective) <= 2e-8);
     // and back: the kept solvers now have the sphere's structure
     let mut qp = ClarabelQp::default();
-    qp.solve(&finger, None);
+    qp.solve(&finger, Some(&nalgebra::DVector::zeros(finger.dim())));
+    assert_eq!(qp.last_report().unwrap().reused, 0);
     qp.solve(&sphere, Some(&nalgebra::DVector::zeros(sphere.dim())));
     assert_eq!(qp.last_report().unwrap().reused, 0);
     qp.solve(&sphere, Some(&nalgebra::DVector::zeros(sphere.dim())));

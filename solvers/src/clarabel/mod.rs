@@ -477,7 +477,9 @@ impl ClarabelCache {
 
     /// Solve `data` (converted from `form`; the time already spent building both is
     /// `form_seconds`) with `settings`: with `reuse`, through the kept solver when the
-    /// structure allows (type docs), else with a new solver, which is kept for the next run.
+    /// structure allows (type docs), else with a new solver, which is kept for the next run;
+    /// without `reuse`, with a new solver that is not kept (and the cache is emptied), built
+    /// as a one-off solve would be (Clarabel drops explicit zeros).
     pub(crate) fn run(
         &mut self,
         form: &ConicForm,
@@ -488,16 +490,24 @@ impl ClarabelCache {
     ) -> ConicRun {
         let t0 = Instant::now();
         let reused = reuse && self.update(data, settings);
+        let mut fresh = None;
         if !reused {
             self.kept = None;
+            // A solver that may be updated later keeps its structural zeros (the updates
+            // overwrite a fixed pattern); a one-off build lets Clarabel drop them, as it
+            // always did: explicit zeros change its KKT ordering, and on 2 of the 100
+            // `scale-f2` instances a tight pass built with them ended in numerical error.
+            let mut clarabel_settings = settings.to_clarabel();
+            clarabel_settings.input_sparse_dropzeros = !reuse;
             let built = match settings.validate() {
                 Ok(()) => data
-                    .solver(settings.to_clarabel())
+                    .solver(clarabel_settings)
                     .map_err(|e| format!("Clarabel refused the data or the settings: {e}")),
                 Err(e) => Err(e.to_string()),
             };
             match built {
-                Ok(solver) => self.kept = Some((solver, Structure::of(data, settings))),
+                Ok(solver) if reuse => self.kept = Some((solver, Structure::of(data, settings))),
+                Ok(solver) => fresh = Some(solver),
                 Err(reason) => {
                     return ConicRun {
                         report: ClarabelReport { passes: 1, ..ClarabelReport::refused(reason) },
@@ -510,7 +520,10 @@ impl ClarabelCache {
             }
         }
         let setup_seconds = form_seconds + t0.elapsed().as_secs_f64();
-        let Some((solver, _)) = self.kept.as_mut() else { unreachable!("a solver was kept or the run returned") };
+        let solver = match (fresh.as_mut(), self.kept.as_mut()) {
+            (Some(solver), _) | (None, Some((solver, _))) => solver,
+            (None, None) => unreachable!("a solver was built or kept, or the run returned"),
+        };
         let t1 = Instant::now();
         solver.solve();
         let solve_seconds = t1.elapsed().as_secs_f64();

@@ -36,10 +36,12 @@
 //! scales change values only), but the two kinds of pass differ in settings and in the
 //! magnitude of their data, and Clarabel's updates keep the equilibration of the data the
 //! solver was built with; so each kind keeps its own solver, equilibrated on data of its
-//! kind. A second or third tight pass always updates the tight solver of the pass before it
-//! (same problem, scales moved a little). On a warm solve (a start given: the next tick) the
-//! estimate pass and the first tight pass update the previous tick's solvers too; a cold
-//! solve builds both afresh. The passes and how many of them reused a solver are in
+//! kind. On a warm solve (a start given: the next tick) the estimate pass and the first
+//! tight pass update the previous tick's solvers, and a second or third tight pass updates
+//! the tight solver of the pass before it (same problem, scales moved a little). A cold
+//! solve builds every pass afresh, as a one-off solve would, and keeps nothing: a solver
+//! built to be updated keeps its explicit zeros, and built that way 2 of the 100 `scale-f2`
+//! instances ended cold in numerical error (0 as one-off builds). The passes and how many of them reused a solver are in
 //! [`ClarabelReport::passes`] and [`ClarabelReport::reused`].
 //!
 //! On the sphere3 and finger sets, pass 2 is certified on almost every instance (V to
@@ -184,14 +186,9 @@ impl ForceSolver for ClarabelSocp {
             };
             let estimate = pass == 0 && self.settings.max_rescales > 0;
             let settings = if estimate { tight.with_tolerance(self.settings.estimate_tolerance) } else { tight };
-            // the first pass of each kind reuses only on a warm solve; a later tight pass
-            // reuses the tight solver of this solve's previous pass
-            let (cache, reuse) = if estimate {
-                (&mut self.estimate, start.is_some())
-            } else {
-                let first_tight = pass == usize::from(self.settings.max_rescales > 0);
-                (&mut self.tight, start.is_some() || !first_tight)
-            };
+            // reuse only on a warm solve (module docs: a cold solve is one-off builds)
+            let cache = if estimate { &mut self.estimate } else { &mut self.tight };
+            let reuse = start.is_some();
             let run = cache.run_form(&form, &settings, reuse, t0.elapsed().as_secs_f64());
             setup += run.setup_seconds;
             solve += run.solve_seconds;
