@@ -7,8 +7,10 @@
 //! *simulated* state. The run uses the registry's own `newton-ls` (the solver users
 //! benchmark, with its default settings), warm-started from the previous tick: it is the run
 //! of `handforce record` with its defaults. Everything is deterministic (sequential floating
-//! point, no randomness): the instances are the same bytes on every run and every machine
-//! with IEEE 754 doubles.
+//! point, no randomness): the instances are the same bytes on every run, and on every
+//! machine with IEEE 754 doubles and the same fused multiply-add support (the Hessian's
+//! kernel, `handforce_problems::problem::kernels::syrk_lower`, uses FMA where the CPU has it,
+//! which moves the last bits of the recorded forces).
 //!
 //! The run takes a few seconds in a release build; it is done once per process and cached
 //! ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
