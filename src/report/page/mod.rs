@@ -98,15 +98,17 @@ pub(crate) fn document(p: &PageContent) -> Document {
     let inputs = p.inputs;
     let title = if inputs.title.trim().is_empty() { "handforce report".to_string() } else { inputs.title.clone() };
     let mut blocks = vec![Block::Heading(2, "What was run and what it found".into())];
-    let mut opening = p.findings.join(" ");
+    // what was run, then one bullet per finding: a reader scans a list, not a wall of text
+    let (intro, rest) = p.findings.split_first().map_or((String::new(), &[][..]), |(f, r)| (f.clone(), r));
+    let mut items = rest.to_vec();
     if !p.skipped.is_empty() {
-        opening.push_str(&format!(
-            " {} plot{} could not be drawn for lack of data (listed below).",
+        items.push(format!(
+            "{} plot{} could not be drawn for lack of data (listed below).",
             p.skipped.len(),
             if p.skipped.len() == 1 { "" } else { "s" }
         ));
     }
-    blocks.push(Block::Paragraph(opening));
+    blocks.push(if items.is_empty() { Block::Paragraph(intro) } else { Block::List { intro, items } });
 
     blocks.push(Block::Heading(2, "Summary".into()));
     if p.summary.is_empty() {
