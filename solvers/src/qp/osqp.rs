@@ -85,8 +85,15 @@
 //! `lambda0` the multipliers the previous call returned if it had exactly these rows (same
 //! [`crate::qp::QpRow`] list: the same contacts and tendons, as on consecutive ticks), zero
 //! otherwise ([`QpReport::warm_duals`] says which), and rho stays where the previous solve
-//! adapted it; with `start = None` the solve is cold (x, z and the duals zero, rho back to
-//! its initial value), even on a reused workspace, so that `None` never depends on history.
+//! adapted it; with `start = None` the solve is cold, even on a reused workspace, so that
+//! `None` never depends on history: the duals zero, rho back to its initial value, and the
+//! primal at the forces in the middle of every limit projected on E
+//! ([`InternalForceProblem::centre_start_into`], the Newton solvers' cold start too; y = 0
+//! when a limit is infinite). That point is nearly the minimiser of the mid-range objective
+//! without the friction rows, the natural start of a practitioner. Measured against x = 0
+//! (release, cold, every instance, one run): median iterations on `paper-ellipse` 275 -> 175
+//! (all 1500 optimal either way), `finger` 75 -> 100, `sphere3` 25 -> 25. The sweep table
+//! above was taken from x = 0.
 //! `setup_seconds` times building the QP data (whitening included) plus `osqp::Problem::new`
 //! (or the update); `solve_seconds` times `osqp::Problem::solve` (ADMM and polishing). Both
 //! are wall-clock times measured with `std::time::Instant`. The residuals in [`QpReport`] are
@@ -551,12 +558,19 @@ impl OsqpQp {
                 let x0 = white.as_ref().map_or_else(|| s.clone(), |w| w.to_x(s));
                 cached.problem.warm_start(x0.as_slice(), &duals.unwrap_or_else(|| vec![0.0; m]));
             }
-            // cold, even on a reused workspace: zero iterates and the initial rho
-            None if reuse => {
-                cached.problem.warm_start(&vec![0.0; e], &vec![0.0; m]);
-                cached.problem.update_rho(settings.rho);
+            // cold, even on a reused workspace: the centre start (module docs), zero duals
+            // and the initial rho
+            None => {
+                let (mut f, mut yc) = (DVector::zeros(problem.len()), DVector::zeros(e));
+                if !problem.centre_start_into(&mut f, &mut yc) {
+                    yc.fill(0.0);
+                }
+                let x0 = white.as_ref().map_or_else(|| yc.clone(), |w| w.to_x(&yc));
+                cached.problem.warm_start(x0.as_slice(), &vec![0.0; m]);
+                if reuse {
+                    cached.problem.update_rho(settings.rho);
+                }
             }
-            None => {}
         }
         let setup = t0.elapsed().as_secs_f64();
 
