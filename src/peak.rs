@@ -28,7 +28,7 @@ fn measure() -> f64 {
     // calls per batch: about 1 ms at a few GFLOP/s
     let calls = 20;
     syrk_lower(&b, &mut h);
-    let mut rates: Vec<f64> = (0..21)
+    let rates: Vec<f64> = (0..21)
         .map(|_| {
             let t = Instant::now();
             for _ in 0..calls {
@@ -38,6 +38,5 @@ fn measure() -> f64 {
             flops * calls as f64 / t.elapsed().as_secs_f64().max(1e-9) * 1e-9
         })
         .collect();
-    rates.sort_by(f64::total_cmp);
-    rates[rates.len() / 2]
+    handforce_problems::stats::median(&rates)
 }

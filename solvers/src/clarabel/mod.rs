@@ -10,7 +10,7 @@
 //! `bench --warm` do) reuses it when the new problem has the same structure, through
 //! Clarabel's data updates ([`ClarabelCache`]), so its `setup_seconds` is the time to build
 //! the conic form and overwrite the data. A solve without a start is cold: nothing carried
-//! over, a new Clarabel solver is built (and kept), so cold times stay those of one
+//! over, a one-off Clarabel solver is built (and not kept), so cold times stay those of one
 //! independent solve. Clarabel's iterates are never warm started (it has no such option);
 //! the start's values are ignored.
 
@@ -91,7 +91,8 @@ impl ClarabelSettings {
     /// Clarabel's settings: these tolerances, `verbose(false)`, presolve off and structural
     /// zeros kept (`presolve_enable = false`, `input_sparse_dropzeros = false`: what
     /// Clarabel's data updates need, see [`ClarabelCache`]; the forms here have no infinite
-    /// bounds for presolve to remove, so neither changes a solve), everything else default.
+    /// bounds for presolve to remove), everything else default. [`ClarabelCache`] turns
+    /// `input_sparse_dropzeros` on for a one-off (cold) build, which is never updated.
     pub fn to_clarabel(&self) -> DefaultSettings<f64> {
         DefaultSettingsBuilder::default()
             .verbose(false)
@@ -409,7 +410,7 @@ impl Structure {
 /// factorisation) depends on the structure of the data only, and consecutive ticks of a
 /// trajectory have the same structure: the same hand and contacts give the same dimensions,
 /// cones and sparsity patterns (the conic form keeps every entry of E as an explicit entry,
-/// zero or not, so the pattern does not depend on the values). [`ClarabelCache::run`] with
+/// zero or not, so the pattern does not depend on the values). `ClarabelCache::run` with
 /// `reuse` keeps the solver of the previous run when the new data has its structure and
 /// the same settings, and overwrites its data with Clarabel's `update_P`, `update_q`,
 /// `update_A` and `update_b` instead of building a new solver. The updates reapply the
@@ -445,16 +446,6 @@ impl ClarabelCache {
     /// An empty cache.
     pub fn new() -> Self {
         Self::default()
-    }
-
-    /// Whether a solver is kept.
-    pub fn holds_solver(&self) -> bool {
-        self.kept.is_some()
-    }
-
-    /// Forget the kept solver.
-    pub fn clear(&mut self) {
-        self.kept = None;
     }
 
     /// Update the kept solver with `data` if it has the same structure and settings; false

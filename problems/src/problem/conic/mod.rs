@@ -227,14 +227,14 @@ pub struct Variable {
 /// # Size
 ///
 /// Per piece of the problem (e = dim y; a contact has nf force and nm moment components;
-/// `[eps]` is 1 when `norm_smoothing > 0`, else 0; the orthant rows of all pieces form one
+/// `s` is 1 when `norm_smoothing > 0`, else 0; the orthant rows of all pieces form one
 /// nonnegative cone, counted once):
 ///
 /// | piece | variables | rows | cones |
 /// |---|---|---|---|
 /// | y | e | 0 | 0 |
-/// | force norm `a_c >= \|(f_c, eps)\|` (every contact) | 1 | 1 + nf + [eps] | 1 SOC |
-/// | moment norm `b_c >= \|(m_c, eps)\|` (contacts with moments: soft-finger torsion, line-contact moments) | 1 | 1 + nm + [eps] | 1 SOC |
+/// | force norm `a_c >= \|(f_c, eps)\|` (every contact) | 1 | 1 + nf + s | 1 SOC |
+/// | moment norm `b_c >= \|(m_c, eps)\|` (contacts with moments: soft-finger torsion, line-contact moments) | 1 | 1 + nm + s | 1 SOC |
 /// | min V, each barrier term (max force, min normal force, friction, max and min tension alike) | 5 (`w', z', t', v', r'`) | 12: 3 orthant, 3 x 3 for `w'z' >= 1`, `2t' >= z'^2`, `r' >= v'^2` | 3 SOC |
 /// | max margin: the margin s, then each barrier term | 1, then 0 | 0, then 1 orthant | 0 |
 /// | within kappa: each barrier term | 0 | 1 orthant | 0 |
