@@ -21,10 +21,17 @@
 //! 2e-7 with Clarabel's defaults and 2e-9 with tight tolerances on the same instances
 //! (`sphere3`: 1.5e-7 and 1e-9). So the exporters write the balanced form unless told
 //! otherwise; the files say which scaling they carry. Building it runs handforce's
-//! `newton-ls` once (milliseconds). Known limit (as for `clarabel-socp`): on the grossly
-//! overloaded `finger/infeasible-*` instances (V ~ 5e9) Clarabel solves neither form
-//! accurately: the uniform one ends `InsufficientProgress`/`NumericalError` 2e-5..7e-4 off,
-//! the balanced one `AlmostPrimalInfeasible`.
+//! `newton-ls` once (milliseconds). Known limit: on the grossly overloaded
+//! `finger/infeasible-*` instances (V ~ 5e9) Clarabel with its default settings solves
+//! neither form accurately: the uniform one ends `InsufficientProgress`/`NumericalError`
+//! 2e-5..7e-4 off, the balanced one `AlmostPrimalInfeasible`. `clarabel-socp` certifies
+//! them by dividing its objective by V/1e3 with Clarabel's equilibration off
+//! (`handforce_solvers::clarabel::socp`, "Scaling"; measured on its own, slimmer form).
+//!
+//! The files carry the form with every square in a cone (`SquareOfV::Cone`: 5 variables,
+//! 12 rows and 3 cones per barrier term), because CBF has no quadratic objective; both files
+//! hold the same program. `clarabel-socp` itself solves the slimmer form with the squares in
+//! a diagonal P (`SquareOfV::Objective`, 4, 9 and 2), which has the same optimum.
 //!
 //! # CBF (`.cbf`)
 //!

@@ -47,16 +47,10 @@ fn check_set(name: &str, registry: &Registry) {
             }
             assert_eq!(sol.objective, p.assess(&sol.y).objective, "objective is V at y");
         }
-        // Known limit (see the closing note of the core issue): on the grossly overloaded
-        // `finger/infeasible-*` instances (V ~ 3e9) Clarabel stalls near 1e-6 relative; it must
-        // then say so (`numerical_error`) rather than claim a converged answer.
-        let stalled = |o: &Solution| {
-            p.name().starts_with("finger/infeasible")
-                && o.solver == "clarabel-socp"
-                && o.status == Status::NumericalError
-        };
+        // every exact solver answers every instance, the grossly overloaded `*/infeasible-*`
+        // ones (V ~ 1e8..5e9) included (clarabel-socp scales its objective there)
         let mut exact: Vec<&Solution> = vec![ls];
-        exact.extend(others.iter().filter(|o| !stalled(o)));
+        exact.extend(others.iter());
         for exact in exact.iter().copied() {
             assert!(
                 matches!(exact.status, Status::Optimal | Status::Violated),
@@ -67,9 +61,6 @@ fn check_set(name: &str, registry: &Registry) {
             );
         }
         let ynorm = ls.y.norm().max(1.0);
-        for socp in others.iter().filter(|o| stalled(o)) {
-            assert!(rel(socp.objective, ls.objective) <= 1e-4, "{}: stalled socp far off", p.name());
-        }
         for other in exact.iter().copied().skip(1) {
             assert!(
                 rel(other.objective, ls.objective) <= 1e-7,
@@ -239,4 +230,19 @@ fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
     // the default run keeps a feasible distribution at every tick (issue 3); the certified
     // infeasible side of this test runs on the synthetic sets' infeasible instances
     assert_eq!((feasible, infeasible), (150, 0), "{feasible} feasible, {infeasible} infeasible");
+}
+
+/// The size of the exact conic form of min V on the paper's hand (rustdoc of `ConicForm`):
+/// the all-cone form the exporters write, and the form with the squares in P that
+/// clarabel-socp solves, which has the size CVXPY 1.9.3 builds for the same model
+/// (`benches/cvxpy_form.py`: 372 variables, 849 rows, 190 cones).
+#[test]
+fn paper_ellipse_conic_form_sizes() {
+    use handforce_problems::problem::conic::{ConicForm, SquareOfV, TermScale};
+    let all = sets::load("paper-ellipse").unwrap();
+    let p = &all[0];
+    let size = |f: &ConicForm| (f.num_vars(), f.num_rows(), f.cones.len(), f.P_diagonal.len());
+    assert_eq!(size(&ConicForm::min_v(p).unwrap()), (456, 1101, 274, 0));
+    let scales = vec![TermScale::uniform(p.kappa()); p.num_constraints()];
+    assert_eq!(size(&ConicForm::min_v_with(p, &scales, SquareOfV::Objective).unwrap()), (372, 849, 190, 84));
 }

@@ -6,13 +6,17 @@
 //!   scales at y put every term of the lift at `w' = z' = 1`, `t' = 1/2`;
 //! - phi(s) = min_u h(u) + g(s - u) by brute force over u (the identity the form relies on);
 //! - the max-margin form's lift gives `-min_i(-sigma_i)` and is feasible;
+//! - the form with the square of v in the objective (`SquareOfV::Objective`) is the same
+//!   program: its lift attains V at any scales, its P entry is twice the cone form's cost
+//!   of r', and it has one variable, three rows and one cone fewer per barrier term;
+//! - `scale_objective` multiplies the objective and refuses factors that are not positive;
 //! - structure: cone dimensions sum to m, names and roles cover every row and variable,
 //!   `SparseMatrix::from_triplets` sums duplicates and keeps explicit (structural) zeros.
 
 #![allow(non_snake_case)]
 
 use handforce_problems::problem::conic::{
-    BarrierPart, ConeKind, ConicForm, ConicKind, SparseMatrix, TermScale, VariableRole,
+    BarrierPart, ConeKind, ConicForm, ConicKind, SparseMatrix, SquareOfV, TermScale, VariableRole,
 };
 use handforce_problems::{InternalForceProblem, ProblemData, Provenance};
 use nalgebra::{DMatrix, DVector};
@@ -306,4 +310,107 @@ fn bad_scales_are_typed_errors() {
     }
     assert!(ConicForm::term_scales_at(&p, &DVector::zeros(3)).is_err());
     assert_eq!(TermScale::at_sigma(f64::NAN, 0.05), TermScale::uniform(0.05));
+}
+
+fn random_scales(rng: &mut Rng, n: usize) -> Vec<TermScale> {
+    (0..n).map(|_| TermScale { w: 10f64.powf(rng.range(-3.0, 2.0)), v: 10f64.powf(rng.range(-3.0, 2.0)) }).collect()
+}
+
+#[test]
+fn square_in_the_objective_is_the_same_program() {
+    let mut rng = Rng(82);
+    for p in problems() {
+        let mut ws = p.workspace();
+        let n = p.num_constraints();
+        for trial in 0..5 {
+            let scales = if trial == 0 { vec![TermScale::uniform(p.kappa()); n] } else { random_scales(&mut rng, n) };
+            let cone = ConicForm::min_v_with(&p, &scales, SquareOfV::Cone).unwrap();
+            let quad = ConicForm::min_v_with(&p, &scales, SquareOfV::Objective).unwrap();
+            assert_eq!(cone, ConicForm::min_v_scaled(&p, &scales).unwrap());
+            assert!(cone.P_diagonal.is_empty());
+            // one variable (r'), three rows (its 3-dimensional cone) and one cone fewer per term
+            assert_eq!(cone.num_vars() - quad.num_vars(), n, "{}", p.name());
+            assert_eq!(cone.num_rows() - quad.num_rows(), 3 * n);
+            assert_eq!(cone.cones.len() - quad.cones.len(), n);
+            assert!(quad
+                .variables
+                .iter()
+                .all(|v| !matches!(v.role, VariableRole::Barrier { part: BarrierPart::R, .. })));
+            // the P entry of each v' is twice the cost of r' (= v'^2 at the optimum) in the cone form
+            assert_eq!(quad.P_diagonal.len(), n);
+            for &(j, pj) in &quad.P_diagonal {
+                let VariableRole::Barrier { constraint, part: BarrierPart::V } = quad.variables[j].role else {
+                    panic!("P entry on {}", quad.variables[j].name);
+                };
+                let r = cone
+                    .variables
+                    .iter()
+                    .position(|v| v.role == VariableRole::Barrier { constraint, part: BarrierPart::R })
+                    .unwrap();
+                assert!((pj - 2.0 * cone.q[r]).abs() <= 1e-14 * pj.abs(), "{}", quad.variables[j].name);
+            }
+            for _ in 0..4 {
+                let y = random_y(&mut rng, p.dim(), 6.0);
+                let x = quad.lift(&p, &y).unwrap();
+                let v = p.value(&y, &mut ws);
+                let big = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                assert!(quad.max_cone_violation(&x) <= 1e-9 * big, "{}", p.name());
+                let c = quad.evaluate_objective(&x);
+                assert!((c - v).abs() <= 1e-10 * v.abs().max(1.0), "{}: conic {c} vs V {v}", p.name());
+                assert_eq!(quad.extract_y(&x), y);
+            }
+        }
+    }
+}
+
+#[test]
+fn sizes_follow_the_table() {
+    // the rustdoc table of ConicForm, per piece: y, a norm per contact (and per contact
+    // with moments), 4 variables / 9 rows / 2 cones per barrier term with the square in P
+    for p in problems() {
+        let e = p.dim();
+        let n = p.num_constraints();
+        let s = usize::from(p.norm_smoothing() > 0.0);
+        let norms: usize = p.contacts().iter().map(|c| 1 + usize::from(!c.moment.is_empty())).sum();
+        let norm_rows: usize = p
+            .contacts()
+            .iter()
+            .map(|c| 1 + c.force.len() + s + if c.moment.is_empty() { 0 } else { 1 + c.moment.len() + s })
+            .sum();
+        let orthant = usize::from(n > 0);
+        let quad = ConicForm::min_v_with(&p, &vec![TermScale::uniform(p.kappa()); n], SquareOfV::Objective).unwrap();
+        assert_eq!(quad.num_vars(), e + norms + 4 * n, "{}", p.name());
+        assert_eq!(quad.num_rows(), norm_rows + 9 * n);
+        assert_eq!(quad.cones.len(), orthant + norms + 2 * n);
+        let cone = ConicForm::min_v(&p).unwrap();
+        assert_eq!(cone.num_vars(), e + norms + 5 * n);
+        assert_eq!(cone.num_rows(), norm_rows + 12 * n);
+        assert_eq!(cone.cones.len(), orthant + norms + 3 * n);
+    }
+}
+
+#[test]
+fn scaling_the_objective_scales_its_value() {
+    let mut rng = Rng(83);
+    let p = random_problem(13, 2, true, 2, 4, 1e-3);
+    let mut ws = p.workspace();
+    let scales = random_scales(&mut rng, p.num_constraints());
+    let base = ConicForm::min_v_with(&p, &scales, SquareOfV::Objective).unwrap();
+    for factor in [1e-9, 0.25, 3.0, 1e7] {
+        let mut f = base.clone();
+        f.scale_objective(factor).unwrap();
+        assert_eq!(f.objective_scale, factor);
+        let y = random_y(&mut rng, p.dim(), 4.0);
+        let x = f.lift(&p, &y).unwrap();
+        let v = p.value(&y, &mut ws);
+        assert!((f.evaluate_objective(&x) - factor * v).abs() <= 1e-10 * (factor * v).max(1e-300));
+        // the constraints are untouched
+        assert_eq!(f.A, base.A);
+        assert_eq!(f.b, base.b);
+    }
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut f = base.clone();
+        assert!(f.scale_objective(bad).is_err(), "factor {bad}");
+        assert_eq!(f, base, "a refused factor changes nothing");
+    }
 }

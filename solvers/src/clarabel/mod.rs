@@ -193,10 +193,11 @@ impl ClarabelSettings {
     }
 }
 
-/// A [`ConicForm`] in Clarabel's types: `P = 0` (n x n), q, A, b, cones.
+/// A [`ConicForm`] in Clarabel's types: P (its diagonal [`ConicForm::P_diagonal`], upper
+/// triangle, n x n), q, A, b, cones.
 #[derive(Debug, Clone)]
 pub struct ClarabelData {
-    /// The zero quadratic term.
+    /// The quadratic term (upper triangle).
     pub P: CscMatrix<f64>,
     /// Linear objective.
     pub q: Vec<f64>,
@@ -208,12 +209,35 @@ pub struct ClarabelData {
     pub cones: Vec<SupportedConeT<f64>>,
 }
 
+/// The upper triangle of an n x n matrix from `(row, col, value)` entries with row <= col,
+/// duplicates summed, every position given stored (zero or not), rows sorted per column.
+fn upper_csc(n: usize, mut entries: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
+    entries.sort_by_key(|&(r, c, _)| (c, r));
+    let mut col_ptr = vec![0usize; n + 1];
+    let (mut rows, mut vals): (Vec<usize>, Vec<f64>) = (Vec::new(), Vec::new());
+    let mut last: Option<(usize, usize)> = None;
+    for (r, c, v) in entries {
+        if last == Some((r, c)) {
+            *vals.last_mut().expect("an entry was pushed for this position") += v;
+            continue;
+        }
+        rows.push(r);
+        vals.push(v);
+        col_ptr[c + 1] += 1;
+        last = Some((r, c));
+    }
+    for j in 0..n {
+        col_ptr[j + 1] += col_ptr[j];
+    }
+    CscMatrix::new(n, n, col_ptr, rows, vals)
+}
+
 impl ClarabelData {
     /// Convert `form` (its CSC matrix is already in Clarabel's layout). The objective's
     /// constant term is not part of Clarabel's data: add [`ConicForm::constant`] to `obj_val`.
     pub fn new(form: &ConicForm) -> Self {
         let n = form.num_vars();
-        let P = CscMatrix::zeros((n, n));
+        let P = upper_csc(n, form.P_diagonal.iter().map(|&(j, p)| (j, j, p)).collect());
         let A = CscMatrix::new(
             form.A.nrows,
             form.A.ncols,
@@ -233,31 +257,20 @@ impl ClarabelData {
         Self { P, q: form.q.clone(), A, b: form.b.clone(), cones }
     }
 
-    /// Add the quadratic `1/2 y^T P_y y + q_y^T y` on the y variables of `form`
-    /// (`P_y` symmetric e x e; Clarabel takes the upper triangle, stored dense so that the
-    /// pattern depends only on e).
+    /// Add the quadratic `1/2 y^T P_y y + q_y^T y` on the y variables of `form` to the
+    /// form's own objective (`P_y` symmetric e x e; Clarabel takes the upper triangle, stored
+    /// dense so that the pattern depends only on e).
     pub fn with_quadratic(mut self, form: &ConicForm, P_y: &DMatrix<f64>, q_y: &DVector<f64>) -> Self {
         let n = self.q.len();
         let y = &form.y_indices;
-        // column j of P: rows y[0..=k] when j = y[k]
-        let mut col_ptr = vec![0usize; n + 1];
-        let (mut rows, mut vals) = (Vec::new(), Vec::new());
-        let mut slot = vec![None; n];
+        let mut entries: Vec<(usize, usize, f64)> = form.P_diagonal.iter().map(|&(j, p)| (j, j, p)).collect();
         for (k, &j) in y.iter().enumerate() {
-            slot[j] = Some(k);
-        }
-        for j in 0..n {
-            if let Some(k) = slot[j] {
-                let mut entries: Vec<(usize, f64)> = (0..=k).map(|i| (y[i], P_y[(i, k)])).collect();
-                entries.sort_by_key(|&(r, _)| r);
-                for (r, v) in entries.into_iter().filter(|&(r, _)| r <= j) {
-                    rows.push(r);
-                    vals.push(v);
-                }
+            for (i, &r) in y.iter().enumerate().take(k + 1) {
+                let (r, c) = if r <= j { (r, j) } else { (j, r) };
+                entries.push((r, c, P_y[(i, k)]));
             }
-            col_ptr[j + 1] = rows.len();
         }
-        self.P = CscMatrix::new(n, n, col_ptr, rows, vals);
+        self.P = upper_csc(n, entries);
         for (k, &j) in y.iter().enumerate() {
             self.q[j] += q_y[k];
         }
@@ -278,10 +291,11 @@ pub struct ClarabelReport {
     /// Why Clarabel never ran: the conic form could not be built, or Clarabel refused the
     /// data or the settings (its own message). `None` when it ran.
     pub refusal: Option<String>,
-    /// Clarabel's primal objective `q^T x + constant`.
+    /// Clarabel's primal objective `1/2 x^T P x + q^T x + constant`, divided by the form's
+    /// [`ConicForm::objective_scale`] (so in the units of min V or of the margin).
     pub primal_objective: f64,
-    /// Clarabel's dual objective (+ constant): a lower bound on the optimum when the dual
-    /// residual is small (weak duality).
+    /// Clarabel's dual objective (+ constant, divided likewise): a lower bound on the
+    /// optimum when the dual residual is small (weak duality).
     pub dual_objective: f64,
     /// Clarabel's relative dual residual.
     pub dual_residual: f64,
@@ -523,8 +537,9 @@ impl ClarabelCache {
             report: ClarabelReport {
                 status: Some(sol.status),
                 refusal: None,
-                primal_objective: sol.obj_val + form.constant,
-                dual_objective: sol.obj_val_dual + form.constant,
+                // in the units of the program as built (ConicForm::objective_scale)
+                primal_objective: (sol.obj_val + form.constant) / form.objective_scale,
+                dual_objective: (sol.obj_val_dual + form.constant) / form.objective_scale,
                 dual_residual: sol.r_dual,
                 primal_residual: sol.r_prim,
                 passes: 1,
@@ -537,7 +552,7 @@ impl ClarabelCache {
         }
     }
 
-    /// [`Self::run`] on `form` converted to Clarabel's data (zero P).
+    /// [`Self::run`] on `form` converted to Clarabel's data.
     pub(crate) fn run_form(
         &mut self,
         form: &ConicForm,

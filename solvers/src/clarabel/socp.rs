@@ -5,6 +5,15 @@
 //! and Clarabel-JSON exporters write, and its optimal value *is* `min V`, so this solver is an
 //! exact referee for the barrier (Newton) solvers rather than one more heuristic.
 //!
+//! # The form
+//!
+//! The solver hands Clarabel the form with the square of each barrier term's `v` in the
+//! quadratic objective (`SquareOfV::Objective`): 4 variables, 9 rows and 2 second-order
+//! cones per barrier term, the size CVXPY builds for the same model (372 variables, 849 rows,
+//! 190 cones on `paper-ellipse`), against 5, 12 and 3 for the all-cone form the exporters
+//! write (456, 1101, 274). Measured in one run on all of paper-ellipse (1500 ticks, cold):
+//! median iterations 68 -> 48, every tick certified with both forms.
+//!
 //! # Passes
 //!
 //! The barrier terms of the form carry scales (`TermScale`, see `handforce_problems::problem::conic`)
@@ -23,10 +32,26 @@
 //!
 //! The first certified tight pass ends the solve. If none is, the y with the lowest V
 //! among the passes is returned with that pass's status (`NumericalError` or
-//! `MaxIterations`). Known limit: on the three
-//! `finger/infeasible-*` instances (V ~ 5e9, violations of ~100 N against kappa = 0.05, term
-//! values spanning 1e-4..1e9) no pass is certified and the status is `numerical_error`
-//! with V about 1e-4 above Newton's; `clarabel-margin` certifies those infeasible.
+//! `MaxIterations`).
+//!
+//! # Scaling
+//!
+//! The term scales are this form's equilibration of the variables, so Clarabel's own
+//! (Ruiz) equilibration is off by default. With it on, the rescaled passes of the
+//! quadratic-objective form stall (`AlmostSolved`) on about one sphere3 instance in ten,
+//! with a dual objective 1e-8 *above* V(y), so not a bound, and y off by up to 1e-4;
+//! with it off, the same passes end `Solved`, y within ~1e-6 of Newton's. What equilibration
+//! does that the term scales cannot is scale the objective, whose size is that of min V: 1 to
+//! 10 on regular ticks, 1e7 to 1e10 on the grossly overloaded `*/infeasible-*` instances,
+//! where an unscaled pass ends `InsufficientProgress` with V off by 50%. So a pass whose
+//! estimate of min V is above [`ClarabelSocpSettings::objective_ceiling`] (1e3) has its
+//! objective multiplied by `ceiling / V` ([`ConicForm::scale_objective`]; Clarabel's
+//! objectives are reported back in V's units). The estimate is V at the y the pass's scales
+//! were taken at, and V at the centre start for the first pass. Regular ticks are thus solved
+//! as built (scaling their objective of order 1 down to 1 as well cost the certificate, by the
+//! dual residual, on 5 of 1500 paper-ellipse ticks). With this, every instance of every
+//! built-in set is certified, the infeasible ones included (there they come out `violated`,
+//! the right verdict; before, the three `finger/infeasible-*` ended in `numerical_error`).
 //!
 //! # Reuse along a trajectory
 //!
@@ -44,8 +69,8 @@
 //! instances ended cold in numerical error (0 as one-off builds). The passes and how many of them reused a solver are in
 //! [`ClarabelReport::passes`] and [`ClarabelReport::reused`].
 //!
-//! On the sphere3 and finger sets, pass 2 is certified on almost every instance (V to
-//! ~1e-12, y to ~1e-7 against Newton). Iterations, setup and solve times are summed over
+//! On every built-in set, pass 2 is certified on almost every instance (V to ~1e-12
+//! relative, y to ~1e-6 against Newton). Iterations, setup and solve times are summed over
 //! the passes; setup is building the forms and Clarabel's setup, solve is Clarabel's
 //! `solve`, both measured with `std::time::Instant`.
 //!
@@ -68,14 +93,18 @@ use nalgebra::DVector;
 
 use super::{ClarabelCache, ClarabelReport, ClarabelSettings};
 use crate::settings::SettingsError;
-use handforce_problems::problem::conic::{ConicForm, TermScale};
+use handforce_problems::problem::conic::{ConicForm, SquareOfV, TermScale};
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
 
 /// Settings of [`ClarabelSocp`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClarabelSocpSettings {
-    /// Clarabel's tolerances for the tight passes and the certificate.
+    /// Clarabel's settings for the rescaled (tight) passes, and the certificate.
     pub clarabel: ClarabelSettings,
+    /// A pass whose estimate of min V is above this has its objective multiplied by
+    /// `objective_ceiling / V` (module docs, "Scaling"). The estimate is V at the y the
+    /// pass's term scales were taken at, and V at the centre start for the first pass.
+    pub objective_ceiling: f64,
     /// Gap and feasibility tolerance of the first, uniformly scaled pass (an estimate).
     pub estimate_tolerance: f64,
     /// Tight passes, each rescaled at the previous pass's y, before giving up (0: one
@@ -88,27 +117,45 @@ impl ClarabelSocpSettings {
     /// and > 0.
     pub fn validate(&self) -> Result<(), SettingsError> {
         crate::settings::positive("estimate_tolerance", self.estimate_tolerance)?;
+        crate::settings::positive("objective_ceiling", self.objective_ceiling)?;
         self.clarabel.validate()
     }
 
     /// Every setting as `name = value` pairs, for settings tables.
     pub fn describe(&self) -> Vec<(&'static str, String)> {
-        let mut out = vec![(
-            "passes",
-            format!(
-                "an estimate to {:e}, then up to {} rescaled tight passes",
-                self.estimate_tolerance, self.max_rescales
+        let mut out = vec![
+            (
+                "passes",
+                format!(
+                    "an estimate to {:e}, then up to {} rescaled tight passes",
+                    self.estimate_tolerance, self.max_rescales
+                ),
             ),
-        )];
+            (
+                "form",
+                "min V with the square of each v in P (SquareOfV::Objective): 4 variables, 9 rows, 2 SOCs per barrier term"
+                    .into(),
+            ),
+            (
+                "objective ceiling",
+                format!("a rescaled pass's objective is divided by V/{:e} when V exceeds it", self.objective_ceiling),
+            ),
+        ];
         out.extend(self.clarabel.describe());
         out
     }
 }
 
 impl Default for ClarabelSocpSettings {
-    /// [`ClarabelSettings::default`], estimate to 1e-6, at most 2 tight passes.
+    /// [`ClarabelSettings::default`] with Clarabel's equilibration off (module docs,
+    /// "Scaling"), objective ceiling 1e3, estimate to 1e-6, at most 2 tight passes.
     fn default() -> Self {
-        Self { clarabel: ClarabelSettings::default(), estimate_tolerance: 1e-6, max_rescales: 2 }
+        Self {
+            clarabel: ClarabelSettings { equilibrate: false, ..ClarabelSettings::default() },
+            objective_ceiling: 1e3,
+            estimate_tolerance: 1e-6,
+            max_rescales: 2,
+        }
     }
 }
 
@@ -145,6 +192,15 @@ impl ClarabelSocp {
     }
 }
 
+/// The centre start ([`InternalForceProblem::centre_start_into`]), or y = 0 if it fails.
+fn centre_start(problem: &InternalForceProblem) -> DVector<f64> {
+    let (mut fbar, mut y) = (DVector::zeros(problem.len()), DVector::zeros(problem.dim()));
+    if !problem.centre_start_into(&mut fbar, &mut y) {
+        y.fill(0.0);
+    }
+    y
+}
+
 /// V at `y`, NaN when y is not finite.
 fn value_at(problem: &InternalForceProblem, y: &DVector<f64>) -> f64 {
     if y.iter().all(|v| v.is_finite()) {
@@ -175,9 +231,22 @@ impl ForceSolver for ClarabelSocp {
         // the certified pass, or else the pass with the lowest V(y) (reported as not converged)
         let mut best: Option<(Outcome, DVector<f64>, ClarabelReport, f64)> = None;
         let mut refusal: Option<String> = None;
+        // V at the y the scales were taken at (the centre start for the uniform first pass)
+        let mut estimate_value: Option<f64> = None;
+        let ceiling = self.settings.objective_ceiling;
         for pass in 0..=self.settings.max_rescales {
             let t0 = Instant::now();
-            let form = match ConicForm::min_v_scaled(problem, &scales) {
+            if pass == 0 {
+                estimate_value = Some(value_at(problem, &centre_start(problem)));
+            }
+            let built = ConicForm::min_v_with(problem, &scales, SquareOfV::Objective).and_then(|mut f| {
+                // an objective of order one for the unequilibrated rescaled passes (module docs)
+                match estimate_value {
+                    Some(v) if v.is_finite() && v > ceiling => f.scale_objective(ceiling / v).map(|()| f),
+                    _ => Ok(f),
+                }
+            });
+            let form = match built {
                 Ok(f) => f,
                 Err(err) => {
                     refusal = Some(format!("the min-V conic form: {err}"));
@@ -219,6 +288,7 @@ impl ForceSolver for ClarabelSocp {
             if value.is_finite() {
                 if let Ok(s) = ConicForm::term_scales_at(problem, &y) {
                     scales = s;
+                    estimate_value = Some(value);
                 }
             }
         }

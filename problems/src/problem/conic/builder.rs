@@ -14,19 +14,25 @@ pub(super) struct SlackRow {
 pub(super) struct Builder {
     variables: Vec<Variable>,
     q: Vec<f64>,
+    quadratic: Vec<(usize, f64)>,
     nonneg: Vec<SlackRow>,
     socs: Vec<Vec<SlackRow>>,
 }
 
 impl Builder {
     pub(super) fn new() -> Self {
-        Self { variables: Vec::new(), q: Vec::new(), nonneg: Vec::new(), socs: Vec::new() }
+        Self { variables: Vec::new(), q: Vec::new(), quadratic: Vec::new(), nonneg: Vec::new(), socs: Vec::new() }
     }
 
     pub(super) fn var(&mut self, name: String, role: VariableRole, cost: f64) -> usize {
         self.variables.push(Variable { name, role });
         self.q.push(cost);
         self.variables.len() - 1
+    }
+
+    /// Adds `p x_j^2 / 2` to the objective (a diagonal entry of P; one per variable).
+    pub(super) fn quadratic(&mut self, j: usize, p: f64) {
+        self.quadratic.push((j, p));
     }
 
     pub(super) fn row(terms: Vec<(usize, f64)>, constant: f64, name: String) -> SlackRow {
@@ -78,7 +84,9 @@ impl Builder {
         Ok(ConicForm {
             kind,
             q: self.q,
+            P_diagonal: self.quadratic,
             constant: 0.0,
+            objective_scale: 1.0,
             A,
             b,
             cones,

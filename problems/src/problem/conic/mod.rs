@@ -4,14 +4,17 @@
 //! Clarabel-JSON exporters write it. The convention is Clarabel's:
 //!
 //! ```text
-//! minimise   q^T x + constant
+//! minimise   1/2 x^T P x + q^T x + constant      (P diagonal, often zero)
 //! subject to A x + s = b,   s in K = K_1 x K_2 x ... (in the order of `cones`)
 //! ```
 //!
 //! with cones of three kinds only: the zero cone, the nonnegative orthant and the standard
-//! second-order cone `{ s : s_0 >= ||(s_1, .., s_{d-1})|| }`. There is no quadratic
-//! objective and there are no rotated or power cones, because the Conic Benchmark Format
-//! has neither a quadratic objective nor (in the subset the exporters use) those cones.
+//! second-order cone `{ s : s_0 >= ||(s_1, .., s_{d-1})|| }`. There are no rotated or power
+//! cones, because the Conic Benchmark Format has none in the subset the exporters use. The
+//! min-V form comes in two shapes ([`SquareOfV`]): with every square in a cone and P = 0
+//! (what CBF, which has no quadratic objective, can carry: the exporters' form), or with the
+//! square of each `v` in a diagonal P (one variable, three rows and one cone fewer per
+//! barrier term: CVXPY's form, what `clarabel-socp` solves).
 //!
 //! # Why the form is exact (model notes, section 3)
 //!
@@ -74,10 +77,11 @@
 //!
 //! Variables: `y` first (indices `0..e`, also listed in [`ConicForm::y_indices`]), then per
 //! contact `a_c` (and `b_c` when the contact has moments), then (min V) five barrier
-//! variables `w', z', t', v', r'` per constraint in the order of
+//! variables `w', z', t', v', r'` (four, without `r'`, with [`SquareOfV::Objective`]) per
+//! constraint in the order of
 //! [`InternalForceProblem::constraint_kinds`], or (max margin) the margin `s`.
 //! Rows: one nonnegative cone holding every linear inequality first, then the second-order
-//! cones (norm cones per contact, then three per barrier term). [`ConicForm::row_names`]
+//! cones (norm cones per contact, then three, or two, per barrier term). [`ConicForm::row_names`]
 //! names every row for exporters' comments.
 
 #![allow(non_snake_case)]
@@ -127,6 +131,20 @@ pub enum ConicKind {
     WithinKappa,
 }
 
+/// Where the min-V form keeps the square `v'^2` of each barrier term's quadratic piece
+/// `g(v)` (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SquareOfV {
+    /// In a second-order cone `r' >= v'^2` with a variable `r'` of its own, so the objective
+    /// stays linear: the form the Conic Benchmark Format (no quadratic objective) can carry,
+    /// written by the exporters.
+    #[default]
+    Cone,
+    /// In the diagonal quadratic objective [`ConicForm::P_diagonal`], as CVXPY writes
+    /// `cp.square(v)` for a QP-capable solver: no `r'`, no cone; what `clarabel-socp` solves.
+    Objective,
+}
+
 /// One of the five dimensionless variables of one barrier term (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum BarrierPart {
@@ -138,7 +156,7 @@ pub enum BarrierPart {
     T,
     /// `v' = v/d >= 0`.
     V,
-    /// `r' = r/d^2 >= v'^2`.
+    /// `r' = r/d^2 >= v'^2` (only when the square is in a cone, [`SquareOfV::Cone`]).
     R,
 }
 
@@ -222,7 +240,8 @@ pub struct Variable {
     pub role: VariableRole,
 }
 
-/// A conic program `min q^T x + constant s.t. A x + s = b, s in K` (Clarabel's convention).
+/// A conic program `min 1/2 x^T P x + q^T x + constant s.t. A x + s = b, s in K` (Clarabel's
+/// convention) with a diagonal P ([`Self::P_diagonal`], empty for the purely conic forms).
 ///
 /// # Size
 ///
@@ -235,37 +254,49 @@ pub struct Variable {
 /// | y | e | 0 | 0 |
 /// | force norm `a_c >= \|(f_c, eps)\|` (every contact) | 1 | 1 + nf + s | 1 SOC |
 /// | moment norm `b_c >= \|(m_c, eps)\|` (contacts with moments: soft-finger torsion, line-contact moments) | 1 | 1 + nm + s | 1 SOC |
-/// | min V, each barrier term (max force, min normal force, friction, max and min tension alike) | 5 (`w', z', t', v', r'`) | 12: 3 orthant, 3 x 3 for `w'z' >= 1`, `2t' >= z'^2`, `r' >= v'^2` | 3 SOC |
+/// | min V, each barrier term (max force, min normal force, friction, max and min tension alike), [`SquareOfV::Cone`] | 5 (`w', z', t', v', r'`) | 12: 3 orthant, 3 x 3 for `w'z' >= 1`, `2t' >= z'^2`, `r' >= v'^2` | 3 SOC |
+/// | min V, each barrier term, [`SquareOfV::Objective`] | 4 (`w', z', t', v'`), and one diagonal entry of P | 9: 3 orthant, 2 x 3 for `w'z' >= 1`, `2t' >= z'^2` | 2 SOC |
 /// | max margin: the margin s, then each barrier term | 1, then 0 | 0, then 1 orthant | 0 |
 /// | within kappa: each barrier term | 0 | 1 orthant | 0 |
 ///
 /// The Table I and II rows are linear in y and the norm variables, so the kinds of term
 /// differ only in which norms they use (max force `a_c`; min normal force none; friction
-/// `a_c` and `b_c`; tendons none), not in their size. On `paper-ellipse` (e = 15, 12
-/// contacts of which 9 have moments, 24 tendons: 84 barrier terms, smoothing on) the min-V
-/// form has 15 + 21 + 5 x 84 = 456 variables, 93 + 12 x 84 = 1101 rows and
-/// 1 + 21 + 3 x 84 = 274 cones (one orthant of 252 rows and 273 SOCs).
+/// `a_c` and `b_c`; tendons none), not in their size. No kind needs fewer cones: `1/(2 w^2)`
+/// is not second-order representable with one 3-dimensional cone (CVXPY uses the same two),
+/// and the bound `w' >= kappa/c` and `v' >= 0` are what make the infimal convolution exact
+/// (module docs). On `paper-ellipse` (e = 15, 12 contacts of which 9 have moments, 24
+/// tendons: 84 barrier terms, smoothing on):
 ///
-/// CVXPY 1.9.3 on the same model (`benches/cvxpy_form.py`: the same infimal convolution
-/// written with `cp.power(w, -2)`, `cp.square(v)` and `cp.norm`, paper-ellipse/t0000) hands
-/// Clarabel 372 variables, 849 rows and 190 cones (252 orthant rows, 189 SOCs of dimension 3
-/// to 5) and a quadratic objective (84 diagonal entries of P): it writes `1/(2 w^2)` with the
-/// same two 3-dimensional cones as here and keeps the square of `v` in P instead of a cone
-/// and a variable `r'`. This form keeps every square in a cone so that the Conic Benchmark
-/// Format, which has no quadratic objective, can carry it. A variant with one 4-dimensional
-/// cone per term for both squares (`2t >= z^2 + 3v^2/kappa^4`: 372 variables, 933 rows, 190
-/// cones, CVXPY's counts without P) was tried and left out: with the balanced scales the
-/// coefficient of v' in that cone grows as `c/kappa` inside Omega, and `clarabel-socp`
-/// then lost accuracy (a one-tendon closed form off by 7.5e-6 in y, `sphere3/infeasible-00`
-/// not certified).
+/// | form | variables | rows | cones | P |
+/// |---|---|---|---|---|
+/// | [`SquareOfV::Cone`] (exporters) | 15 + 21 + 5 x 84 = 456 | 93 + 12 x 84 = 1101 | 1 + 21 + 3 x 84 = 274 | 0 |
+/// | [`SquareOfV::Objective`] (`clarabel-socp`) | 15 + 21 + 4 x 84 = 372 | 93 + 9 x 84 = 849 | 1 + 21 + 2 x 84 = 190 | 84 diagonal entries |
+/// | CVXPY 1.9.3 | 372 | 849 | 190 | 84 diagonal entries |
+///
+/// The CVXPY row is `benches/cvxpy_form.py` (the same infimal convolution written with
+/// `cp.power(w, -2)`, `cp.square(v)` and `cp.norm`, paper-ellipse/t0000): it writes
+/// `1/(2 w^2)` with the same two 3-dimensional cones and keeps the square of `v` in P, as
+/// [`SquareOfV::Objective`] does. A variant with one 4-dimensional cone per term for both
+/// squares (`2t >= z^2 + 3v^2/kappa^4`: CVXPY's counts without P) was tried and left out:
+/// with the balanced scales the coefficient of v' in that cone grows as `c/kappa` inside
+/// Omega, and `clarabel-socp` then lost accuracy (a one-tendon closed form off by 7.5e-6 in
+/// y, `sphere3/infeasible-00` not certified).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConicForm {
     /// Which program.
     pub kind: ConicKind,
     /// Linear objective, length n.
     pub q: Vec<f64>,
+    /// The quadratic part of the objective, `1/2 sum p_j x_j^2` over these `(j, p_j)`
+    /// (distinct j, p_j >= 0): the diagonal of Clarabel's P. Empty except for the min-V form
+    /// with [`SquareOfV::Objective`].
+    pub P_diagonal: Vec<(usize, f64)>,
     /// Constant term of the objective (0 for both programs built here; kept for exporters).
     pub constant: f64,
+    /// The positive factor the objective carries: the objective (P, q and the constant) is
+    /// `objective_scale` times that of the program as built, whose optimal value is min V
+    /// (or the margin). 1 unless [`Self::scale_objective`] changed it.
+    pub objective_scale: f64,
     /// Constraint matrix A (m x n), CSC.
     pub A: SparseMatrix,
     /// Right-hand side b, length m.
@@ -310,9 +341,23 @@ impl ConicForm {
     }
 
     /// The exact conic form of `min_y V(y)` with one [`TermScale`] per constraint (in the
-    /// order of [`InternalForceProblem::constraint_kinds`]). Same optimal value and
-    /// minimiser for every choice of positive scales.
+    /// order of [`InternalForceProblem::constraint_kinds`]), every square in a cone
+    /// ([`SquareOfV::Cone`]: the form the exporters write). Same optimal value and minimiser
+    /// for every choice of positive scales.
     pub fn min_v_scaled(problem: &InternalForceProblem, scales: &[TermScale]) -> Result<Self, ProblemError> {
+        Self::min_v_with(problem, scales, SquareOfV::Cone)
+    }
+
+    /// The exact conic form of `min_y V(y)` with these scales and the square of each `v`
+    /// where `square` says: in a cone with its own variable `r'` (linear objective), or in
+    /// the diagonal quadratic objective [`Self::P_diagonal`] (one variable, three rows and
+    /// one cone fewer per barrier term). Both have the optimal value min V and the
+    /// minimiser as y part.
+    pub fn min_v_with(
+        problem: &InternalForceProblem,
+        scales: &[TermScale],
+        square: SquareOfV,
+    ) -> Result<Self, ProblemError> {
         if scales.len() != problem.num_constraints() {
             return Err(ProblemError::Dimension {
                 field: "term_scales".into(),
@@ -342,12 +387,12 @@ impl ConicForm {
             let (c, d) = (sc.w, sc.v);
             let role = |part| VariableRole::Barrier { constraint: i, part };
             let name = |p: BarrierPart| format!("{}/{}", row.label, p.letter());
-            // objective w (t'/c^2 + d v'/kappa^3 + 1.5 d^2 r'/kappa^4)
+            // objective w (t'/c^2 + d v'/kappa^3 + 1.5 d^2 v'^2/kappa^4), the square as r' or in P
+            let square_cost = 1.5 * w * (d / k3) * (d / kappa);
             let wv = bld.var(name(BarrierPart::W), role(BarrierPart::W), 0.0);
             let zv = bld.var(name(BarrierPart::Z), role(BarrierPart::Z), 0.0);
             let tv = bld.var(name(BarrierPart::T), role(BarrierPart::T), w / (c * c));
             let vv = bld.var(name(BarrierPart::V), role(BarrierPart::V), w * d / k3);
-            let rv = bld.var(name(BarrierPart::R), role(BarrierPart::R), 1.5 * w * (d / k3) * (d / kappa));
             let l = &row.label;
             // -(sigma/c + w' - (d/c) v') >= 0
             let mut terms: Vec<(usize, f64)> = row.terms.iter().map(|&(j, a)| (j, -a / c)).collect();
@@ -368,12 +413,19 @@ impl ConicForm {
                 Builder::row(vec![(zv, 1.0)], 0.0, format!("{l}: 2t>=z^2 [z]")),
                 Builder::row(vec![(tv, 1.0)], -0.5, format!("{l}: 2t>=z^2 [t-1/2]")),
             ]);
-            // r >= v^2  <=>  ||(2v, r - 1)|| <= r + 1
-            bld.soc(vec![
-                Builder::row(vec![(rv, 1.0)], 1.0, format!("{l}: r>=v^2 [r+1]")),
-                Builder::row(vec![(vv, 2.0)], 0.0, format!("{l}: r>=v^2 [2v]")),
-                Builder::row(vec![(rv, 1.0)], -1.0, format!("{l}: r>=v^2 [r-1]")),
-            ]);
+            match square {
+                SquareOfV::Cone => {
+                    let rv = bld.var(name(BarrierPart::R), role(BarrierPart::R), square_cost);
+                    // r >= v^2  <=>  ||(2v, r - 1)|| <= r + 1
+                    bld.soc(vec![
+                        Builder::row(vec![(rv, 1.0)], 1.0, format!("{l}: r>=v^2 [r+1]")),
+                        Builder::row(vec![(vv, 2.0)], 0.0, format!("{l}: r>=v^2 [2v]")),
+                        Builder::row(vec![(rv, 1.0)], -1.0, format!("{l}: r>=v^2 [r-1]")),
+                    ]);
+                }
+                // square_cost v'^2 = (2 square_cost) v'^2 / 2
+                SquareOfV::Objective => bld.quadratic(vv, 2.0 * square_cost),
+            }
         }
         let mut form = bld.finish(ConicKind::MinV, y, None)?;
         form.term_scales = scales.to_vec();
@@ -421,6 +473,24 @@ impl ConicForm {
         bld.finish(ConicKind::WithinKappa, y, None)
     }
 
+    /// Multiply the objective (P, q and the constant) by `factor` (finite, > 0), and record
+    /// it in [`Self::objective_scale`]: same minimiser, optimal value times `factor`. A conic
+    /// solver without equilibration of its own needs an objective of order one; the
+    /// `clarabel-socp` rescaled passes divide by an estimate of min V.
+    pub fn scale_objective(&mut self, factor: f64) -> Result<(), ProblemError> {
+        if !(factor.is_finite() && factor > 0.0) {
+            return Err(ProblemError::invalid(
+                "objective_scale",
+                format!("the objective's factor must be positive and finite, found {factor}"),
+            ));
+        }
+        self.q.iter_mut().for_each(|q| *q *= factor);
+        self.P_diagonal.iter_mut().for_each(|(_, p)| *p *= factor);
+        self.constant *= factor;
+        self.objective_scale *= factor;
+        Ok(())
+    }
+
     /// Number of variables n.
     pub fn num_vars(&self) -> usize {
         self.q.len()
@@ -431,10 +501,12 @@ impl ConicForm {
         self.b.len()
     }
 
-    /// `q^T x + constant`; for [`ConicKind::MinV`] at a feasible x this is >= V(y), with
-    /// equality at [`Self::lift`] and at the optimum.
+    /// `1/2 x^T P x + q^T x + constant`; for [`ConicKind::MinV`] at a feasible x this is at
+    /// least V(y) (times [`Self::objective_scale`]), with equality at [`Self::lift`] and at
+    /// the optimum.
     pub fn evaluate_objective(&self, x: &[f64]) -> f64 {
-        self.q.iter().zip(x).map(|(q, x)| q * x).sum::<f64>() + self.constant
+        let quadratic: f64 = self.P_diagonal.iter().map(|&(j, p)| 0.5 * p * x[j] * x[j]).sum();
+        self.q.iter().zip(x).map(|(q, x)| q * x).sum::<f64>() + quadratic + self.constant
     }
 
     /// The slack `s = b - A x`.
@@ -480,7 +552,8 @@ impl ConicForm {
 
     /// A feasible point of this program with y part `y`, the best one for that y: norms at
     /// their values, barrier variables at `u = min(sigma, -kappa)`, `v = max(sigma + kappa, 0)`
-    /// (so `evaluate_objective` gives exactly V(y)), or the margin at `min_i -sigma_i(y)`.
+    /// (so `evaluate_objective` gives exactly V(y), times [`Self::objective_scale`]), or the
+    /// margin at `min_i -sigma_i(y)`.
     /// `problem` must be the one this form was built from (dimensions are checked).
     pub fn lift(&self, problem: &InternalForceProblem, y: &DVector<f64>) -> Result<Vec<f64>, ProblemError> {
         if y.len() != self.y_indices.len() || problem.dim() != y.len() {
