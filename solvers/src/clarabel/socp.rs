@@ -138,7 +138,10 @@ impl ClarabelSocpSettings {
             ),
             (
                 "objective ceiling",
-                format!("a rescaled pass's objective is divided by V/{:e} when V exceeds it", self.objective_ceiling),
+                format!(
+                    "a pass's objective is multiplied by {0:e}/V when its estimate V of min V exceeds {0:e}",
+                    self.objective_ceiling
+                ),
             ),
         ];
         out.extend(self.clarabel.describe());
