@@ -249,12 +249,7 @@ fn scaled_forms_lift_to_v_at_any_scales() {
             let form = ConicForm::min_v_scaled(&p, &scales).unwrap();
             assert_eq!(form.term_scales, scales);
             let y = random_y(&mut rng, p.dim(), 6.0);
-            let x = form.lift(&p, &y).unwrap();
-            let v = p.value(&y, &mut ws);
-            let big = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-            assert!(form.max_cone_violation(&x) <= 1e-9 * big, "{}", p.name());
-            let c = form.evaluate_objective(&x);
-            assert!((c - v).abs() <= 1e-10 * v.abs().max(1.0), "{}: conic {c} vs V {v}", p.name());
+            assert_lift_attains_v(&form, &p, &y, &mut ws);
         }
     }
 }
@@ -312,6 +307,22 @@ fn bad_scales_are_typed_errors() {
     assert_eq!(TermScale::at_sigma(f64::NAN, 0.05), TermScale::uniform(0.05));
 }
 
+/// The lift of y is feasible (to 1e-9 of its largest entry), attains V(y) and carries y.
+fn assert_lift_attains_v(
+    form: &ConicForm,
+    p: &InternalForceProblem,
+    y: &DVector<f64>,
+    ws: &mut handforce_problems::problem::CostWorkspace,
+) {
+    let x = form.lift(p, y).unwrap();
+    let v = p.value(y, ws);
+    let big = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    assert!(form.max_cone_violation(&x) <= 1e-9 * big, "{}", p.name());
+    let c = form.evaluate_objective(&x);
+    assert!((c - v).abs() <= 1e-10 * v.abs().max(1.0), "{}: conic {c} vs V {v}", p.name());
+    assert_eq!(&form.extract_y(&x), y);
+}
+
 fn random_scales(rng: &mut Rng, n: usize) -> Vec<TermScale> {
     (0..n).map(|_| TermScale { w: 10f64.powf(rng.range(-3.0, 2.0)), v: 10f64.powf(rng.range(-3.0, 2.0)) }).collect()
 }
@@ -351,13 +362,7 @@ fn square_in_the_objective_is_the_same_program() {
             }
             for _ in 0..4 {
                 let y = random_y(&mut rng, p.dim(), 6.0);
-                let x = quad.lift(&p, &y).unwrap();
-                let v = p.value(&y, &mut ws);
-                let big = x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-                assert!(quad.max_cone_violation(&x) <= 1e-9 * big, "{}", p.name());
-                let c = quad.evaluate_objective(&x);
-                assert!((c - v).abs() <= 1e-10 * v.abs().max(1.0), "{}: conic {c} vs V {v}", p.name());
-                assert_eq!(quad.extract_y(&x), y);
+                assert_lift_attains_v(&quad, &p, &y, &mut ws);
             }
         }
     }
