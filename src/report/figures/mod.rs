@@ -40,7 +40,7 @@ pub(super) fn skip(section: Section, title: &str, reason: &str) -> Skipped {
 }
 
 /// Solvers and sets in the order of their first record.
-pub(crate) fn order(records: &[BenchRecord]) -> (Vec<String>, Vec<String>) {
+pub(crate) fn order<'a>(records: impl IntoIterator<Item = &'a BenchRecord>) -> (Vec<String>, Vec<String>) {
     let (mut solvers, mut sets) = (Vec::<String>::new(), Vec::<String>::new());
     for r in records {
         if !solvers.contains(&r.solver) {

@@ -291,18 +291,13 @@ fn flop_rate(records: &[crate::bench::BenchRecord]) -> Option<String> {
     let rated: Vec<_> = records.iter().filter_map(|r| Some((r, r.flops?))).collect();
     let (big, _) = rated.iter().max_by_key(|(r, _)| r.dim)?;
     let (set, dim) = (big.set.as_str(), big.dim);
-    let mut solvers: Vec<&str> = Vec::new();
-    for (r, _) in rated.iter().filter(|(r, _)| r.set == set) {
-        if !solvers.contains(&r.solver.as_str()) {
-            solvers.push(&r.solver);
-        }
-    }
+    let (solvers, _) = order(rated.iter().filter(|(r, _)| r.set == set).map(|(r, _)| *r));
     let peak = rated.iter().map(|(_, f)| f.peak_gflops).fold(0.0, f64::max);
     let parts: Vec<String> = solvers
         .iter()
         .map(|s| {
             let g: Vec<f64> =
-                rated.iter().filter(|(r, _)| r.set == set && r.solver == *s).map(|(_, f)| f.gflops).collect();
+                rated.iter().filter(|(r, _)| r.set == set && &r.solver == s).map(|(_, f)| f.gflops).collect();
             let m = crate::bench::median(&g);
             format!("{s} {} GFLOP/s ({}% of peak)", fmt_sig(m), fmt_sig(100.0 * m / peak))
         })
