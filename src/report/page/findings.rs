@@ -402,3 +402,54 @@ fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::{BenchRecord, FlopRate};
+    use handforce_problems::Status;
+
+    fn rated(set: &str, dim: usize, solver: &str, gflops: f64) -> BenchRecord {
+        BenchRecord {
+            set: set.into(),
+            instance: format!("{set}/0"),
+            index: 0,
+            dim,
+            len: 4,
+            constraints: 3,
+            solver: solver.into(),
+            status: Status::Optimal,
+            objective: 1.0,
+            gap: 0.0,
+            max_violation: 0.0,
+            min_margin: 0.1,
+            iterations: 3,
+            setup_seconds: 1e-6,
+            solve_seconds: 2e-6,
+            tolerance: None,
+            allocations: None,
+            flops: Some(FlopRate { iteration_flops: 1000.0, gflops, peak_gflops: 8.0 }),
+            passes: None,
+            y: vec![0.0],
+        }
+    }
+
+    #[test]
+    fn flop_rate_reports_the_largest_set_per_solver_in_order() {
+        let records = vec![
+            rated("small", 8, "newton-tr", 1.0),
+            rated("big", 64, "newton-tr", 2.0),
+            rated("big", 64, "newton-ls", 4.0),
+            rated("big", 64, "newton-tr", 6.0),
+            rated("big", 64, "newton-ls", 4.0),
+        ];
+        let text = flop_rate(&records).unwrap();
+        assert!(text.starts_with("Per Newton iteration on big (e = 64"), "{text}");
+        // solvers in the order of their first record in the set, each the median of its rates
+        let tr = text.find("newton-tr 4 GFLOP/s (50% of peak)").expect(&text);
+        let ls = text.find("newton-ls 4 GFLOP/s (50% of peak)").expect(&text);
+        assert!(tr < ls, "{text}");
+        assert!(!text.contains("1 GFLOP/s"), "the small set is left out: {text}");
+        assert!(flop_rate(&[]).is_none());
+    }
+}
