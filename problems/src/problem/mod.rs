@@ -253,6 +253,16 @@ impl InternalForceProblem {
         self.warm_start_into(fbar, y0)
     }
 
+    /// [`Self::centre_start_into`] into new vectors: the centre start, or `y = 0` when it
+    /// cannot be computed. For callers outside a hot loop (a conic solver's setup).
+    pub fn centre_start(&self) -> DVector<f64> {
+        let (mut fbar, mut y) = (DVector::zeros(self.len()), DVector::zeros(self.dim()));
+        if !self.centre_start_into(&mut fbar, &mut y) {
+            y.fill(0.0);
+        }
+        y
+    }
+
     /// fbar(y) = f_p + E y (eq. 24).
     pub fn fbar(&self, y: &DVector<f64>) -> DVector<f64> {
         let mut f = self.data.particular.clone();

@@ -195,15 +195,6 @@ impl ClarabelSocp {
     }
 }
 
-/// The centre start ([`InternalForceProblem::centre_start_into`]), or y = 0 if it fails.
-fn centre_start(problem: &InternalForceProblem) -> DVector<f64> {
-    let (mut fbar, mut y) = (DVector::zeros(problem.len()), DVector::zeros(problem.dim()));
-    if !problem.centre_start_into(&mut fbar, &mut y) {
-        y.fill(0.0);
-    }
-    y
-}
-
 /// V at `y`, NaN when y is not finite.
 fn value_at(problem: &InternalForceProblem, y: &DVector<f64>) -> f64 {
     if y.iter().all(|v| v.is_finite()) {
@@ -234,20 +225,21 @@ impl ForceSolver for ClarabelSocp {
         // the certified pass, or else the pass with the lowest V(y) (reported as not converged)
         let mut best: Option<(Outcome, DVector<f64>, ClarabelReport, f64)> = None;
         let mut refusal: Option<String> = None;
-        // V at the y the scales were taken at (the centre start for the uniform first pass)
-        let mut estimate_value: Option<f64> = None;
+        // the estimate of min V behind the next pass's objective scale: V at the y its term
+        // scales were taken at, the centre start for the uniform first pass (part of setup)
+        let t_estimate = Instant::now();
+        let mut estimate_value = value_at(problem, &problem.centre_start());
+        setup += t_estimate.elapsed().as_secs_f64();
         let ceiling = self.settings.objective_ceiling;
         for pass in 0..=self.settings.max_rescales {
             let t0 = Instant::now();
-            if pass == 0 {
-                estimate_value = Some(value_at(problem, &centre_start(problem)));
-            }
             let built = ConicForm::min_v_with(problem, &scales, SquareOfV::Objective).and_then(|mut f| {
-                // an objective of order one for the unequilibrated rescaled passes (module docs)
-                match estimate_value {
-                    Some(v) if v.is_finite() && v > ceiling => f.scale_objective(ceiling / v).map(|()| f),
-                    _ => Ok(f),
+                // an objective no larger than the ceiling, as Clarabel does not equilibrate
+                // (module docs, "Scaling")
+                if estimate_value.is_finite() && estimate_value > ceiling {
+                    f.scale_objective(ceiling / estimate_value)?;
                 }
+                Ok(f)
             });
             let form = match built {
                 Ok(f) => f,
@@ -291,7 +283,7 @@ impl ForceSolver for ClarabelSocp {
             if value.is_finite() {
                 if let Ok(s) = ConicForm::term_scales_at(problem, &y) {
                     scales = s;
-                    estimate_value = Some(value);
+                    estimate_value = value;
                 }
             }
         }

@@ -561,10 +561,7 @@ impl OsqpQp {
             // cold, even on a reused workspace: the centre start (module docs), zero duals
             // and the initial rho
             None => {
-                let (mut f, mut yc) = (DVector::zeros(problem.len()), DVector::zeros(e));
-                if !problem.centre_start_into(&mut f, &mut yc) {
-                    yc.fill(0.0);
-                }
+                let yc = problem.centre_start();
                 let x0 = white.as_ref().map_or_else(|| yc.clone(), |w| w.to_x(&yc));
                 cached.problem.warm_start(x0.as_slice(), &vec![0.0; m]);
                 if reuse {
