@@ -12,7 +12,7 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use handforce::sets;
-use handforce_problems::{ForceSolver, InternalForceProblem};
+use handforce_problems::{ForceSolver, InternalForceProblem, SolveLimits, Start};
 use handforce_solvers::registry::Registry;
 
 /// At most this many instances per set, so that one iteration stays short on 2 cores.
@@ -30,8 +30,8 @@ fn run(solver: &mut dyn ForceSolver, problems: &[InternalForceProblem], warm: bo
     let mut previous: Option<nalgebra::DVector<f64>> = None;
     let mut total = 0.0;
     for p in problems {
-        let start = if warm { previous.as_ref().and_then(|f| p.warm_start_from(f)) } else { None };
-        let s = solver.solve(p, start.as_ref());
+        let start = if warm { previous.as_ref().map_or(Start::Cold, Start::Forces) } else { Start::Cold };
+        let s = solver.solve_within(p, start, &SolveLimits::default());
         total += s.objective;
         previous = Some(s.fbar);
     }

@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use handforce_problems::{InternalForceProblem, Solution, Status};
+use handforce_problems::{Harness, InternalForceProblem, Solution, SolveLimits, Start, Status};
 use handforce_solvers::registry::Registry;
 use serde::Serialize;
 
@@ -33,12 +33,24 @@ pub struct BenchConfig {
     ///
     /// [`SolverEntry::with_tolerance`]: handforce_solvers::registry::SolverEntry::with_tolerance
     pub tolerance: Option<f64>,
+    /// The limits of every solve: the wall-clock limit (a solve that reaches it ends
+    /// `time_limit`) and an optional iteration budget per solve (with `warm`, a real-time
+    /// iteration scheme: each tick's solve stops after that many iterations and the next
+    /// tick starts from what it returned).
+    pub limits: SolveLimits,
 }
 
 impl Default for BenchConfig {
-    /// No solvers, one repeat, cold, one thread, default tolerances.
+    /// No solvers, one repeat, cold, one thread, default tolerances and limits.
     fn default() -> Self {
-        Self { solvers: Vec::new(), repeat: 1, warm: false, threads: 1, tolerance: None }
+        Self {
+            solvers: Vec::new(),
+            repeat: 1,
+            warm: false,
+            threads: 1,
+            tolerance: None,
+            limits: SolveLimits::default(),
+        }
     }
 }
 
@@ -177,8 +189,8 @@ fn run_chunk(
     let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
-    // the warm start of each solver, projected in place (warm_start_into allocates nothing)
-    let mut y0 = nalgebra::DVector::zeros(0);
+    // one harness per solver: it times every solve, the warm start's projection included
+    let mut harnesses = vec![Harness::new(config.limits); solvers.len()];
     for (k, p) in problems.iter().enumerate() {
         let index = offset + k;
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
@@ -191,18 +203,13 @@ fn run_chunk(
                 if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
                     continue;
                 }
-                // the projection of the previous answer is timed and counted in setup_seconds
-                let t0 = std::time::Instant::now();
-                let warm = config.warm
-                    && previous[k].as_ref().is_some_and(|f| {
-                        if y0.len() != p.dim() {
-                            y0 = nalgebra::DVector::zeros(p.dim());
-                        }
-                        p.warm_start_into(f, &mut y0)
-                    });
-                let projection = t0.elapsed().as_secs_f64();
-                let sol = s.solve(p, warm.then_some(&y0));
-                times[k].push((sol.setup_seconds + if warm { projection } else { 0.0 }, sol.solve_seconds));
+                // the projection of the previous answer is in the harness's setup_seconds
+                let start = match &previous[k] {
+                    Some(f) if config.warm => Start::Forces(f),
+                    _ => Start::Cold,
+                };
+                let sol = harnesses[k].solve(s.as_mut(), p, start);
+                times[k].push((sol.setup_seconds, sol.solve_seconds));
                 allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
                 last[k] = Some(sol);
             }

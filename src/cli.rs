@@ -10,6 +10,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use handforce_problems::SolveLimits;
 use handforce_solvers::registry::Registry;
 
 use crate::bench::{
@@ -68,6 +69,8 @@ enum Command {
         /// One JSON object per (instance, solver) on its own line.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
     /// Run the closed loop (the paper's task by default) and write the recorded hand states.
     Record {
@@ -128,6 +131,8 @@ enum Command {
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
         external: Vec<PathBuf>,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
     /// Run solvers on problem sets and summarise optimality, feasibility and runtime.
     Bench {
@@ -167,6 +172,8 @@ enum Command {
         /// rows gain `tolerance`.
         #[arg(long, value_parser = tolerance_list)]
         tolerances: Option<Tolerances>,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
     /// Judge an outside solver's answers (JSON lines: instance, solver, y, ...) with
     /// handforce's own evaluator and status rule, with the gap to the built-in exact solvers.
@@ -180,6 +187,41 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// The limits of every solve ([`SolveLimits`]).
+#[derive(Debug, Clone, Copy, clap::Args)]
+struct LimitArgs {
+    /// Wall-clock limit of each solve, seconds (finite, > 0); a solve that reaches it ends
+    /// with status `time_limit`, a failure.
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = SolveLimits::DEFAULT_TIME_LIMIT,
+        value_parser = time_limit_s,
+        allow_hyphen_values = true
+    )]
+    time_limit: f64,
+    /// Stop every solve after at most K iterations (K >= 1), on top of each solver's own
+    /// limit; with `bench --warm`, each tick then starts from what the previous one
+    /// returned (a real-time iteration scheme). A solve stopped by the budget ends
+    /// `max_iterations`.
+    #[arg(long, value_name = "K", value_parser = instance_count)]
+    budget_iterations: Option<usize>,
+}
+
+impl From<LimitArgs> for SolveLimits {
+    fn from(a: LimitArgs) -> Self {
+        SolveLimits { time_limit: a.time_limit, max_iterations: a.budget_iterations }
+    }
+}
+
+/// A time limit: finite seconds > 0, at most an hour.
+fn time_limit_s(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 3600.0 => Ok(v),
+        _ => Err("must be a number of seconds in (0, 3600]".into()),
+    }
 }
 
 /// A count in `1..=max` ([`handforce_problems::limits`]).
@@ -314,7 +356,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             let n = export_all(&problems, format.into(), &dir)?;
             eprintln!("wrote {n} instance files to {}", dir.display());
         }
-        Command::Solve { targets, solver, json } => {
+        Command::Solve { targets, solver, json, limits } => {
             let names = registry.resolve(&solver)?;
             let problems = load_targets(&targets)?;
             if !json {
@@ -326,7 +368,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                     ),
                 )?;
             }
-            crate::solve::solve_all(&problems, &names, registry, |p, sol| {
+            crate::solve::solve_all(&problems, &names, registry, &limits.into(), |p, sol| {
                 let text = if json {
                     solution_json(p.name(), sol).to_string()
                 } else {
@@ -363,7 +405,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 path.display()
             );
         }
-        Command::Report { out: dir, sets: names, solvers, repeat, limit, max_per_set, external } => {
+        Command::Report { out: dir, sets: names, solvers, repeat, limit, max_per_set, external, limits } => {
             let solvers = registry.resolve(&solvers)?;
             let names = set_names(names);
             select::resolve(&names)?;
@@ -376,11 +418,24 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 limit,
                 max_per_set,
                 external,
+                limits: limits.into(),
             };
             let index = crate::job::run_report(&job, registry, &mut Bar::default())?;
             line(&mut out, &format!("report written: {}", index.display()))?;
         }
-        Command::Bench { sets: names, solvers, repeat, limit, threads, warm, json, out: dir, external, tolerances } => {
+        Command::Bench {
+            sets: names,
+            solvers,
+            repeat,
+            limit,
+            threads,
+            warm,
+            json,
+            out: dir,
+            external,
+            tolerances,
+            limits,
+        } => {
             let solvers = registry.resolve(&solvers)?;
             let mut targets = select::resolve(&set_names(names))?;
             if let Some(k) = limit {
@@ -391,7 +446,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             let answers = external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
             crate::error::ensure_dir(&dir)?;
             let solvers: Vec<String> = solvers.iter().map(|s| s.to_string()).collect();
-            let config = BenchConfig { solvers, repeat, warm, threads, tolerance: None };
+            let config = BenchConfig { solvers, repeat, warm, threads, tolerance: None, limits: limits.into() };
             let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();
             let mut records = match &tolerances {
                 None => run_bench(&loaded, &config, registry, &mut Bar::default())?,

@@ -14,6 +14,7 @@
 
 use std::path::{Path, PathBuf};
 
+use handforce_problems::SolveLimits;
 use handforce_solvers::registry::Registry;
 
 use crate::bench::{self, recompute_gaps, run_set, summarise, BenchConfig, BenchRecord};
@@ -41,6 +42,8 @@ pub struct ReportJob {
     pub max_per_set: usize,
     /// Answers files of outside solvers ([`crate::score`]).
     pub external: Vec<PathBuf>,
+    /// The limits of every solve.
+    pub limits: SolveLimits,
 }
 
 /// How many instances the throughput pass solves (with 1 and 2 threads, twice each).
@@ -103,7 +106,8 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         }
     }
     let answers = job.external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
-    let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, ..Default::default() };
+    let config =
+        BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, limits: job.limits, ..Default::default() };
     let mut records: Vec<BenchRecord> = Vec::new();
     let mut thinned = Vec::new();
     let mut scale_cold: Vec<(String, Vec<_>)> = Vec::new();

@@ -10,9 +10,9 @@ use handforce::bench::{run_set, BenchConfig};
 use handforce::progress::Silent;
 use handforce::report::{write_report, ReportInputs};
 use handforce::sets;
-use handforce_problems::{ForceSolver, InternalForceProblem, Solution, Status};
+use handforce_problems::{ForceSolver, InternalForceProblem, Run, RunLimits, Solution, Status};
 use handforce_solvers::newton::{FlowSettings, NewtonLineSearch};
-use handforce_solvers::registry::{Registry, SolverEntry};
+use handforce_solvers::registry::{entry, Registered, Registry, SolverEntry, PALETTE};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1.0)
@@ -136,29 +136,36 @@ fn registry_knows_every_solver() {
     assert!(registry.resolve("newton-ls,bogus").is_err());
 }
 
-/// The throw-away solver of [`a_registered_solver_joins_every_table`]: newton-ls under
-/// another name, the "one file" of a new solver.
+/// A solver defined outside the crate: newton-ls under another name.
+#[derive(Default)]
 struct Copy(NewtonLineSearch);
 
 impl ForceSolver for Copy {
     fn name(&self) -> &str {
         "newton-ls-copy"
     }
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&nalgebra::DVector<f64>>) -> Solution {
-        Solution { solver: self.name().to_string(), ..self.0.solve(problem, start) }
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&nalgebra::DVector<f64>>) {
+        self.0.prepare(problem, start);
+    }
+    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {
+        self.0.run(problem, limits)
+    }
+    fn y(&self) -> &nalgebra::DVector<f64> {
+        self.0.y()
     }
 }
 
-/// ... and its "one table row".
-const COPY: SolverEntry = SolverEntry {
-    name: "newton-ls-copy",
-    description: "newton-ls under another name (a test)",
-    exact: true,
-    colour: [17, 17, 17],
-    settings: || vec![("same as", "newton-ls".to_string())],
-    create: || Box::new(Copy(NewtonLineSearch::default())),
-    with_tolerance: None,
-};
+impl Registered for Copy {
+    const NAME: &'static str = "newton-ls-copy";
+    const DESCRIPTION: &'static str = "newton-ls under another name (a test)";
+    const EXACT: bool = true;
+    fn settings() -> Vec<(&'static str, String)> {
+        vec![("same as", "newton-ls".to_string())]
+    }
+}
+
+/// ... and its one table row.
+const COPY: SolverEntry = entry::<Copy>();
 
 #[test]
 fn a_registered_solver_joins_every_table() {
@@ -177,7 +184,8 @@ fn a_registered_solver_joins_every_table() {
     let files = write_report(&dir, &inputs).unwrap();
     let index = std::fs::read_to_string(&files.index_html).unwrap();
     assert!(index.contains("newton-ls-copy</td>"), "summary table row");
-    assert!(index.contains("background:#111111"), "its colour in the tables");
+    let [r, g, b] = PALETTE[registry.entries().len() - 1];
+    assert!(index.contains(&format!("background:#{r:02x}{g:02x}{b:02x}")), "its colour in the tables");
     assert!(index.contains("<td>same as</td><td>newton-ls</td>"), "its settings row");
     let plotted = files
         .figures

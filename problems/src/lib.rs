@@ -12,6 +12,7 @@
 //! | [`problem`] | the barrier, the internal-force problem and its cost evaluator, its exact conic form, the instance file, the solver trait | section IV |
 //! | [`sets`] | built-in problem sets that need no solver | |
 
+pub mod alloc_count;
 pub mod error;
 pub mod hand;
 pub mod io;
@@ -23,5 +24,7 @@ pub mod sim;
 pub mod stats;
 
 pub use error::ProblemError;
-pub use problem::solver::{ForceSolver, Outcome, Solution, Status};
+pub use problem::solver::{
+    Deadline, ForceSolver, Harness, LimitsError, Outcome, Run, RunLimits, Solution, SolveLimits, Start, Status,
+};
 pub use problem::{ContactLimits, InternalForceProblem, ProblemData, Provenance, Stiffness, TendonLimits};

@@ -1,27 +1,64 @@
 //! Solver lookup by name: one table of entries ([`BUILTIN`]) used by every CLI verb, the
 //! benches, the report (colours, exactness, settings) and the agreement test.
 //!
-//! Adding a solver is one file (its module, implementing
-//! [`handforce_problems::ForceSolver`]) plus one row of [`BUILTIN`]. A program can also
-//! register its own solvers without touching this crate: [`Registry::with`] adds an entry to
-//! a copy of the table, and every library function that takes a `&Registry` (bench, report)
-//! then treats it like a built-in one.
+//! A solver is one file and one line: its file defines a type that implements
+//! [`handforce_problems::ForceSolver`] (prepare, run, y) and [`Registered`] (its name,
+//! description, exactness, settings and constructors); its line is `module::Type` in the
+//! `files` list of the [`builtin_solvers!`] table in `solvers/src/lib.rs`, which declares the
+//! module and adds the row [`entry::<Type>()`](entry). Colours come from the palette, by
+//! position ([`PALETTE`]). A program can also register its own solvers without
+//! touching this crate: [`Registry::with`] adds an entry to a copy of the table, and every
+//! library function that takes a `&Registry` (bench, report) then treats it like a built-in
+//! one.
 
 use handforce_problems::ForceSolver;
 use thiserror::Error;
 
-use crate::clarabel::{
-    ClarabelMargin, ClarabelMarginSettings, ClarabelQp, ClarabelQpSettings, ClarabelSocp, ClarabelSocpSettings,
-};
-use crate::newton::{
-    FlowSettings, LineSearchSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion, TrustRegionSettings,
-};
-#[cfg(feature = "osqp")]
-use crate::qp::osqp::{OsqpQp, OsqpQpSettings};
 use crate::settings::SettingsError;
 
 /// A constructor of a solver at a given tolerance ([`SolverEntry::with_tolerance`]).
 pub type WithTolerance = fn(f64) -> Result<Box<dyn ForceSolver>, SettingsError>;
+
+/// What a solver type says about itself to be a row of the table ([`entry`]).
+pub trait Registered: ForceSolver + Default + 'static {
+    /// Name used on the command line, in bench rows and in the report.
+    const NAME: &'static str;
+    /// What it optimises, in one line.
+    const DESCRIPTION: &'static str;
+    /// Whether it minimises V exactly (and so must agree with the other exact solvers to the
+    /// agreement tolerance, in the tests and in the report).
+    const EXACT: bool;
+    /// Whether [`Self::at_tolerance`] is implemented (the knob of `bench --tolerances`).
+    const HAS_TOLERANCE: bool = false;
+    /// Its default settings as `name = value` pairs (the report's settings table).
+    fn settings() -> Vec<(&'static str, String)>;
+    /// The solver with its tolerance set to `tol` (Newton's stopping test, Clarabel's gap
+    /// and feasibility tolerances, OSQP's `eps_abs = eps_rel`); an out-of-range value is a
+    /// [`SettingsError`]. Only called when [`Self::HAS_TOLERANCE`].
+    fn at_tolerance(tol: f64) -> Result<Self, SettingsError> {
+        Err(SettingsError::new("tolerance", format!("{} has no tolerance setting (asked for {tol})", Self::NAME)))
+    }
+}
+
+fn create_boxed<S: Registered>() -> Box<dyn ForceSolver> {
+    Box::new(S::default())
+}
+
+fn at_tolerance_boxed<S: Registered>(tol: f64) -> Result<Box<dyn ForceSolver>, SettingsError> {
+    Ok(Box::new(S::at_tolerance(tol)?))
+}
+
+/// The row of the table of a [`Registered`] solver type.
+pub const fn entry<S: Registered>() -> SolverEntry {
+    SolverEntry {
+        name: S::NAME,
+        description: S::DESCRIPTION,
+        exact: S::EXACT,
+        settings: S::settings,
+        create: create_boxed::<S>,
+        with_tolerance: if S::HAS_TOLERANCE { Some(at_tolerance_boxed::<S>) } else { None },
+    }
+}
 
 /// One registered solver.
 #[derive(Debug, Clone, Copy)]
@@ -33,22 +70,13 @@ pub struct SolverEntry {
     /// Whether it minimises V exactly (and so must agree with the other exact solvers to
     /// the agreement tolerance, in the tests and in the report).
     pub exact: bool,
-    /// Its colour in every plot, `[r, g, b]`.
-    pub colour: [u8; 3],
     /// Its default settings as `name = value` pairs (the report's settings table).
     pub settings: fn() -> Vec<(&'static str, String)>,
     /// A fresh solver with its default settings.
     pub create: fn() -> Box<dyn ForceSolver>,
-    /// A fresh solver with its tolerance set to the argument (the knob of
-    /// `bench --tolerances`: Newton's stopping test `lambda^2/2 <= tol max(1, |V|)`,
-    /// Clarabel's gap and feasibility tolerances, OSQP's `eps_abs = eps_rel`); `None` for a
-    /// solver without one. An out-of-range value is a [`SettingsError`].
+    /// A fresh solver with its tolerance set to the argument ([`Registered::at_tolerance`]);
+    /// `None` for a solver without one.
     pub with_tolerance: Option<WithTolerance>,
-}
-
-/// Box a solver built by a checked constructor.
-fn boxed<S: ForceSolver + 'static>(s: Result<S, SettingsError>) -> Result<Box<dyn ForceSolver>, SettingsError> {
-    Ok(Box::new(s?))
 }
 
 /// An unknown solver name, or a `--solver` list that names none.
@@ -92,97 +120,25 @@ pub enum SolverLookupError {
     },
 }
 
-/// Okabe-Ito colours (colour-blind safe), one per built-in solver.
-mod colours {
-    pub const BLUE: [u8; 3] = [0, 114, 178];
-    pub const VERMILLION: [u8; 3] = [213, 94, 0];
-    pub const SKY: [u8; 3] = [86, 180, 233];
-    pub const GREEN: [u8; 3] = [0, 158, 115];
-    pub const PURPLE: [u8; 3] = [204, 121, 167];
-    pub const YELLOW: [u8; 3] = [240, 228, 66];
-    #[cfg(feature = "osqp")]
-    pub const ORANGE: [u8; 3] = [230, 159, 0];
-}
-
-/// Every solver compiled into this build, in listing order.
-pub const BUILTIN: &[SolverEntry] = &[
-    SolverEntry {
-        name: NewtonFlow::NAME,
-        description: "the paper's Newton flow, eq. (32), fixed step zeta",
-        exact: false,
-        colour: colours::SKY,
-        settings: || FlowSettings::default().describe(),
-        create: || Box::new(NewtonFlow::default()),
-        with_tolerance: Some(|tol| boxed(NewtonFlow::new(FlowSettings { tolerance: tol, ..Default::default() }))),
-    },
-    SolverEntry {
-        name: NewtonLineSearch::NAME,
-        description: "damped Newton, backtracking Armijo line search",
-        exact: true,
-        colour: colours::BLUE,
-        settings: || LineSearchSettings::default().describe(),
-        create: || Box::new(NewtonLineSearch::default()),
-        with_tolerance: Some(|tol| {
-            boxed(NewtonLineSearch::new(LineSearchSettings { tolerance: tol, ..Default::default() }))
-        }),
-    },
-    SolverEntry {
-        name: NewtonTrustRegion::NAME,
-        description: "trust-region Newton, dogleg steps",
-        exact: true,
-        colour: colours::VERMILLION,
-        settings: || TrustRegionSettings::default().describe(),
-        create: || Box::new(NewtonTrustRegion::default()),
-        with_tolerance: Some(|tol| {
-            boxed(NewtonTrustRegion::new(TrustRegionSettings { tolerance: tol, ..Default::default() }))
-        }),
-    },
-    SolverEntry {
-        name: ClarabelSocp::NAME,
-        description: "exact conic form of min V (model notes section 3), Clarabel",
-        exact: true,
-        colour: colours::GREEN,
-        settings: || ClarabelSocpSettings::default().describe(),
-        create: || Box::new(ClarabelSocp::default()),
-        with_tolerance: Some(|tol| {
-            let d = ClarabelSocpSettings::default();
-            let clarabel = d.clarabel.at_accuracy(tol);
-            let estimate_tolerance = d.estimate_tolerance.max(tol);
-            boxed(ClarabelSocp::new(ClarabelSocpSettings { clarabel, estimate_tolerance, ..d }))
-        }),
-    },
-    SolverEntry {
-        name: ClarabelMargin::NAME,
-        description: "max-margin SOCP: max s s.t. sigma_i(y) <= -s; certifies infeasibility",
-        exact: false,
-        colour: colours::PURPLE,
-        settings: || ClarabelMarginSettings::default().describe(),
-        create: || Box::new(ClarabelMargin::default()),
-        with_tolerance: Some(|tol| {
-            let d = ClarabelMarginSettings::default();
-            boxed(ClarabelMargin::new(ClarabelMarginSettings { clarabel: d.clarabel.at_accuracy(tol), ..d }))
-        }),
-    },
-    SolverEntry {
-        name: ClarabelQp::NAME,
-        description: "the osqp-qp objective with exact friction cones, Clarabel (one pass, its defaults)",
-        exact: false,
-        colour: colours::YELLOW,
-        settings: || ClarabelQpSettings::default().describe(),
-        create: || Box::new(ClarabelQp::default()),
-        with_tolerance: Some(|tol| boxed(ClarabelQp::new(ClarabelQpSettings::default().with_tolerance(tol)))),
-    },
-    #[cfg(feature = "osqp")]
-    SolverEntry {
-        name: OsqpQp::NAME,
-        description: "force-distribution QP (mid-range objective, inscribed friction pyramids), OSQP",
-        exact: false,
-        colour: colours::ORANGE,
-        settings: || OsqpQpSettings::default().describe(),
-        create: || Box::new(OsqpQp::default()),
-        with_tolerance: Some(|tol| boxed(OsqpQp::new(OsqpQpSettings::default().with_tolerance(tol)))),
-    },
+/// The colours of the table, by position: Okabe-Ito (colour-blind safe), ordered so that
+/// neighbours in the table differ in hue (no two blues, no orange beside vermillion), then
+/// Tableau hues; past the end they cycle (a table that long is read by its legend).
+pub const PALETTE: [[u8; 3]; 12] = [
+    [0, 0, 0],       // black
+    [0, 114, 178],   // blue
+    [213, 94, 0],    // vermillion
+    [0, 158, 115],   // bluish green
+    [204, 121, 167], // reddish purple
+    [240, 228, 66],  // yellow
+    [140, 86, 75],   // brown
+    [127, 127, 127], // grey
+    [230, 159, 0],   // orange
+    [86, 180, 233],  // sky blue
+    [148, 103, 189], // purple
+    [23, 190, 207],  // cyan
 ];
+
+pub use crate::BUILTIN;
 
 /// A table of solvers: the built-in ones ([`Registry::builtin`]), possibly with more.
 #[derive(Debug, Clone)]
@@ -289,9 +245,9 @@ mod tests {
             assert_eq!((e.create)().name(), e.name);
             assert!(!(e.settings)().is_empty(), "{}: no settings", e.name);
         }
-        let colours: Vec<[u8; 3]> = r.entries().iter().map(|e| e.colour).collect();
-        for (i, c) in colours.iter().enumerate() {
-            assert!(!colours[..i].contains(c), "two solvers share the colour {c:?}");
+        assert!(r.entries().len() < PALETTE.len(), "every built-in solver and an outside one have a colour");
+        for (i, c) in PALETTE.iter().enumerate() {
+            assert!(!PALETTE[..i].contains(c), "two palette colours are equal: {c:?}");
         }
     }
 

@@ -1,15 +1,16 @@
 //! The Newton solves allocate nothing: every heap allocation is counted
 //! (`handforce_solvers::alloc_count`, installed as this test binary's global allocator)
-//! around the timed part of `ForceSolver::solve` (`Newton::run`) for the three variants,
+//! around the timed part of a solve (`ForceSolver::run`) for the three variants,
 //! cold and warm (from the previous instance's forces projected with the in-place
 //! `warm_start_into`), on every built-in set of the problems crate and on synthetic
 //! problems; and around `Newton::prepare` once the workspace fits the problem.
 
 use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
 use handforce_problems::sets::{FINGER, SPHERE3};
-use handforce_problems::{ForceSolver, InternalForceProblem};
+use handforce_problems::{Deadline, ForceSolver, InternalForceProblem, RunLimits};
 use handforce_solvers::alloc_count::{self, count, CountingAllocator};
 use handforce_solvers::newton::{Armijo, Dogleg, FixedStep, Newton, StepRule};
+use handforce_solvers::registry::Registered;
 use nalgebra::DVector;
 
 #[global_allocator]
@@ -31,16 +32,20 @@ fn sets() -> Vec<(&'static str, Vec<InternalForceProblem>)> {
 
 /// Solve every instance of every set cold, then warm from the previous instance's forces,
 /// counting allocations in the timed part.
-fn allocation_free<R: StepRule>() {
+fn allocation_free<R: StepRule>()
+where
+    Newton<R>: Registered,
+{
+    let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
     assert!(alloc_count::installed(), "the counting allocator is this binary's allocator");
     let mut solver = Newton::<R>::default();
     for (set, problems) in sets() {
         let mut previous: Option<DVector<f64>> = None;
         for p in &problems {
-            let name = format!("{} {set} {}", R::SOLVER, p.name());
+            let name = format!("{} {set} {}", <Newton<R> as Registered>::NAME, p.name());
             // cold
             solver.prepare(p, None);
-            let (cold, n) = count(|| solver.run(p));
+            let (cold, n) = count(|| solver.run(p, &limits));
             assert_eq!(n, 0, "{name} cold: {n} allocations in the timed solve ({cold:?})");
             // warm, from the previous instance's answer
             let mut y0 = DVector::zeros(p.dim());
@@ -53,16 +58,16 @@ fn allocation_free<R: StepRule>() {
             }
             let (_, n) = count(|| solver.prepare(p, Some(&y0)));
             assert_eq!(n, 0, "{name}: {n} allocations preparing a fitting workspace");
-            let (warm, n) = count(|| solver.run(p));
+            let (warm, n) = count(|| solver.run(p, &limits));
             assert_eq!(n, 0, "{name} warm: {n} allocations in the timed solve ({warm:?})");
-            assert!(warm.value.is_finite(), "{name}: {warm:?}");
+            assert!(p.value(solver.y(), &mut p.workspace()).is_finite(), "{name}: {warm:?}");
             previous = Some(p.fbar(solver.y()));
         }
     }
     // the trait's solve is prepare + run (+ the allocated Solution): the same answer
     let p = &(SPHERE3.load)().unwrap()[0];
     solver.prepare(p, None);
-    solver.run(p);
+    solver.run(p, &limits);
     let y = solver.y().clone();
     assert_eq!(solver.solve(p, None).y, y);
 }

@@ -4,9 +4,11 @@
 //! take any solver without depending on the `handforce-solvers` crate.
 
 use std::fmt;
+use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
 
+use crate::alloc_count;
 use crate::problem::InternalForceProblem;
 
 /// Final status of a solve (the `status` key of `solve --json`, in snake case).
@@ -19,8 +21,11 @@ pub enum Status {
     Violated,
     /// Certified: no y satisfies the constraints.
     Infeasible,
-    /// Stopped at the iteration limit.
+    /// Stopped at the iteration limit (the solver's own, or a budget of [`SolveLimits`]).
     MaxIterations,
+    /// Stopped at the wall-clock limit of [`SolveLimits::time_limit`]: a failure, charged at
+    /// the limit in the bench's aggregates.
+    TimeLimit,
     /// Factorisation failure, NaN, or a conic solver that gave up.
     NumericalError,
 }
@@ -33,12 +38,19 @@ impl Status {
             Status::Violated => "violated",
             Status::Infeasible => "infeasible",
             Status::MaxIterations => "max_iterations",
+            Status::TimeLimit => "time_limit",
             Status::NumericalError => "numerical_error",
         }
     }
     /// Every status, in a fixed order.
-    pub const ALL: [Status; 5] =
-        [Status::Optimal, Status::Violated, Status::Infeasible, Status::MaxIterations, Status::NumericalError];
+    pub const ALL: [Status; 6] = [
+        Status::Optimal,
+        Status::Violated,
+        Status::Infeasible,
+        Status::MaxIterations,
+        Status::TimeLimit,
+        Status::NumericalError,
+    ];
 }
 
 impl fmt::Display for Status {
@@ -54,8 +66,10 @@ pub enum Outcome {
     Converged,
     /// The solver certified that the constraints cannot hold.
     Infeasible,
-    /// Iteration limit.
+    /// Iteration limit (the solver's own or the budget of [`RunLimits::max_iterations`]).
     MaxIterations,
+    /// The wall-clock deadline of [`RunLimits::deadline`] passed.
+    TimeLimit,
     /// Numerical failure.
     NumericalError,
 }
@@ -80,22 +94,22 @@ pub struct Solution {
     pub min_margin: f64,
     /// Iterations of the solver's main loop.
     pub iterations: usize,
-    /// Setup time (building data, factorisation structures, workspaces; copying the
-    /// start), seconds.
+    /// Setup time, seconds: [`ForceSolver::prepare`] (building data, factorisation
+    /// structures, workspaces; copying the start) and, when the start was given as the
+    /// previous tick's forces ([`Start::Forces`]), their projection on the new basis E, all
+    /// timed by [`Harness::solve`].
     pub setup_seconds: f64,
-    /// Solve time, seconds: the solver's own iterations from the given start (or from its
-    /// cold start, which it computes inside this time). Neither time includes the caller's
-    /// warm-start projection ([`InternalForceProblem::warm_start_into`], about
-    /// `2 N e + 2 e^2` flops) nor the judging of the answer in [`Solution::assess`].
+    /// Solve time, seconds: [`ForceSolver::run`], the solver's own iterations from the
+    /// prepared start (or from its cold start, which it computes inside this time), timed by
+    /// [`Harness::solve`]. The judging of the answer ([`Solution::assess`]) is in neither
+    /// time.
     ///
-    /// A control tick is therefore: the projection (the caller's), `setup_seconds`,
-    /// `solve_seconds`, then the judging (untimed, allocating the solution). `handforce
-    /// bench --warm` times the projection itself and adds it to the row's `setup_seconds`, so
-    /// that a warm row's `setup_seconds + solve_seconds` is everything a tick costs before
-    /// the judging.
+    /// A control tick is therefore `setup_seconds + solve_seconds` (the projection, the
+    /// preparation, the iterations), then the judging (untimed, allocating the solution).
     pub solve_seconds: f64,
-    /// Heap allocations inside the timed solve, when the solver counts them and the binary
-    /// counts allocations (`handforce_solvers::alloc_count`); `None` otherwise.
+    /// Heap allocations inside [`ForceSolver::run`], when the binary counts allocations
+    /// ([`crate::alloc_count`]) and the solver says its run is allocation-free
+    /// ([`ForceSolver::counts_allocations`]); `None` otherwise.
     pub allocations: Option<u64>,
     /// Runs of the solver's inner method behind this answer, for solvers that solve in
     /// passes (`clarabel-socp`: the estimate pass and the rescaled tight passes; 1 for the
@@ -127,6 +141,7 @@ impl Solution {
                 Outcome::Converged => Status::Optimal,
                 Outcome::Infeasible => Status::Infeasible,
                 Outcome::MaxIterations => Status::MaxIterations,
+                Outcome::TimeLimit => Status::TimeLimit,
                 Outcome::NumericalError => Status::NumericalError,
             }
         };
@@ -148,19 +163,246 @@ impl Solution {
     }
 }
 
+/// Where a solve starts.
+#[derive(Debug, Clone, Copy)]
+pub enum Start<'a> {
+    /// The solver's own cold start.
+    Cold,
+    /// This y (length e; a y of another length or with a non-finite entry is ignored and the
+    /// solve starts cold).
+    Y(&'a DVector<f64>),
+    /// The previous tick's forces fbar (length N), projected on this problem's basis E
+    /// ([`InternalForceProblem::warm_start_into`]) inside the timed setup; cold when the
+    /// projection fails.
+    Forces(&'a DVector<f64>),
+}
+
+impl<'a> From<Option<&'a DVector<f64>>> for Start<'a> {
+    fn from(y: Option<&'a DVector<f64>>) -> Self {
+        y.map_or(Start::Cold, Start::Y)
+    }
+}
+
+/// The limits every solve runs under: a wall-clock limit, and optionally an iteration
+/// budget below the solver's own limit (a real-time iteration scheme stops each tick's
+/// solve after K iterations and carries on with what it returned).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveLimits {
+    /// Wall-clock limit of one solve (prepare and run), seconds: finite and > 0.
+    /// Default [`SolveLimits::DEFAULT_TIME_LIMIT`].
+    pub time_limit: f64,
+    /// At most this many iterations (>= 1), on top of the solver's own limit; `None`: the
+    /// solver's own limit only.
+    pub max_iterations: Option<usize>,
+}
+
+impl SolveLimits {
+    /// The default wall-clock limit of one solve, seconds: far above any built-in instance
+    /// (whose slowest solves take well under a second) and low enough that a run on an
+    /// instance at the input limits ([`crate::limits`]) ends.
+    pub const DEFAULT_TIME_LIMIT: f64 = 10.0;
+
+    /// Limits with this time limit (checked) and no iteration budget.
+    pub fn with_time_limit(seconds: f64) -> Result<Self, LimitsError> {
+        let limits = Self { time_limit: seconds, ..Self::default() };
+        limits.validate().map(|()| limits)
+    }
+
+    /// Check the limits: a time limit finite and > 0, a budget >= 1.
+    pub fn validate(&self) -> Result<(), LimitsError> {
+        if !(self.time_limit.is_finite() && self.time_limit > 0.0) {
+            return Err(LimitsError::TimeLimit(self.time_limit));
+        }
+        if self.max_iterations == Some(0) {
+            return Err(LimitsError::Budget);
+        }
+        Ok(())
+    }
+}
+
+impl Default for SolveLimits {
+    fn default() -> Self {
+        Self { time_limit: Self::DEFAULT_TIME_LIMIT, max_iterations: None }
+    }
+}
+
+/// Limits out of range.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum LimitsError {
+    /// The time limit is not finite and > 0.
+    #[error("time limit must be a finite number of seconds > 0, found {0}")]
+    TimeLimit(f64),
+    /// An iteration budget of 0.
+    #[error("an iteration budget must be at least 1")]
+    Budget,
+}
+
+/// The wall clock of one solve, started by [`Harness::solve`] before
+/// [`ForceSolver::prepare`]; solvers check it between iterations (reading the clock
+/// allocates nothing) or hand [`Deadline::remaining`] to a library's own time limit.
+#[derive(Debug, Clone, Copy)]
+pub struct Deadline {
+    start: Instant,
+    limit: Duration,
+}
+
+impl Deadline {
+    /// A deadline `seconds` from now (a non-finite or negative limit is taken as 0: expired).
+    pub fn after(seconds: f64) -> Self {
+        let limit = Duration::try_from_secs_f64(seconds).unwrap_or(Duration::ZERO);
+        Self { start: Instant::now(), limit }
+    }
+
+    /// Whether the limit has passed.
+    #[inline]
+    pub fn expired(&self) -> bool {
+        self.start.elapsed() >= self.limit
+    }
+
+    /// Time left, seconds (0 once expired).
+    pub fn remaining(&self) -> f64 {
+        self.limit.saturating_sub(self.start.elapsed()).as_secs_f64()
+    }
+}
+
+/// What [`ForceSolver::run`] works under: the deadline of the solve and the iteration budget.
+#[derive(Debug, Clone, Copy)]
+pub struct RunLimits {
+    /// The wall clock of this solve.
+    pub deadline: Deadline,
+    /// At most this many iterations, on top of the solver's own limit.
+    pub max_iterations: Option<usize>,
+}
+
+impl RunLimits {
+    /// The smaller of `own` (the solver's iteration limit) and the budget.
+    pub fn iterations(&self, own: usize) -> usize {
+        self.max_iterations.map_or(own, |b| b.min(own))
+    }
+}
+
+/// How [`ForceSolver::run`] ended, before the answer is judged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Run {
+    /// How the solver's own iteration ended.
+    pub outcome: Outcome,
+    /// Iterations of its main loop (summed over passes).
+    pub iterations: usize,
+    /// Runs of an inner method behind the answer ([`Solution::passes`]), for solvers that
+    /// solve in passes; `None` otherwise.
+    pub passes: Option<usize>,
+}
+
+impl Run {
+    /// A run of one loop.
+    pub fn new(outcome: Outcome, iterations: usize) -> Self {
+        Self { outcome, iterations, passes: None }
+    }
+}
+
 /// A force-distribution solver: given an internal-force problem (and optionally a starting
 /// y, e.g. the previous control tick's), choose y.
 ///
+/// A solver implements three steps and never times itself: [`Self::prepare`] (build what
+/// the run needs, copy the start), [`Self::run`] (iterate under the limits) and
+/// [`Self::y`] (the answer). [`Harness::solve`] is the one place that runs them: it times
+/// prepare as `setup_seconds` and run as `solve_seconds`, counts the allocations of run,
+/// enforces the time limit and judges the answer with [`Solution::assess`];
+/// [`Self::solve`] and [`Self::solve_within`] call it.
+///
 /// `&mut self` lets an implementation keep its workspace between calls, so a control loop
 /// that solves one problem per tick allocates only when the dimensions change.
-///
-/// A control loop's tick is: the warm start `y0` from the previous tick's forces
-/// ([`InternalForceProblem::warm_start_into`], allocation-free, timed by the caller: it is in
-/// neither of the solution's times), then `solve(problem, Some(&y0))`, whose
-/// `setup_seconds` and `solve_seconds` say where the solver's own time went.
 pub trait ForceSolver {
     /// Registry name, e.g. `newton-ls`.
     fn name(&self) -> &str;
-    /// Solve `problem`, starting from `start` when given (solvers that cannot warm start ignore it).
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution;
+
+    /// Build what [`Self::run`] needs for `problem` and take `start` (a y of length e with
+    /// finite entries; solvers that cannot warm start ignore its values). Timed as setup.
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>);
+
+    /// Iterate on the problem given to the last [`Self::prepare`] until the solver's
+    /// stopping test, its iteration limit or the budget of `limits`, or the deadline of
+    /// `limits`: checked between iterations, or handed to the library's own time limit.
+    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run;
+
+    /// The answer of the last [`Self::run`] (length e).
+    fn y(&self) -> &DVector<f64>;
+
+    /// Whether [`Self::run`] is meant to allocate nothing, so that its allocations are worth
+    /// reporting ([`Solution::allocations`]). Default `false`.
+    fn counts_allocations(&self) -> bool {
+        false
+    }
+
+    /// Solve `problem` from `start` under the default [`SolveLimits`] ([`Harness::solve`]).
+    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
+        Harness::new(SolveLimits::default()).solve(self, problem, start.into())
+    }
+
+    /// Solve `problem` from `start` under `limits` ([`Harness::solve`]).
+    fn solve_within(&mut self, problem: &InternalForceProblem, start: Start<'_>, limits: &SolveLimits) -> Solution {
+        Harness::new(*limits).solve(self, problem, start)
+    }
+}
+
+/// The one place a solve is run and timed: prepare (with the warm-start projection, as
+/// setup), run (as solve, its allocations counted, under the limits), then the judging.
+/// Keeps the projection's scratch, so a control loop that reuses it allocates nothing but
+/// the returned solution.
+#[derive(Debug, Clone)]
+pub struct Harness {
+    limits: SolveLimits,
+    y0: DVector<f64>,
+}
+
+impl Harness {
+    /// A harness that runs every solve under `limits`.
+    pub fn new(limits: SolveLimits) -> Self {
+        Self { limits, y0: DVector::zeros(0) }
+    }
+
+    /// The limits of every solve.
+    pub fn limits(&self) -> &SolveLimits {
+        &self.limits
+    }
+
+    /// Run `solver` on `problem` from `start`: the deadline starts, then
+    /// [`ForceSolver::prepare`] (with the projection of [`Start::Forces`]) is timed as
+    /// `setup_seconds`, [`ForceSolver::run`] as `solve_seconds` with its allocations counted,
+    /// and the answer is judged by [`Solution::assess`].
+    pub fn solve<S: ForceSolver + ?Sized>(
+        &mut self,
+        solver: &mut S,
+        problem: &InternalForceProblem,
+        start: Start<'_>,
+    ) -> Solution {
+        let deadline = Deadline::after(self.limits.time_limit);
+        let t0 = Instant::now();
+        let y0 = match start {
+            Start::Cold => None,
+            Start::Y(y) => Some(y),
+            Start::Forces(fbar) => {
+                if self.y0.len() != problem.dim() {
+                    self.y0 = DVector::zeros(problem.dim());
+                }
+                problem.warm_start_into(fbar, &mut self.y0).then_some(&self.y0)
+            }
+        };
+        let y0 = y0.filter(|y| y.len() == problem.dim() && y.iter().all(|v| v.is_finite()));
+        solver.prepare(problem, y0);
+        let setup = t0.elapsed().as_secs_f64();
+        let limits = RunLimits { deadline, max_iterations: self.limits.max_iterations };
+        let before = alloc_count::allocations();
+        let t1 = Instant::now();
+        let run = solver.run(problem, &limits);
+        let solve = t1.elapsed().as_secs_f64();
+        let allocations = alloc_count::allocations() - before;
+        let mut sol =
+            Solution::assess(solver.name(), problem, run.outcome, solver.y().clone(), run.iterations, setup, solve);
+        sol.passes = run.passes;
+        if solver.counts_allocations() && alloc_count::is_counting() {
+            sol.allocations = Some(allocations);
+        }
+        sol
+    }
 }

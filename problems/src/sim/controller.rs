@@ -10,7 +10,7 @@ use super::recording::{ReferenceTick, REFERENCE_TIGHTEST};
 use crate::error::ProblemError;
 use crate::hand::{Hand, HandState};
 use crate::mechanics::dynamics::RigidBody;
-use crate::problem::solver::{ForceSolver, Solution};
+use crate::problem::solver::{ForceSolver, Solution, SolveLimits, Start};
 use crate::problem::{ConstraintKind, InternalForceProblem};
 use crate::sim::task::{computed_torque, Reference};
 
@@ -55,8 +55,8 @@ pub(super) fn distribute(
     let asm = mech.assemble()?;
     let wrench = computed_torque(hand, bodies, state, reference, accel)?;
     let problem = asm.problem(name, &wrench, &hand.settings)?;
-    let start = previous.and_then(|f| problem.warm_start_from(f));
-    let sol = solver.solve(&problem, start.as_ref());
+    let start = previous.map_or(Start::Cold, Start::Forces);
+    let sol = solver.solve_within(&problem, start, &SolveLimits::default());
     Ok(Distribution { mech, wrench, problem, sol })
 }
 

@@ -18,14 +18,13 @@
 //! The returned y is the max-margin point, judged like every other solver's by
 //! `Solution::assess` (objective = V(y), status optimal or violated).
 
-use std::time::Instant;
-
 use nalgebra::DVector;
 
 use handforce_problems::problem::conic::ConicForm;
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits, Solution};
 
 use super::{ClarabelCache, ClarabelReport, ClarabelSettings};
+use crate::registry::Registered;
 use crate::settings::SettingsError;
 
 /// Settings of [`ClarabelMargin`].
@@ -87,8 +86,12 @@ pub struct MarginSolve {
 pub struct ClarabelMargin {
     settings: ClarabelMarginSettings,
     last_margin: Option<f64>,
+    last_upper_bound: Option<f64>,
     last_report: Option<ClarabelReport>,
     cache: ClarabelCache,
+    /// The program [`ForceSolver::prepare`] built, or why it could not be built.
+    prepared: Option<Result<ConicForm, String>>,
+    y: DVector<f64>,
 }
 
 impl ClarabelMargin {
@@ -98,7 +101,7 @@ impl ClarabelMargin {
     /// A solver with these settings.
     pub fn new(settings: ClarabelMarginSettings) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, last_margin: None, last_report: None, cache: ClarabelCache::new() })
+        Ok(Self { settings, ..Self::default() })
     }
 
     /// The settings.
@@ -131,24 +134,63 @@ impl ClarabelMargin {
     /// `d` of `min -s` gives the upper bound `s* <= -d`. Infeasibility is claimed only on the
     /// upper bound: `-d < -infeasibility_tolerance` means no y reaches margin 0.
     pub fn solve_margin_reusing(&mut self, problem: &InternalForceProblem, reuse: bool) -> MarginSolve {
+        // the start's values are ignored: giving one only asks for the reuse
+        let y0 = DVector::zeros(problem.dim());
+        let solution = self.solve(problem, reuse.then_some(&y0));
+        MarginSolve { solution, margin: self.last_margin, upper_bound: self.last_upper_bound }
+    }
+}
+
+impl Registered for ClarabelMargin {
+    const NAME: &'static str = Self::NAME;
+    const DESCRIPTION: &'static str = "max-margin SOCP: max s s.t. sigma_i(y) <= -s; certifies infeasibility";
+    const EXACT: bool = false;
+    const HAS_TOLERANCE: bool = true;
+    fn settings() -> Vec<(&'static str, String)> {
+        ClarabelMarginSettings::default().describe()
+    }
+    fn at_tolerance(tol: f64) -> Result<Self, SettingsError> {
+        let d = ClarabelMarginSettings::default();
+        Self::new(ClarabelMarginSettings { clarabel: d.clarabel.at_accuracy(tol), ..d })
+    }
+}
+
+impl ForceSolver for ClarabelMargin {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    /// Build the max-margin program and make a Clarabel solver ready for it, reusing the
+    /// previous one when a start is given (the next tick of a trajectory); the start's values
+    /// are ignored (Clarabel has no warm start).
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
         self.last_margin = None;
+        self.last_upper_bound = None;
         self.last_report = None;
-        let e = problem.dim();
-        let t0 = Instant::now();
-        let form = match ConicForm::max_margin(problem) {
-            Ok(f) => f,
-            Err(err) => {
-                self.last_report = Some(ClarabelReport::refused(format!("the max-margin conic form: {err}")));
-                let setup = t0.elapsed().as_secs_f64();
-                let solution =
-                    Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, 0.0);
-                return MarginSolve { solution, margin: None, upper_bound: None };
+        self.y = DVector::zeros(problem.dim());
+        self.prepared = Some(match ConicForm::max_margin(problem) {
+            Ok(form) => {
+                self.cache.prepare_form(&form, &self.settings.clarabel, start.is_some());
+                Ok(form)
             }
+            Err(err) => Err(format!("the max-margin conic form: {err}")),
+        });
+    }
+
+    /// One Clarabel pass, judged as [`ClarabelMargin::solve_margin_reusing`] says.
+    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {
+        let form = match self.prepared.take() {
+            Some(Ok(form)) => form,
+            Some(Err(reason)) => {
+                self.last_report = Some(ClarabelReport::refused(reason));
+                return Run::new(Outcome::NumericalError, 0);
+            }
+            None => return Run::new(Outcome::NumericalError, 0),
         };
-        let run = self.cache.run_form(&form, &self.settings.clarabel, reuse, t0.elapsed().as_secs_f64());
+        let run = self.cache.solve(&form, self.settings.clarabel.max_iter, limits);
         self.last_report = Some(run.report.clone());
-        let y = form.extract_y(&run.x);
-        let achieved = if y.iter().all(|v| v.is_finite()) { problem.assess(&y).min_margin } else { f64::NAN };
+        self.y = form.extract_y(&run.x);
+        let achieved = if self.y.iter().all(|v| v.is_finite()) { problem.assess(&self.y).min_margin } else { f64::NAN };
         let upper = -run.report.dual_objective;
         let (outcome, margin) = match run.outcome(-achieved, &self.settings.clarabel) {
             Outcome::Converged if achieved.is_finite() => {
@@ -160,27 +202,15 @@ impl ClarabelMargin {
             }
             // the program is always feasible (s -> -inf): a certificate of primal
             // infeasibility, or anything unfinished, is a failure
-            Outcome::MaxIterations => (Outcome::MaxIterations, None),
+            o @ (Outcome::MaxIterations | Outcome::TimeLimit) => (o, None),
             _ => (Outcome::NumericalError, None),
         };
         self.last_margin = margin;
-        let solution =
-            Solution::assess(Self::NAME, problem, outcome, y, run.iterations, run.setup_seconds, run.solve_seconds);
-        let solution = Solution { passes: Some(run.report.passes), ..solution };
-        let upper_bound = margin.map(|_| upper);
-        MarginSolve { solution, margin, upper_bound }
-    }
-}
-
-impl ForceSolver for ClarabelMargin {
-    fn name(&self) -> &str {
-        Self::NAME
+        self.last_upper_bound = margin.map(|_| upper);
+        Run { outcome, iterations: run.iterations, passes: Some(run.report.passes) }
     }
 
-    /// [`ClarabelMargin::solve_margin_reusing`], reusing the previous Clarabel solver when a
-    /// start is given (the next tick of a trajectory); the start's values are ignored
-    /// (Clarabel has no warm start).
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
-        self.solve_margin_reusing(problem, start.is_some()).solution
+    fn y(&self) -> &DVector<f64> {
+        &self.y
     }
 }

@@ -24,8 +24,6 @@ pub use margin::{ClarabelMargin, ClarabelMarginSettings, MarginSolve};
 pub use qp::{ClarabelQp, ClarabelQpSettings};
 pub use socp::{ClarabelSocp, ClarabelSocpSettings};
 
-use std::time::Instant;
-
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverError, SolverStatus, SupportedConeT,
@@ -33,7 +31,7 @@ use clarabel::solver::{
 use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::problem::conic::{ConeKind, ConicForm};
-use handforce_problems::Outcome;
+use handforce_problems::{Outcome, RunLimits};
 
 use crate::settings::{at_least_one, positive, SettingsError};
 
@@ -333,13 +331,18 @@ pub(crate) struct ConicRun {
     pub x: Vec<f64>,
     /// Interior-point iterations.
     pub iterations: usize,
-    /// Setup seconds (Clarabel's setup, plus the `form_seconds` given to [`ClarabelCache::run`]).
-    pub setup_seconds: f64,
-    /// Solve seconds.
-    pub solve_seconds: f64,
 }
 
 impl ConicRun {
+    /// The run that never happened, and why.
+    fn refused(form: &ConicForm, reason: String) -> Self {
+        Self {
+            report: ClarabelReport { passes: 1, ..ClarabelReport::refused(reason) },
+            x: vec![f64::NAN; form.num_vars()],
+            iterations: 0,
+        }
+    }
+
     /// Map this run onto [`Outcome`], given `primal`, the value of the program's objective
     /// at the y Clarabel returned *recomputed by handforce* (V(y) for min V,
     /// `-min_i(-sigma_i(y))` for the margin program), an upper bound on the optimum.
@@ -351,8 +354,8 @@ impl ConicRun {
     ///   upper side bounds the suboptimality of y; the lower side rejects a dual bound that
     ///   is not one.
     /// - Otherwise `PrimalInfeasible` maps to `Infeasible` (the caller decides what it
-    ///   means), `MaxIterations`/`MaxTime` to `MaxIterations`, anything else (including an
-    ///   uncertified `Solved`) to `NumericalError`.
+    ///   means), `MaxIterations` to `MaxIterations`, `MaxTime` to `TimeLimit`, anything else
+    ///   (including an uncertified `Solved`) to `NumericalError`.
     pub fn outcome(&self, primal: f64, settings: &ClarabelSettings) -> Outcome {
         let r = &self.report;
         let Some(status) = r.status else {
@@ -377,7 +380,8 @@ impl ConicRun {
         }
         match status {
             SolverStatus::PrimalInfeasible => Outcome::Infeasible,
-            SolverStatus::MaxIterations | SolverStatus::MaxTime => Outcome::MaxIterations,
+            SolverStatus::MaxIterations => Outcome::MaxIterations,
+            SolverStatus::MaxTime => Outcome::TimeLimit,
             _ => Outcome::NumericalError,
         }
     }
@@ -441,6 +445,22 @@ impl Structure {
 #[derive(Default)]
 pub struct ClarabelCache {
     kept: Option<(DefaultSolver<f64>, Structure)>,
+    /// What [`Self::prepare`] made ready for [`Self::solve`].
+    ready: Ready,
+}
+
+/// The solver [`ClarabelCache::prepare`] made ready.
+#[derive(Default)]
+enum Ready {
+    /// Nothing prepared.
+    #[default]
+    Nothing,
+    /// The kept solver, built (`reused == false`) or updated (`reused == true`).
+    Kept { reused: bool },
+    /// A one-off solver, not kept.
+    OneOff(Box<DefaultSolver<f64>>),
+    /// Clarabel (or the settings check) refused; why.
+    Refused(String),
 }
 
 impl Clone for ClarabelCache {
@@ -480,58 +500,64 @@ impl ClarabelCache {
         ok
     }
 
-    /// Solve `data` (converted from `form`; the time already spent building both is
-    /// `form_seconds`) with `settings`: with `reuse`, through the kept solver when the
-    /// structure allows (type docs), else with a new solver, which is kept for the next run;
-    /// without `reuse`, with a new solver that is not kept (and the cache is emptied), built
-    /// as a one-off solve would be (Clarabel drops explicit zeros).
-    pub(crate) fn run(
-        &mut self,
-        form: &ConicForm,
-        data: &ClarabelData,
-        settings: &ClarabelSettings,
-        reuse: bool,
-        form_seconds: f64,
-    ) -> ConicRun {
-        let t0 = Instant::now();
-        let reused = reuse && self.update(data, settings);
-        let mut fresh = None;
-        if !reused {
-            self.kept = None;
-            // A solver that may be updated later keeps its structural zeros (the updates
-            // overwrite a fixed pattern); a one-off build lets Clarabel drop them, as it
-            // always did: explicit zeros change its KKT ordering, and on 2 of the 100
-            // `scale-f2` instances a tight pass built with them ended in numerical error.
-            let mut clarabel_settings = settings.to_clarabel();
-            clarabel_settings.input_sparse_dropzeros = !reuse;
-            let built = match settings.validate() {
-                Ok(()) => data
-                    .solver(clarabel_settings)
-                    .map_err(|e| format!("Clarabel refused the data or the settings: {e}")),
-                Err(e) => Err(e.to_string()),
-            };
-            match built {
-                Ok(solver) if reuse => self.kept = Some((solver, Structure::of(data, settings))),
-                Ok(solver) => fresh = Some(solver),
-                Err(reason) => {
-                    return ConicRun {
-                        report: ClarabelReport { passes: 1, ..ClarabelReport::refused(reason) },
-                        x: vec![f64::NAN; form.num_vars()],
-                        iterations: 0,
-                        setup_seconds: form_seconds + t0.elapsed().as_secs_f64(),
-                        solve_seconds: 0.0,
-                    }
-                }
-            }
+    /// Make a Clarabel solver for `data` ready with `settings`: with `reuse`, the kept
+    /// solver updated when the structure allows (type docs), else a new solver, which is
+    /// kept for the next run; without `reuse`, a new solver that is not kept (and the cache
+    /// is emptied), built as a one-off solve would be (Clarabel drops explicit zeros).
+    pub(crate) fn prepare(&mut self, data: &ClarabelData, settings: &ClarabelSettings, reuse: bool) {
+        if reuse && self.update(data, settings) {
+            self.ready = Ready::Kept { reused: true };
+            return;
         }
-        let setup_seconds = form_seconds + t0.elapsed().as_secs_f64();
-        let solver = match (fresh.as_mut(), self.kept.as_mut()) {
-            (Some(solver), _) | (None, Some((solver, _))) => solver,
-            (None, None) => unreachable!("a solver was built or kept, or the run returned"),
+        self.kept = None;
+        // A solver that may be updated later keeps its structural zeros (the updates
+        // overwrite a fixed pattern); a one-off build lets Clarabel drop them, as it always
+        // did: explicit zeros change its KKT ordering, and on 2 of the 100 `scale-f2`
+        // instances a tight pass built with them ended in numerical error.
+        let mut clarabel_settings = settings.to_clarabel();
+        clarabel_settings.input_sparse_dropzeros = !reuse;
+        let built = match settings.validate() {
+            Ok(()) => {
+                data.solver(clarabel_settings).map_err(|e| format!("Clarabel refused the data or the settings: {e}"))
+            }
+            Err(e) => Err(e.to_string()),
         };
-        let t1 = Instant::now();
+        self.ready = match built {
+            Ok(solver) if reuse => {
+                self.kept = Some((solver, Structure::of(data, settings)));
+                Ready::Kept { reused: false }
+            }
+            Ok(solver) => Ready::OneOff(Box::new(solver)),
+            Err(reason) => Ready::Refused(reason),
+        };
+    }
+
+    /// [`Self::prepare`] on `form` converted to Clarabel's data.
+    pub(crate) fn prepare_form(&mut self, form: &ConicForm, settings: &ClarabelSettings, reuse: bool) {
+        self.prepare(&ClarabelData::new(form), settings, reuse);
+    }
+
+    /// Run the solver made ready by the last [`Self::prepare`] (for `form`) under `limits`:
+    /// Clarabel's own time limit is the time left before the deadline, its iteration limit
+    /// the smaller of `max_iter` and the budget. A one-off solver is dropped after the run.
+    pub(crate) fn solve(&mut self, form: &ConicForm, max_iter: u32, limits: &RunLimits) -> ConicRun {
+        let mut one_off = None;
+        let (solver, reused) = match std::mem::take(&mut self.ready) {
+            Ready::Kept { reused } => match self.kept.as_mut() {
+                Some((solver, _)) => (solver, reused),
+                None => return ConicRun::refused(form, "no Clarabel solver was prepared".into()),
+            },
+            Ready::OneOff(solver) => (&mut **one_off.insert(solver), false),
+            Ready::Refused(reason) => return ConicRun::refused(form, reason),
+            Ready::Nothing => return ConicRun::refused(form, "no Clarabel solver was prepared".into()),
+        };
+        let mut settings = solver.settings().clone();
+        settings.time_limit = limits.deadline.remaining();
+        settings.max_iter = limits.iterations(max_iter as usize).try_into().unwrap_or(max_iter);
+        if let Err(e) = solver.update_settings(settings) {
+            return ConicRun::refused(form, format!("Clarabel refused the limits: {e}"));
+        }
         solver.solve();
-        let solve_seconds = t1.elapsed().as_secs_f64();
         let sol = &solver.solution;
         ConicRun {
             report: ClarabelReport {
@@ -547,21 +573,6 @@ impl ClarabelCache {
             },
             x: sol.x.clone(),
             iterations: sol.iterations as usize,
-            setup_seconds,
-            solve_seconds,
         }
-    }
-
-    /// [`Self::run`] on `form` converted to Clarabel's data.
-    pub(crate) fn run_form(
-        &mut self,
-        form: &ConicForm,
-        settings: &ClarabelSettings,
-        reuse: bool,
-        form_seconds: f64,
-    ) -> ConicRun {
-        let t0 = Instant::now();
-        let data = ClarabelData::new(form);
-        self.run(form, &data, settings, reuse, form_seconds + t0.elapsed().as_secs_f64())
     }
 }

@@ -27,15 +27,14 @@
 
 #![allow(non_snake_case)]
 
-use std::time::Instant;
-
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::problem::conic::ConicForm;
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 use super::{ClarabelCache, ClarabelData, ClarabelReport, ClarabelSettings};
 use crate::qp::{quadratic_value, QpFormulation};
+use crate::registry::Registered;
 use crate::settings::SettingsError;
 
 /// Settings of [`ClarabelQp`].
@@ -86,6 +85,10 @@ pub struct ClarabelQp {
     last_report: Option<ClarabelReport>,
     last_objective: Option<f64>,
     cache: ClarabelCache,
+    /// The program [`ForceSolver::prepare`] built: the form and J's `P`, `q` and constant,
+    /// or why it could not be built.
+    prepared: Option<Result<(ConicForm, DMatrix<f64>, DVector<f64>, f64), String>>,
+    y: DVector<f64>,
 }
 
 impl ClarabelQp {
@@ -95,7 +98,7 @@ impl ClarabelQp {
     /// A solver with these settings, checked ([`ClarabelQpSettings::validate`]).
     pub fn new(settings: ClarabelQpSettings) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, last_report: None, last_objective: None, cache: ClarabelCache::new() })
+        Ok(Self { settings, ..Self::default() })
     }
 
     /// The settings.
@@ -114,49 +117,71 @@ impl ClarabelQp {
     }
 }
 
+impl Registered for ClarabelQp {
+    const NAME: &'static str = Self::NAME;
+    const DESCRIPTION: &'static str =
+        "the osqp-qp objective with exact friction cones, Clarabel (one pass, its defaults)";
+    const EXACT: bool = false;
+    const HAS_TOLERANCE: bool = true;
+    fn settings() -> Vec<(&'static str, String)> {
+        ClarabelQpSettings::default().describe()
+    }
+    fn at_tolerance(tol: f64) -> Result<Self, SettingsError> {
+        Self::new(ClarabelQpSettings::default().with_tolerance(tol))
+    }
+}
+
 impl ForceSolver for ClarabelQp {
     fn name(&self) -> &str {
         Self::NAME
     }
 
-    /// One Clarabel pass, through the Clarabel solver of the previous solve when a start is
-    /// given and the structure allows (module docs of [`super`]); the start's values are
-    /// ignored (Clarabel has no warm start).
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
+    /// Build the program and make a Clarabel solver ready for it: the solver of the previous
+    /// solve, updated, when a start is given and the structure allows (module docs of
+    /// [`super`]); the start's values are ignored (Clarabel has no warm start).
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
         self.last_report = None;
         self.last_objective = None;
-        let e = problem.dim();
-        let t0 = Instant::now();
-        let fail = |report: ClarabelReport, setup: f64| {
-            (Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, 0.0), report)
-        };
-        let form = match ConicForm::within_kappa(problem) {
-            Ok(f) => f,
-            Err(err) => {
-                let (sol, report) =
-                    fail(ClarabelReport::refused(format!("the conic form: {err}")), t0.elapsed().as_secs_f64());
-                self.last_report = Some(report);
-                return sol;
+        self.y = DVector::zeros(problem.dim());
+        self.prepared = Some(match ConicForm::within_kappa(problem) {
+            Ok(form) => {
+                let f = self.settings.formulation;
+                let (P, q, constant) = f.objective.quadratic(problem, f.regularization);
+                let data = ClarabelData::new(&form).with_quadratic(&form, &P, &q);
+                self.cache.prepare(&data, &self.settings.clarabel, start.is_some());
+                Ok((form, P, q, constant))
             }
+            Err(err) => Err(format!("the conic form: {err}")),
+        });
+    }
+
+    /// One Clarabel pass; converged when the duality certificate on J holds.
+    fn run(&mut self, _: &InternalForceProblem, limits: &RunLimits) -> Run {
+        let (form, P, q, constant) = match self.prepared.take() {
+            Some(Ok(prepared)) => prepared,
+            Some(Err(reason)) => {
+                self.last_report = Some(ClarabelReport::refused(reason));
+                return Run::new(Outcome::NumericalError, 0);
+            }
+            None => return Run::new(Outcome::NumericalError, 0),
         };
-        let f = self.settings.formulation;
-        let (P, q, constant) = f.objective.quadratic(problem, f.regularization);
-        let data = ClarabelData::new(&form).with_quadratic(&form, &P, &q);
-        let run = self.cache.run(&form, &data, &self.settings.clarabel, start.is_some(), t0.elapsed().as_secs_f64());
-        let y = form.extract_y(&run.x);
-        let J = quadratic_value(&P, &q, 0.0, &y);
+        let run = self.cache.solve(&form, self.settings.clarabel.max_iter, limits);
+        self.y = form.extract_y(&run.x);
+        let J = quadratic_value(&P, &q, 0.0, &self.y);
         // the certificate compares J without its constant with Clarabel's dual objective
         let outcome = match run.outcome(J, &self.settings.clarabel) {
             Outcome::Converged => {
                 self.last_objective = Some(J + constant);
                 Outcome::Converged
             }
-            Outcome::MaxIterations => Outcome::MaxIterations,
+            o @ (Outcome::MaxIterations | Outcome::TimeLimit) => o,
             _ => Outcome::NumericalError,
         };
         self.last_report = Some(run.report.clone());
-        let solution =
-            Solution::assess(Self::NAME, problem, outcome, y, run.iterations, run.setup_seconds, run.solve_seconds);
-        Solution { passes: Some(run.report.passes), ..solution }
+        Run { outcome, iterations: run.iterations, passes: Some(run.report.passes) }
+    }
+
+    fn y(&self) -> &DVector<f64> {
+        &self.y
     }
 }

@@ -70,9 +70,10 @@
 //! [`ClarabelReport::passes`] and [`ClarabelReport::reused`].
 //!
 //! On every built-in set, pass 2 is certified on almost every instance (V to ~1e-12
-//! relative, y to ~1e-6 against Newton). Iterations, setup and solve times are summed over
-//! the passes; setup is building the forms and Clarabel's setup, solve is Clarabel's
-//! `solve`, both measured with `std::time::Instant`.
+//! relative, y to ~1e-6 against Newton). Iterations are summed over the passes. `prepare`
+//! (timed by the harness as setup) builds the first pass's form and Clarabel solver; `run`
+//! (timed as solve) runs the passes, building the rescaled passes' forms and solvers
+//! inside that time.
 //!
 //! # Convergence: a duality certificate
 //!
@@ -87,14 +88,13 @@
 //! min V is always feasible and bounded, so an infeasibility status from Clarabel is a
 //! numerical error here. Clarabel has no warm start: the values of `start` are ignored.
 
-use std::time::Instant;
-
 use nalgebra::DVector;
 
 use super::{ClarabelCache, ClarabelReport, ClarabelSettings};
+use crate::registry::Registered;
 use crate::settings::SettingsError;
 use handforce_problems::problem::conic::{ConicForm, SquareOfV, TermScale};
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 /// Settings of [`ClarabelSocp`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -171,6 +171,19 @@ pub struct ClarabelSocp {
     estimate: ClarabelCache,
     /// The Clarabel solver of the tight passes (rescaled forms, tight tolerances).
     tight: ClarabelCache,
+    /// What [`ForceSolver::prepare`] made ready for the first pass.
+    prepared: Option<FirstPass>,
+    y: DVector<f64>,
+}
+
+/// The first pass as [`ForceSolver::prepare`] left it: its form (made ready in its cache),
+/// or why the form could not be built; the estimate of min V behind its objective scale;
+/// whether the Clarabel solvers are reused.
+#[derive(Debug, Clone)]
+struct FirstPass {
+    form: Result<ConicForm, String>,
+    estimate_value: f64,
+    reuse: bool,
 }
 
 impl ClarabelSocp {
@@ -180,7 +193,7 @@ impl ClarabelSocp {
     /// A solver with these settings.
     pub fn new(settings: ClarabelSocpSettings) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, last_report: None, estimate: ClarabelCache::new(), tight: ClarabelCache::new() })
+        Ok(Self { settings, ..Self::default() })
     }
 
     /// The settings.
@@ -204,62 +217,116 @@ fn value_at(problem: &InternalForceProblem, y: &DVector<f64>) -> f64 {
     }
 }
 
+impl ClarabelSocp {
+    /// The form of a pass: min V with these term scales, its objective scaled down when the
+    /// estimate of min V exceeds the ceiling (module docs, "Scaling").
+    fn pass_form(
+        &self,
+        problem: &InternalForceProblem,
+        scales: &[TermScale],
+        estimate_value: f64,
+    ) -> Result<ConicForm, String> {
+        let ceiling = self.settings.objective_ceiling;
+        ConicForm::min_v_with(problem, scales, SquareOfV::Objective)
+            .and_then(|mut f| {
+                if estimate_value.is_finite() && estimate_value > ceiling {
+                    f.scale_objective(ceiling / estimate_value)?;
+                }
+                Ok(f)
+            })
+            .map_err(|err| format!("the min-V conic form: {err}"))
+    }
+
+    /// Whether pass `pass` is the loose estimate, and its settings.
+    fn pass_settings(&self, pass: usize) -> (bool, ClarabelSettings) {
+        let estimate = pass == 0 && self.settings.max_rescales > 0;
+        let tight = self.settings.clarabel;
+        (estimate, if estimate { tight.with_tolerance(self.settings.estimate_tolerance) } else { tight })
+    }
+}
+
+impl Registered for ClarabelSocp {
+    const NAME: &'static str = Self::NAME;
+    const DESCRIPTION: &'static str = "exact conic form of min V (docs/model.md section 3), Clarabel";
+    const EXACT: bool = true;
+    const HAS_TOLERANCE: bool = true;
+    fn settings() -> Vec<(&'static str, String)> {
+        ClarabelSocpSettings::default().describe()
+    }
+    fn at_tolerance(tol: f64) -> Result<Self, SettingsError> {
+        let d = ClarabelSocpSettings::default();
+        let clarabel = d.clarabel.at_accuracy(tol);
+        let estimate_tolerance = d.estimate_tolerance.max(tol);
+        Self::new(ClarabelSocpSettings { clarabel, estimate_tolerance, ..d })
+    }
+}
+
 impl ForceSolver for ClarabelSocp {
     fn name(&self) -> &str {
         Self::NAME
     }
 
-    /// Solve min V in passes (module docs), reusing the Clarabel solvers of the previous solve
-    /// when a start is given ("Reuse along a trajectory"); the start's values are ignored
-    /// (Clarabel has no warm start). A problem without any constraint has V = 0 everywhere
-    /// and returns y = 0 at once.
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
+    /// The first pass: the estimate of min V at the centre start, its uniformly scaled form
+    /// and a Clarabel solver made ready for it, the one of the previous solve updated when a
+    /// start is given ("Reuse along a trajectory"); the start's values are ignored (Clarabel
+    /// has no warm start).
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
         self.last_report = None;
-        let e = problem.dim();
+        self.y = DVector::zeros(problem.dim());
         if problem.num_constraints() == 0 {
-            return Solution::assess(Self::NAME, problem, Outcome::Converged, DVector::zeros(e), 0, 0.0, 0.0);
+            self.prepared = None;
+            return;
         }
+        let estimate_value = value_at(problem, &problem.centre_start());
+        let scales = vec![TermScale::uniform(problem.kappa()); problem.num_constraints()];
+        let form = self.pass_form(problem, &scales, estimate_value);
+        let reuse = start.is_some();
+        if let Ok(f) = &form {
+            let (estimate, settings) = self.pass_settings(0);
+            let cache = if estimate { &mut self.estimate } else { &mut self.tight };
+            cache.prepare_form(f, &settings, reuse);
+        }
+        self.prepared = Some(FirstPass { form, estimate_value, reuse });
+    }
+
+    /// Solve min V in passes (module docs): the prepared first pass, then up to
+    /// `max_rescales` tight passes, each rescaled at the previous pass's y (their forms built
+    /// inside this time). A problem without any constraint has V = 0 everywhere: y = 0 at once.
+    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {
+        let Some(first) = self.prepared.take() else {
+            return Run { outcome: Outcome::Converged, iterations: 0, passes: Some(0) };
+        };
         let tight = self.settings.clarabel;
-        let (mut setup, mut solve, mut iterations, mut passes, mut reused) = (0.0, 0.0, 0usize, 0usize, 0usize);
-        let mut scales = vec![TermScale::uniform(problem.kappa()); problem.num_constraints()];
+        let (mut iterations, mut passes, mut reused) = (0usize, 0usize, 0usize);
+        let mut estimate_value = first.estimate_value;
+        let mut form = first.form;
         // the certified pass, or else the pass with the lowest V(y) (reported as not converged)
         let mut best: Option<(Outcome, DVector<f64>, ClarabelReport, f64)> = None;
         let mut refusal: Option<String> = None;
-        // the estimate of min V behind the next pass's objective scale: V at the y its term
-        // scales were taken at, the centre start for the uniform first pass (part of setup)
-        let t_estimate = Instant::now();
-        let mut estimate_value = value_at(problem, &problem.centre_start());
-        setup += t_estimate.elapsed().as_secs_f64();
-        let ceiling = self.settings.objective_ceiling;
+        let mut stopped = None;
         for pass in 0..=self.settings.max_rescales {
-            let t0 = Instant::now();
-            let built = ConicForm::min_v_with(problem, &scales, SquareOfV::Objective).and_then(|mut f| {
-                // an objective no larger than the ceiling, as Clarabel does not equilibrate
-                // (module docs, "Scaling")
-                if estimate_value.is_finite() && estimate_value > ceiling {
-                    f.scale_objective(ceiling / estimate_value)?;
-                }
-                Ok(f)
-            });
-            let form = match built {
+            let f = match form {
                 Ok(f) => f,
-                Err(err) => {
-                    refusal = Some(format!("the min-V conic form: {err}"));
+                Err(reason) => {
+                    refusal = Some(reason);
                     break;
                 }
             };
-            let estimate = pass == 0 && self.settings.max_rescales > 0;
-            let settings = if estimate { tight.with_tolerance(self.settings.estimate_tolerance) } else { tight };
-            // reuse only on a warm solve (module docs: a cold solve is one-off builds)
+            let (estimate, settings) = self.pass_settings(pass);
             let cache = if estimate { &mut self.estimate } else { &mut self.tight };
-            let reuse = start.is_some();
-            let run = cache.run_form(&form, &settings, reuse, t0.elapsed().as_secs_f64());
-            setup += run.setup_seconds;
-            solve += run.solve_seconds;
+            if pass > 0 {
+                // reuse only on a warm solve (module docs: a cold solve is one-off builds)
+                cache.prepare_form(&f, &settings, first.reuse);
+            }
+            let budget = RunLimits {
+                max_iterations: limits.max_iterations.map(|b| b.saturating_sub(iterations).max(1)),
+                ..*limits
+            };
+            let run = cache.solve(&f, settings.max_iter, &budget);
             iterations += run.iterations;
             passes += 1;
             reused += run.report.reused;
-            let y = form.extract_y(&run.x);
+            let y = f.extract_y(&run.x);
             let value = value_at(problem, &y);
             // min V is always feasible (V is finite everywhere): an infeasibility
             // "certificate" is a failure of the conic solve, not a statement about the limits.
@@ -280,27 +347,49 @@ impl ForceSolver for ClarabelSocp {
             if outcome == Outcome::Converged {
                 break;
             }
+            // the deadline or the budget ends the passes: the best so far is the answer
+            if limits.deadline.expired() || outcome == Outcome::TimeLimit {
+                stopped = Some(Outcome::TimeLimit);
+                break;
+            }
+            if limits.max_iterations.is_some_and(|b| iterations >= b) {
+                stopped = Some(Outcome::MaxIterations);
+                break;
+            }
+            let mut scales = None;
             if value.is_finite() {
                 if let Ok(s) = ConicForm::term_scales_at(problem, &y) {
-                    scales = s;
+                    scales = Some(s);
                     estimate_value = value;
                 }
             }
+            form = match scales {
+                Some(s) => self.pass_form(problem, &s, estimate_value),
+                // no better scales: the next pass runs the previous one's scales again
+                None => Ok(f),
+            };
         }
-        match best {
+        let outcome = match best {
             Some((outcome, y, mut report, _)) => {
                 report.passes = passes;
                 report.reused = reused;
                 self.last_report = Some(report);
-                let solution = Solution::assess(Self::NAME, problem, outcome, y, iterations, setup, solve);
-                Solution { passes: Some(passes), ..solution }
+                self.y = y;
+                match (outcome, stopped) {
+                    (Outcome::Converged, _) => Outcome::Converged,
+                    (_, Some(stop)) => stop,
+                    (o, None) => o,
+                }
             }
             None => {
                 self.last_report = refusal.map(ClarabelReport::refused);
-                let solution =
-                    Solution::assess(Self::NAME, problem, Outcome::NumericalError, DVector::zeros(e), 0, setup, solve);
-                Solution { passes: Some(passes), ..solution }
+                Outcome::NumericalError
             }
-        }
+        };
+        Run { outcome, iterations, passes: Some(passes) }
+    }
+
+    fn y(&self) -> &DVector<f64> {
+        &self.y
     }
 }

@@ -21,28 +21,29 @@
 //! tolerance, zero iterations, a backtracking factor outside (0, 1), ... are a
 //! [`SettingsError`], not a loop that never ends.
 //!
-//! Each solver keeps its workspace between calls. [`ForceSolver::solve`] is
-//! [`Newton::prepare`] (untimed: builds the workspace when the problem's structure changed,
-//! copies the start), [`Newton::run`] (the timed part, `solve_seconds`) and the returned
-//! [`Solution`] (allocated). `run` allocates nothing, ever, and `prepare` nothing on a
-//! problem of the same structure as the previous one: `solvers/tests/allocations.rs`
-//! counts every heap allocation ([`crate::alloc_count`]) to prove it, for the three
-//! variants, cold and warm, on every built-in set and on synthetic problems.
+//! Each solver keeps its workspace between calls. Its [`ForceSolver::prepare`] builds the
+//! workspace when the problem's structure changed and copies the start; its
+//! [`ForceSolver::run`] iterates, checking the deadline and the iteration budget of
+//! [`RunLimits`] between iterations, and allocates nothing, ever (`prepare` allocates nothing
+//! on a problem of the same structure as the previous one): `tests/allocations.rs` counts
+//! every heap allocation ([`handforce_problems::alloc_count`]) to prove it, for the three
+//! variants, cold and warm, on every built-in set. The harness
+//! ([`handforce_problems::Harness`]) times both.
 
 pub mod linalg;
 mod rules;
 mod workspace;
 
 use std::fmt::Debug;
-use std::time::Instant;
 
 use nalgebra::DVector;
 
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 pub use rules::{Armijo, Dogleg, FixedStep};
 pub use workspace::NewtonWorkspace;
 
+use crate::registry::Registered;
 use crate::settings::{at_least_one, positive, SettingsError};
 
 /// What one Newton evaluation found at the current y.
@@ -67,19 +68,13 @@ pub enum Step {
 }
 
 /// How a Newton variant moves along (or around) the Newton direction: argmin's line-search
-/// conditions and trust-region subproblems, as one small trait.
-pub trait StepRule: Debug + Clone + Copy + PartialEq + Send + Sync + 'static {
-    /// Registry name of the Newton solver with this rule, e.g. `newton-ls`.
-    const SOLVER: &'static str;
-    /// Default decrement tolerance of that solver.
-    const TOLERANCE: f64;
-    /// Default iteration limit of that solver.
-    const MAX_ITERATIONS: usize;
+/// conditions and trust-region subproblems, as one small trait. A rule is the method's step
+/// only: the solver it makes, with its name and default settings, is
+/// [`NewtonFlow`], [`NewtonLineSearch`] or [`NewtonTrustRegion`].
+pub trait StepRule: Debug + Default + Clone + Copy + PartialEq + Send + Sync + 'static {
     /// State carried across the iterations of one solve (a trust-region radius), fresh
     /// for every solve.
     type State;
-    /// The rule's default parameters.
-    fn defaults() -> Self;
     /// Check the rule's parameters.
     fn validate(&self) -> Result<(), SettingsError>;
     /// The state at the start of a solve.
@@ -109,9 +104,24 @@ pub struct NewtonSettings<R> {
     pub rule: R,
 }
 
-impl<R: StepRule> Default for NewtonSettings<R> {
+impl Default for FlowSettings {
+    /// Decrement tolerance 1e-9, 500 iterations, zeta 0.1 ([`FixedStep`]).
     fn default() -> Self {
-        Self { tolerance: R::TOLERANCE, max_iterations: R::MAX_ITERATIONS, rule: R::defaults() }
+        Self { tolerance: 1e-9, max_iterations: 500, rule: FixedStep::default() }
+    }
+}
+
+impl Default for LineSearchSettings {
+    /// Decrement tolerance 1e-12, 100 iterations ([`Armijo`]).
+    fn default() -> Self {
+        Self { tolerance: 1e-12, max_iterations: 100, rule: Armijo::default() }
+    }
+}
+
+impl Default for TrustRegionSettings {
+    /// Decrement tolerance 1e-12, 200 iterations, accepted and rejected steps ([`Dogleg`]).
+    fn default() -> Self {
+        Self { tolerance: 1e-12, max_iterations: 200, rule: Dogleg::default() }
     }
 }
 
@@ -142,7 +152,7 @@ pub type LineSearchSettings = NewtonSettings<Armijo>;
 pub type TrustRegionSettings = NewtonSettings<Dogleg>;
 
 /// The registry names of the three Newton solvers.
-pub const NAMES: [&str; 3] = [FixedStep::SOLVER, Armijo::SOLVER, Dogleg::SOLVER];
+pub const NAMES: [&str; 3] = [NewtonFlow::NAME, NewtonLineSearch::NAME, NewtonTrustRegion::NAME];
 
 /// `newton-flow`: the paper's method (see [`FixedStep`]).
 pub type NewtonFlow = Newton<FixedStep>;
@@ -154,7 +164,7 @@ pub type NewtonTrustRegion = Newton<Dogleg>;
 /// How an in-place Newton solve ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonReport {
-    /// Converged, MaxIterations or NumericalError.
+    /// Converged, MaxIterations, TimeLimit or NumericalError.
     pub outcome: Outcome,
     /// Step attempts (accepted or rejected).
     pub iterations: usize,
@@ -220,6 +230,17 @@ pub(crate) fn decrement_small(lambda2: f64, value: f64, tolerance: f64) -> bool 
 /// floating-point floor of V) still counts the solve as converged.
 pub(crate) const FLOOR_TOLERANCE: f64 = 1e-8;
 
+/// The stop of a step rule that can no longer make progress at `point` (no step decreases V
+/// measurably: the floating-point floor): converged if the decrement is small in the looser
+/// sense of [`FLOOR_TOLERANCE`], otherwise a numerical error (a bad direction).
+pub(crate) fn floor_stop(point: NewtonPoint) -> Step {
+    Step::Stop(if decrement_small(point.lambda2, point.value, FLOOR_TOLERANCE) {
+        Outcome::Converged
+    } else {
+        Outcome::NumericalError
+    })
+}
+
 /// A Newton solver: the one loop, over the step rule `R`, with its workspace.
 #[derive(Debug, Clone)]
 pub struct Newton<R: StepRule> {
@@ -231,16 +252,50 @@ pub struct Newton<R: StepRule> {
     cold: bool,
 }
 
-impl<R: StepRule> Default for Newton<R> {
+impl<R: StepRule> Default for Newton<R>
+where
+    NewtonSettings<R>: Default,
+{
     fn default() -> Self {
         Self { settings: NewtonSettings::default(), workspace: None, y: DVector::zeros(0), cold: true }
     }
 }
 
-impl<R: StepRule> Newton<R> {
-    /// Registry name.
-    pub const NAME: &'static str = R::SOLVER;
+/// The registry row of a Newton variant: name, description, exactness; settings and the
+/// tolerance knob (the decrement test) are the family's.
+macro_rules! newton_variant {
+    ($ty:ident, $settings:ident, $name:literal, $exact:literal, $description:literal) => {
+        impl $ty {
+            /// Registry name.
+            pub const NAME: &'static str = $name;
+        }
 
+        impl Registered for $ty {
+            const NAME: &'static str = $name;
+            const DESCRIPTION: &'static str = $description;
+            const EXACT: bool = $exact;
+            const HAS_TOLERANCE: bool = true;
+            fn settings() -> Vec<(&'static str, String)> {
+                $settings::default().describe()
+            }
+            fn at_tolerance(tolerance: f64) -> Result<Self, SettingsError> {
+                Self::new($settings { tolerance, ..Default::default() })
+            }
+        }
+    };
+}
+
+newton_variant!(NewtonFlow, FlowSettings, "newton-flow", false, "the paper's Newton flow, eq. (32), fixed step zeta");
+newton_variant!(
+    NewtonLineSearch,
+    LineSearchSettings,
+    "newton-ls",
+    true,
+    "damped Newton, backtracking Armijo line search"
+);
+newton_variant!(NewtonTrustRegion, TrustRegionSettings, "newton-tr", true, "trust-region Newton, dogleg steps");
+
+impl<R: StepRule> Newton<R> {
     /// A solver with `settings`, checked: a NaN or non-positive tolerance, zero
     /// iterations or a rule parameter out of range is an error.
     ///
@@ -260,59 +315,19 @@ impl<R: StepRule> Newton<R> {
         &self.settings
     }
 
-    /// The untimed first part of [`ForceSolver::solve`]: (re)build the workspace when
-    /// `problem`'s structure differs from the last one's, and copy `start` into it when it is
-    /// finite and of length e (otherwise the next [`Self::run`] starts cold). Allocates only
-    /// when it builds the workspace.
-    pub fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
-        if !self.workspace.as_ref().is_some_and(|ws| ws.fits(problem)) {
-            self.workspace = Some(NewtonWorkspace::new(problem));
-        }
-        if self.y.len() != problem.dim() {
-            self.y = DVector::zeros(problem.dim());
-        }
-        self.cold = true;
-        if let Some(s) = start {
-            if s.len() == problem.dim() && s.iter().all(|v| v.is_finite()) {
-                self.y.copy_from(s);
-                self.cold = false;
-            }
-        }
-    }
-
-    /// The timed part of [`ForceSolver::solve`] (its `solve_seconds`): from the start given
-    /// to the last [`Self::prepare`], or cold from the best of `t y_c`, `t` in 1, 1/2, 1/4,
-    /// 1/8, 0, with `y_c` the projection of the forces at the middle of every limit
-    /// ([`InternalForceProblem::centre_start_into`], computed inside this time), iterate to the
-    /// result, which [`Self::y`] then returns. Allocates nothing. `problem` must be the one
-    /// given to `prepare` (or one of the same structure).
-    ///
-    /// # Panics
-    /// When `prepare` was not called before, or on a problem of another structure.
-    pub fn run(&mut self, problem: &InternalForceProblem) -> NewtonReport {
-        let ws = self.workspace.as_mut().expect("Newton::run before Newton::prepare");
-        assert!(ws.fits(problem), "Newton::run: the problem's structure differs from the prepared one");
-        if self.cold {
-            ws.cold_start(problem, &mut self.y);
-        }
-        Self::solve_in_place(&self.settings, ws, problem, &mut self.y)
-    }
-
-    /// The y of the last [`Self::run`] (or the start copied by [`Self::prepare`]); empty
-    /// before the first `prepare`.
-    pub fn y(&self) -> &DVector<f64> {
-        &self.y
-    }
-
     /// Iterate from `y` (overwritten with the result) on the scratch `ws` (built for
-    /// `problem`'s structure). Allocates nothing.
+    /// `problem`'s structure), until the decrement test, the iteration limit (the smaller
+    /// of the settings' and the budget of `limits`) or the deadline of `limits`, checked
+    /// before every iteration. Allocates nothing.
     pub fn solve_in_place(
         settings: &NewtonSettings<R>,
         ws: &mut NewtonWorkspace,
         problem: &InternalForceProblem,
         y: &mut DVector<f64>,
+        limits: &RunLimits,
     ) -> NewtonReport {
         let rule = &settings.rule;
+        let max_iterations = limits.iterations(settings.max_iterations);
         let mut state = rule.start();
         let Some(mut point) = ws.newton_point(problem, y) else {
             return NewtonReport::failed(0);
@@ -324,8 +339,11 @@ impl<R: StepRule> Newton<R> {
             if decrement_small(point.lambda2, point.value, settings.tolerance) {
                 return report(Outcome::Converged, k);
             }
-            if k == settings.max_iterations {
+            if k == max_iterations {
                 return report(Outcome::MaxIterations, k);
+            }
+            if limits.deadline.expired() {
+                return report(Outcome::TimeLimit, k);
             }
             k += 1;
             match rule.step(&mut state, ws, problem, y, point) {
@@ -340,30 +358,54 @@ impl<R: StepRule> Newton<R> {
     }
 }
 
-impl<R: StepRule> ForceSolver for Newton<R> {
+impl<R: StepRule> ForceSolver for Newton<R>
+where
+    Self: Registered,
+{
     fn name(&self) -> &str {
-        R::SOLVER
+        <Self as Registered>::NAME
     }
 
-    /// [`Newton::prepare`] (timed as `setup_seconds`), [`Newton::run`] (timed as
-    /// `solve_seconds`; it allocates nothing: counted in `allocations` when the binary counts
-    /// allocations), and the result judged by `Solution::assess` (allocates the solution's
-    /// vectors; not timed).
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
-        let t0 = Instant::now();
-        self.prepare(problem, start);
-        let setup = t0.elapsed().as_secs_f64();
-        let before = crate::alloc_count::allocations();
-        let t1 = Instant::now();
-        let report = self.run(problem);
-        let solve = t1.elapsed().as_secs_f64();
-        let allocations = crate::alloc_count::allocations() - before;
-        let mut sol =
-            Solution::assess(R::SOLVER, problem, report.outcome, self.y().clone(), report.iterations, setup, solve);
-        if crate::alloc_count::is_counting() {
-            sol.allocations = Some(allocations);
+    /// (Re)build the workspace when `problem`'s structure differs from the last one's, and
+    /// copy `start` into it (otherwise the next run starts cold). Allocates only when it
+    /// builds the workspace.
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
+        if !self.workspace.as_ref().is_some_and(|ws| ws.fits(problem)) {
+            self.workspace = Some(NewtonWorkspace::new(problem));
         }
-        sol
+        if self.y.len() != problem.dim() {
+            self.y = DVector::zeros(problem.dim());
+        }
+        self.cold = true;
+        if let Some(s) = start.filter(|s| s.len() == problem.dim()) {
+            self.y.copy_from(s);
+            self.cold = false;
+        }
+    }
+
+    /// From the prepared start, or cold from the best of `t y_c`, `t` in 1, 1/2, 1/4, 1/8,
+    /// 0, with `y_c` the projection of the forces at the middle of every limit
+    /// ([`InternalForceProblem::centre_start_into`], computed inside this time), iterate
+    /// ([`Newton::solve_in_place`]). Allocates nothing.
+    ///
+    /// # Panics
+    /// When `prepare` was not called before, or on a problem of another structure.
+    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {
+        let ws = self.workspace.as_mut().expect("Newton::run before Newton::prepare");
+        assert!(ws.fits(problem), "Newton::run: the problem's structure differs from the prepared one");
+        if self.cold {
+            ws.cold_start(problem, &mut self.y);
+        }
+        let report = Self::solve_in_place(&self.settings, ws, problem, &mut self.y, limits);
+        Run::new(report.outcome, report.iterations)
+    }
+
+    fn y(&self) -> &DVector<f64> {
+        &self.y
+    }
+
+    fn counts_allocations(&self) -> bool {
+        true
     }
 }
 

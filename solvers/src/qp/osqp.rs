@@ -5,7 +5,8 @@
 //! | OSQP status | [`Outcome`] | why |
 //! |---|---|---|
 //! | `Solved` | `Converged` | then `Solution::assess` says `optimal` (every true constraint holds) or `violated` |
-//! | `SolvedInaccurate`, `MaxIterationsReached`, `TimeLimitReached` | `MaxIterations` | OSQP reports "inaccurate" only when it stopped at a limit |
+//! | `SolvedInaccurate`, `MaxIterationsReached` | `MaxIterations` | OSQP reports "inaccurate" only when it stopped at a limit |
+//! | `TimeLimitReached` | `TimeLimit` | the harness hands OSQP the time left before the solve's deadline |
 //! | `PrimalInfeasible` (or inaccurate) | `NumericalError` | see below |
 //! | `DualInfeasible`, `NonConvex`, setup failure | `NumericalError` | P is positive (semi)definite, so these are numerical |
 //!
@@ -94,22 +95,23 @@
 //! (release, cold, every instance, one run): median iterations on `paper-ellipse` 275 -> 175
 //! (all 1500 optimal either way), `finger` 75 -> 100, `sphere3` 25 -> 25. The sweep table
 //! above was taken from x = 0.
-//! `setup_seconds` times building the QP data (whitening included) plus `osqp::Problem::new`
-//! (or the update); `solve_seconds` times `osqp::Problem::solve` (ADMM and polishing). Both
-//! are wall-clock times measured with `std::time::Instant`. The residuals in [`QpReport`] are
+//! `prepare` builds the QP data (whitening included) and calls `osqp::Problem::new` (or
+//! the update) and the warm start: the harness times it as `setup_seconds`; `run` is
+//! `osqp::Problem::solve` (ADMM and polishing), timed as `solve_seconds`. The residuals in [`QpReport`] are
 //! OSQP's, in its variables (the dual residual of the whitened problem is `L^-1` times the
 //! one in y).
 
 #![allow(non_snake_case)]
 
 use std::borrow::Cow;
-use std::time::Instant;
+use std::time::Duration;
 
 use nalgebra::{DMatrix, DVector};
 
 use super::{PolyhedralQp, QpError, QpFormulation, QpRow};
+use crate::registry::Registered;
 use crate::settings::{nonnegative, positive, SettingsError};
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Solution};
+use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits, Solution};
 
 /// The QP's errors, under the name this adapter has always used.
 pub type OsqpQpError = QpError;
@@ -352,7 +354,8 @@ impl QpStatus {
     pub fn outcome(&self) -> Outcome {
         match self {
             QpStatus::Solved | QpStatus::TrivialFeasible => Outcome::Converged,
-            QpStatus::SolvedInaccurate | QpStatus::MaxIterations | QpStatus::TimeLimit => Outcome::MaxIterations,
+            QpStatus::SolvedInaccurate | QpStatus::MaxIterations => Outcome::MaxIterations,
+            QpStatus::TimeLimit => Outcome::TimeLimit,
             QpStatus::PrimalInfeasible
             | QpStatus::PrimalInfeasibleInaccurate
             | QpStatus::TrivialInfeasible
@@ -420,6 +423,25 @@ pub struct OsqpQp {
     cache: Option<Cached>,
     previous: Option<Previous>,
     last: Option<QpReport>,
+    /// What [`ForceSolver::prepare`] left for [`ForceSolver::run`].
+    prepared: Option<Prepared>,
+    y: DVector<f64>,
+}
+
+/// The state between [`ForceSolver::prepare`] and [`ForceSolver::run`].
+enum Prepared {
+    /// Nothing to iterate: the answer and its report are known (a formulation error, a
+    /// refused setup, no free variable).
+    Done(DVector<f64>, Box<QpReport>),
+    /// OSQP is set up (its workspace built or updated, its iterates warm started).
+    Ready {
+        qp: Box<PolyhedralQp>,
+        white: Option<Whitened>,
+        /// The answer when OSQP returns no point: the start, or y = 0.
+        fallback: DVector<f64>,
+        reuse: bool,
+        warm_duals: bool,
+    },
 }
 
 impl std::fmt::Debug for OsqpQp {
@@ -447,7 +469,7 @@ impl OsqpQp {
     /// ```
     pub fn new(settings: OsqpQpSettings) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, cache: None, previous: None, last: None })
+        Ok(Self { settings, ..Self::default() })
     }
 
     /// The settings this solver runs with.
@@ -467,17 +489,14 @@ impl OsqpQp {
         problem: &InternalForceProblem,
         start: Option<&DVector<f64>>,
     ) -> (Solution, QpReport) {
-        let (solution, report) = self.solve_inner(problem, start);
-        self.last = Some(report.clone());
+        let solution = self.solve(problem, start);
+        let report = self.last.clone().expect("every run leaves a report");
         (solution, report)
     }
 
-    fn solve_inner(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> (Solution, QpReport) {
-        let t0 = Instant::now();
-        let e = problem.dim();
-        let start = start.filter(|s| s.len() == e && s.iter().all(|v| v.is_finite()));
-        let fallback = || start.cloned().unwrap_or_else(|| DVector::zeros(e));
-        let failed = |err: OsqpQpError, rows: usize| QpReport {
+    /// The report of a run that never reached OSQP's iterations.
+    fn failed(err: OsqpQpError, rows: usize) -> QpReport {
+        QpReport {
             status: QpStatus::Failed(err),
             objective: None,
             duals: None,
@@ -488,22 +507,21 @@ impl OsqpQp {
             rows,
             reused_workspace: false,
             warm_duals: false,
-        };
-        let finish = |y: DVector<f64>, report: QpReport, setup: f64, solve: f64| {
-            let sol =
-                Solution::assess(Self::NAME, problem, report.status.outcome(), y, report.iterations, setup, solve);
-            (sol, report)
-        };
+        }
+    }
 
+    /// Build the QP, set OSQP up (or update its workspace) and warm start its iterates.
+    fn prepare_inner(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Prepared {
+        let e = problem.dim();
+        let fallback = start.cloned().unwrap_or_else(|| DVector::zeros(e));
         let qp = match PolyhedralQp::build(problem, &self.settings.formulation) {
             Ok(qp) => qp,
-            Err(err) => return finish(fallback(), failed(err, 0), t0.elapsed().as_secs_f64(), 0.0),
+            Err(err) => return Prepared::Done(fallback, Box::new(Self::failed(err, 0))),
         };
         let m = qp.num_rows();
 
         if e == 0 {
             // Nothing to choose: the QP is feasible iff every row holds at y = ().
-            let y = DVector::zeros(0);
             let feasible = qp.u.iter().all(|&ur| ur >= 0.0);
             let report = QpReport {
                 status: if feasible { QpStatus::TrivialFeasible } else { QpStatus::TrivialInfeasible },
@@ -517,7 +535,7 @@ impl OsqpQp {
                 reused_workspace: false,
                 warm_duals: false,
             };
-            return finish(y, report, t0.elapsed().as_secs_f64(), 0.0);
+            return Prepared::Done(DVector::zeros(0), Box::new(report));
         }
 
         let white = if self.settings.whiten { Whitened::new(&qp) } else { None };
@@ -543,18 +561,17 @@ impl OsqpQp {
             match ::osqp::Problem::new(P, q.as_slice(), A, &l, &u, &settings.osqp()) {
                 Ok(problem) => self.cache = Some(Cached { problem, n: e, m, settings, whitened: white.is_some() }),
                 Err(err) => {
-                    let report = failed(OsqpQpError::Setup(err.to_string()), m);
-                    return finish(fallback(), report, t0.elapsed().as_secs_f64(), 0.0);
+                    return Prepared::Done(fallback, Box::new(Self::failed(OsqpQpError::Setup(err.to_string()), m)))
                 }
             }
         }
-        let mut report_warm_duals = false;
+        let mut warm_duals = false;
         let cached = self.cache.as_mut().expect("built or reused above");
         match start {
             // warm: the primal start, and the duals of the previous call if it had these rows
             Some(s) => {
                 let duals = self.previous.as_ref().filter(|p| p.rows == qp.rows).map(|p| p.duals.clone());
-                report_warm_duals = duals.is_some();
+                warm_duals = duals.is_some();
                 let x0 = white.as_ref().map_or_else(|| s.clone(), |w| w.to_x(s));
                 cached.problem.warm_start(x0.as_slice(), &duals.unwrap_or_else(|| vec![0.0; m]));
             }
@@ -569,11 +586,27 @@ impl OsqpQp {
                 }
             }
         }
-        let setup = t0.elapsed().as_secs_f64();
+        Prepared::Ready { qp: Box::new(qp), white, fallback, reuse, warm_duals }
+    }
 
-        let t1 = Instant::now();
+    /// Run OSQP on what [`Self::prepare_inner`] set up, under `limits` (OSQP's own time and
+    /// iteration limits); the answer and its report.
+    fn run_inner(&mut self, prepared: Prepared, limits: &RunLimits) -> (DVector<f64>, QpReport) {
+        let (qp, white, fallback, reuse, warm_duals) = match prepared {
+            Prepared::Done(y, report) => return (y, *report),
+            Prepared::Ready { qp, white, fallback, reuse, warm_duals } => (qp, white, fallback, reuse, warm_duals),
+        };
+        let m = qp.num_rows();
+        let Some(cached) = self.cache.as_mut() else {
+            return (fallback, Self::failed(OsqpQpError::Setup("OSQP was not set up".into()), m));
+        };
+        // OSQP reads a zero duration as "no limit": an expired deadline is the smallest one
+        let left = Duration::from_secs_f64(limits.deadline.remaining()).max(Duration::from_nanos(1));
+        cached.problem.update_time_limit(Some(left));
+        cached.problem.update_max_iter(
+            limits.iterations(self.settings.max_iter as usize).try_into().unwrap_or(self.settings.max_iter),
+        );
         let status = cached.problem.solve();
-        let solve = t1.elapsed().as_secs_f64();
         let iterations = status.iter() as usize;
         let (qp_status, point) = match &status {
             ::osqp::Status::Solved(s) => (QpStatus::Solved, Some(s.clone())),
@@ -597,7 +630,7 @@ impl OsqpQp {
             iterations,
             rows: m,
             reused_workspace: reuse,
-            warm_duals: report_warm_duals,
+            warm_duals,
         };
         let y = match point {
             Some(s) => {
@@ -613,10 +646,23 @@ impl OsqpQp {
             }
             None => {
                 self.previous = None;
-                fallback()
+                fallback
             }
         };
-        finish(y, report, setup, solve)
+        (y, report)
+    }
+}
+
+impl Registered for OsqpQp {
+    const NAME: &'static str = Self::NAME;
+    const DESCRIPTION: &'static str = "force-distribution QP (mid-range objective, inscribed friction pyramids), OSQP";
+    const EXACT: bool = false;
+    const HAS_TOLERANCE: bool = true;
+    fn settings() -> Vec<(&'static str, String)> {
+        OsqpQpSettings::default().describe()
+    }
+    fn at_tolerance(tol: f64) -> Result<Self, SettingsError> {
+        Self::new(OsqpQpSettings::default().with_tolerance(tol))
     }
 }
 
@@ -624,7 +670,29 @@ impl ForceSolver for OsqpQp {
     fn name(&self) -> &str {
         Self::NAME
     }
-    fn solve(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> Solution {
-        self.solve_with_report(problem, start).0
+
+    /// Build the QP and set OSQP up: its workspace updated when the structure allows, its
+    /// iterates warm started from the start (and the previous duals) or the centre start.
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
+        self.prepared = Some(self.prepare_inner(problem, start));
+    }
+
+    /// OSQP's ADMM iterations under the limits.
+    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {
+        let prepared = self.prepared.take().unwrap_or_else(|| {
+            Prepared::Done(
+                DVector::zeros(problem.dim()),
+                Box::new(Self::failed(OsqpQpError::Setup("OsqpQp::run before prepare".into()), 0)),
+            )
+        });
+        let (y, report) = self.run_inner(prepared, limits);
+        let run = Run::new(report.status.outcome(), report.iterations);
+        self.y = y;
+        self.last = Some(report);
+        run
+    }
+
+    fn y(&self) -> &DVector<f64> {
+        &self.y
     }
 }

@@ -1,25 +1,16 @@
 //! Fixed colours: one per solver in every plot of a report, and a cycle for unnamed series.
 
-use handforce_solvers::registry::SolverEntry;
+use handforce_solvers::registry::{SolverEntry, PALETTE};
 use plotters::style::RGBColor;
 
 /// Fixed colours: the same solver has the same colour in every plot of a report. A solver
-/// of the registry has the colour of its entry ([`SolverEntry::colour`], Okabe-Ito for the
-/// built-in ones); other names (outside answers, say) get the next free extra colour in the
-/// order they are first named.
+/// of the registry has the palette colour of its position in the table
+/// ([`handforce_solvers::registry::PALETTE`]); other names (outside answers, say) take the
+/// palette colours after the table's, in the order they are first named.
 #[derive(Debug, Clone)]
 pub struct Palette {
     map: Vec<(String, RGBColor)>,
 }
-
-pub(crate) const EXTRA_COLOURS: [RGBColor; 6] = [
-    RGBColor(0, 0, 0),
-    RGBColor(140, 86, 75),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(148, 103, 189),
-    RGBColor(23, 190, 207),
-];
 
 /// Colours of unnamed series (tendons, contacts), cycled: Tableau 10 and two darker hues, so
 /// that the twelve connections of the paper's hand all differ.
@@ -47,15 +38,12 @@ impl Palette {
             if map.iter().any(|(n, _)| n == s) {
                 continue;
             }
-            let c = match entries.iter().find(|e| e.name == s) {
-                Some(e) => RGBColor(e.colour[0], e.colour[1], e.colour[2]),
-                None => {
-                    let c = EXTRA_COLOURS[extra % EXTRA_COLOURS.len()];
-                    extra += 1;
-                    c
-                }
-            };
-            map.push((s.to_string(), c));
+            let k = entries.iter().position(|e| e.name == s).unwrap_or_else(|| {
+                extra += 1;
+                entries.len() + extra - 1
+            });
+            let [r, g, b] = PALETTE[k % PALETTE.len()];
+            map.push((s.to_string(), RGBColor(r, g, b)));
         }
         Self { map }
     }

@@ -2,16 +2,16 @@
 
 use nalgebra::DVector;
 
-use handforce_problems::{InternalForceProblem, Outcome};
+use handforce_problems::problem::CostWorkspace;
+use handforce_problems::InternalForceProblem;
 
-use super::super::{decrement_small, NewtonPoint, NewtonWorkspace, Step, StepRule, FLOOR_TOLERANCE};
+use super::super::{floor_stop, NewtonPoint, NewtonWorkspace, Step, StepRule};
 use crate::settings::{open_interval, positive, SettingsError};
 
 /// Damped Newton (Nocedal and Wright, the paper's ref. \[20\], alg. 3.1 with Newton
 /// directions): `y+ = y + t d`, `d = -H^-1 g`, t the first of 1, b, b^2, ... with
 /// `V(y + t d) <= V(y) - c1 t lambda^2` (the Armijo condition). V is convex and C2, so this
-/// converges globally, and quadratically once full steps are accepted. Defaults: decrement
-/// tolerance 1e-12, 100 iterations.
+/// converges globally, and quadratically once full steps are accepted.
 ///
 /// When no step down to `min_step` decreases V measurably (the floating-point floor of V),
 /// the solve ends: converged if the decrement is already small in a looser sense
@@ -28,19 +28,44 @@ pub struct Armijo {
 
 impl Default for Armijo {
     fn default() -> Self {
-        Self::defaults()
+        Self { armijo: 1e-4, backtrack: 0.5, min_step: 1e-10 }
+    }
+}
+
+impl Armijo {
+    /// Backtrack along the direction `d` from `y`, where V is `value` and its directional
+    /// derivative is `-slope` (`slope = lambda^2` for a Newton direction, `-g^T d` for any
+    /// descent direction): the first `t` of 1, b, b^2, ... down to `min_step` with
+    /// `V(y + t d) <= value - armijo t slope`, or `None`. The accepted point is left in
+    /// `trial`; `cost` is the evaluator's scratch. Allocates nothing; at most
+    /// `ceil(log(min_step) / log(b))` values of V. Any descent method can use it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn search(
+        &self,
+        problem: &InternalForceProblem,
+        y: &DVector<f64>,
+        d: &DVector<f64>,
+        value: f64,
+        slope: f64,
+        trial: &mut DVector<f64>,
+        cost: &mut CostWorkspace,
+    ) -> Option<f64> {
+        let mut t = 1.0;
+        while t >= self.min_step {
+            trial.copy_from(y);
+            trial.axpy(t, d, 1.0);
+            let v = problem.value(trial, cost);
+            if v.is_finite() && v <= value - self.armijo * t * slope {
+                return Some(t);
+            }
+            t *= self.backtrack;
+        }
+        None
     }
 }
 
 impl StepRule for Armijo {
-    const SOLVER: &'static str = "newton-ls";
-    const TOLERANCE: f64 = 1e-12;
-    const MAX_ITERATIONS: usize = 100;
     type State = ();
-
-    fn defaults() -> Self {
-        Self { armijo: 1e-4, backtrack: 0.5, min_step: 1e-10 }
-    }
 
     fn validate(&self) -> Result<(), SettingsError> {
         open_interval("armijo", self.armijo, 0.0, 1.0)?;
@@ -59,24 +84,11 @@ impl StepRule for Armijo {
         y: &mut DVector<f64>,
         p: NewtonPoint,
     ) -> Step {
-        // at most ceil(log(min_step) / log(backtrack)) trials: backtrack < 1 and min_step > 0
-        let mut t = 1.0;
-        loop {
-            ws.trial.copy_from(y);
-            ws.trial.axpy(t, &ws.d, 1.0);
-            let v = problem.value(&ws.trial, &mut ws.cost);
-            if v.is_finite() && v <= p.value - self.armijo * t * p.lambda2 {
-                y.copy_from(&ws.trial);
-                return Step::Taken;
-            }
-            t *= self.backtrack;
-            if t < self.min_step {
-                return Step::Stop(if decrement_small(p.lambda2, p.value, FLOOR_TOLERANCE) {
-                    Outcome::Converged
-                } else {
-                    Outcome::NumericalError
-                });
-            }
+        if self.search(problem, y, &ws.d, p.value, p.lambda2, &mut ws.trial, &mut ws.cost).is_some() {
+            y.copy_from(&ws.trial);
+            Step::Taken
+        } else {
+            floor_stop(p)
         }
     }
 

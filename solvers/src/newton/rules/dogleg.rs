@@ -2,17 +2,16 @@
 
 use nalgebra::DVector;
 
-use handforce_problems::{InternalForceProblem, Outcome};
+use handforce_problems::InternalForceProblem;
 
 use super::super::linalg::quadratic_form;
-use super::super::{decrement_small, NewtonPoint, NewtonWorkspace, Step, StepRule, FLOOR_TOLERANCE};
+use super::super::{floor_stop, NewtonPoint, NewtonWorkspace, Step, StepRule};
 use crate::settings::{open_interval, positive, SettingsError};
 
 /// Trust-region Newton (Nocedal and Wright, alg. 4.1) with the dogleg step (section 4.1):
 /// the model `m(p) = V + g^T p + p^T H p / 2` is minimised along the path from the Cauchy
 /// point to the Newton point inside `||p|| <= Delta`. Since H is positive definite here
 /// (V is strictly convex when E has full column rank), the dogleg is well defined.
-/// Defaults: decrement tolerance 1e-12, 200 iterations (accepted and rejected steps).
 ///
 /// When the radius has shrunk below `1e-14 (1 + ||y||)` the model no longer predicts a
 /// measurable decrease (the floating-point floor): the solve ends, converged if
@@ -29,7 +28,7 @@ pub struct Dogleg {
 
 impl Default for Dogleg {
     fn default() -> Self {
-        Self::defaults()
+        Self { initial_radius: 1.0, max_radius: 1e4, eta: 1e-4 }
     }
 }
 
@@ -66,15 +65,8 @@ impl Dogleg {
 }
 
 impl StepRule for Dogleg {
-    const SOLVER: &'static str = "newton-tr";
-    const TOLERANCE: f64 = 1e-12;
-    const MAX_ITERATIONS: usize = 200;
     /// The radius Delta.
     type State = f64;
-
-    fn defaults() -> Self {
-        Self { initial_radius: 1.0, max_radius: 1e4, eta: 1e-4 }
-    }
 
     fn validate(&self) -> Result<(), SettingsError> {
         positive("initial_radius", self.initial_radius)?;
@@ -119,11 +111,7 @@ impl StepRule for Dogleg {
             y.copy_from(&ws.trial);
             Step::Taken
         } else if *delta <= 1e-14 * (1.0 + y.norm()) {
-            Step::Stop(if decrement_small(pt.lambda2, pt.value, FLOOR_TOLERANCE) {
-                Outcome::Converged
-            } else {
-                Outcome::NumericalError
-            })
+            floor_stop(pt)
         } else {
             Step::Rejected
         }

@@ -32,19 +32,12 @@ pub struct FixedStep {
 
 impl Default for FixedStep {
     fn default() -> Self {
-        Self::defaults()
+        Self { zeta: 0.1 }
     }
 }
 
 impl StepRule for FixedStep {
-    const SOLVER: &'static str = "newton-flow";
-    const TOLERANCE: f64 = 1e-9;
-    const MAX_ITERATIONS: usize = 500;
     type State = ();
-
-    fn defaults() -> Self {
-        Self { zeta: 0.1 }
-    }
 
     fn validate(&self) -> Result<(), SettingsError> {
         positive("zeta", self.zeta)?;

@@ -5,7 +5,7 @@
 //! nothing until a binary installs it as its global allocator:
 //!
 //! ```ignore
-//! use handforce_solvers::alloc_count::{self, CountingAllocator};
+//! use handforce_problems::alloc_count::{self, CountingAllocator};
 //!
 //! #[global_allocator]
 //! static ALLOCATOR: CountingAllocator = CountingAllocator;
