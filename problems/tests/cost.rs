@@ -53,6 +53,11 @@ fn check_derivatives(p: &InternalForceProblem, y: &DVector<f64>) {
     let v_naive = naive_v(p, y);
     assert!((v - v_naive).abs() <= 1e-12 * v.abs().max(1.0), "V {v} vs naive {v_naive}");
     assert!((p.value(y, &mut ws) - v).abs() <= 1e-14 * v.abs().max(1.0));
+    // the evaluation without the Hessian: the same V and g (checked against differences below)
+    let mut g1 = DVector::from_element(e, f64::NAN);
+    let v1 = p.value_grad(y, &mut ws, &mut g1);
+    assert!((v1 - v).abs() <= 1e-14 * v.abs().max(1.0), "value_grad V {v1} vs {v}");
+    assert!((&g1 - &g).norm() <= 1e-13 * g.norm().max(1.0), "value_grad g {g1} vs {g}");
     let mut g2 = DVector::zeros(e);
     let mut h2 = DMatrix::zeros(e, e);
     for j in 0..e {

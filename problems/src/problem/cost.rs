@@ -7,6 +7,10 @@ use nalgebra::{DMatrix, DVector};
 
 use super::{ConstraintKind, ContactBlock, InternalForceProblem, TightLimit};
 
+/// Most rows of one contact block: 3 force and 3 moment components
+/// ([`crate::limits::MAX_CONTACT_COMPONENTS`] each).
+const MAX_BLOCK: usize = 2 * crate::limits::MAX_CONTACT_COMPONENTS;
+
 /// Scratch space for [`InternalForceProblem`] evaluations; build once, reuse for every call.
 #[derive(Debug, Clone)]
 pub struct CostWorkspace {
@@ -14,8 +18,9 @@ pub struct CostWorkspace {
     x: DVector<f64>,
     /// dV/dx per stacked row.
     gl: DVector<f64>,
-    /// One contact's local Hessian (at most 6 x 6), then its factor.
-    hl: DMatrix<f64>,
+    /// One contact's local Hessian (column-major `l x l` in its first `l^2` entries, l at
+    /// most [`MAX_BLOCK`]), then its factor.
+    hl: Vec<f64>,
     /// The stacked, scaled rows `B` (stacked length x e) with `hess V = B^T B`.
     B: DMatrix<f64>,
     /// Rows of every contact block, to check that a problem fits.
@@ -52,7 +57,7 @@ impl InternalForceProblem {
         CostWorkspace {
             x: DVector::zeros(n),
             gl: DVector::zeros(n),
-            hl: DMatrix::zeros(lmax, lmax),
+            hl: vec![0.0; lmax * lmax],
             B: DMatrix::zeros(n, self.dim()),
             layout: self.blocks.iter().map(ContactBlock::len).collect(),
         }
@@ -139,6 +144,15 @@ impl InternalForceProblem {
         v
     }
 
+    /// V(y) with its gradient `g` (length e), written in place: [`Self::value_grad_hess`]
+    /// without the Hessian (no local Hessians, no `B`, no syrk), about `4 n e` flops plus
+    /// O(n) scalar work. Allocates nothing.
+    pub fn value_grad(&self, y: &DVector<f64>, ws: &mut CostWorkspace, g: &mut DVector<f64>) -> f64 {
+        let v = self.local_derivatives::<false>(y, ws);
+        g.gemv_tr(1.0, &self.stacked_E, &ws.gl, 0.0);
+        v
+    }
+
     /// V(y) with its gradient `g` (length e) and Hessian `H` (e x e), written in place.
     ///
     /// With `x_c = f_p,c + E_c y` the rows of one contact, `grad V = sum_c E_c^T grad_x V_c`
@@ -163,64 +177,86 @@ impl InternalForceProblem {
         g: &mut DVector<f64>,
         H: &mut DMatrix<f64>,
     ) -> f64 {
+        let v = self.local_derivatives::<true>(y, ws);
+        g.gemv_tr(1.0, &self.stacked_E, &ws.gl, 0.0);
+        super::kernels::syrk_lower(&ws.B, H);
+        super::kernels::mirror_lower(H);
+        v
+    }
+
+    /// The local pass shared by [`Self::value_grad`] and [`Self::value_grad_hess`]: gathers
+    /// `x = f_p + E y`, returns V and writes `grad_x V` of every stacked row into `ws.gl`;
+    /// with `HESS`, also the scaled rows `B` (`hess V = B^T B`).
+    fn local_derivatives<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
         self.gather(y, ws);
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
         let phi = &self.barrier;
         let e = self.dim();
+        let n = self.stacked_len();
         let mut v = 0.0;
         for b in &self.blocks {
             let (off, l) = (b.offset, b.len());
             let x = &ws.x.as_slice()[off..off + l];
             let gl = &mut ws.gl.as_mut_slice()[off..off + l];
-            let hl = &mut ws.hl;
             let (nf, nm) = block_norms(b, x, eps2);
             let nfo = b.n_force;
+            // the local Hessian (lower triangle, column-major l x l in the first l * l
+            // entries of the scratch), then its factor
+            let hl = &mut ws.hl.as_mut_slice()[..l * l];
             gl.fill(0.0);
-            hl.fill(0.0);
+            if HESS {
+                hl.fill(0.0);
+            }
+            let inf = if nf > 0.0 { 1.0 / nf } else { 0.0 };
+            let inm = if nm > 0.0 { 1.0 / nm } else { 0.0 };
             let mut c_force = 0.0; // sum w phi' alpha: multiplies hess ||f||_eps
             let mut c_moment = 0.0; // sum w phi' beta: multiplies hess ||m||_eps
+            let mut grad = [0.0f64; MAX_BLOCK];
             for (row, w) in b.table.iter().zip(b.weights.iter()) {
                 let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
                 let p = phi.eval(s);
                 v += w * p.value;
                 // grad sigma = alpha f/nf (force part) + beta m/nm (moment part) + gamma e_normal
                 let ds = w * p.slope;
-                let dds = w * p.curvature;
-                let ga = if nf > 0.0 { row.alpha / nf } else { 0.0 };
-                let gb = if nm > 0.0 { row.beta / nm } else { 0.0 };
-                let grad = |j: usize| -> f64 {
-                    let mut d = if j < nfo { ga * x[j] } else { gb * x[j] };
-                    if j == b.normal {
-                        d += row.gamma;
-                    }
-                    d
-                };
+                let (ga, gb) = (row.alpha * inf, row.beta * inm);
                 for j in 0..l {
-                    let dj = grad(j);
-                    gl[j] += ds * dj;
-                    if dj != 0.0 {
-                        for k in j..l {
-                            hl[(k, j)] += dds * dj * grad(k);
+                    grad[j] = if j < nfo { ga } else { gb } * x[j];
+                }
+                grad[b.normal] += row.gamma;
+                for j in 0..l {
+                    gl[j] += ds * grad[j];
+                }
+                if HESS {
+                    let dds = w * p.curvature;
+                    for j in 0..l {
+                        let dj = dds * grad[j];
+                        if dj != 0.0 {
+                            for k in j..l {
+                                hl[j * l + k] += dj * grad[k];
+                            }
                         }
                     }
                 }
                 c_force += ds * row.alpha;
                 c_moment += ds * row.beta;
             }
+            if !HESS {
+                continue;
+            }
             if nf > 0.0 && c_force != 0.0 {
-                add_norm_hessian(hl, x, 0, nfo, nf, c_force);
+                add_norm_hessian(hl, l, x, 0, nfo, nf, c_force);
             }
             if nm > 0.0 && c_moment != 0.0 {
-                add_norm_hessian(hl, x, nfo, b.n_moment, nm, c_moment);
+                add_norm_hessian(hl, l, x, nfo, b.n_moment, nm, c_moment);
             }
             // B_c = L_c^T E_c, L_c the factor of the lower triangle of hl
             super::kernels::factor_semidefinite(hl, l);
-            let n = self.stacked_len();
             for j in 0..e {
                 let ec = &self.stacked_E.as_slice()[j * n + off..j * n + off + l];
                 let bc = &mut ws.B.as_mut_slice()[j * n + off..j * n + off + l];
                 for k in 0..l {
-                    bc[k] = (k..l).map(|i| hl[(i, k)] * ec[i]).sum();
+                    let col = &hl[k * l..(k + 1) * l];
+                    bc[k] = (k..l).map(|i| col[i] * ec[i]).sum();
                 }
             }
         }
@@ -236,14 +272,14 @@ impl InternalForceProblem {
                 d2 += w * p.curvature * row.rho * row.rho;
             }
             ws.gl[t0 + h] = d1;
-            let r = d2.max(0.0).sqrt();
-            for j in 0..e {
-                ws.B[(t0 + h, j)] = r * self.stacked_E[(t0 + h, j)];
+            if HESS {
+                let r = d2.max(0.0).sqrt();
+                let (bs, es) = (ws.B.as_mut_slice(), self.stacked_E.as_slice());
+                for j in 0..e {
+                    bs[j * n + t0 + h] = r * es[j * n + t0 + h];
+                }
             }
         }
-        g.gemv_tr(1.0, &self.stacked_E, &ws.gl, 0.0);
-        super::kernels::syrk_lower(&ws.B, H);
-        super::kernels::mirror_lower(H);
         v
     }
 
@@ -275,15 +311,16 @@ fn block_norms(b: &ContactBlock, x: &[f64], eps2: f64) -> (f64, f64) {
 }
 
 /// The lower triangle of hl[range, range] += c (I - x x^T / n^2) / n for the sub-vector
-/// x[start..start+len] with norm n.
+/// x[start..start+len] with norm n; `hl` is column-major `l x l`.
 #[inline]
-fn add_norm_hessian(hl: &mut DMatrix<f64>, x: &[f64], start: usize, len: usize, n: f64, c: f64) {
+fn add_norm_hessian(hl: &mut [f64], l: usize, x: &[f64], start: usize, len: usize, n: f64, c: f64) {
     let inv = 1.0 / n;
     let inv3 = inv * inv * inv;
     for j in start..start + len {
-        hl[(j, j)] += c * inv;
+        hl[j * l + j] += c * inv;
+        let cj = c * x[j] * inv3;
         for k in j..start + len {
-            hl[(k, j)] -= c * x[k] * x[j] * inv3;
+            hl[j * l + k] -= cj * x[k];
         }
     }
 }

@@ -117,48 +117,59 @@ pub fn mirror_lower(h: &mut DMatrix<f64>) {
 ///   below `r max_i a_ii` gives a zero column of L (NaN for a non-finite pivot) and the
 ///   factorisation goes on; it returns `true`.
 pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, floor: Option<f64>) -> bool {
-    let tol = floor.map_or(0.0, |r| r * (0..l).fold(0.0f64, |m, i| m.max(a[(i, i)].abs())));
+    let lda = a.nrows();
+    assert!(l <= lda && l <= a.ncols(), "cholesky_leading: block larger than the matrix");
+    cholesky_columns(a.as_mut_slice(), lda, l, floor)
+}
+
+/// [`cholesky_leading`] on column-major storage with leading dimension `lda` (entry
+/// `(i, j)` at `a[j * lda + i]`): the one Cholesky loop of handforce. Row `j` of L up to
+/// its diagonal is read along a row (stride `lda`), each column below the diagonal is
+/// contiguous.
+pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, floor: Option<f64>) -> bool {
+    let tol = floor.map_or(0.0, |r| r * (0..l).fold(0.0f64, |m, i| m.max(a[i * lda + i].abs())));
     for j in 0..l {
-        let mut d = a[(j, j)];
+        let mut d = a[j * lda + j];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            d -= a[k * lda + j] * a[k * lda + j];
         }
         if d > tol && d.is_finite() {
             let r = d.sqrt();
-            a[(j, j)] = r;
+            a[j * lda + j] = r;
+            let inv = 1.0 / r;
             for i in j + 1..l {
-                let mut s = a[(i, j)];
+                let mut s = a[j * lda + i];
                 for k in 0..j {
-                    s -= a[(i, k)] * a[(j, k)];
+                    s -= a[k * lda + i] * a[k * lda + j];
                 }
-                a[(i, j)] = s / r;
+                a[j * lda + i] = s * inv;
             }
         } else if floor.is_none() {
             return false;
         } else {
             for i in j..l {
-                a[(i, j)] = if d.is_finite() { 0.0 } else { f64::NAN };
+                a[j * lda + i] = if d.is_finite() { 0.0 } else { f64::NAN };
             }
         }
     }
     true
 }
 
-/// Overwrite the leading `l x l` lower triangle of the symmetric positive semidefinite `a`
-/// with a factor L, `a = L L^T`, tolerating a singular `a`: a pivot at or below
-/// `1e-13 max_i a_ii` (rounding of an exact zero) gives a zero column of L
-/// ([`cholesky_leading`] with that floor). `l` is at most 6 here (3 force and 3 moment
-/// components of one contact).
+/// Overwrite the lower triangle of the symmetric positive semidefinite `l x l` matrix `a`
+/// (column-major, `a.len() >= l * l`) with a factor L, `a = L L^T`, tolerating a singular
+/// `a`: a pivot at or below `1e-13 max_i a_ii` (rounding of an exact zero) gives a zero
+/// column of L ([`cholesky_columns`] with that floor). `l` is at most 6 here (3 force and 3
+/// moment components of one contact).
 ///
 /// ```
 /// use handforce_problems::problem::kernels::factor_semidefinite;
-/// // rank one: [1 2; 2 4] = [1; 2] [1 2]
-/// let mut a = nalgebra::DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
+/// // rank one: [1 2; 2 4] = [1; 2] [1 2], column-major
+/// let mut a = [1.0, 2.0, 2.0, 4.0];
 /// factor_semidefinite(&mut a, 2);
-/// assert_eq!((a[(0, 0)], a[(1, 0)], a[(1, 1)]), (1.0, 2.0, 0.0));
+/// assert_eq!((a[0], a[1], a[3]), (1.0, 2.0, 0.0));
 /// ```
-pub fn factor_semidefinite(a: &mut DMatrix<f64>, l: usize) {
-    cholesky_leading(a, l, Some(1e-13));
+pub fn factor_semidefinite(a: &mut [f64], l: usize) {
+    cholesky_columns(a, l, l, Some(1e-13));
 }
 
 #[cfg(test)]
@@ -193,7 +204,7 @@ mod tests {
         let pd = DMatrix::from_fn(4, 4, |i, j| if i == j { 2.0 } else { 0.3 });
         for a in [pd, &v * v.transpose(), DMatrix::zeros(4, 4)] {
             let mut f = a.clone();
-            factor_semidefinite(&mut f, 4);
+            factor_semidefinite(f.as_mut_slice(), 4);
             let l = f.lower_triangle();
             let back = &l * l.transpose();
             assert!((back - &a).abs().max() <= 1e-12 * a.abs().max().max(1.0), "{a}");
