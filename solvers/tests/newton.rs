@@ -5,7 +5,11 @@
 use handforce_problems::problem::instance::read_instance;
 use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
 use handforce_problems::{ForceSolver, Status};
-use handforce_solvers::newton::{FixedStep, FlowSettings, NewtonFlow, NewtonLineSearch, NewtonTrustRegion};
+use handforce_problems::{InternalForceProblem, Outcome};
+use handforce_solvers::newton::{
+    Armijo, Dogleg, FixedStep, FlowSettings, LineSearchSettings, Newton, NewtonFlow, NewtonLineSearch, NewtonReport,
+    NewtonSettings, NewtonTrustRegion, NewtonWorkspace, StepRule,
+};
 use nalgebra::DVector;
 
 fn data(name: &str) -> std::path::PathBuf {
@@ -110,8 +114,13 @@ fn optimal_never_with_violation_and_warm_start_is_used() {
 #[test]
 fn flow_with_too_few_iterations_reports_max_iterations() {
     let p = synthetic_problem(7, SyntheticShape { contacts: 3, moments: 1, tendons: 2, free: 6, norm_smoothing: 1e-3 });
-    let mut flow =
-        NewtonFlow::new(FlowSettings { tolerance: 1e-12, max_iterations: 3, rule: FixedStep { zeta: 0.1 } }).unwrap();
+    let mut flow = NewtonFlow::new(FlowSettings {
+        tolerance: 1e-12,
+        max_iterations: 3,
+        rule: FixedStep { zeta: 0.1 },
+        ..Default::default()
+    })
+    .unwrap();
     let s = flow.solve(&p, None);
     assert_eq!(s.status, Status::MaxIterations);
     assert_eq!(s.iterations, 3);
@@ -172,5 +181,100 @@ fn an_overflowing_hessian_ends_the_solve() {
         assert_eq!(sol.status, Status::NumericalError, "{}", s.name());
         assert_eq!(sol.iterations, 0, "{}", s.name());
         assert!(s.solve(&p, None).objective.is_finite(), "{} cold", s.name());
+    }
+}
+
+/// `solve_in_place` of `settings` from `y0`: the report and the final y.
+fn solve_from<R: StepRule>(
+    settings: &NewtonSettings<R>,
+    p: &InternalForceProblem,
+    y0: &DVector<f64>,
+) -> (NewtonReport, DVector<f64>) {
+    let mut ws = NewtonWorkspace::new(p);
+    let mut y = y0.clone();
+    let r = Newton::solve_in_place(settings, &mut ws, p, &mut y);
+    (r, y)
+}
+
+/// The full-step stop's guarantee (`NewtonSettings::full_step_stop`): whenever a solve ends
+/// on it, `V(y) - V* <= lambda^2 / 2 <= tolerance * max(1, |V|)` (the certified bound),
+/// with V* from a solve without the stop driven to the floating-point floor (tolerance
+/// 1e-16, below V's rounding noise), or the lower V of the two. Checked on cold solves and on warm ones
+/// (the optimum moved by a relative 1e-4 .. 1e-2, like a neighbouring tick) for newton-ls
+/// and newton-tr over the synthetic shapes; the stop must fire on most warm solves, so that
+/// the check is not vacuous.
+#[test]
+fn full_step_stop_bounds_the_gap_to_the_optimum() {
+    let floor =
+        LineSearchSettings { tolerance: 1e-16, max_iterations: 200, full_step_stop: false, ..Default::default() };
+    let ls = LineSearchSettings::default();
+    let tr = NewtonSettings::<Dogleg>::default();
+    assert!(ls.full_step_stop && tr.full_step_stop);
+    let (mut solves, mut certified) = (0, 0);
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for (i, shape) in shapes().into_iter().enumerate() {
+        for seed in 0..6u64 {
+            let p = synthetic_problem(500 + 1000 * i as u64 + seed, shape);
+            let zero = DVector::zeros(p.dim());
+            let (fr, ystar) = solve_from(&floor, &p, &zero);
+            // at the floor: converged, or wandering in V's rounding noise until the limit
+            assert!(0.5 * fr.lambda2 <= 1e-14 * fr.value.max(1.0), "{}: floor solve {fr:?}", p.name());
+            let mut starts = vec![zero.clone()];
+            for size in [1e-4, 1e-3, 1e-2] {
+                let scale = size * ystar.norm().max(1.0) / (p.dim() as f64).sqrt();
+                starts.push(DVector::from_fn(p.dim(), |j, _| ystar[j] + scale * uniform()));
+            }
+            for (k, y0) in starts.iter().enumerate() {
+                let (rl, yl) = solve_from(&ls, &p, y0);
+                let (rt, yt) = solve_from(&tr, &p, y0);
+                for (name, r, y, tol) in [("ls", rl, yl, ls.tolerance), ("tr", rt, yt, tr.tolerance)] {
+                    assert_eq!(r.outcome, Outcome::Converged, "{} start {k} {name}", p.name());
+                    let v = p.assess(&y).objective;
+                    let vstar = fr.value.min(v);
+                    let gap = v - vstar;
+                    // the noise of V itself: x = f_p + E y and the barrier's quadratic branch
+                    // cancel, so two converged answers of one problem differ in V by up to
+                    // 3e-14 relative here (synthetic/500: 15.820206641095849 and ...346)
+                    let rounding = 1e-13 * v.abs().max(1.0);
+                    assert!(gap <= tol * vstar.abs().max(1.0) + rounding, "{} start {k} {name}: gap {gap:e}", p.name());
+                    solves += 1;
+                    // ended on the full-step stop: as many iterations as H evaluations (the
+                    // last step was not followed by one); its bound holds
+                    if r.iterations == r.evaluations {
+                        certified += 1;
+                        assert!(
+                            gap <= 0.5 * r.lambda2 + rounding,
+                            "{} start {k} {name}: gap {gap:e} above the certified {:e} (V = {v:e}, lambda2 = {:e})",
+                            p.name(),
+                            0.5 * r.lambda2,
+                            r.lambda2
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(certified * 2 >= solves, "the full-step stop ended only {certified} of {solves} solves");
+}
+
+/// The flow keeps the paper's damped steps (no full-step stop at zeta < 1), and turning the
+/// stop off gives the loop of before: every iteration is followed by an evaluation of H.
+#[test]
+fn full_step_stop_applies_to_full_steps_only() {
+    assert!(!FixedStep::default().takes_full_steps() && FixedStep { zeta: 1.0 }.takes_full_steps());
+    assert!(Armijo::default().takes_full_steps() && Dogleg::default().takes_full_steps());
+    let shape = SyntheticShape { contacts: 3, moments: 1, tendons: 4, free: 7, norm_smoothing: 1e-3 };
+    let off = LineSearchSettings { full_step_stop: false, ..Default::default() };
+    for seed in 0..10u64 {
+        let p = synthetic_problem(seed, shape);
+        let zero = DVector::zeros(p.dim());
+        let (r, _) = solve_from(&off, &p, &zero);
+        assert_eq!(r.evaluations, r.iterations + 1, "{}", p.name());
+        let (f, _) = solve_from(&FlowSettings::default(), &p, &zero);
+        assert!(f.outcome != Outcome::Converged || f.evaluations == f.iterations + 1, "{}", p.name());
     }
 }

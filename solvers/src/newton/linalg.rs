@@ -16,18 +16,24 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 
 /// Solve L L^T x = b in place (`x` holds b on entry), L from [`cholesky_in_place`].
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    forward_solve_in_place(l, x);
     let n = l.nrows();
-    for i in 0..n {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[(i, k)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
-    }
     for i in (0..n).rev() {
         let mut s = x[i];
         for k in i + 1..n {
             s -= l[(k, i)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+}
+
+/// Solve L z = b in place (`x` holds b on entry), L lower triangular from
+/// [`cholesky_in_place`]: then `|z|^2 = b^T (L L^T)^-1 b`.
+pub fn forward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    for i in 0..l.nrows() {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[(i, k)] * x[k];
         }
         x[i] = s / l[(i, i)];
     }
@@ -62,6 +68,10 @@ mod tests {
         let mut x = rhs.clone();
         cholesky_solve_in_place(&l, &mut x);
         assert!((&a * &x - &rhs).norm() < 1e-11 * rhs.norm());
+        // the forward half alone: |L^-1 b|^2 = b^T A^-1 b
+        let mut z = rhs.clone();
+        forward_solve_in_place(&l, &mut z);
+        assert!((z.norm_squared() - rhs.dot(&x)).abs() < 1e-10 * rhs.dot(&x).abs());
         assert!((quadratic_form(&a, &x) - x.dot(&(&a * &x))).abs() < 1e-10);
     }
 

@@ -17,6 +17,15 @@
 //! tolerance * max(1, |V|)`. For a locally quadratic V, `lambda^2 / 2` equals `V(y) - V*`,
 //! so the tolerance is a relative optimality gap.
 //!
+//! **The full-step stop** ([`NewtonSettings::full_step_stop`], on by default for the rules
+//! that take full steps near y*: newton-ls and newton-tr). Once `lambda^2 / 2 <=`
+//! [`FULL_STEP_WINDOW`]` * max(1, |V|)`, the loop first tries the full step `y + d` itself and
+//! stops there, without evaluating H again, when V and g at `y + d` certify
+//! `V(y + d) - V* <= tolerance * max(1, |V(y + d)|)` (the bound and its derivation:
+//! [`NewtonWorkspace`]'s `full_step`); otherwise the step rule moves y as before. A warm
+//! tick then costs one evaluation of V, g and H plus one of V and g instead of two or three
+//! of each.
+//!
 //! Settings are checked when a solver is built ([`Newton::new`]): a NaN or non-positive
 //! tolerance, zero iterations, a backtracking factor outside (0, 1), ... are a
 //! [`SettingsError`], not a loop that never ends.
@@ -96,6 +105,13 @@ pub trait StepRule: Debug + Clone + Copy + PartialEq + Send + Sync + 'static {
     ) -> Step;
     /// The parameters as `name = value` pairs, for settings tables.
     fn describe(&self) -> Vec<(&'static str, String)>;
+    /// Whether the rule, near y*, moves y by the full Newton step `y + d` when that
+    /// decreases V (Armijo: its first trial; dogleg: once `||d|| <= Delta`; a fixed step only
+    /// with zeta = 1): the rules for which [`NewtonSettings::full_step_stop`] may take that
+    /// step in their place.
+    fn takes_full_steps(&self) -> bool {
+        true
+    }
 }
 
 /// Settings of a Newton solver: the stopping test and the step rule's parameters.
@@ -105,13 +121,18 @@ pub struct NewtonSettings<R> {
     pub tolerance: f64,
     /// Iteration limit (>= 1).
     pub max_iterations: usize,
+    /// Near y* (`lambda^2 / 2 <= FULL_STEP_WINDOW max(1, |V|)`), try the full Newton step
+    /// first and stop after it without a new Hessian when V and g there certify the
+    /// tolerance (see the module docs). Applies only when the rule
+    /// [takes full steps](StepRule::takes_full_steps). Default `true`.
+    pub full_step_stop: bool,
     /// The step rule.
     pub rule: R,
 }
 
 impl<R: StepRule> Default for NewtonSettings<R> {
     fn default() -> Self {
-        Self { tolerance: R::TOLERANCE, max_iterations: R::MAX_ITERATIONS, rule: R::defaults() }
+        Self { tolerance: R::TOLERANCE, max_iterations: R::MAX_ITERATIONS, full_step_stop: true, rule: R::defaults() }
     }
 }
 
@@ -129,6 +150,9 @@ impl<R: StepRule> NewtonSettings<R> {
             ("stop", format!("lambda^2/2 <= {:e} max(1, |V|)", self.tolerance)),
             ("max_iterations", self.max_iterations.to_string()),
         ];
+        if self.full_step_stop && self.rule.takes_full_steps() {
+            out.push(("full_step_stop", "certified V(y + d) - V* after a full step".to_string()));
+        }
         out.extend(self.rule.describe());
         out
     }
@@ -160,14 +184,18 @@ pub struct NewtonReport {
     pub iterations: usize,
     /// V at the returned y.
     pub value: f64,
-    /// Newton decrement squared at the last evaluation.
+    /// Newton decrement squared at the last evaluation (after a full-step stop: twice the
+    /// certified bound on `V(y) - V*`).
     pub lambda2: f64,
+    /// Evaluations of V, g and H (the line-search and certificate evaluations without H
+    /// are not counted).
+    pub evaluations: usize,
 }
 
 impl NewtonReport {
     /// A numerical failure after `iterations` iterations.
     fn failed(iterations: usize) -> Self {
-        Self { outcome: Outcome::NumericalError, iterations, value: f64::NAN, lambda2: f64::NAN }
+        Self { outcome: Outcome::NumericalError, iterations, value: f64::NAN, lambda2: f64::NAN, evaluations: 0 }
     }
 }
 
@@ -215,6 +243,11 @@ pub fn iteration_flops(problem: &InternalForceProblem) -> f64 {
 pub(crate) fn decrement_small(lambda2: f64, value: f64, tolerance: f64) -> bool {
     0.5 * lambda2 <= tolerance * value.abs().max(1.0)
 }
+
+/// The relative decrement below which the loop tries the full-step stop
+/// ([`NewtonSettings::full_step_stop`]) before the step rule: small enough that the full step
+/// is almost always certified (a failed try costs one evaluation of V and g).
+pub const FULL_STEP_WINDOW: f64 = 1e-6;
 
 /// The relative decrement at which a step rule that can no longer make progress (the
 /// floating-point floor of V) still counts the solve as converged.
@@ -317,24 +350,39 @@ impl<R: StepRule> Newton<R> {
         let Some(mut point) = ws.newton_point(problem, y) else {
             return NewtonReport::failed(0);
         };
+        let full_steps = settings.full_step_stop && rule.takes_full_steps();
         let mut k = 0;
+        let mut evaluations = 1;
         loop {
-            let report =
-                |outcome, k| NewtonReport { outcome, iterations: k, value: point.value, lambda2: point.lambda2 };
+            let report = |outcome, k, p: NewtonPoint| NewtonReport {
+                outcome,
+                iterations: k,
+                value: p.value,
+                lambda2: p.lambda2,
+                evaluations,
+            };
             if decrement_small(point.lambda2, point.value, settings.tolerance) {
-                return report(Outcome::Converged, k);
+                return report(Outcome::Converged, k, point);
             }
             if k == settings.max_iterations {
-                return report(Outcome::MaxIterations, k);
+                return report(Outcome::MaxIterations, k, point);
             }
             k += 1;
+            if full_steps && decrement_small(point.lambda2, point.value, FULL_STEP_WINDOW) {
+                if let Some(p) = ws.full_step(problem, y, point, settings.tolerance) {
+                    return report(Outcome::Converged, k, p);
+                }
+            }
             match rule.step(&mut state, ws, problem, y, point) {
                 Step::Taken => match ws.newton_point(problem, y) {
-                    Some(p) => point = p,
+                    Some(p) => {
+                        point = p;
+                        evaluations += 1;
+                    }
                     None => return NewtonReport::failed(k),
                 },
                 Step::Rejected => {}
-                Step::Stop(outcome) => return report(outcome, k),
+                Step::Stop(outcome) => return report(outcome, k, point),
             }
         }
     }

@@ -9,8 +9,13 @@ use nalgebra::{DMatrix, DVector};
 use handforce_problems::problem::CostWorkspace;
 use handforce_problems::InternalForceProblem;
 
-use super::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use super::linalg::{cholesky_in_place, cholesky_solve_in_place, forward_solve_in_place};
 use super::NewtonPoint;
+
+/// Largest contraction `mu / lambda` of the decrement over a full step that the full-step
+/// certificate accepts ([`NewtonWorkspace::full_step`]): beyond it the step is not yet in
+/// the quadratic region and the estimate of the self-concordance radius is unreliable.
+pub(crate) const MAX_CONTRACTION: f64 = 0.25;
 
 /// Scratch for one problem structure (dimension e and contact/tendon layout).
 #[derive(Debug, Clone)]
@@ -22,6 +27,8 @@ pub struct NewtonWorkspace {
     pub(crate) H: DMatrix<f64>,
     /// Cholesky factor of H (+ shift)
     pub(crate) L: DMatrix<f64>,
+    /// The diagonal shift in `L` (0 when `L` is the factor of H itself)
+    pub(crate) shift: f64,
     /// Newton direction -H^-1 g
     pub(crate) d: DVector<f64>,
     /// trial point
@@ -41,6 +48,7 @@ impl NewtonWorkspace {
             g: DVector::zeros(e),
             H: DMatrix::zeros(e, e),
             L: DMatrix::zeros(e, e),
+            shift: 0.0,
             d: DVector::zeros(e),
             trial: DVector::zeros(e),
             p: DVector::zeros(e),
@@ -108,6 +116,7 @@ impl NewtonWorkspace {
                 return None;
             }
         }
+        self.shift = shift;
         self.d.copy_from(&self.g);
         cholesky_solve_in_place(&self.L, &mut self.d);
         self.d.neg_mut();
@@ -115,6 +124,76 @@ impl NewtonWorkspace {
         if !lambda2.is_finite() {
             return None;
         }
+        Some(NewtonPoint { value, lambda2 })
+    }
+
+    /// The full-step certificate: take the full Newton step `y+ = y + d` from the evaluation
+    /// `point` at `y` and decide, from V and g at `y+` alone (no Hessian, no factorisation),
+    /// whether `y+` is within `tolerance * max(1, |V(y+)|)` of V*. On success `y` becomes
+    /// `y+` and the returned point holds `V(y+)` and the bound's `lambda^2` (twice the
+    /// certified gap); otherwise `None`, `y` untouched (`trial` and `p` overwritten).
+    ///
+    /// With `lambda^2 = g^T H^-1 g` at y and `mu^2 = g(y+)^T H(y)^-1 g(y+)` (the new gradient
+    /// in the old factor's metric, one triangular solve), the bound is
+    ///
+    /// ```text
+    /// V(y+) - V* <= mu^2 / (2 (1 - r)^2),   r = q / (1 - q),   q = M lambda,
+    /// ```
+    ///
+    /// for V self-concordant with constant M (`|D^3 V[u,u,u]| <= 2 M (u^T H u)^(3/2)`) on the
+    /// ball `||z - y||_H(y) <= lambda / (1 - q)`, q < 1/2. Derivation (Nesterov, *Lectures on
+    /// Convex Optimization*, 2018, thm. 5.1.7 and 5.1.8): the gradient inequality
+    /// `<g(y) - g(y*), y - y*> >= s^2 / (1 + M s)` with `s = ||y - y*||_H(y)` and
+    /// `<g(y), y - y*> <= lambda s` give `s <= lambda / (1 - q)`; y+ is at distance lambda, so
+    /// the segment from y+ to y* lies in that ball, on which `H(z) >= (1 - r)^2 H(y)`; V is
+    /// then strongly convex there in the `(1 - r)^2 H(y)` metric, and minimising its lower
+    /// quadratic model from y+ gives the bound. M is not known for V (the barrier
+    /// `1/(2 s^2)` composed with the smoothed norms has no global constant), so q is
+    /// estimated from the step itself, as twice the larger of two lower bounds on M lambda
+    /// that a self-concordant V satisfies: `mu / lambda` (from `mu <= M lambda^2 / (1 - M
+    /// lambda)`) and `3 |V(y) - V(y+) - lambda^2 / 2| / lambda^2` (the cubic term of V along
+    /// d). With `mu / lambda` alone the bound failed by 5% on a cold synthetic solve of the
+    /// test below. The certificate requires `V(y+) <= V(y)`, `q <= 1/4` (the quadratic
+    /// region: r <= 1/3, the factor `1 / (1 - r)^2 <= 2.25`) and no diagonal shift in the
+    /// factor (a shifted factor would under-measure mu).
+    ///
+    /// `solvers/tests/newton.rs` checks the bound against V* from converged solves on
+    /// synthetic problems, cold and warm; `tests/agreement.rs` checks the exact solvers
+    /// against each other on every built-in set. Cost: one [`InternalForceProblem::value_grad`]
+    /// (about a fifth of an evaluation with the Hessian) and one triangular solve.
+    pub(crate) fn full_step(
+        &mut self,
+        problem: &InternalForceProblem,
+        y: &mut DVector<f64>,
+        point: NewtonPoint,
+        tolerance: f64,
+    ) -> Option<NewtonPoint> {
+        if self.shift != 0.0 || !(point.lambda2 > 0.0) {
+            return None;
+        }
+        self.trial.copy_from(y);
+        self.trial += &self.d;
+        let value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
+        if !(value.is_finite() && value <= point.value) {
+            return None;
+        }
+        forward_solve_in_place(&self.L, &mut self.p);
+        let mu2 = self.p.norm_squared();
+        // two lower bounds on M lambda for a self-concordant V: the gradient left by the step
+        // (mu <= M lambda^2 / (1 - M lambda)) and the value's departure from the quadratic
+        // model (|V(y) - V(y+) - lambda^2 / 2| <= M lambda^3 / 3 to third order); twice the
+        // larger is the estimate
+        let cubic = 3.0 * ((point.value - value) - 0.5 * point.lambda2).abs() / point.lambda2;
+        let q = 2.0 * (mu2 / point.lambda2).sqrt().max(cubic);
+        if !(q <= MAX_CONTRACTION) {
+            return None;
+        }
+        let r = q / (1.0 - q);
+        let lambda2 = mu2 / ((1.0 - r) * (1.0 - r));
+        if !super::decrement_small(lambda2, value, tolerance) {
+            return None;
+        }
+        y.copy_from(&self.trial);
         Some(NewtonPoint { value, lambda2 })
     }
 }

@@ -71,4 +71,9 @@ impl StepRule for FixedStep {
     fn describe(&self) -> Vec<(&'static str, String)> {
         vec![("zeta", self.zeta.to_string())]
     }
+
+    /// Only the undamped flow (zeta = 1) is Newton's method with full steps.
+    fn takes_full_steps(&self) -> bool {
+        self.zeta == 1.0
+    }
 }
