@@ -435,6 +435,10 @@ mod tests {
             let s = LineSearchSettings { rule: Armijo { min_step: m, ..Armijo::default() }, ..Default::default() };
             assert_eq!(NewtonLineSearch::new(s).unwrap_err().field, "min_step", "{m}");
         }
+        for x in [0.5, 0.0, f64::NAN, f64::INFINITY] {
+            let s = LineSearchSettings { rule: Armijo { expand: x, ..Armijo::default() }, ..Default::default() };
+            assert_eq!(NewtonLineSearch::new(s).unwrap_err().field, "expand", "{x}");
+        }
         for z in [0.0, 1.5, f64::NAN] {
             let s = FlowSettings { rule: FixedStep { zeta: z }, ..Default::default() };
             assert_eq!(NewtonFlow::new(s).unwrap_err().field, "zeta", "{z}");

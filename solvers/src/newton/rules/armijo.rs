@@ -13,6 +13,16 @@ use crate::settings::{open_interval, positive, SettingsError};
 /// converges globally, and quadratically once full steps are accepted. Defaults: decrement
 /// tolerance 1e-12, 100 iterations.
 ///
+/// **Expansion.** When the full step decreases V by more than [`EXPANSION_RATIO`] times the
+/// quadratic model's `lambda^2 / 2`, V is steeper than its model along d and its minimum
+/// along the ray lies beyond t = 1: then t = 2, 4, ... up to `expand` are tried while V keeps
+/// decreasing, and the best is taken. This is what a barrier `1/(2 s^2)` needs far from y*:
+/// a Newton step on it alone moves s to `4 s / 3` (the margin grows by a third per
+/// iteration; measured, most of the 26 iterations of a cold paper-ellipse solve), while V
+/// decreases along the whole ray. Every accepted step decreases V at least as much as the
+/// full step (which satisfies the Armijo condition), so the convergence is unchanged; near
+/// y* the decrease matches the model and no expansion is tried.
+///
 /// When no step down to `min_step` decreases V measurably (the floating-point floor of V),
 /// the solve ends: converged if the decrement is already small in a looser sense
 /// (`lambda^2/2 <= 1e-8 max(1, |V|)`), otherwise a numerical error (a bad direction).
@@ -24,11 +34,36 @@ pub struct Armijo {
     pub backtrack: f64,
     /// Smallest step tried before giving up, in (0, 1). Default 1e-10.
     pub min_step: f64,
+    /// Largest step tried by the expansion, >= 1 (1: no expansion). Default 1024.
+    pub expand: f64,
 }
+
+/// The full step's decrease over the model's `lambda^2 / 2` beyond which [`Armijo`] tries
+/// longer steps (a step on `1/(2 s^2)` alone gives 21/16 = 1.31).
+pub const EXPANSION_RATIO: f64 = 1.2;
 
 impl Default for Armijo {
     fn default() -> Self {
         Self::defaults()
+    }
+}
+
+impl Armijo {
+    /// The expansion from the accepted full step with value `v1`: the step t in 1, 2, 4, ...,
+    /// up to `expand`, after which V stops decreasing (or is not finite). Uses `ws.trial`.
+    fn expansion(&self, ws: &mut NewtonWorkspace, problem: &InternalForceProblem, y: &DVector<f64>, v1: f64) -> f64 {
+        let (mut best, mut t) = (v1, 1.0);
+        while 2.0 * t <= self.expand {
+            ws.trial.copy_from(y);
+            ws.trial.axpy(2.0 * t, &ws.d, 1.0);
+            let v = problem.value(&ws.trial, &mut ws.cost);
+            if !(v.is_finite() && v < best) {
+                break;
+            }
+            best = v;
+            t *= 2.0;
+        }
+        t
     }
 }
 
@@ -39,14 +74,18 @@ impl StepRule for Armijo {
     type State = ();
 
     fn defaults() -> Self {
-        Self { armijo: 1e-4, backtrack: 0.5, min_step: 1e-10 }
+        Self { armijo: 1e-4, backtrack: 0.5, min_step: 1e-10, expand: 1024.0 }
     }
 
     fn validate(&self) -> Result<(), SettingsError> {
         open_interval("armijo", self.armijo, 0.0, 1.0)?;
         open_interval("backtrack", self.backtrack, 0.0, 1.0)?;
         positive("min_step", self.min_step)?;
-        open_interval("min_step", self.min_step, 0.0, 1.0)
+        open_interval("min_step", self.min_step, 0.0, 1.0)?;
+        if !(self.expand >= 1.0 && self.expand.is_finite()) {
+            return Err(SettingsError::new("expand", format!("must be finite and >= 1, found {}", self.expand)));
+        }
+        Ok(())
     }
 
     fn start(&self) {}
@@ -66,7 +105,12 @@ impl StepRule for Armijo {
             ws.trial.axpy(t, &ws.d, 1.0);
             let v = problem.value(&ws.trial, &mut ws.cost);
             if v.is_finite() && v <= p.value - self.armijo * t * p.lambda2 {
-                y.copy_from(&ws.trial);
+                if t == 1.0 && p.value - v > EXPANSION_RATIO * 0.5 * p.lambda2 {
+                    t = self.expansion(ws, problem, y, v);
+                    y.axpy(t, &ws.d, 1.0);
+                } else {
+                    y.copy_from(&ws.trial);
+                }
                 return Step::Taken;
             }
             t *= self.backtrack;
@@ -85,6 +129,7 @@ impl StepRule for Armijo {
             ("armijo", self.armijo.to_string()),
             ("backtrack", self.backtrack.to_string()),
             ("min_step", format!("{:e}", self.min_step)),
+            ("expand", self.expand.to_string()),
         ]
     }
 }
