@@ -168,7 +168,7 @@ impl NewtonWorkspace {
         point: NewtonPoint,
         tolerance: f64,
     ) -> Option<NewtonPoint> {
-        if self.shift != 0.0 || !(point.lambda2 > 0.0) {
+        if self.shift != 0.0 || point.lambda2.is_nan() || point.lambda2 <= 0.0 {
             return None;
         }
         self.trial.copy_from(y);
@@ -185,7 +185,7 @@ impl NewtonWorkspace {
         // larger is the estimate
         let cubic = 3.0 * ((point.value - value) - 0.5 * point.lambda2).abs() / point.lambda2;
         let q = 2.0 * (mu2 / point.lambda2).sqrt().max(cubic);
-        if !(q <= MAX_CONTRACTION) {
+        if q.is_nan() || q > MAX_CONTRACTION {
             return None;
         }
         let r = q / (1.0 - q);
