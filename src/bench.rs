@@ -8,6 +8,7 @@ use std::path::Path;
 
 use handforce_problems::{InternalForceProblem, Solution, Status};
 use handforce_solvers::registry::Registry;
+use indexmap::IndexMap;
 use serde::Serialize;
 
 pub use handforce_problems::stats::{median, percentile};
@@ -104,9 +105,9 @@ pub struct FlopRate {
 }
 
 /// Solves slower than this (seconds, the first of an instance) are not repeated: machine
-/// noise (tens of microseconds) is small against them, and repeating them is what made the
-/// main job long (clarabel-socp at 80 ms on 1500 ticks, three times). Faster solves are
-/// repeated `BenchConfig::repeat` times and their median is reported.
+/// noise is small against them, and repeating them is what made the main job long (the
+/// slowest solver on the longest set, every solve three times). Faster solves are repeated
+/// `BenchConfig::repeat` times and their median is reported.
 pub const REPEAT_BELOW_SECONDS: f64 = 2e-3;
 
 /// Run `config` on the instances of one set with the solvers of `registry`; `progress` is
@@ -372,7 +373,7 @@ pub fn tolerance_sweep(
 /// Write `bench.csv`, `bench.json`, `summary.json` and `summary.txt` of `records` to `dir`
 /// (created if missing).
 pub fn write_bench_files(dir: &Path, records: &[BenchRecord]) -> Result<(), Error> {
-    crate::error::ensure_dir(dir)?;
+    handforce_problems::io::ensure_dir(dir)?;
     let summary = summarise(records);
     let write = |file: &str, text: String| -> Result<(), Error> {
         let path = dir.join(file);
@@ -419,25 +420,19 @@ pub struct SummaryRow {
 /// appear.
 pub fn summarise(records: &[BenchRecord]) -> Vec<SummaryRow> {
     type Key = (String, String, Option<u64>);
-    let mut order: Vec<Key> = Vec::new();
-    let mut groups: BTreeMap<Key, Vec<&BenchRecord>> = BTreeMap::new();
+    let mut groups: IndexMap<Key, Vec<&BenchRecord>> = IndexMap::new();
     for r in records {
-        let key = (r.set.clone(), r.solver.clone(), r.tolerance.map(f64::to_bits));
-        if !groups.contains_key(&key) {
-            order.push(key.clone());
-        }
-        groups.entry(key).or_default().push(r);
+        groups.entry((r.set.clone(), r.solver.clone(), r.tolerance.map(f64::to_bits))).or_default().push(r);
     }
-    order
+    groups
         .into_iter()
-        .map(|key| {
-            let g = &groups[&key];
+        .map(|(key, g)| {
             let count = |s: Status| g.iter().filter(|r| r.status == s).count();
             let solve: Vec<f64> = g.iter().map(|r| r.solve_seconds).collect();
             let iters: Vec<f64> = g.iter().map(|r| r.iterations as f64).collect();
             SummaryRow {
-                set: key.0.clone(),
-                solver: key.1.clone(),
+                set: key.0,
+                solver: key.1,
                 tolerance: g[0].tolerance,
                 instances: g.len(),
                 solved: count(Status::Optimal),
@@ -520,33 +515,81 @@ pub const CSV_COLUMNS: [&str; 17] = [
     "passes",
 ];
 
+/// One row of `bench.csv`: the [`BenchRecord`] without y, the flop rate and the barrier
+/// count; reals in Rust's `{:e}` form, a missing value an empty field.
+#[derive(Serialize)]
+struct CsvRow<'a> {
+    set: &'a str,
+    instance: &'a str,
+    index: usize,
+    dim: usize,
+    len: usize,
+    solver: &'a str,
+    status: Status,
+    #[serde(serialize_with = "sci")]
+    objective: f64,
+    #[serde(serialize_with = "sci")]
+    gap: f64,
+    #[serde(serialize_with = "sci")]
+    max_violation: f64,
+    #[serde(serialize_with = "sci")]
+    min_margin: f64,
+    iterations: usize,
+    #[serde(serialize_with = "sci")]
+    setup_seconds: f64,
+    #[serde(serialize_with = "sci")]
+    solve_seconds: f64,
+    #[serde(serialize_with = "sci_or_empty")]
+    tolerance: Option<f64>,
+    allocations: Option<u64>,
+    passes: Option<usize>,
+}
+
+impl<'a> From<&'a BenchRecord> for CsvRow<'a> {
+    fn from(r: &'a BenchRecord) -> Self {
+        Self {
+            set: &r.set,
+            instance: &r.instance,
+            index: r.index,
+            dim: r.dim,
+            len: r.len,
+            solver: &r.solver,
+            status: r.status,
+            objective: r.objective,
+            gap: r.gap,
+            max_violation: r.max_violation,
+            min_margin: r.min_margin,
+            iterations: r.iterations,
+            setup_seconds: r.setup_seconds,
+            solve_seconds: r.solve_seconds,
+            tolerance: r.tolerance,
+            allocations: r.allocations,
+            passes: r.passes,
+        }
+    }
+}
+
+fn sci<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(&format_args!("{v:e}"))
+}
+
+fn sci_or_empty<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(v) => sci(v, s),
+        None => s.serialize_none(),
+    }
+}
+
 /// Records as CSV (RFC 4180 through the `csv` crate: names with commas or quotes are
-/// quoted; one row per (solver, instance); y omitted).
+/// quoted; one row per (solver, instance); y omitted), the header from [`CsvRow`]'s fields.
 pub fn records_csv(records: &[BenchRecord]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let e = |v: f64| format!("{v:e}");
-    w.write_record(CSV_COLUMNS).expect("writing to memory");
+    if records.is_empty() {
+        // serialize writes the header with the first row
+        w.write_record(CSV_COLUMNS).expect("writing to memory");
+    }
     for r in records {
-        w.write_record([
-            r.set.clone(),
-            r.instance.clone(),
-            r.index.to_string(),
-            r.dim.to_string(),
-            r.len.to_string(),
-            r.solver.clone(),
-            r.status.as_str().to_string(),
-            e(r.objective),
-            e(r.gap),
-            e(r.max_violation),
-            e(r.min_margin),
-            r.iterations.to_string(),
-            e(r.setup_seconds),
-            e(r.solve_seconds),
-            r.tolerance.map(e).unwrap_or_default(),
-            r.allocations.map(|a| a.to_string()).unwrap_or_default(),
-            r.passes.map(|a| a.to_string()).unwrap_or_default(),
-        ])
-        .expect("writing to memory");
+        w.serialize(CsvRow::from(r)).expect("writing to memory");
     }
     String::from_utf8(w.into_inner().expect("writing to memory")).expect("the fields are UTF-8")
 }
@@ -590,6 +633,23 @@ mod tests {
         assert_eq!(&row[1], "a \"quoted\" name");
         assert_eq!(&row[6], "optimal");
         assert_eq!(row[7].parse::<f64>().unwrap(), 1.5);
+    }
+
+    #[test]
+    fn csv_rows_keep_the_columns_and_number_forms() {
+        let mut with_tolerance = record("s", "i");
+        with_tolerance.tolerance = Some(1e-8);
+        let text = records_csv(&[record("s", "i"), with_tolerance]);
+        assert_eq!(
+            text,
+            format!(
+                "{}\n\
+                 s,i,0,2,4,newton-ls,optimal,1.5e0,0e0,0e0,2.5e-1,3,1e-6,2e-6,,0,\n\
+                 s,i,0,2,4,newton-ls,optimal,1.5e0,0e0,0e0,2.5e-1,3,1e-6,2e-6,1e-8,0,\n",
+                CSV_COLUMNS.join(",")
+            )
+        );
+        assert_eq!(records_csv(&[]), format!("{}\n", CSV_COLUMNS.join(",")));
     }
 
     #[test]

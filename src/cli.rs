@@ -8,7 +8,10 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use clap::builder::RangedU64ValueParser;
 use clap::{Parser, Subcommand, ValueEnum};
+
+use handforce_problems::{limits, ProblemError};
 
 use handforce_solvers::registry::Registry;
 
@@ -75,10 +78,10 @@ enum Command {
         #[arg(long)]
         hand: Option<PathBuf>,
         /// Simulated seconds, in (0, 3600] (default: the hand file's task duration).
-        #[arg(long, value_parser = duration_s)]
+        #[arg(long, value_parser = positive_up_to(limits::MAX_DURATION_S))]
         duration: Option<f64>,
         /// Control rate in Hz, in (0, 100000] (default: the hand file's).
-        #[arg(long, value_parser = rate_hz)]
+        #[arg(long, value_parser = positive_up_to(limits::MAX_RATE_HZ))]
         rate: Option<f64>,
         /// Force-distribution solver, warm-started from the previous tick.
         #[arg(long, default_value = "newton-ls")]
@@ -116,14 +119,14 @@ enum Command {
         #[arg(long, default_value = "all")]
         solvers: String,
         /// Solves per (solver, instance), 1..=1000; the time reported is their median.
-        #[arg(long, default_value_t = 3, value_parser = repeat_count)]
+        #[arg(long, default_value_t = 3, value_parser = count_up_to(limits::MAX_REPEAT))]
         repeat: usize,
         /// Only the first K instances of each set (K >= 1).
-        #[arg(long, value_parser = instance_count)]
+        #[arg(long, value_parser = count_up_to(MAX_INSTANCES))]
         limit: Option<usize>,
         /// Thin a set with more instances than K to every k-th one (at most K remain; the
         /// trajectory keeps its time span).
-        #[arg(long, default_value_t = crate::job::MAX_PER_SET, value_parser = instance_count)]
+        #[arg(long, default_value_t = crate::job::MAX_PER_SET, value_parser = count_up_to(MAX_INSTANCES))]
         max_per_set: usize,
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
@@ -139,14 +142,14 @@ enum Command {
         #[arg(long, default_value = "all")]
         solvers: String,
         /// Solves per (solver, instance), 1..=1000; the time reported is their median.
-        #[arg(long, default_value_t = 5, value_parser = repeat_count)]
+        #[arg(long, default_value_t = 5, value_parser = count_up_to(limits::MAX_REPEAT))]
         repeat: usize,
         /// Only the first K instances of each set (K >= 1).
-        #[arg(long, value_parser = instance_count)]
+        #[arg(long, value_parser = count_up_to(MAX_INSTANCES))]
         limit: Option<usize>,
         /// Worker threads, 1..=256: a set's instances are solved in that many contiguous chunks
         /// in parallel, each with solvers of its own.
-        #[arg(long, default_value_t = 1, value_parser = thread_count)]
+        #[arg(long, default_value_t = 1, value_parser = count_up_to(limits::MAX_THREADS))]
         threads: usize,
         /// Warm start each solve from the same solver's forces on the previous instance (projected
         /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
@@ -182,13 +185,26 @@ enum Command {
     },
 }
 
-/// A count in `1..=max` ([`handforce_problems::limits`]).
-fn bounded_count(text: &str, max: usize) -> Result<usize, String> {
-    match text.trim().parse::<usize>() {
-        Ok(v) if (1..=max).contains(&v) => Ok(v),
-        _ => Err(format!("must be a whole number in 1..={max}")),
+/// `1..=max` for a count flag: clap's own range check (its message names the flag and the
+/// range), with the bounds of [`handforce_problems::limits`].
+fn count_up_to(max: usize) -> RangedU64ValueParser<usize> {
+    RangedU64ValueParser::new().range(1..=max as u64)
+}
+
+/// `(0, max]` for a real flag (clap has no range check for reals): the check of
+/// [`limits::positive_up_to`], which the hand file's fields get too.
+fn positive_up_to(max: f64) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+    move |text: &str| {
+        let v: f64 = text.trim().parse().map_err(|_| format!("must be a number in (0, {max}]"))?;
+        limits::positive_up_to("", v, max).map(|()| v).map_err(|e| match e {
+            ProblemError::Invalid { reason, .. } => reason,
+            other => other.to_string(),
+        })
     }
 }
+
+/// Most instances `--limit` and `--max-per-set` take.
+const MAX_INSTANCES: usize = limits::MAX_COMPONENTS * 100;
 
 /// The values of `--tolerances`.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,34 +226,6 @@ fn tolerance_list(text: &str) -> Result<Tolerances, String> {
         return Err("no tolerance given".into());
     }
     Ok(Tolerances(out))
-}
-
-fn repeat_count(text: &str) -> Result<usize, String> {
-    bounded_count(text, handforce_problems::limits::MAX_REPEAT)
-}
-
-fn thread_count(text: &str) -> Result<usize, String> {
-    bounded_count(text, handforce_problems::limits::MAX_THREADS)
-}
-
-fn instance_count(text: &str) -> Result<usize, String> {
-    bounded_count(text, handforce_problems::limits::MAX_COMPONENTS * 100)
-}
-
-/// A number in `(0, max]`.
-fn bounded_positive(text: &str, max: f64) -> Result<f64, String> {
-    match text.trim().parse::<f64>() {
-        Ok(v) if v > 0.0 && v <= max => Ok(v),
-        _ => Err(format!("must be a number in (0, {max}]")),
-    }
-}
-
-fn duration_s(text: &str) -> Result<f64, String> {
-    bounded_positive(text, handforce_problems::limits::MAX_DURATION_S)
-}
-
-fn rate_hz(text: &str) -> Result<f64, String> {
-    bounded_positive(text, handforce_problems::limits::MAX_RATE_HZ)
 }
 
 impl From<ExportFormat> for Format {
@@ -389,7 +377,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 }
             }
             let answers = external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
-            crate::error::ensure_dir(&dir)?;
+            handforce_problems::io::ensure_dir(&dir)?;
             let solvers: Vec<String> = solvers.iter().map(|s| s.to_string()).collect();
             let config = BenchConfig { solvers, repeat, warm, threads, tolerance: None };
             let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();

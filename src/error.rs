@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use handforce_problems::io::DirError;
 use handforce_problems::ProblemError;
 use handforce_solvers::registry::SolverLookupError;
 use handforce_solvers::settings::SettingsError;
@@ -43,12 +44,9 @@ pub enum Error {
         /// The OS error.
         source: std::io::Error,
     },
-    /// An output folder exists and is not a folder.
-    #[error("{}: not a directory", path.display())]
-    NotADirectory {
-        /// The path.
-        path: PathBuf,
-    },
+    /// An output folder could not be made (or is a file).
+    #[error(transparent)]
+    Dir(#[from] DirError),
     /// Writing the results to standard output failed (a closed pipe, say).
     #[error("stdout: {0}")]
     Output(std::io::Error),
@@ -68,13 +66,4 @@ impl Error {
             _ => EXIT_USAGE,
         }
     }
-}
-
-/// Create `dir` (and parents) or fail naming it.
-pub fn ensure_dir(dir: &std::path::Path) -> Result<(), Error> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    if !dir.is_dir() {
-        return Err(Error::NotADirectory { path: dir.to_path_buf() });
-    }
-    Ok(())
 }

@@ -12,21 +12,16 @@
 //! Every barrier term of the form carries two positive scales (`TermScale` in
 //! `handforce_problems::problem::conic`) that leave the optimum and the minimiser unchanged but
 //! decide the conditioning. With the uniform scale kappa, terms far inside Omega sit where
-//! the standard-cone forms of the rotated cones lose digits to cancellation: measured with
-//! Clarabel 0.11.1 on the 100 regular `finger` instances, the uniform form ends `Solved`
-//! with its objective up to 9.5e-4 (relative) away from min V with default settings, and
-//! 2.3e-4 (`AlmostSolved`/`NumericalError`) with tolerances 1e-10. The form balanced at
-//! newton-ls's minimiser ([`Scaling::AtMinimiser`], the default: `TermScale::at_sigma` of
-//! every sigma) solves to
-//! 2e-7 with Clarabel's defaults and 2e-9 with tight tolerances on the same instances
-//! (`sphere3`: 1.5e-7 and 1e-9). So the exporters write the balanced form unless told
-//! otherwise; the files say which scaling they carry. Building it runs handforce's
-//! `newton-ls` once (milliseconds). Known limit: on the grossly overloaded
-//! `finger/infeasible-*` instances (V ~ 5e9) Clarabel with its default settings solves
-//! neither form accurately: the uniform one ends `InsufficientProgress`/`NumericalError`
-//! 2e-5..7e-4 off, the balanced one `AlmostPrimalInfeasible`. `clarabel-socp` certifies
-//! them by dividing its objective by V/1e3 with Clarabel's equilibration off
-//! (`handforce_solvers::clarabel::socp`, "Scaling"; measured on its own, slimmer form).
+//! the standard-cone forms of the rotated cones lose digits to cancellation, and an
+//! interior-point solver stops far from min V on them (the README's section on `export`
+//! gives the accuracies reached). The form balanced at newton-ls's minimiser
+//! ([`Scaling::AtMinimiser`], the default: `TermScale::at_sigma` of every sigma) puts every
+//! term where its cone is well conditioned. So the exporters write the balanced form unless
+//! told otherwise; the files say which scaling they carry. Building it runs handforce's
+//! `newton-ls` once. Known limit: on the grossly overloaded `finger/infeasible-*` instances
+//! (V ~ 5e9) Clarabel with its default settings solves neither form accurately;
+//! `clarabel-socp` certifies them by dividing its objective by V/1e3 with Clarabel's
+//! equilibration off (`handforce_solvers::clarabel::socp`, "Scaling").
 //!
 //! The files carry the form with every square in a cone (`SquareOfV::Cone`: 5 variables,
 //! 12 rows and 3 cones per barrier term), because CBF has no quadratic objective; both files
@@ -122,6 +117,12 @@ pub enum ExportError {
         /// Clarabel's message.
         message: String,
     },
+    /// The output folder could not be made.
+    #[error(transparent)]
+    Dir(#[from] handforce_problems::io::DirError),
+    /// Writing an instance file failed (its error names the file).
+    #[error(transparent)]
+    Instance(#[from] ProblemError),
     /// Creating or writing the file failed.
     #[error("{}: cannot write: {source}", file.display())]
     Io {
@@ -391,8 +392,8 @@ pub fn file_name(instance: &str, format: Format) -> String {
 
 /// `handforce export`: write every problem to `dir` (created if missing) in `format`, one
 /// file per instance named by [`file_name`]; returns the number of files written.
-pub fn export_all(problems: &[InternalForceProblem], format: Format, dir: &Path) -> Result<usize, crate::Error> {
-    crate::error::ensure_dir(dir)?;
+pub fn export_all(problems: &[InternalForceProblem], format: Format, dir: &Path) -> Result<usize, ExportError> {
+    handforce_problems::io::ensure_dir(dir)?;
     for p in problems {
         let path = dir.join(file_name(p.name(), format));
         match format {

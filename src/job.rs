@@ -47,7 +47,7 @@ pub struct ReportJob {
 pub const THROUGHPUT_INSTANCES: usize = 100;
 
 /// The default [`ReportJob::max_per_set`]: `paper-ellipse` (1500 ticks) is benchmarked on
-/// every third tick, which keeps the main job under 5 minutes on a 2-core machine.
+/// every third tick, which keeps the main job short (the README says how long it runs).
 pub const MAX_PER_SET: usize = 500;
 
 /// How many of the first instances of every target the work-precision sweep solves, at each
@@ -55,10 +55,9 @@ pub const MAX_PER_SET: usize = 500;
 pub const PRECISION_INSTANCES: usize = 30;
 
 /// How many of the first (consecutive) ticks of each scale set the job benchmarks, cold and
-/// warm: the growth figures need medians per size. On `scale-f10` (e = 64) one cold solve
-/// takes about 0.6 s with `clarabel-socp` and 0.5 s with `newton-flow` on a busy 2-core machine
-/// (measured in release), so 6 ticks of every scale set, cold and warm, add about 50 s to the
-/// job (measured: `report --sets` of the six scale sets alone, recordings included, 50 s).
+/// warm: the growth figures need medians per size, and the cold solves of the largest set
+/// are the slowest of the job (the README's section on the scale sets says how long these
+/// ticks add to it).
 pub const SCALE_INSTANCES: usize = 6;
 
 /// How many of the first ticks of the trajectory set the warm pass solves (bounded by the
@@ -285,5 +284,5 @@ pub fn default_trajectory() -> Result<TrajectoryData, Error> {
 
 /// Whether `dir` can be written (created if missing).
 pub fn check_writable(dir: &Path) -> Result<(), Error> {
-    crate::error::ensure_dir(dir)
+    Ok(handforce_problems::io::ensure_dir(dir)?)
 }

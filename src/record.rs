@@ -45,12 +45,12 @@ use handforce_problems::ForceSolver;
 use handforce_solvers::registry::Registry;
 use serde_json::{json, Value};
 
-use crate::error::ensure_dir;
 use crate::progress::Progress;
 use crate::report::{
     NamedSeries, Plane, Segment, SegmentKind, Snapshot, Sphere, SphereKind, TendonSeries, TrajectoryData,
 };
 use crate::Error;
+use handforce_problems::io::ensure_dir;
 
 /// Options of `handforce record`.
 #[derive(Debug, Clone)]

@@ -70,10 +70,13 @@ fn folder(target: &str, dir: &Path) -> Result<TargetSet, ProblemError> {
     let problems = dir.join(RECORDING_PROBLEMS);
     let recorded = dir.join("layout.json").exists() || dir.join("states.jsonl").exists();
     if recorded && problems.is_file() && !dir.join("summary.json").is_file() {
-        return Err(ProblemError::Io {
-            path: dir.join("summary.json").display().to_string(),
-            message: "missing: an incomplete recording (the run did not finish); record it again".into(),
-        });
+        return Err(ProblemError::io(
+            &dir.join("summary.json"),
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "missing: an incomplete recording (the run did not finish); record it again",
+            ),
+        ));
     }
     if problems.is_file() {
         return Ok(TargetSet {
@@ -83,13 +86,15 @@ fn folder(target: &str, dir: &Path) -> Result<TargetSet, ProblemError> {
         });
     }
     if recorded {
-        return Err(ProblemError::Io {
-            path: problems.display().to_string(),
-            message: "missing: a recording without its instances (written by an older handforce); record it again"
-                .into(),
-        });
+        return Err(ProblemError::io(
+            &problems,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                "missing: a recording without its instances (written by an older handforce); record it again",
+            ),
+        ));
     }
-    let io = |e: std::io::Error| ProblemError::Io { path: dir.display().to_string(), message: e.to_string() };
+    let io = |e: std::io::Error| ProblemError::io(dir, e);
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(io)?
         .map(|e| e.map(|e| e.path()).map_err(io))
@@ -119,8 +124,8 @@ pub fn resolve_one(target: &str) -> Result<TargetSet, ProblemError> {
         let problems = if target.ends_with(".jsonl") { jsonl(path)? } else { vec![read_instance(path)?.problem] };
         return Ok(TargetSet { name: stem(path), problems, recording: None });
     }
-    if let Some((set, _)) = target.split_once('/').filter(|(s, _)| sets::get(s).is_some()) {
-        let found = sets::load(set)?.into_iter().find(|p| p.name() == target);
+    if let Some((set, entry)) = target.split_once('/').and_then(|(s, _)| Some((s, sets::get(s)?))) {
+        let found = (entry.load)()?.into_iter().find(|p| p.name() == target);
         let problem = found.ok_or_else(|| invalid(target, format!("the set {set:?} has no instance of that name")))?;
         return Ok(TargetSet { name: set.to_string(), problems: vec![problem], recording: None });
     }

@@ -3,6 +3,8 @@
 //! types inside [`ProblemError`]; [`ProblemError::in_field`] and
 //! [`ProblemError::in_context`] say where they happened.
 
+use std::sync::Arc;
+
 use thiserror::Error;
 
 use crate::mechanics::dynamics::DynamicsError;
@@ -10,7 +12,7 @@ use crate::mechanics::rolling::RollingError;
 use crate::mechanics::surface::SurfaceError;
 
 /// What can be wrong with a problem, an instance file or a mechanism.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone)]
 pub enum ProblemError {
     /// The text is not JSON (or TOML) of the expected shape (`path` is the path of the
     /// offending value in the document, e.g. `contacts[2].mu` or `fingers[1].base`, or
@@ -83,12 +85,13 @@ pub enum ProblemError {
         tolerance: f64,
     },
     /// Reading or writing a file failed.
-    #[error("{path}: {message}")]
+    #[error("{path}: {source}")]
     Io {
         /// The file.
         path: String,
-        /// The OS error.
-        message: String,
+        /// The OS error (shared, so that the error stays `Clone`).
+        #[source]
+        source: Arc<std::io::Error>,
     },
     /// Rigid-body dynamics failed (an inertia that is not positive definite, a non-finite
     /// state, a bad step size).
@@ -136,6 +139,11 @@ impl ProblemError {
         Self::Invalid { field: field.into(), reason: reason.into() }
     }
 
+    /// Shorthand for [`ProblemError::Io`]: `source` happened on `path`.
+    pub fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        Self::Io { path: path.display().to_string(), source: Arc::new(source) }
+    }
+
     /// The same error about the field `field` (the error itself kept, with its type).
     pub fn in_field(self, field: impl Into<String>) -> Self {
         Self::InField { field: field.into(), source: Box::new(self) }
@@ -155,25 +163,5 @@ impl ProblemError {
     /// error itself is kept, with its type.
     pub fn in_context(self, context: &str) -> Self {
         Self::InContext { context: context.to_string(), source: Box::new(self) }
-    }
-}
-
-/// A number for an error message: the shortest round-trip form, in scientific notation when
-/// it is very small or very large (so that a subnormal prints as `1e-310`, not as 310
-/// digits).
-///
-/// ```
-/// use handforce_problems::error::num;
-/// assert_eq!(num(0.25), "0.25");
-/// assert_eq!(num(1e-310), "1e-310");
-/// assert_eq!(num(3e300), "3e300");
-/// assert_eq!(num(f64::NAN), "NaN");
-/// ```
-pub fn num(v: f64) -> String {
-    let a = v.abs();
-    if v.is_finite() && a != 0.0 && !(1e-4..1e15).contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
     }
 }

@@ -8,7 +8,9 @@
 //!   folder and rename it over the destination only once everything is written and
 //!   flushed, so a full disk, a killed process or an error leaves either the old file or
 //!   the new one under the final name, never a truncated one (the temporary file is
-//!   removed on error, and is named `.<name>.tmp-<pid>` should a kill leave it behind).
+//!   removed on error, and is named `.<name>.tmp-<pid>` should a kill leave it behind);
+//! - [`ensure_dir`] makes the output folder those files go to, or says why not
+//!   ([`DirError`]).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -32,6 +34,35 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
         )));
     }
     std::fs::read_to_string(path)
+}
+
+/// Why an output folder could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum DirError {
+    /// Creating the folder (or a parent) failed.
+    #[error("{}: {source}", path.display())]
+    Create {
+        /// The folder.
+        path: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The path exists and is not a folder.
+    #[error("{}: not a directory", path.display())]
+    NotADirectory {
+        /// The path.
+        path: PathBuf,
+    },
+}
+
+/// Create `dir` (and its parents) unless it exists, or fail naming it.
+pub fn ensure_dir(dir: &Path) -> Result<(), DirError> {
+    std::fs::create_dir_all(dir).map_err(|source| DirError::Create { path: dir.to_path_buf(), source })?;
+    if !dir.is_dir() {
+        return Err(DirError::NotADirectory { path: dir.to_path_buf() });
+    }
+    Ok(())
 }
 
 /// A file written under a temporary name and renamed over `dest` by [`AtomicFile::commit`];

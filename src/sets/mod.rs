@@ -37,14 +37,24 @@ pub fn get(name: &str) -> Option<&'static SetEntry> {
     SETS.iter().find(|s| s.name == name)
 }
 
-/// The instances of the set `name`, or [`ProblemError::Invalid`] naming the known sets.
-pub fn load(name: &str) -> Result<Vec<InternalForceProblem>, ProblemError> {
-    match get(name) {
-        Some(s) => (s.load)(),
-        None => {
-            Err(ProblemError::invalid("set", format!("unknown problem set {name:?} (known: {})", names().join(", "))))
-        }
-    }
+/// Why the instances of a set could not be had.
+#[derive(Debug, thiserror::Error)]
+pub enum SetError {
+    /// No built-in set has that name (the message lists the known ones).
+    #[error("field `set`: unknown problem set {name:?} (known: {})", names().join(", "))]
+    Unknown {
+        /// The name asked for.
+        name: String,
+    },
+    /// The set is known but building (or recording) its instances failed.
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+}
+
+/// The instances of the set `name`, or [`SetError::Unknown`] naming the known sets.
+pub fn load(name: &str) -> Result<Vec<InternalForceProblem>, SetError> {
+    let entry = get(name).ok_or_else(|| SetError::Unknown { name: name.to_string() })?;
+    Ok((entry.load)()?)
 }
 
 /// The closed-loop run behind a recorded set: `hand` under `options` (every tick's problem

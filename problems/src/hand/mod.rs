@@ -238,8 +238,7 @@ impl Hand {
 
     /// Read a hand file.
     pub fn from_path(path: &std::path::Path) -> Result<Self, ProblemError> {
-        let text = crate::io::read_text(path)
-            .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        let text = crate::io::read_text(path).map_err(|e| ProblemError::io(path, e))?;
         Self::from_toml_str(&text).map_err(|e| e.in_file(path, None))
     }
 

@@ -327,8 +327,7 @@ pub fn parse_instance(text: &str) -> Result<Instance, ProblemError> {
 
 /// Read a whole regular text file ([`crate::io::read_text`]); an error names it.
 fn read_text(path: &Path) -> Result<String, ProblemError> {
-    crate::io::read_text(path)
-        .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })
+    crate::io::read_text(path).map_err(|e| ProblemError::io(path, e))
 }
 
 /// Read and validate an instance file; an error names the file.
@@ -407,6 +406,5 @@ pub fn to_json(problem: &InternalForceProblem) -> Value {
 /// Write `problem` as a pretty-printed instance file (atomically: [`crate::io::AtomicFile`]).
 pub fn write_instance(problem: &InternalForceProblem, path: &Path) -> Result<(), ProblemError> {
     let text = serde_json::to_string_pretty(&to_json(problem)).expect("JSON of finite numbers");
-    crate::io::write_atomic(path, (text + "\n").as_bytes())
-        .map_err(|e| ProblemError::Io { path: path.display().to_string(), message: e.to_string() })
+    crate::io::write_atomic(path, (text + "\n").as_bytes()).map_err(|e| ProblemError::io(path, e))
 }
