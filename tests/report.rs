@@ -514,7 +514,8 @@ fn contact_margin_caption_names_the_tightest_reference_limit() {
     let at = t.time_s[k];
     let files = write_report(&dir, &inp).unwrap();
     let f = files.figures.iter().find(|f| f.file == "fig_contact_margins.svg").unwrap();
-    let expect = format!("lowest 0.125 N at t = {} s (finger2/pad friction)", handforce::report::stats::fmt_sig(at));
+    let expect =
+        format!("lowest 0.125 N at t = {} s (finger2/pad friction)", handforce_problems::number::fmt_num(at, Some(3)));
     assert!(f.caption.contains("stays positive"), "{}", f.caption);
     assert!(f.caption.contains(&expect), "{} / {expect}", f.caption);
 }

@@ -17,6 +17,7 @@ pub mod hand;
 pub mod io;
 pub mod limits;
 pub mod mechanics;
+pub mod number;
 pub mod problem;
 pub mod sets;
 pub mod sim;

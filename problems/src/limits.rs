@@ -57,6 +57,9 @@ pub fn positive_up_to(field: &str, value: f64, max: f64) -> Result<(), ProblemEr
     if value > 0.0 && value <= max {
         Ok(())
     } else {
-        Err(ProblemError::invalid(field, format!("must be in (0, {max}], found {}", crate::error::num(value))))
+        Err(ProblemError::invalid(
+            field,
+            format!("must be in (0, {max}], found {}", crate::number::fmt_num(value, None)),
+        ))
     }
 }

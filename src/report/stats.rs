@@ -1,6 +1,8 @@
 //! Small statistics behind the plots: five-number summaries, empirical CDFs, and the clamp
 //! that puts zero or negative values on a logarithmic axis.
 
+use handforce_problems::number::fmt_num;
+
 use crate::bench::{median, percentile};
 
 /// Five-number summary of a sample (box plot: box from `q1` to `q3`, line at `median`,
@@ -98,8 +100,8 @@ impl LogClamp {
             s.push_str(&format!(
                 " {} {what} below {} (zero or negative included) are drawn at {} on the log axis.",
                 self.clamped,
-                fmt_sig(self.floor),
-                fmt_sig(self.floor)
+                fmt_num(self.floor, Some(3)),
+                fmt_num(self.floor, Some(3))
             ));
         }
         if self.dropped > 0 {
@@ -116,28 +118,6 @@ pub fn first_min<T>(items: impl IntoIterator<Item = (f64, T)>) -> Option<(f64, T
         Some(b) if b.0 <= p.0 => Some(b),
         _ => Some(p),
     })
-}
-
-/// A number with 3 significant digits, plain for 0.01 <= |v| < 1e5, scientific otherwise.
-pub fn fmt_sig(v: f64) -> String {
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    if v == 0.0 {
-        return "0".to_string();
-    }
-    let a = v.abs();
-    if (0.01..1e5).contains(&a) {
-        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{v:.digits$}");
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    } else {
-        format!("{v:.2e}")
-    }
 }
 
 #[cfg(test)]
@@ -167,13 +147,5 @@ mod tests {
         assert_eq!(c.apply(2.0), Some(2.0));
         assert_eq!((c.clamped, c.dropped), (2, 1));
         assert!(c.note("gaps").contains("2 gaps"));
-    }
-
-    #[test]
-    fn significant_digits() {
-        assert_eq!(fmt_sig(12.345), "12.3");
-        assert_eq!(fmt_sig(0.5), "0.5");
-        assert_eq!(fmt_sig(1e-16), "1.00e-16");
-        assert_eq!(fmt_sig(250.0), "250");
     }
 }

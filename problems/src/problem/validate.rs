@@ -1,9 +1,10 @@
 //! Validation of [`ProblemData`]: every field checked, errors that name it.
 
 use super::{ContactLimits, InternalForceProblem, ProblemData, TendonLimits};
-use crate::error::{num, ProblemError};
+use crate::error::ProblemError;
 use crate::limits;
 pub use crate::mechanics::distribution::numerical_rank;
+use crate::number::fmt_num;
 
 /// Relative singular-value tolerance below which a basis or grasp matrix is rank deficient:
 /// a singular value `s_i` counts when `s_i > RANK_TOLERANCE * s_max`.
@@ -66,13 +67,13 @@ impl InternalForceProblem {
         }
         check_finite("kappa", data.kappa)?;
         if data.kappa <= 0.0 {
-            return Err(ProblemError::invalid("kappa", format!("must be > 0, found {}", num(data.kappa))));
+            return Err(ProblemError::invalid("kappa", format!("must be > 0, found {}", fmt_num(data.kappa, None))));
         }
         check_finite("norm_smoothing", data.norm_smoothing)?;
         if data.norm_smoothing < 0.0 {
             return Err(ProblemError::invalid(
                 "norm_smoothing",
-                format!("must be >= 0, found {}", num(data.norm_smoothing)),
+                format!("must be >= 0, found {}", fmt_num(data.norm_smoothing, None)),
             ));
         }
         for (c, ct) in data.contacts.iter().enumerate() {
@@ -125,13 +126,16 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     }
     check_finite(&f("mu"), ct.mu)?;
     if ct.mu <= 0.0 {
-        return Err(ProblemError::invalid(f("mu"), format!("must be > 0, found {}", num(ct.mu))));
+        return Err(ProblemError::invalid(f("mu"), format!("must be > 0, found {}", fmt_num(ct.mu, None))));
     }
     match ct.torsion_mu {
         Some(mt) => {
             check_finite(&f("torsion_mu"), mt)?;
             if mt <= 0.0 {
-                return Err(ProblemError::invalid(f("torsion_mu"), format!("must be > 0, found {}", num(mt))));
+                return Err(ProblemError::invalid(
+                    f("torsion_mu"),
+                    format!("must be > 0, found {}", fmt_num(mt, None)),
+                ));
             }
         }
         None if !ct.moment.is_empty() => {
@@ -144,7 +148,7 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     if ct.f_min > ct.f_max {
         return Err(ProblemError::invalid(
             f("f_min"),
-            format!("f_min = {} exceeds f_max = {}", num(ct.f_min), num(ct.f_max)),
+            format!("f_min = {} exceeds f_max = {}", fmt_num(ct.f_min, None), fmt_num(ct.f_max, None)),
         ));
     }
     for (i, w) in ct.weights.iter().enumerate() {
@@ -152,7 +156,7 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
         if *w <= 0.0 {
             return Err(ProblemError::invalid(
                 format!("contacts[{c}].weights[{i}]"),
-                format!("must be > 0, found {}", num(*w)),
+                format!("must be > 0, found {}", fmt_num(*w, None)),
             ));
         }
     }
@@ -167,7 +171,7 @@ fn validate_tendon(h: usize, t: &TendonLimits, n: usize) -> Result<(), ProblemEr
     if t.t_min > t.t_max {
         return Err(ProblemError::invalid(
             f("t_min"),
-            format!("t_min = {} exceeds t_max = {}", num(t.t_min), num(t.t_max)),
+            format!("t_min = {} exceeds t_max = {}", fmt_num(t.t_min, None), fmt_num(t.t_max, None)),
         ));
     }
     for (i, w) in t.weights.iter().enumerate() {
@@ -175,7 +179,7 @@ fn validate_tendon(h: usize, t: &TendonLimits, n: usize) -> Result<(), ProblemEr
         if *w <= 0.0 {
             return Err(ProblemError::invalid(
                 format!("tendons[{h}].weights[{i}]"),
-                format!("must be > 0, found {}", num(*w)),
+                format!("must be > 0, found {}", fmt_num(*w, None)),
             ));
         }
     }

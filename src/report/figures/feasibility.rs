@@ -3,8 +3,8 @@
 use super::{figure, skip, FigureSet};
 use crate::report::data::{ReportInputs, TickAxis};
 use crate::report::plots::{render_xy, Axis, HLine, Line, Palette, XyChart};
-use crate::report::stats::fmt_sig;
 use crate::report::{ReportError, Section};
+use handforce_problems::number::fmt_num;
 
 pub(super) const T_SOLVER_MARGIN: &str = "Smallest margin per solver along the trajectory";
 
@@ -42,7 +42,12 @@ pub(super) fn feasibility_figures(
         ));
         let min = s.min_margin_n.iter().copied().filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min);
         let neg = s.min_margin_n.iter().filter(|&&v| v < 0.0).count();
-        parts.push(format!("{} min {} N, {neg} of {} ticks negative", s.solver, fmt_sig(min), s.min_margin_n.len()));
+        parts.push(format!(
+            "{} min {} N, {neg} of {} ticks negative",
+            s.solver,
+            fmt_num(min, Some(3)),
+            s.min_margin_n.len()
+        ));
     }
     c.hlines.push(HLine { y: 0.0, label: "limit (margin 0)".into(), color: plotters::style::BLACK });
     let (svg, _) = render_xy(&c, size, "solver margins")?;

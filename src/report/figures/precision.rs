@@ -9,8 +9,8 @@ use super::{figure, order, skip, slug, FigureSet};
 use crate::bench::{median, BenchRecord};
 use crate::report::data::ReportInputs;
 use crate::report::plots::{render_xy, Axis, Line, Palette, XyChart};
-use crate::report::stats::fmt_sig;
 use crate::report::{ReportError, Section};
+use handforce_problems::number::fmt_num;
 
 pub(super) const T_PRECISION_GAP: &str = "Work-precision: solve time vs gap in V";
 pub(super) const T_PRECISION_MARGIN: &str = "Work-precision: solve time vs smallest margin";
@@ -93,11 +93,11 @@ pub(super) fn precision_figures(
             if let (Some(a), Some(b)) = (p.first(), p.last()) {
                 notes.push(format!(
                     "{s}: gap {} at {} us (tolerance {:e}) to {} at {} us ({:e})",
-                    fmt_sig(a.1),
-                    fmt_sig(a.3),
+                    fmt_num(a.1, Some(3)),
+                    fmt_num(a.3, Some(3)),
                     a.0,
-                    fmt_sig(b.1),
-                    fmt_sig(b.3),
+                    fmt_num(b.1, Some(3)),
+                    fmt_num(b.3, Some(3)),
                     b.0
                 ));
             }
@@ -140,7 +140,7 @@ pub(super) fn precision_figures(
                 Line::new(s.to_string(), palette.color(s), p.iter().map(|q| (q.2, q.3)).collect()).with_markers(),
             );
             let w = p.iter().map(|q| q.4).fold(0.0, f64::max);
-            worst.push(format!("{s} {}", if w > 0.0 { format!("{} N", fmt_sig(w)) } else { "0".into() }));
+            worst.push(format!("{s} {}", if w > 0.0 { format!("{} N", fmt_num(w, Some(3))) } else { "0".into() }));
         }
         let file = format!("fig_work_precision_margin_{}.svg", slug(set));
         let (svg, clamps) = render_xy(&margin, size, &file)?;

@@ -8,10 +8,11 @@ use crate::bench::{median, BenchRecord};
 use crate::report::data::{ReportInputs, SizeAxis};
 use crate::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, HLine, Line, Palette, XyChart};
 use crate::report::profile::PerformanceProfile;
-use crate::report::stats::{ecdf, fmt_sig};
+use crate::report::stats::ecdf;
 use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
 use crate::report::{ReportError, Section};
 use crate::sets::scale::is_scale_set;
+use handforce_problems::number::fmt_num;
 
 pub(super) const T_WARM: &str = "Cold and warm starts along the trajectory";
 
@@ -54,24 +55,27 @@ pub(super) fn warm_figure(
             format!(
                 "{} {} -> {} us ({} -> {} iterations)",
                 r.solver,
-                fmt_sig(median(&r.cold_us)),
-                fmt_sig(r.warm_median_us()),
-                fmt_sig(median(&r.cold_iterations)),
-                fmt_sig(median(&r.warm_iterations))
+                fmt_num(median(&r.cold_us), Some(3)),
+                fmt_num(r.warm_median_us(), Some(3)),
+                fmt_num(median(&r.cold_iterations), Some(3)),
+                fmt_num(median(&r.warm_iterations), Some(3))
             )
         })
         .collect();
     let within: Vec<String> = rows
         .iter()
         .filter(|r| r.fits_budget())
-        .map(|r| format!("{} ({} us)", r.solver, fmt_sig(r.warm_p95_us())))
+        .map(|r| format!("{} ({} us)", r.solver, fmt_num(r.warm_p95_us(), Some(3))))
         .collect();
     let budget = if within.is_empty() {
-        format!(" No solver's 95th percentile fits a 1 kHz control period ({} us).", fmt_sig(CONTROL_BUDGET_US))
+        format!(
+            " No solver's 95th percentile fits a 1 kHz control period ({} us).",
+            fmt_num(CONTROL_BUDGET_US, Some(3))
+        )
     } else {
         format!(
             " Within a 1 kHz control period ({} us) at the 95th percentile, optimal on every tick: {}.",
-            fmt_sig(CONTROL_BUDGET_US),
+            fmt_num(CONTROL_BUDGET_US, Some(3)),
             within.join(", ")
         )
     };
@@ -131,9 +135,13 @@ pub(super) fn solver_figures(
     }
     let (svg, _) = render_xy(&c, size, "performance profile")?;
     let fastest: Vec<String> =
-        prof.solvers.iter().enumerate().map(|(s, n)| format!("{n} {}", fmt_sig(prof.rho(s, 1.0)))).collect();
-    let solved: Vec<String> =
-        prof.solvers.iter().enumerate().map(|(s, n)| format!("{n} {}", fmt_sig(prof.rho(s, f64::INFINITY)))).collect();
+        prof.solvers.iter().enumerate().map(|(s, n)| format!("{n} {}", fmt_num(prof.rho(s, 1.0), Some(3)))).collect();
+    let solved: Vec<String> = prof
+        .solvers
+        .iter()
+        .enumerate()
+        .map(|(s, n)| format!("{n} {}", fmt_num(prof.rho(s, f64::INFINITY), Some(3))))
+        .collect();
     let caption = format!(
         "Dolan-More performance profile over all {} instances of all sets: rho_s(tau) is the fraction of \
          instances on which solver s succeeded within a factor tau of the fastest successful solver. A \
@@ -145,7 +153,7 @@ pub(super) fn solver_figures(
         fastest.join(", "),
         solved.join(", "),
         prof.unsolved_instances(),
-        fmt_sig(opt.time_floor_s)
+        fmt_num(opt.time_floor_s, Some(3))
     );
     out.figures.push(figure("fig_performance_profile.svg", S, T_PROFILE, caption, svg));
 
@@ -173,7 +181,7 @@ pub(super) fn solver_figures(
             if t.is_empty() {
                 continue;
             }
-            medians.push(format!("{s} {} us", fmt_sig(median(&t))));
+            medians.push(format!("{s} {} us", fmt_num(median(&t), Some(3))));
             c.lines.push(Line::new(s.clone(), palette.color(s), ecdf(&t)));
         }
         let (svg, clamps) = render_xy(&c, size, &title)?;
@@ -229,8 +237,8 @@ pub(super) fn solver_figures(
         "Relative gap of V at each solver's answer to the smallest V any solver found on the same \
          instance, per set, on a log axis (boxes as in the iterations plot). Gaps of 0 (the solver that \
          found V_best) and below {} are drawn at {}: {} values.{}",
-        fmt_sig(opt.gap_floor),
-        fmt_sig(opt.gap_floor),
+        fmt_num(opt.gap_floor, Some(3)),
+        fmt_num(opt.gap_floor, Some(3)),
         clamp.clamped,
         if clamp.dropped > 0 {
             format!(" {} answers without a finite V have no gap and are not drawn.", clamp.dropped)
@@ -301,7 +309,7 @@ pub(super) fn solver_figures(
                 }
                 let pts: Vec<(f64, f64)> = by.iter().map(|(&k, v)| (k as f64, median(v))).collect();
                 if let Some(k) = loglog_slope(&pts, floor_us.min(0.5)) {
-                    slopes.push(format!("{s} {mode} {}", fmt_sig(k)));
+                    slopes.push(format!("{s} {mode} {}", fmt_num(k, Some(3))));
                 }
                 let line = Line::new(format!("{s} ({mode})"), palette.color(s), pts).with_markers();
                 c.lines.push(if mode == "warm" { line.dashed() } else { line });

@@ -1,8 +1,11 @@
 //! Axes: linear and logarithmic scales, ranges, tick positions and labels, equal aspect.
 
-use plotters::coord::ranged1d::{KeyPointHint, NoDefaultFormatting, Ranged, ValueFormatter};
+use plotters::coord::ranged1d::{BoldPoints, KeyPointHint, LightPoints, NoDefaultFormatting, Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 
-use crate::report::stats::{fmt_sig, LogClamp};
+use handforce_problems::number::fmt_num;
+
+use crate::report::stats::LogClamp;
 
 /// How an axis maps data values.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,38 +52,26 @@ impl Scale {
     pub(crate) fn label(self, t: f64) -> String {
         let near_int = (t - t.round()).abs() < 1e-9;
         match self {
-            Scale::Linear => fmt_tick(t),
+            Scale::Linear => fmt_num(t, Some(6)),
             Scale::Log10 { .. } => {
                 let k = t.round() as i32;
                 if near_int && (-3..=4).contains(&k) {
-                    fmt_tick(10f64.powi(k))
+                    fmt_num(10f64.powi(k), Some(6))
                 } else if near_int {
                     format!("1e{k}")
                 } else {
-                    fmt_sig(10f64.powf(t))
+                    fmt_num(10f64.powf(t), Some(3))
                 }
             }
             Scale::Log2 { .. } => {
                 if near_int && t.round() >= 0.0 && t.round() <= 40.0 {
                     format!("{}", 2u64.pow(t.round() as u32))
                 } else {
-                    fmt_sig(2f64.powf(t))
+                    fmt_num(2f64.powf(t), Some(3))
                 }
             }
         }
     }
-}
-
-/// A tick label of a linear axis: at most 6 significant decimals, no float noise.
-pub(crate) fn fmt_tick(v: f64) -> String {
-    if v.abs() < 1e-12 {
-        return "0".to_string();
-    }
-    if v.abs() >= 1e6 || v.abs() < 1e-3 {
-        return format!("{v:.1e}");
-    }
-    let s = format!("{v:.6}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// One axis of a chart.
@@ -170,8 +161,12 @@ pub(crate) fn axis_range(values: impl Iterator<Item = f64>, axis: &Axis) -> (f64
 }
 
 /// A linear coordinate over transformed values with chosen major ticks (grid lines with
-/// labels) and minor ticks (light grid lines): decades and 2..9 subdivisions on log axes,
-/// 1-2-2.5-5 steps on linear ones, category positions on box plots.
+/// labels) and minor ticks (light grid lines): on linear axes plotters' own key points
+/// ([`linear_ticks`]); on log axes decades with 2..9 subdivisions, 1-2-5 labels over a few
+/// decades, every k-th decade over many, and ordinary ticks under one decade
+/// ([`log_ticks`]: plotters' `LogCoord` labels only powers of the base, so a span under a
+/// decade gets one label or none, and it works on untransformed values where these charts
+/// clamp at a floor first); category positions on box plots.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Ticked {
     lo: f64,
@@ -180,35 +175,29 @@ pub(crate) struct Ticked {
     minor: Vec<f64>,
 }
 
-/// A 1-2-2.5-5 step giving about `target` intervals over `span`, and its minor division.
-pub(crate) fn nice_step(span: f64, target: usize) -> (f64, f64) {
-    let raw = (span / target.max(1) as f64).max(f64::MIN_POSITIVE);
-    let mag = 10f64.powf(raw.log10().floor());
-    for (m, div) in [(1.0, 5.0), (2.0, 4.0), (2.5, 5.0), (5.0, 5.0)] {
-        if m * mag >= raw * (1.0 - 1e-9) {
-            return (m * mag, div);
-        }
-    }
-    (10.0 * mag, 5.0)
-}
-
-/// Multiples of `step` in [lo, hi] (at most 2000).
-pub(crate) fn multiples(lo: f64, hi: f64, step: f64) -> Vec<f64> {
-    if step.is_nan() || step <= 0.0 || !lo.is_finite() || !hi.is_finite() || (hi - lo) / step > 2000.0 {
-        return Vec::new();
-    }
-    let (k0, k1) = ((lo / step - 1e-9).ceil() as i64, (hi / step + 1e-9).floor() as i64);
-    (k0..=k1).map(|k| k as f64 * step).map(|v| if v.abs() < 1e-12 * step { 0.0 } else { v }).collect()
-}
-
-pub(crate) fn without(minor: Vec<f64>, major: &[f64], tol: f64) -> Vec<f64> {
-    minor.into_iter().filter(|m| major.iter().all(|x| (x - m).abs() > tol)).collect()
-}
-
+/// About `target` major intervals over [lo, hi] and 5 minor ones per major one, from
+/// plotters' key points of a linear f64 range (steps 1, 2 and 5 times a power of ten; the
+/// light points without the bold ones).
 pub(crate) fn linear_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, Vec<f64>) {
-    let (step, div) = nice_step(hi - lo, target);
-    let major = multiples(lo, hi, step);
-    let minor = without(multiples(lo, hi, step / div), &major, 1e-6 * step);
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return (Vec::new(), Vec::new());
+    }
+    let coord = RangedCoordf64::from(lo..hi);
+    let bold = target + 1;
+    let major = coord.key_points(BoldPoints(bold));
+    let step = match major.as_slice() {
+        [a, b, ..] => b - a,
+        _ => hi - lo,
+    };
+    // plotters' sums can leave 1e-17 where 0 is meant
+    let zero = |v: f64| if v.abs() < 1e-9 * step { 0.0 } else { v };
+    let major: Vec<f64> = major.into_iter().map(zero).collect();
+    let minor = coord
+        .key_points(LightPoints::new(bold, 5 * bold))
+        .into_iter()
+        .map(zero)
+        .filter(|m| major.iter().all(|x| (x - m).abs() > 1e-6 * step))
+        .collect();
     (major, minor)
 }
 
@@ -267,7 +256,7 @@ impl Ticked {
 impl ValueFormatter<f64> for Ticked {
     /// The linear tick label (every chart sets its own formatter on top).
     fn format(value: &f64) -> String {
-        fmt_tick(*value)
+        fmt_num(*value, Some(6))
     }
 }
 
@@ -328,7 +317,7 @@ mod tests {
         assert_eq!(s.label(-3.0), "0.001");
         assert_eq!(s.label(-16.0), "1e-16");
         assert_eq!(Scale::Log2 { floor: 1.0 }.label(3.0), "8");
-        assert_eq!(fmt_tick(0.30000000000000004), "0.3");
+        assert_eq!(fmt_num(0.30000000000000004, Some(6)), "0.3");
     }
 
     #[test]
