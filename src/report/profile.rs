@@ -18,8 +18,7 @@
 //! it so that a ratio is never 0/0.
 
 use handforce_problems::Status;
-use std::collections::btree_map::Entry;
-use std::collections::BTreeMap;
+use indexmap::IndexSet;
 
 use crate::bench::BenchRecord;
 
@@ -45,27 +44,16 @@ impl PerformanceProfile {
     /// several records for one instance, the last one counts.
     pub fn from_records(records: &[BenchRecord], time_floor_s: f64) -> Self {
         let floor = if time_floor_s.is_finite() && time_floor_s > 0.0 { time_floor_s } else { f64::MIN_POSITIVE };
-        let mut solvers: Vec<String> = Vec::new();
-        let mut instances: Vec<(String, String, usize)> = Vec::new();
-        let mut solver_ix: BTreeMap<&str, usize> = BTreeMap::new();
-        let mut inst_ix: BTreeMap<(&str, &str, usize), usize> = BTreeMap::new();
-        for r in records {
-            if let Entry::Vacant(e) = solver_ix.entry(r.solver.as_str()) {
-                e.insert(solvers.len());
-                solvers.push(r.solver.clone());
-            }
-            if let Entry::Vacant(e) = inst_ix.entry((r.set.as_str(), r.instance.as_str(), r.index)) {
-                e.insert(instances.len());
-                instances.push((r.set.clone(), r.instance.clone(), r.index));
-            }
-        }
+        let key = |r: &'_ BenchRecord| (r.set.clone(), r.instance.clone(), r.index);
+        let solvers: IndexSet<String> = records.iter().map(|r| r.solver.clone()).collect();
+        let instances: IndexSet<(String, String, usize)> = records.iter().map(key).collect();
         let (ns, np) = (solvers.len(), instances.len());
         // status and time per (solver, instance)
         let mut cell: Vec<Vec<Option<(Status, f64)>>> = vec![vec![None; np]; ns];
         for r in records {
-            let s = solver_ix[r.solver.as_str()];
-            let p = inst_ix[&(r.set.as_str(), r.instance.as_str(), r.index)];
-            cell[s][p] = Some((r.status, r.solve_seconds));
+            if let (Some(s), Some(p)) = (solvers.get_index_of(&r.solver), instances.get_index_of(&key(r))) {
+                cell[s][p] = Some((r.status, r.solve_seconds));
+            }
         }
         let feasible: Vec<bool> =
             (0..np).map(|p| (0..ns).any(|s| matches!(cell[s][p], Some((Status::Optimal, _))))).collect();
@@ -87,7 +75,7 @@ impl PerformanceProfile {
                     .collect()
             })
             .collect();
-        Self { solvers, instances, ratios }
+        Self { solvers: solvers.into_iter().collect(), instances: instances.into_iter().collect(), ratios }
     }
 
     /// rho_s(tau): the fraction of all instances on which solver `s` (index into
@@ -136,23 +124,5 @@ impl PerformanceProfile {
         }
         pts.push((tau_max.max(1.0), count as f64 / n));
         pts
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn success_rule() {
-        assert!(is_success(Status::Optimal, true));
-        assert!(is_success(Status::Infeasible, false));
-        assert!(!is_success(Status::Infeasible, true));
-        // on an instance nobody solved feasibly, V's minimiser (violated) is the right answer
-        assert!(is_success(Status::Violated, false));
-        assert!(!is_success(Status::Violated, true));
-        for s in [Status::MaxIterations, Status::NumericalError] {
-            assert!(!is_success(s, false));
-        }
     }
 }

@@ -3,6 +3,8 @@
 //! previous tick's forces (`BenchConfig::warm`); what it pays per tick is the warm time,
 //! against a budget of one control period.
 
+use indexmap::IndexSet;
+
 use crate::bench::{median, percentile, BenchRecord};
 
 /// One control period at 1 kHz, microseconds: the budget the report compares warm solve
@@ -53,12 +55,9 @@ impl WarmRow {
 /// `None` when there are no warm records.
 pub fn warm_rows(records: &[BenchRecord], warm: &[BenchRecord], solvers: &[String]) -> Option<(String, Vec<WarmRow>)> {
     let set = warm.first()?.set.clone();
-    let mut order: Vec<String> = solvers.iter().filter(|s| warm.iter().any(|w| &w.solver == *s)).cloned().collect();
-    for w in warm {
-        if !order.contains(&w.solver) {
-            order.push(w.solver.clone());
-        }
-    }
+    let mut order: IndexSet<String> =
+        solvers.iter().filter(|s| warm.iter().any(|w| &w.solver == *s)).cloned().collect();
+    order.extend(warm.iter().map(|w| w.solver.clone()));
     let rows = order
         .into_iter()
         .map(|solver| {

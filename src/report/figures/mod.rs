@@ -14,6 +14,8 @@ use solvers::{solver_figures, warm_figure};
 use throughput::throughput_figure;
 use trajectory::trajectory_figures;
 
+use indexmap::IndexSet;
+
 use super::data::ReportInputs;
 use super::plots::Palette;
 use super::{FigureInfo, ReportError, Section, Skipped};
@@ -41,16 +43,12 @@ pub(super) fn skip(section: Section, title: &str, reason: &str) -> Skipped {
 
 /// Solvers and sets in the order of their first record.
 pub(crate) fn order<'a>(records: impl IntoIterator<Item = &'a BenchRecord>) -> (Vec<String>, Vec<String>) {
-    let (mut solvers, mut sets) = (Vec::<String>::new(), Vec::<String>::new());
+    let (mut solvers, mut sets) = (IndexSet::new(), IndexSet::new());
     for r in records {
-        if !solvers.contains(&r.solver) {
-            solvers.push(r.solver.clone());
-        }
-        if !sets.contains(&r.set) {
-            sets.push(r.set.clone());
-        }
+        solvers.insert(r.solver.clone());
+        sets.insert(r.set.clone());
     }
-    (solvers, sets)
+    (solvers.into_iter().collect(), sets.into_iter().collect())
 }
 
 /// A file-name-safe form of `s`.

@@ -5,8 +5,9 @@
 use super::{figure, skip, FigureSet};
 use crate::report::data::ReportInputs;
 use crate::report::plots::{render_xy, Axis, Line, Palette, XyChart};
-use crate::report::stats::fmt_sig;
 use crate::report::{ReportError, Section};
+use handforce_problems::number::fmt_num;
+use indexmap::IndexSet;
 
 pub(super) const T_THROUGHPUT: &str = "Throughput with 1 and 2 threads";
 
@@ -22,12 +23,7 @@ pub(super) fn throughput_figure(
         out.skipped.push(skip(Section::Solvers, T_THROUGHPUT, "no throughput measurement"));
         return Ok(());
     }
-    let mut solvers: Vec<&str> = Vec::new();
-    for r in rows {
-        if !solvers.contains(&r.solver.as_str()) {
-            solvers.push(&r.solver);
-        }
-    }
+    let solvers: IndexSet<&str> = rows.iter().map(|r| r.solver.as_str()).collect();
     let set = &rows[0].set;
     let instances = rows[0].instances;
     let mut c = XyChart::new(
@@ -50,9 +46,9 @@ pub(super) fn throughput_figure(
             if last.threads > 1 {
                 parts.push(format!(
                     "{s} {} -> {} per second ({}x with {} threads)",
-                    fmt_sig(one.per_second()),
-                    fmt_sig(last.per_second()),
-                    fmt_sig(last.per_second() / one.per_second()),
+                    fmt_num(one.per_second(), Some(3)),
+                    fmt_num(last.per_second(), Some(3)),
+                    fmt_num(last.per_second() / one.per_second(), Some(3)),
                     last.threads
                 ));
             }

@@ -8,8 +8,9 @@ use handforce_problems::Status;
 use crate::bench::SummaryRow;
 use crate::report::data::ReportInputs;
 use crate::report::figures::order;
-use crate::report::stats::fmt_sig;
 use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
+use handforce_problems::number::fmt_num;
+use indexmap::{IndexMap, IndexSet};
 
 /// The opening paragraph: one sentence per finding, generated from the records, the summary
 /// and the trajectory.
@@ -44,12 +45,7 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
     }
 
     // fastest per set
-    let mut set_order: Vec<&str> = Vec::new();
-    for r in summary {
-        if !set_order.contains(&r.set.as_str()) {
-            set_order.push(&r.set);
-        }
-    }
+    let set_order: IndexSet<&str> = summary.iter().map(|r| r.set.as_str()).collect();
     for set in set_order {
         let rows: Vec<&SummaryRow> =
             summary.iter().filter(|r| r.set == set && r.median_solve_seconds.is_finite()).collect();
@@ -74,12 +70,12 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         };
         cand.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
         let Some(best) = cand.first() else { continue };
-        let us = |r: &SummaryRow| format!("{} us", fmt_sig(r.median_solve_seconds * 1e6));
+        let us = |r: &SummaryRow| format!("{} us", fmt_num(r.median_solve_seconds * 1e6, Some(3)));
         let reference = rows.iter().find(|r| r.solver == opt.reference_solver);
         let tail = match reference {
             Some(rf) if rf.solver != best.solver && rf.median_solve_seconds > 0.0 => format!(
                 ", {}x the median of {} ({})",
-                fmt_sig(best.median_solve_seconds / rf.median_solve_seconds),
+                fmt_num(best.median_solve_seconds / rf.median_solve_seconds, Some(3)),
                 rf.solver,
                 us(rf)
             ),
@@ -87,7 +83,7 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
                 Some(next) if best.median_solve_seconds > 0.0 => format!(
                     "; the next, {}, takes {}x as long ({})",
                     next.solver,
-                    fmt_sig(next.median_solve_seconds / best.median_solve_seconds),
+                    fmt_num(next.median_solve_seconds / best.median_solve_seconds, Some(3)),
                     us(next)
                 ),
                 _ => String::new(),
@@ -97,7 +93,9 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
         let faster: Vec<String> = rows
             .iter()
             .filter(|r| r.median_solve_seconds < best.median_solve_seconds && best.median_solve_seconds > 0.0)
-            .map(|r| format!("{} ({}x)", r.solver, fmt_sig(r.median_solve_seconds / best.median_solve_seconds)))
+            .map(|r| {
+                format!("{} ({}x)", r.solver, fmt_num(r.median_solve_seconds / best.median_solve_seconds, Some(3)))
+            })
             .collect();
         let mut tail = tail;
         if !faster.is_empty() {
@@ -154,18 +152,18 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
                     "The exact solvers ({}) agree on all {compared} instances where each returned optimal: worst \
                      relative difference in V {} (tolerance {}).{rest}",
                     names.join(", "),
-                    fmt_sig(worst.0),
-                    fmt_sig(opt.agreement_tolerance)
+                    fmt_num(worst.0, Some(3)),
+                    fmt_num(opt.agreement_tolerance, Some(3))
                 ));
             } else {
                 out.push(format!(
                     "The exact solvers ({}) disagree: worst relative difference in V {} ({} on {}), above the \
                      tolerance {}, over {compared} instances where each returned optimal.{rest}",
                     names.join(", "),
-                    fmt_sig(worst.0),
+                    fmt_num(worst.0, Some(3)),
                     worst.1,
                     worst.2,
-                    fmt_sig(opt.agreement_tolerance)
+                    fmt_num(opt.agreement_tolerance, Some(3))
                 ));
             }
         } else if exact.len() == 1 {
@@ -192,8 +190,11 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
                 .filter(|v| v.is_finite())
                 .fold(f64::NAN, f64::max);
             let list: Vec<String> = counts.iter().map(|(st, n)| format!("{n} {st}")).collect();
-            let wv =
-                if worst_v.is_finite() { format!(", worst violation {} N", fmt_sig(worst_v)) } else { String::new() };
+            let wv = if worst_v.is_finite() {
+                format!(", worst violation {} N", fmt_num(worst_v, Some(3)))
+            } else {
+                String::new()
+            };
             parts.push(format!("{s}: {}{wv}", list.join(", ")));
         }
         if parts.is_empty() {
@@ -215,10 +216,10 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
                  ({} us cold). Within a 1 kHz period ({} us) at the 95th percentile: {}.",
                 b.warm_us.len(),
                 b.solver,
-                fmt_sig(b.warm_median_us()),
-                fmt_sig(b.warm_p95_us()),
-                fmt_sig(crate::bench::median(&b.cold_us)),
-                fmt_sig(CONTROL_BUDGET_US),
+                fmt_num(b.warm_median_us(), Some(3)),
+                fmt_num(b.warm_p95_us(), Some(3)),
+                fmt_num(crate::bench::median(&b.cold_us), Some(3)),
+                fmt_num(CONTROL_BUDGET_US, Some(3)),
                 if fit.is_empty() { "none".to_string() } else { fit.join(", ") }
             ));
         }
@@ -235,7 +236,7 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
             (Some(a), Some(b)) => b - a,
             _ => 0.0,
         };
-        let mut s = format!("The simulated motion covers {} s in {n} ticks", fmt_sig(span));
+        let mut s = format!("The simulated motion covers {} s in {n} ticks", fmt_num(span, Some(3)));
         if t.reference_m.len() == n && t.actual_m.len() == n && n > 0 {
             let e = t
                 .reference_m
@@ -244,7 +245,7 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
                 .map(|(r, a)| 1e3 * ((r[0] - a[0]).powi(2) + (r[1] - a[1]).powi(2) + (r[2] - a[2]).powi(2)).sqrt())
                 .filter(|v| v.is_finite())
                 .fold(0.0, f64::max);
-            s.push_str(&format!(": largest tracking error {} mm", fmt_sig(e)));
+            s.push_str(&format!(": largest tracking error {} mm", fmt_num(e, Some(3))));
         }
         let tmin = t
             .tensions
@@ -253,11 +254,11 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
             .filter(|v| v.is_finite())
             .fold(f64::INFINITY, f64::min);
         if tmin.is_finite() {
-            s.push_str(&format!("; smallest tendon tension {} N", fmt_sig(tmin)));
+            s.push_str(&format!("; smallest tendon tension {} N", fmt_num(tmin, Some(3))));
             if let Some(lim) = t.tension_min_n {
                 s.push_str(&format!(
                     " (t_min = {} N{})",
-                    fmt_sig(lim),
+                    fmt_num(lim, Some(3)),
                     if tmin < lim { ", violated" } else { ", respected" }
                 ));
             }
@@ -269,13 +270,13 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
             .filter(|v| v.is_finite())
             .fold(f64::INFINITY, f64::min);
         if cmin.is_finite() {
-            s.push_str(&format!("; smallest contact margin {} N", fmt_sig(cmin)));
+            s.push_str(&format!("; smallest contact margin {} N", fmt_num(cmin, Some(3))));
         }
         if let Some(r) = t.flexor_ratio.filter(|r| r.is_finite()) {
             s.push_str(&format!(
                 "; tendons 1 and 3 carry a median {} times the mean of tendons 2 and 4-8 ({}; the \
                  paper: about an order of magnitude)",
-                fmt_sig(r),
+                fmt_num(r, Some(3)),
                 t.tension_finger
             ));
         }
@@ -299,16 +300,16 @@ fn flop_rate(records: &[crate::bench::BenchRecord]) -> Option<String> {
             let g: Vec<f64> =
                 rated.iter().filter(|(r, _)| r.set == set && &r.solver == s).map(|(_, f)| f.gflops).collect();
             let m = crate::bench::median(&g);
-            format!("{s} {} GFLOP/s ({}% of peak)", fmt_sig(m), fmt_sig(100.0 * m / peak))
+            format!("{s} {} GFLOP/s ({}% of peak)", fmt_num(m, Some(3)), fmt_num(100.0 * m / peak, Some(3)))
         })
         .collect();
     Some(format!(
         "Per Newton iteration on {set} (e = {dim}, {} flops an iteration by the count of \
          `newton::iteration_flops`), median over instances: {}; the peak, a 64 x 64 syrk in the \
          same run, was {} GFLOP/s.",
-        fmt_sig(big.flops.map_or(f64::NAN, |f| f.iteration_flops)),
+        fmt_num(big.flops.map_or(f64::NAN, |f| f.iteration_flops), Some(3)),
         parts.join(", "),
-        fmt_sig(peak)
+        fmt_num(peak, Some(3))
     ))
 }
 
@@ -335,8 +336,8 @@ fn passes_spent(records: &[crate::bench::BenchRecord]) -> Option<String> {
                 let most = rows.iter().filter_map(|r| r.passes).max().unwrap_or(0);
                 Some(format!(
                     "on {set} a median of {} passes (at most {most}) and {} interior-point iterations in all",
-                    fmt_sig(crate::bench::median(&passes)),
-                    fmt_sig(crate::bench::median(&iterations))
+                    fmt_num(crate::bench::median(&passes), Some(3)),
+                    fmt_num(crate::bench::median(&iterations), Some(3))
                 ))
             })
             .collect();
@@ -358,23 +359,18 @@ pub const MATCHED_GAP: f64 = 1e-6;
 /// such tolerance, fastest first (the comparison at matched accuracy).
 fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
     let rows = crate::bench::summarise(&inputs.precision_records);
-    let mut sets: Vec<&str> = Vec::new();
-    for r in &rows {
-        if !sets.contains(&r.set.as_str()) {
-            sets.push(&r.set);
-        }
-    }
+    let sets: IndexSet<&str> = rows.iter().map(|r| r.set.as_str()).collect();
     let mut out = Vec::new();
     for set in sets {
         // per solver, its fastest accurate row
-        let mut best: Vec<&SummaryRow> = Vec::new();
+        let mut fastest: IndexMap<&str, &SummaryRow> = IndexMap::new();
         for r in rows.iter().filter(|r| r.set == set && r.solved == r.instances && r.worst_gap <= MATCHED_GAP) {
-            match best.iter_mut().find(|b| b.solver == r.solver) {
-                Some(b) if r.median_solve_seconds < b.median_solve_seconds => *b = r,
-                Some(_) => {}
-                None => best.push(r),
+            let b = fastest.entry(r.solver.as_str()).or_insert(r);
+            if r.median_solve_seconds < b.median_solve_seconds {
+                *b = r;
             }
         }
+        let mut best: Vec<&SummaryRow> = fastest.into_values().collect();
         best.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
         let Some(first) = best.first() else { continue };
         let tol = |r: &SummaryRow| r.tolerance.map_or("default".to_string(), |t| format!("{t:e}"));
@@ -384,7 +380,7 @@ fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
                 format!(
                     "{} {}x (tolerance {})",
                     r.solver,
-                    fmt_sig(r.median_solve_seconds / first.median_solve_seconds),
+                    fmt_num(r.median_solve_seconds / first.median_solve_seconds, Some(3)),
                     tol(r)
                 )
             })
@@ -393,10 +389,10 @@ fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
             "At matched accuracy on {set} (the work-precision sweep, first {} instances: every answer optimal and \
              within {} of the best V), {} is fastest at tolerance {} (median {} us){}.",
             first.instances,
-            fmt_sig(MATCHED_GAP),
+            fmt_num(MATCHED_GAP, Some(3)),
             first.solver,
             tol(first),
-            fmt_sig(first.median_solve_seconds * 1e6),
+            fmt_num(first.median_solve_seconds * 1e6, Some(3)),
             if others.is_empty() { String::new() } else { format!("; then {}", others.join(", ")) }
         ));
     }

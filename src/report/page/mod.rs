@@ -10,10 +10,11 @@ pub use document::{escape_html, escape_md};
 pub use findings::findings;
 
 use document::{Align, Block, Cell, Document};
+use handforce_problems::number::fmt_num;
+use indexmap::IndexMap;
 
 use super::data::ReportInputs;
 use super::plots::Palette;
-use super::stats::fmt_sig;
 use super::{FigureInfo, Section, Skipped};
 use crate::bench::SummaryRow;
 
@@ -32,23 +33,14 @@ const SUMMARY_HEAD: [&str; 12] = [
     "worst violation [N]",
 ];
 
-/// 0 as "0", anything else with 3 significant digits in scientific notation.
-fn sci(v: f64) -> String {
-    if v == 0.0 {
-        "0".to_string()
-    } else {
-        format!("{v:.2e}")
-    }
-}
-
 /// Summary rows as table rows, grouped by set in order of appearance.
 fn summary_rows(summary: &[SummaryRow], reference: &str, palette: &Palette) -> Vec<(String, Vec<Vec<Cell>>)> {
-    let mut sets: Vec<(String, Vec<Vec<Cell>>)> = Vec::new();
+    let mut sets: IndexMap<String, Vec<Vec<Cell>>> = IndexMap::new();
     for r in summary {
         let rf = summary.iter().find(|x| x.set == r.set && x.solver == reference);
         let ratio = match rf {
             Some(rf) if rf.median_solve_seconds > 0.0 && r.median_solve_seconds.is_finite() => {
-                format!("{}x", fmt_sig(r.median_solve_seconds / rf.median_solve_seconds))
+                format!("{}x", fmt_num(r.median_solve_seconds / rf.median_solve_seconds, Some(3)))
             }
             _ => "-".to_string(),
         };
@@ -59,19 +51,16 @@ fn summary_rows(summary: &[SummaryRow], reference: &str, palette: &Palette) -> V
             r.violated.to_string().into(),
             r.infeasible.to_string().into(),
             r.failed.to_string().into(),
-            fmt_sig(r.median_solve_seconds * 1e6).into(),
-            fmt_sig(r.p95_solve_seconds * 1e6).into(),
+            fmt_num(r.median_solve_seconds * 1e6, Some(3)).into(),
+            fmt_num(r.p95_solve_seconds * 1e6, Some(3)).into(),
             ratio.into(),
-            fmt_sig(r.median_iterations).into(),
-            sci(r.worst_gap).into(),
-            sci(r.worst_violation).into(),
+            fmt_num(r.median_iterations, Some(3)).into(),
+            fmt_num(r.worst_gap, Some(3)).into(),
+            fmt_num(r.worst_violation, Some(3)).into(),
         ];
-        match sets.iter_mut().find(|(s, _)| *s == r.set) {
-            Some((_, rows)) => rows.push(row),
-            None => sets.push((r.set.clone(), vec![row])),
-        }
+        sets.entry(r.set.clone()).or_default().push(row);
     }
-    sets
+    sets.into_iter().collect()
 }
 
 /// Everything a page shows.
