@@ -4,26 +4,35 @@ use handforce_problems::Solution;
 use serde_json::{json, Value};
 
 /// The keys of `solve --json`: `instance, solver, status, objective, max_violation,
-/// min_margin, iterations, setup_seconds, solve_seconds, y`. Non-finite numbers become `null`.
+/// min_margin, iterations, setup_seconds, solve_seconds, y`. Non-finite numbers become `null`
+/// (serde_json writes every non-finite f64 so).
 pub fn solution_json(instance: &str, s: &Solution) -> Value {
     json!({
         "instance": instance,
         "solver": s.solver,
         "status": s.status.as_str(),
-        "objective": finite(s.objective),
-        "max_violation": finite(s.max_violation),
-        "min_margin": finite(s.min_margin),
+        "objective": s.objective,
+        "max_violation": s.max_violation,
+        "min_margin": s.min_margin,
         "iterations": s.iterations,
         "setup_seconds": s.setup_seconds,
         "solve_seconds": s.solve_seconds,
-        "y": s.y.iter().map(|v| finite(*v)).collect::<Vec<_>>(),
+        "y": s.y.as_slice(),
     })
 }
 
-fn finite(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    /// What `solution_json` relies on: serde_json writes a non-finite f64 as `null`, alone or
+    /// in a slice, and a finite one as before.
+    #[test]
+    fn serde_json_writes_non_finite_numbers_as_null() {
+        let y = [1.5, f64::NAN, f64::INFINITY, -1e-310];
+        let v = json!({ "objective": f64::NEG_INFINITY, "gap": 0.25, "y": y.as_slice() });
+        assert!(v["objective"].is_null());
+        assert_eq!(v["gap"], json!(0.25));
+        assert_eq!(serde_json::to_string(&v["y"]).unwrap(), "[1.5,null,null,-1e-310]");
     }
 }

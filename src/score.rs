@@ -200,21 +200,13 @@ pub fn score(answers: &[Answer], targets: &[TargetSet], registry: &Registry) -> 
     Ok(out)
 }
 
-fn finite(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
-    }
-}
-
 /// The JSON row of one scored answer: the keys of `solve --json` plus `gap` and `line`; an
 /// error row has `status: null` and `error`.
 pub fn scored_json(s: &Scored) -> Value {
     match &s.result {
         Ok(sol) => {
             let mut row = crate::output::solution_json(&s.answer.instance, sol);
-            row["gap"] = finite(s.gap);
+            row["gap"] = json!(s.gap);
             row["line"] = json!(s.answer.line);
             row
         }

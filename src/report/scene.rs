@@ -2,11 +2,12 @@
 //! orthographic (axonometric) projection: segments stay segments and spheres project to
 //! circles of the same radius. Items are painted far to near.
 
+use handforce_problems::number::fmt_num;
+use nalgebra::Vector3;
 use plotters::prelude::*;
 
 use super::data::{SegmentKind, Snapshot, SphereKind, ViewAngles};
 use super::plots::{equalise, house_mesh, plot_err, svg_document, Scale, Ticked, FONT};
-use super::stats::fmt_sig;
 use super::ReportError;
 
 /// An orthographic projection onto the screen plane of a viewer at azimuth a and elevation e
@@ -16,15 +17,11 @@ use super::ReportError;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Projection {
     /// Screen right, unit.
-    pub r: [f64; 3],
+    pub r: Vector3<f64>,
     /// Screen up, unit.
-    pub u: [f64; 3],
+    pub u: Vector3<f64>,
     /// Towards the viewer, unit.
-    pub w: [f64; 3],
-}
-
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    pub w: Vector3<f64>,
 }
 
 impl Projection {
@@ -32,15 +29,20 @@ impl Projection {
     pub fn new(view: ViewAngles) -> Self {
         let (sa, ca) = view.azimuth_deg.to_radians().sin_cos();
         let (se, ce) = view.elevation_deg.to_radians().sin_cos();
-        Self { r: [-sa, ca, 0.0], u: [-se * ca, -se * sa, ce], w: [ce * ca, ce * sa, se] }
+        Self {
+            r: Vector3::new(-sa, ca, 0.0),
+            u: Vector3::new(-se * ca, -se * sa, ce),
+            w: Vector3::new(ce * ca, ce * sa, se),
+        }
     }
     /// Screen coordinates of `p` (same units as `p`).
     pub fn project(&self, p: &[f64; 3]) -> (f64, f64) {
-        (dot(&self.r, p), dot(&self.u, p))
+        let p = Vector3::from(*p);
+        (self.r.dot(&p), self.u.dot(&p))
     }
     /// Distance towards the viewer (larger is nearer).
     pub fn depth(&self, p: &[f64; 3]) -> f64 {
-        dot(&self.w, p)
+        self.w.dot(&Vector3::from(*p))
     }
 }
 
@@ -136,8 +138,9 @@ pub fn render_snapshots(
         let inner = root.titled(title, (FONT, 22)).map_err(plot_err(figure))?;
         let panels = inner.split_evenly((rows, cols));
         for (k, (panel, its)) in panels.iter().zip(&all).enumerate() {
-            let area =
-                panel.titled(&format!("t = {} s", fmt_sig(snaps[k].time_s)), (FONT, 16)).map_err(plot_err(figure))?;
+            let area = panel
+                .titled(&format!("t = {} s", fmt_num(snaps[k].time_s, Some(3))), (FONT, 16))
+                .map_err(plot_err(figure))?;
             let (w, h) = area.dim_in_pixel();
             let (mut xr, mut yr) = (bx, by);
             equalise(&mut xr, &mut yr, (w.saturating_sub(8 * 2 + 56), h.saturating_sub(8 * 2 + 40)));
@@ -231,14 +234,10 @@ mod tests {
     fn projection_is_orthonormal_and_right_handed() {
         let p = Projection::new(ViewAngles { azimuth_deg: 35.0, elevation_deg: 25.0 });
         for a in [&p.r, &p.u, &p.w] {
-            assert!((dot(a, a) - 1.0).abs() < 1e-12);
+            assert!((a.norm() - 1.0).abs() < 1e-12);
         }
-        assert!(dot(&p.r, &p.u).abs() < 1e-12 && dot(&p.r, &p.w).abs() < 1e-12 && dot(&p.u, &p.w).abs() < 1e-12);
-        let cross =
-            [p.r[1] * p.u[2] - p.r[2] * p.u[1], p.r[2] * p.u[0] - p.r[0] * p.u[2], p.r[0] * p.u[1] - p.r[1] * p.u[0]];
-        for (c, w) in cross.iter().zip(&p.w) {
-            assert!((c - w).abs() < 1e-12);
-        }
+        assert!(p.r.dot(&p.u).abs() < 1e-12 && p.r.dot(&p.w).abs() < 1e-12 && p.u.dot(&p.w).abs() < 1e-12);
+        assert!((p.r.cross(&p.u) - p.w).amax() < 1e-12);
         // looking from the front (azimuth 0, elevation 0): y to the right, z up
         let f = Projection::new(ViewAngles { azimuth_deg: 0.0, elevation_deg: 0.0 });
         assert_eq!(f.project(&[5.0, 2.0, 3.0]), (2.0, 3.0));

@@ -7,8 +7,9 @@ use super::{figure, skip, FigureSet};
 use crate::report::data::{Plane, TrajectoryData};
 use crate::report::plots::{render_xy, series_colour, Axis, HLine, Line, XyChart};
 use crate::report::scene::render_snapshots;
-use crate::report::stats::{first_min, fmt_sig};
+use crate::report::stats::first_min;
 use crate::report::{ReportError, Section};
+use handforce_problems::number::fmt_num;
 
 /// Check that every per-tick series of `t` has one value per tick.
 pub(crate) fn validate(t: &TrajectoryData) -> Result<(), ReportError> {
@@ -48,9 +49,8 @@ pub(crate) fn validate(t: &TrajectoryData) -> Result<(), ReportError> {
         return Err(bad("trajectory.reference_limit".into(), t.reference_limit.len()));
     }
     if let Some(p) = &t.plane {
-        let norm = |a: &[f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-        let d = p.u[0] * p.v[0] + p.u[1] * p.v[1] + p.u[2] * p.v[2];
-        if (norm(&p.u) - 1.0).abs() > 1e-6 || (norm(&p.v) - 1.0).abs() > 1e-6 || d.abs() > 1e-6 {
+        let (u, v) = (Vector3::from(p.u), Vector3::from(p.v));
+        if (u.norm() - 1.0).abs() > 1e-6 || (v.norm() - 1.0).abs() > 1e-6 || u.dot(&v).abs() > 1e-6 {
             return Err(ReportError::Input {
                 field: "trajectory.plane".into(),
                 reason: "u and v must be orthonormal".into(),
@@ -65,7 +65,7 @@ pub(crate) fn validate(t: &TrajectoryData) -> Result<(), ReportError> {
 /// vertical component, and each axis' largest component is positive otherwise.
 pub(crate) fn fit_plane(pts: &[[f64; 3]]) -> Plane {
     let finite: Vec<Vector3<f64>> =
-        pts.iter().filter(|p| p.iter().all(|v| v.is_finite())).map(|p| Vector3::new(p[0], p[1], p[2])).collect();
+        pts.iter().map(|p| Vector3::from(*p)).filter(|p| p.iter().all(|v| v.is_finite())).collect();
     let n = finite.len().max(1) as f64;
     let c = finite.iter().fold(Vector3::zeros(), |a, p| a + p) / n;
     let mut cov = Matrix3::zeros();
@@ -79,21 +79,20 @@ pub(crate) fn fit_plane(pts: &[[f64; 3]]) -> Plane {
     let orient = |v: Vector3<f64>, prefer_up: bool| -> [f64; 3] {
         let k = if prefer_up && v[2].abs() > 1e-9 { 2 } else { v.iamax() };
         let v = if v[k] < 0.0 { -v } else { v };
-        [v[0], v[1], v[2]]
+        v.into()
     };
     let u = orient(eig.eigenvectors.column(idx[0]).into_owned(), false);
     let v = orient(eig.eigenvectors.column(idx[1]).into_owned(), true);
-    Plane { origin_m: [c[0], c[1], c[2]], u, v, u_label: "in-plane axis 1".into(), v_label: "in-plane axis 2".into() }
+    Plane { origin_m: c.into(), u, v, u_label: "in-plane axis 1".into(), v_label: "in-plane axis 2".into() }
 }
 
 pub(super) fn in_plane(p: &[f64; 3], plane: &Plane) -> (f64, f64) {
-    let d = [p[0] - plane.origin_m[0], p[1] - plane.origin_m[1], p[2] - plane.origin_m[2]];
-    let dot = |a: &[f64; 3]| d[0] * a[0] + d[1] * a[1] + d[2] * a[2];
-    (1e3 * dot(&plane.u), 1e3 * dot(&plane.v))
+    let d = Vector3::from(*p) - Vector3::from(plane.origin_m);
+    (1e3 * d.dot(&Vector3::from(plane.u)), 1e3 * d.dot(&Vector3::from(plane.v)))
 }
 
 pub(super) fn dist_mm(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    1e3 * ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    1e3 * (Vector3::from(*a) - Vector3::from(*b)).norm()
 }
 
 pub(super) const T_SNAP: &str = "Hand and object at four instants (paper Fig. 3)";
@@ -130,15 +129,15 @@ pub(super) fn trajectory_figures(
     } else {
         let title = format!("Hand and object at {} instants", t.snapshots.len());
         let svg = render_snapshots(&title, &t.snapshots, t.view, "snapshots")?;
-        let times: Vec<String> = t.snapshots.iter().map(|s| format!("{} s", fmt_sig(s.time_s))).collect();
+        let times: Vec<String> = t.snapshots.iter().map(|s| format!("{} s", fmt_num(s.time_s, Some(3)))).collect();
         let caption = format!(
             "The hand (phalanges as thick segments, tendons thin red) and the object (blue) with the \
              fingerpads (orange) at t = {}, as in the paper's Fig. 3. Orthographic projection seen from \
              azimuth {} deg and elevation {} deg (world z up), the same scale in every panel; the small \
              triad in the first panel shows the world axes.",
             times.join(", "),
-            fmt_sig(t.view.azimuth_deg),
-            fmt_sig(t.view.elevation_deg)
+            fmt_num(t.view.azimuth_deg, Some(3)),
+            fmt_num(t.view.elevation_deg, Some(3))
         );
         out.figures.push(figure("fig_snapshots.svg", S, T_SNAP, caption, svg));
     }
@@ -192,7 +191,7 @@ pub(super) fn trajectory_figures(
              projected on {}, millimetres from the plane origin, equal scales on both axes, as in the \
              paper's Fig. 4. The actual barycenter leaves the plane by at most {} mm.",
             if fitted { "the best-fit plane of the reference (its two principal axes)" } else { "the ellipse plane" },
-            fmt_sig(off)
+            fmt_num(off, Some(3))
         );
         out.figures.push(figure("fig_trajectory_plane.svg", S, T_PLANE, caption, svg));
 
@@ -208,8 +207,8 @@ pub(super) fn trajectory_figures(
         let caption = format!(
             "Distance between the actual and the reference barycenter over time: largest {} mm, RMS {} mm \
              over {} ticks.",
-            fmt_sig(max),
-            fmt_sig(rms),
+            fmt_num(max, Some(3)),
+            fmt_num(rms, Some(3)),
             e.len()
         );
         out.figures.push(figure("fig_tracking_error.svg", S, T_ERR, caption, svg));
@@ -250,7 +249,7 @@ pub(super) fn trajectory_figures(
         if let Some(tmin) = t.tension_min_n {
             c.hlines.push(HLine {
                 y: tmin,
-                label: format!("t_min = {} N", fmt_sig(tmin)),
+                label: format!("t_min = {} N", fmt_num(tmin, Some(3))),
                 color: plotters::style::BLACK,
             });
         }
@@ -264,7 +263,12 @@ pub(super) fn trajectory_figures(
                 .filter(|(_, v)| v.is_finite())
                 .fold((0, f64::INFINITY), |a, (k, &v)| if v < a.1 { (k, v) } else { a });
             if v.is_finite() {
-                parts.push(format!("tendon {} {} N at t = {} s", s.tendon, fmt_sig(v), fmt_sig(time[k])));
+                parts.push(format!(
+                    "tendon {} {} N at t = {} s",
+                    s.tendon,
+                    fmt_num(v, Some(3)),
+                    fmt_num(time[k], Some(3))
+                ));
             }
         }
         let limit = match t.tension_min_n {
@@ -272,7 +276,7 @@ pub(super) fn trajectory_figures(
                 let below = series.iter().any(|s| s.tension_n.iter().any(|&v| v < tmin));
                 format!(
                     " The dashed line is t_min = {} N; {}.",
-                    fmt_sig(tmin),
+                    fmt_num(tmin, Some(3)),
                     if below { "some tension falls below it" } else { "every tension stays at or above it" }
                 )
             }
@@ -318,7 +322,9 @@ pub(super) fn trajectory_figures(
                 .flat_map(|s| s.values.iter().enumerate().map(move |(k, &v)| (v, (k, s.name.as_str())))),
         );
         let worst = match worst {
-            Some((v, (k, name))) => format!(" Smallest: {} N ({name}, t = {} s).", fmt_sig(v), fmt_sig(time[k])),
+            Some((v, (k, name))) => {
+                format!(" Smallest: {} N ({name}, t = {} s).", fmt_num(v, Some(3)), fmt_num(time[k], Some(3)))
+            }
             None => String::new(),
         };
         let limit_at = |k: usize| match t.reference_limit.get(k) {
@@ -332,14 +338,14 @@ pub(super) fn trajectory_figures(
                 " Thick black: the best distribution along the reference motion itself (any controller's \
                  best), over every limit; it first falls below zero at t = {} s{}, so from there no \
                  controller can keep every limit on this task.",
-                fmt_sig(time[k]),
+                fmt_num(time[k], Some(3)),
                 limit_at(k)
             ),
             (None, Some((v, k))) => format!(
                 " Thick black: the best distribution along the reference motion itself (any controller's \
                  best), over every limit; it stays positive, lowest {} N at t = {} s{}.",
-                fmt_sig(v),
-                fmt_sig(time[k]),
+                fmt_num(v, Some(3)),
+                fmt_num(time[k], Some(3)),
                 limit_at(k)
             ),
             (None, None) => String::new(),
