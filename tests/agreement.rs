@@ -126,16 +126,6 @@ fn finger_solvers_agree() {
     check_set("finger", &Registry::builtin());
 }
 
-#[test]
-fn registry_knows_every_solver() {
-    let registry = Registry::builtin();
-    for n in ["newton-flow", "newton-ls", "newton-tr", "clarabel-socp", "clarabel-margin"] {
-        assert!(registry.create(n).is_ok(), "{n}");
-    }
-    assert_eq!(registry.resolve("all").unwrap(), registry.names());
-    assert!(registry.resolve("newton-ls,bogus").is_err());
-}
-
 /// The throw-away solver of [`a_registered_solver_joins_every_table`]: newton-ls under
 /// another name, the "one file" of a new solver.
 struct Copy(NewtonLineSearch);

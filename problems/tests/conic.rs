@@ -21,34 +21,28 @@ use handforce_problems::problem::conic::{
 use handforce_problems::{InternalForceProblem, ProblemData, Provenance};
 use nalgebra::{DMatrix, DVector};
 
-#[path = "support/random_problem.rs"]
-mod random_problem;
-use random_problem::{random_problem, Rng};
+use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticRng, SyntheticShape};
 
 fn problems() -> Vec<InternalForceProblem> {
     vec![
-        random_problem(1, 3, true, 0, 6, 1e-3),
-        random_problem(2, 3, true, 0, 6, 0.0),
-        random_problem(3, 2, false, 3, 4, 1e-3),
-        random_problem(4, 0, false, 4, 2, 0.0),
-        random_problem(5, 2, true, 2, 5, 1e-2),
+        synthetic_problem(1, SyntheticShape::new(3, 1, 0, 6, 1e-3)),
+        synthetic_problem(2, SyntheticShape::new(3, 1, 0, 6, 0.0)),
+        synthetic_problem(3, SyntheticShape::new(2, 0, 3, 4, 1e-3)),
+        synthetic_problem(4, SyntheticShape::new(0, 0, 4, 2, 0.0)),
+        synthetic_problem(5, SyntheticShape::new(2, 1, 2, 5, 1e-2)),
     ]
-}
-
-fn random_y(rng: &mut Rng, e: usize, scale: f64) -> DVector<f64> {
-    DVector::from_fn(e, |_, _| rng.range(-scale, scale))
 }
 
 #[test]
 fn lift_is_feasible_and_attains_v() {
-    let mut rng = Rng(77);
+    let mut rng = SyntheticRng::new(77);
     for p in problems() {
         let form = ConicForm::min_v(&p).unwrap();
         let mut ws = p.workspace();
         for trial in 0..20 {
             // small y: mostly inside Omega; large y: many rows in the quadratic extension
             let scale = if trial < 10 { 0.5 } else { 8.0 };
-            let y = random_y(&mut rng, p.dim(), scale);
+            let y = rng.vector(p.dim(), scale);
             let x = form.lift(&p, &y).unwrap();
             let viol = form.max_cone_violation(&x);
             let v = p.value(&y, &mut ws);
@@ -68,10 +62,10 @@ fn lift_is_feasible_and_attains_v() {
 fn lowering_a_barrier_variable_leaves_the_feasible_set() {
     // The lift is the best point for its y: t~ and r~ sit on their cones, so lowering
     // either makes x infeasible (each objective variable is tight).
-    let mut rng = Rng(78);
-    let p = random_problem(9, 3, true, 2, 6, 1e-3);
+    let mut rng = SyntheticRng::new(78);
+    let p = synthetic_problem(9, SyntheticShape::new(3, 1, 2, 6, 1e-3));
     let form = ConicForm::min_v(&p).unwrap();
-    let y = random_y(&mut rng, p.dim(), 6.0);
+    let y = rng.vector(p.dim(), 6.0);
     let x = form.lift(&p, &y).unwrap();
     for (j, v) in form.variables.iter().enumerate() {
         if let VariableRole::Barrier { part, .. } = v.role {
@@ -123,14 +117,14 @@ fn barrier_is_the_infimal_convolution_of_h_and_g() {
 
 #[test]
 fn max_margin_lift_gives_the_smallest_margin() {
-    let mut rng = Rng(79);
+    let mut rng = SyntheticRng::new(79);
     for p in problems() {
         let form = ConicForm::max_margin(&p).unwrap();
         assert_eq!(form.kind, ConicKind::MaxMargin);
         let mut ws = p.workspace();
         let mut sig = vec![0.0; p.num_constraints()];
         for _ in 0..10 {
-            let y = random_y(&mut rng, p.dim(), 3.0);
+            let y = rng.vector(p.dim(), 3.0);
             let x = form.lift(&p, &y).unwrap();
             p.constraint_values(&y, &mut ws, &mut sig);
             let margin = sig.iter().map(|s| -s).fold(f64::INFINITY, f64::min);
@@ -239,7 +233,7 @@ fn no_constraints_has_no_margin_form() {
 
 #[test]
 fn scaled_forms_lift_to_v_at_any_scales() {
-    let mut rng = Rng(80);
+    let mut rng = SyntheticRng::new(80);
     for p in problems() {
         let mut ws = p.workspace();
         for _ in 0..5 {
@@ -248,7 +242,7 @@ fn scaled_forms_lift_to_v_at_any_scales() {
                 .collect();
             let form = ConicForm::min_v_scaled(&p, &scales).unwrap();
             assert_eq!(form.term_scales, scales);
-            let y = random_y(&mut rng, p.dim(), 6.0);
+            let y = rng.vector(p.dim(), 6.0);
             assert_lift_attains_v(&form, &p, &y, &mut ws);
         }
     }
@@ -256,13 +250,13 @@ fn scaled_forms_lift_to_v_at_any_scales() {
 
 #[test]
 fn balanced_scales_put_every_term_at_the_centre_of_its_cones() {
-    let mut rng = Rng(81);
-    let p = random_problem(10, 3, true, 3, 6, 1e-3);
+    let mut rng = SyntheticRng::new(81);
+    let p = synthetic_problem(10, SyntheticShape::new(3, 1, 3, 6, 1e-3));
     let k = p.kappa();
     let mut ws = p.workspace();
     let mut sig = vec![0.0; p.num_constraints()];
     for _ in 0..5 {
-        let y = random_y(&mut rng, p.dim(), 6.0);
+        let y = rng.vector(p.dim(), 6.0);
         p.constraint_values(&y, &mut ws, &mut sig);
         let scales = ConicForm::term_scales_at(&p, &y).unwrap();
         for (sc, s) in scales.iter().zip(&sig) {
@@ -293,7 +287,7 @@ fn balanced_scales_put_every_term_at_the_centre_of_its_cones() {
 
 #[test]
 fn bad_scales_are_typed_errors() {
-    let p = random_problem(12, 1, false, 1, 2, 0.0);
+    let p = synthetic_problem(12, SyntheticShape::new(1, 0, 1, 2, 0.0));
     let n = p.num_constraints();
     let ok = vec![TermScale::uniform(p.kappa()); n];
     assert!(ConicForm::min_v_scaled(&p, &ok).is_ok());
@@ -323,13 +317,13 @@ fn assert_lift_attains_v(
     assert_eq!(&form.extract_y(&x), y);
 }
 
-fn random_scales(rng: &mut Rng, n: usize) -> Vec<TermScale> {
+fn random_scales(rng: &mut SyntheticRng, n: usize) -> Vec<TermScale> {
     (0..n).map(|_| TermScale { w: 10f64.powf(rng.range(-3.0, 2.0)), v: 10f64.powf(rng.range(-3.0, 2.0)) }).collect()
 }
 
 #[test]
 fn square_in_the_objective_is_the_same_program() {
-    let mut rng = Rng(82);
+    let mut rng = SyntheticRng::new(82);
     for p in problems() {
         let mut ws = p.workspace();
         let n = p.num_constraints();
@@ -361,7 +355,7 @@ fn square_in_the_objective_is_the_same_program() {
                 assert!((pj - 2.0 * cone.q[r]).abs() <= 1e-14 * pj.abs(), "{}", quad.variables[j].name);
             }
             for _ in 0..4 {
-                let y = random_y(&mut rng, p.dim(), 6.0);
+                let y = rng.vector(p.dim(), 6.0);
                 assert_lift_attains_v(&quad, &p, &y, &mut ws);
             }
         }
@@ -396,8 +390,8 @@ fn sizes_follow_the_table() {
 
 #[test]
 fn scaling_the_objective_scales_its_value() {
-    let mut rng = Rng(83);
-    let p = random_problem(13, 2, true, 2, 4, 1e-3);
+    let mut rng = SyntheticRng::new(83);
+    let p = synthetic_problem(13, SyntheticShape::new(2, 1, 2, 4, 1e-3));
     let mut ws = p.workspace();
     let scales = random_scales(&mut rng, p.num_constraints());
     let base = ConicForm::min_v_with(&p, &scales, SquareOfV::Objective).unwrap();
@@ -405,7 +399,7 @@ fn scaling_the_objective_scales_its_value() {
         let mut f = base.clone();
         f.scale_objective(factor).unwrap();
         assert_eq!(f.objective_scale, factor);
-        let y = random_y(&mut rng, p.dim(), 4.0);
+        let y = rng.vector(p.dim(), 4.0);
         let x = f.lift(&p, &y).unwrap();
         let v = p.value(&y, &mut ws);
         assert!((f.evaluate_objective(&x) - factor * v).abs() <= 1e-10 * (factor * v).max(1e-300));

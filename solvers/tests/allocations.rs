@@ -2,11 +2,12 @@
 //! (`handforce_solvers::alloc_count`, installed as this test binary's global allocator)
 //! around the timed part of `ForceSolver::solve` (`Newton::run`) for the three variants,
 //! cold and warm (from the previous instance's forces projected with the in-place
-//! `warm_start_into`), on every built-in set of the problems crate and on synthetic
-//! problems; and around `Newton::prepare` once the workspace fits the problem.
+//! `warm_start_into`), on synthetic problems of several shapes (line contacts, many
+//! tendons); and around `Newton::prepare` once the workspace fits the problem. The built-in
+//! sets are `tests/allocations.rs`'s, through the bench.
 
 use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
-use handforce_problems::sets::{FINGER, SPHERE3};
+use handforce_problems::sets::SPHERE3;
 use handforce_problems::{ForceSolver, InternalForceProblem};
 use handforce_solvers::alloc_count::{self, count, CountingAllocator};
 use handforce_solvers::newton::{Armijo, Dogleg, FixedStep, Newton, StepRule};
@@ -26,7 +27,7 @@ fn sets() -> Vec<(&'static str, Vec<InternalForceProblem>)> {
             })
         })
         .collect();
-    vec![("sphere3", (SPHERE3.load)().unwrap()), ("finger", (FINGER.load)().unwrap()), ("synthetic", synthetic)]
+    vec![("synthetic", synthetic)]
 }
 
 /// Solve every instance of every set cold, then warm from the previous instance's forces,

@@ -25,9 +25,21 @@ fn data(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../problems/tests/data").join(name)
 }
 
-#[path = "../../problems/tests/support/random_problem.rs"]
-mod random_problem;
-use random_problem::{problem, random_problem, Rng};
+#[path = "support/qp_problems.rs"]
+mod qp_problems;
+use qp_problems::{parts, synthetic_problem, SyntheticRng, SyntheticShape};
+
+/// A problem from its parts with kappa = 0.05.
+fn problem(
+    name: &str,
+    fp: DVector<f64>,
+    E: DMatrix<f64>,
+    eps: f64,
+    contacts: Vec<ContactLimits>,
+    tendons: Vec<TendonLimits>,
+) -> InternalForceProblem {
+    parts(name, fp, E, 0.05, eps, contacts, tendons).expect("valid problem")
+}
 
 /// Damped Newton on V with backtracking (Armijo), Cholesky with a diagonal shift if needed:
 /// an independent exact solver for the comparison (stops when the decrement is ~1e-14 V).
@@ -120,13 +132,13 @@ fn golden_margins_are_positive_and_certified() {
 #[test]
 fn random_instances_match_newton_and_the_conic_value_is_v() {
     let cases = [
-        random_problem(11, 3, true, 0, 6, 1e-3),
-        random_problem(12, 3, true, 0, 5, 1e-2),
-        random_problem(13, 2, false, 3, 4, 1e-3),
-        random_problem(14, 0, false, 4, 2, 0.0),
-        random_problem(15, 2, false, 2, 5, 0.0),
-        random_problem(16, 2, true, 2, 5, 1e-3),
-        random_problem(17, 3, false, 0, 6, 0.0),
+        synthetic_problem(11, SyntheticShape::new(3, 1, 0, 6, 1e-3)),
+        synthetic_problem(12, SyntheticShape::new(3, 1, 0, 5, 1e-2)),
+        synthetic_problem(13, SyntheticShape::new(2, 0, 3, 4, 1e-3)),
+        synthetic_problem(14, SyntheticShape::new(0, 0, 4, 2, 0.0)),
+        synthetic_problem(15, SyntheticShape::new(2, 0, 2, 5, 0.0)),
+        synthetic_problem(16, SyntheticShape::new(2, 1, 2, 5, 1e-3)),
+        synthetic_problem(17, SyntheticShape::new(3, 0, 0, 6, 0.0)),
     ];
     for p in &cases {
         let mut solver = ClarabelSocp::default();
@@ -147,7 +159,7 @@ fn plain_norms_with_moments_the_conic_value_is_v() {
     // eps = 0 with moments: ||m|| is nonsmooth at 0, so no Newton comparison; the conic
     // optimum must still equal V at its own y, and no nearby y may do better.
     for seed in [21, 22] {
-        let p = random_problem(seed, 3, true, 1, 6, 0.0);
+        let p = synthetic_problem(seed, SyntheticShape::new(3, 1, 1, 6, 0.0));
         let mut solver = ClarabelSocp::default();
         let sol = solver.solve(&p, None);
         assert!(matches!(sol.status, Status::Optimal | Status::Violated));
@@ -305,10 +317,10 @@ fn a_direction_no_constraint_sees_is_harmless() {
 fn term_scales_do_not_change_the_optimum() {
     // Solve the rescaled form directly (no passes, no certificate) at random scales: a wrong
     // coefficient in the scaled algebra would move the optimum away from Newton's.
-    let p = random_problem(31, 2, true, 2, 5, 1e-3);
+    let p = synthetic_problem(31, SyntheticShape::new(2, 1, 2, 5, 1e-3));
     let yn = newton(&p, DVector::zeros(p.dim()));
     let vn = p.value(&yn, &mut p.workspace());
-    let mut rng = Rng(31);
+    let mut rng = SyntheticRng::new(31);
     for _ in 0..3 {
         let scales: Vec<TermScale> = (0..p.num_constraints())
             .map(|_| TermScale { w: p.kappa() * rng.range(0.5, 20.0), v: p.kappa() * rng.range(0.5, 20.0) })

@@ -37,8 +37,9 @@ fn a_free_contact_and_a_tendon_go_to_the_middle_of_their_limits() {
 #[test]
 fn exact_cones_never_cost_more_than_pyramids_and_keep_margin_kappa() {
     let mut problems = vec![reference("reference-sphere3.json"), reference("reference-sphere3-twisted.json")];
-    problems
-        .extend((0..6).map(|s| random_problem(300 + s, 3, (s % 3) as usize, (s % 4) as usize, 4 + s as usize, 1e-3)));
+    problems.extend((0..6).map(|s| {
+        synthetic_problem(300 + s, SyntheticShape::new(3, (s % 3) as usize, (s % 4) as usize, 4 + s as usize, 1e-3))
+    }));
     let formulation = QpFormulation::default();
     let mut compared = 0;
     for p in &problems {

@@ -43,11 +43,13 @@ fn solve(settings: OsqpQpSettings, p: &InternalForceProblem) -> (handforce_probl
 
 #[test]
 fn every_qp_feasible_point_keeps_the_true_margin() {
-    let mut rng = Rng(11);
+    let mut rng = SyntheticRng::new(11);
     // (problem, centre of the samples): the QP optimum when OSQP solves it (samples straddle
     // the boundary), and for the E = I problems also a deep interior point.
     let mut problems = vec![reference("reference-sphere3.json"), reference("reference-sphere3-twisted.json")];
-    problems.extend((0..4).map(|s| random_problem(100 + s, 3, (s % 3) as usize, 2 * s as usize, 4 + s as usize, 1e-3)));
+    problems.extend((0..4).map(|s| {
+        synthetic_problem(100 + s, SyntheticShape::new(3, (s % 3) as usize, 2 * s as usize, 4 + s as usize, 1e-3))
+    }));
     let free: Vec<_> = (0..3).map(|s| free_problem(150 + s, 2, s as usize, 1, 1e-3)).collect();
     for force_bound in [ForceBound::InscribedPyramid, ForceBound::OneNorm] {
         let formulation = QpFormulation { force_bound, ..Default::default() };
@@ -120,13 +122,15 @@ fn random_instances_agree_with_clarabel_on_status_and_objective() {
         let formulation = settings.formulation;
         let (mut solved, mut infeasible) = (0, 0);
         for seed in 0..10u64 {
-            let p = random_problem(
+            let p = synthetic_problem(
                 200 + seed,
-                3 + (seed % 2) as usize,
-                (seed % 3) as usize,
-                (seed % 4) as usize,
-                3 + (seed % 5) as usize,
-                1e-3,
+                SyntheticShape::new(
+                    3 + (seed % 2) as usize,
+                    (seed % 3) as usize,
+                    (seed % 4) as usize,
+                    3 + (seed % 5) as usize,
+                    1e-3,
+                ),
             );
             let qp = PolyhedralQp::build(&p, &formulation).unwrap();
             let (sol, rep) = solve(settings, &p);

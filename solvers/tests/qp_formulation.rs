@@ -17,7 +17,7 @@ use qp_problems::*;
 
 #[test]
 fn halved_one_norm_rows_define_the_full_expansion_polyhedron() {
-    let mut rng = Rng(7);
+    let mut rng = SyntheticRng::new(7);
     let (mut inside, mut outside) = (0, 0);
     let formulation = QpFormulation { force_bound: ForceBound::OneNorm, ..Default::default() };
     for p in [free_problem(1, 3, 1, 2, 1e-3), free_problem(2, 2, 0, 0, 0.0), free_problem(3, 2, 2, 1, 1e-3)] {

@@ -1,5 +1,6 @@
-//! Problems and checks shared by the QP tests (`qp_formulation.rs`, without OSQP, and
-//! `osqp.rs`, feature `osqp`).
+//! Problems and checks shared by the solver tests (`qp_formulation.rs`, without OSQP,
+//! `osqp.rs`, feature `osqp`, `clarabel_qp.rs` and `clarabel.rs`); random problems come from
+//! the one generator, [`synthetic_problem`].
 #![allow(dead_code, non_snake_case)]
 
 use std::path::PathBuf;
@@ -7,6 +8,7 @@ use std::path::PathBuf;
 use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::problem::instance::read_instance;
+pub use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticRng, SyntheticShape};
 use handforce_problems::{ContactLimits, InternalForceProblem, ProblemData, Provenance, TendonLimits};
 use handforce_solvers::qp::PolyhedralQp;
 
@@ -22,62 +24,10 @@ pub fn reference_with_optimum(name: &str) -> (InternalForceProblem, DVector<f64>
     (inst.problem, y)
 }
 
-/// The generator and problem builder shared with the conic-form and Clarabel tests (this
-/// file keeps its own random family: its ranges suit the polyhedral approximations).
-#[path = "../../../problems/tests/support/random_problem.rs"]
-mod support;
-pub use support::Rng;
-
-/// A random problem: `contacts` contacts with 3 forces and `moments` moments each, `tendons`
-/// tendons, E with orthonormal columns, f_p around a comfortable grasp.
-pub fn random_problem(
-    seed: u64,
-    contacts: usize,
-    moments: usize,
-    tendons: usize,
-    e: usize,
-    eps: f64,
-) -> InternalForceProblem {
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ seed.wrapping_mul(0x1000_0000_01B3));
-    let per = 3 + moments;
-    let n = contacts * per + tendons;
-    let mut fp = DVector::zeros(n);
-    let mut cl = Vec::new();
-    for c in 0..contacts {
-        let o = c * per;
-        fp[o] = rng.range(-0.3, 0.3);
-        fp[o + 1] = rng.range(-0.3, 0.3);
-        fp[o + 2] = rng.range(1.0, 3.0);
-        for k in 0..moments {
-            fp[o + 3 + k] = rng.range(-1e-3, 1e-3);
-        }
-        cl.push(ContactLimits {
-            name: format!("c{c}"),
-            force: vec![o, o + 1, o + 2],
-            moment: (o + 3..o + per).collect(),
-            normal: o + 2,
-            mu: rng.range(0.4, 1.0),
-            torsion_mu: (moments > 0).then(|| rng.range(0.005, 0.02)),
-            f_min: 0.1,
-            f_max: 10.0,
-            weights: [1.0, 1.0, 1.0],
-        });
-    }
-    let mut tl = Vec::new();
-    for h in 0..tendons {
-        let i = contacts * per + h;
-        fp[i] = rng.range(1.0, 5.0);
-        tl.push(TendonLimits { name: format!("t{h}"), index: i, t_min: 0.1, t_max: 20.0, weights: [1.0, 1.0] });
-    }
-    let raw = DMatrix::from_fn(n, e, |_, _| rng.range(-1.0, 1.0));
-    let E = raw.qr().q().columns(0, e).into_owned();
-    support::problem(&format!("random/{seed}"), fp, E, eps, cl, tl)
-}
-
-/// Like [`random_problem`] but with E = I (every component of fbar free), so that the
+/// A [`synthetic_problem`] but with E = I (every component of fbar free), so that the
 /// polyhedra are large: `y = f - f_p` reaches any force.
 pub fn free_problem(seed: u64, contacts: usize, moments: usize, tendons: usize, eps: f64) -> InternalForceProblem {
-    let base = random_problem(seed, contacts, moments, tendons, 1, eps);
+    let base = synthetic_problem(seed, SyntheticShape::new(contacts, moments, tendons, 1, eps));
     let mut data = base.data().clone();
     data.internal_basis = DMatrix::identity(base.len(), base.len());
     data.name = format!("free/{seed}");
@@ -116,12 +66,25 @@ pub fn try_problem(
     contacts: Vec<ContactLimits>,
     tendons: Vec<TendonLimits>,
 ) -> Result<InternalForceProblem, handforce_problems::ProblemError> {
+    parts("hand-built", DVector::from_vec(fp), E, kappa, 0.0, contacts, tendons)
+}
+
+/// A problem from all its parts.
+pub fn parts(
+    name: &str,
+    fp: DVector<f64>,
+    E: DMatrix<f64>,
+    kappa: f64,
+    eps: f64,
+    contacts: Vec<ContactLimits>,
+    tendons: Vec<TendonLimits>,
+) -> Result<InternalForceProblem, handforce_problems::ProblemError> {
     InternalForceProblem::new(ProblemData {
-        name: "hand-built".into(),
-        particular: DVector::from_vec(fp),
+        name: name.into(),
+        particular: fp,
         internal_basis: E,
         kappa,
-        norm_smoothing: 0.0,
+        norm_smoothing: eps,
         contacts,
         tendons,
         provenance: Provenance::default(),
