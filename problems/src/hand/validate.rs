@@ -4,15 +4,19 @@
 
 use nalgebra::{Point3, Rotation3, UnitQuaternion};
 
-use super::file::{HandFile, LimitsSpec, SurfaceSpec};
+use super::file::{
+    ControlSpec, FingerSpec, FingerTypeSpec, HandFile, LimitsSpec, ObjectSpec, ProblemSpec, SurfaceSpec, TaskSpec,
+    TendonSpec,
+};
 use super::{Control, Finger, Hand, HandBody, HandConnection, TaskSettings};
-use crate::error::{num, ProblemError};
+use crate::error::ProblemError;
 use crate::mechanics::connection::{ConnectionKind, ConnectionLimits};
 use crate::mechanics::dynamics::RigidBody;
 use crate::mechanics::geometry::{Mat3, Pose, Vec3};
 use crate::mechanics::mechanism::ProblemSettings;
 use crate::mechanics::surface::{AnySurface, Cylinder, Hyperboloid, Placed, Side, Sphere, Surface, Vec2};
 use crate::mechanics::tendon::{RoutePoint, Tendon, TendonBounds};
+use crate::number::fmt_num;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -31,7 +35,7 @@ fn finite(field: &str, v: f64) -> Result<(), ProblemError> {
 fn positive(field: &str, v: f64) -> Result<(), ProblemError> {
     finite(field, v)?;
     if v <= 0.0 {
-        return Err(inv(field, format!("must be > 0, found {}", num(v))));
+        return Err(inv(field, format!("must be > 0, found {}", fmt_num(v, None))));
     }
     Ok(())
 }
@@ -116,10 +120,13 @@ fn limits(field: &str, l: &LimitsSpec, kind: ConnectionKind) -> Result<Connectio
     finite(&f("f_min"), l.f_min)?;
     finite(&f("f_max"), l.f_max)?;
     if l.f_min < 0.0 {
-        return Err(inv(f("f_min"), format!("must be >= 0, found {}", num(l.f_min))));
+        return Err(inv(f("f_min"), format!("must be >= 0, found {}", fmt_num(l.f_min, None))));
     }
     if l.f_max <= l.f_min {
-        return Err(inv(f("f_max"), format!("must exceed f_min = {}, found {}", num(l.f_min), num(l.f_max))));
+        return Err(inv(
+            f("f_max"),
+            format!("must exceed f_min = {}, found {}", fmt_num(l.f_min, None), fmt_num(l.f_max, None)),
+        ));
     }
     if !kind.friction_moments().is_empty() {
         match l.torsion_mu {
@@ -151,7 +158,7 @@ fn springs(field: &str, kind: ConnectionKind, k: &[f64], d: &[f64]) -> Result<()
         let f = format!("{field}.damping[{j}]");
         finite(&f, *v)?;
         if *v < 0.0 {
-            return Err(inv(f, format!("must be >= 0, found {}", num(*v))));
+            return Err(inv(f, format!("must be >= 0, found {}", fmt_num(*v, None))));
         }
     }
     Ok(())
@@ -169,21 +176,103 @@ fn rigid(field: &str, mass: f64, inertia: Mat3) -> Result<RigidBody, ProblemErro
     RigidBody::new(mass, inertia).map_err(|e| ProblemError::from(e).in_field(format!("{field}.inertia")))
 }
 
-/// Expand, validate and build (see the module documentation of [`crate::hand`]).
+/// The bodies, connections and tendons of the hand, filled finger by finger.
+#[derive(Default)]
+struct Parts {
+    bodies: Vec<HandBody>,
+    connections: Vec<HandConnection>,
+    tendons: Vec<Tendon>,
+}
+
+/// What the names inside one finger type mean for one finger: its phalanges are the bodies
+/// `first..` (1-based, the palm is 0) and its frame F sits at `g_PF` in the palm.
+struct FingerScope<'a> {
+    spec: &'a FingerSpec,
+    ty: &'a FingerTypeSpec,
+    /// `fingers[i] (name)`.
+    path: String,
+    first: usize,
+    names: Vec<String>,
+    g_PF: Pose,
+}
+
+impl FingerScope<'_> {
+    /// The body index of a phalanx name of this finger, or of `palm`.
+    fn resolve(&self, name: &str) -> Option<usize> {
+        if name == "palm" {
+            Some(0)
+        } else {
+            self.names.iter().position(|n| n == name).map(|j| self.first + j)
+        }
+    }
+}
+
+/// Expand, validate and build (see the module documentation of [`crate::hand`]). The checks
+/// run in file order, so the first error is the same whatever the number of mistakes.
 pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
+    header(file)?;
+    let gravity = vec3("world.gravity", &file.world.gravity)?;
+    let settings = problem_settings(&file.problem)?;
+    let control = control(&file.control)?;
+    let task = task(&file.task)?;
+    let object = object_index(file)?;
+    let mut parts = Parts::default();
+    let mut fingers: Vec<Finger> = Vec::new();
+    for (fi, f) in file.fingers.iter().enumerate() {
+        let finger = finger(file, fi, f, object, &fingers, &mut parts)?;
+        fingers.push(finger);
+    }
+    let (object_centre, object_rotation) = object_body(&file.object, object, &mut parts)?;
+    unique_body_names(&parts.bodies)?;
+
+    let mut hand = Hand {
+        name: file.name.clone(),
+        description: file.description.clone(),
+        gravity,
+        settings,
+        bodies: parts.bodies,
+        connections: parts.connections,
+        tendons: parts.tendons,
+        object,
+        object_radius: file.object.radius,
+        fingers,
+        control,
+        task,
+        nominal: super::HandState::default(),
+        object_centre,
+        object_rotation,
+    };
+    hand.nominal = hand.nominal_grasp()?;
+    no_interpenetration(&hand)?;
+    // the mechanism at the nominal grasp must be valid and assemble (rank Gbar = 6n)
+    let mech = hand.mechanism(&hand.nominal)?;
+    mech.assemble()?;
+    Ok(hand)
+}
+
+/// `format` and `version`.
+fn header(file: &HandFile) -> Result<(), ProblemError> {
     if file.format != "handforce.hand" {
         return Err(inv("format", format!("expected \"handforce.hand\", found {:?}", file.format)));
     }
     if file.version != 1 {
         return Err(inv("version", format!("expected 1, found {}", file.version)));
     }
-    let gravity = vec3("world.gravity", &file.world.gravity)?;
-    positive("problem.kappa", file.problem.kappa)?;
-    finite("problem.norm_smoothing", file.problem.norm_smoothing)?;
-    if file.problem.norm_smoothing < 0.0 {
+    Ok(())
+}
+
+/// `[problem]`: kappa and the norm smoothing.
+fn problem_settings(p: &ProblemSpec) -> Result<ProblemSettings, ProblemError> {
+    positive("problem.kappa", p.kappa)?;
+    finite("problem.norm_smoothing", p.norm_smoothing)?;
+    if p.norm_smoothing < 0.0 {
         return Err(inv("problem.norm_smoothing", "must be >= 0"));
     }
-    let c = &file.control;
+    Ok(ProblemSettings { kappa: p.kappa, norm_smoothing: p.norm_smoothing })
+}
+
+/// `[control]`: rate, substeps and gains (the hand's gains default to the object's).
+fn control(c: &ControlSpec) -> Result<Control, ProblemError> {
     positive("control.rate_hz", c.rate_hz)?;
     crate::limits::positive_up_to("control.rate_hz", c.rate_hz, crate::limits::MAX_RATE_HZ)?;
     crate::limits::count("control.substeps", c.substeps, crate::limits::MAX_SUBSTEPS)?;
@@ -200,9 +289,21 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
     }
     finite("control.posture_gain", c.posture_gain)?;
     if c.posture_gain < 0.0 {
-        return Err(inv("control.posture_gain", format!("must be >= 0, found {}", num(c.posture_gain))));
+        return Err(inv("control.posture_gain", format!("must be >= 0, found {}", fmt_num(c.posture_gain, None))));
     }
-    let t = &file.task;
+    Ok(Control {
+        rate_hz: c.rate_hz,
+        substeps: c.substeps,
+        kp: c.kp,
+        kv: c.kv,
+        kp_hand: c.kp_hand.unwrap_or(c.kp),
+        kv_hand: c.kv_hand.unwrap_or(c.kv),
+        posture_gain: c.posture_gain,
+    })
+}
+
+/// `[task]`: the ellipse (duration, semi-axes, two orthogonal unit axes).
+fn task(t: &TaskSpec) -> Result<TaskSettings, ProblemError> {
     positive("task.duration_s", t.duration_s)?;
     crate::limits::positive_up_to("task.duration_s", t.duration_s, crate::limits::MAX_DURATION_S)?;
     positive("task.semi_axes_m[0]", t.semi_axes_m[0])?;
@@ -212,15 +313,15 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
     if axis_a.dot(&axis_b).abs() > 1e-9 {
         return Err(inv("task.axis_b", "must be orthogonal to task.axis_a"));
     }
+    Ok(TaskSettings { duration: t.duration_s, semi_axes: t.semi_axes_m, axis_a, axis_b })
+}
+
+/// The object's body index (it comes after every phalanx): at least one finger, every
+/// finger of a known type.
+fn object_index(file: &HandFile) -> Result<usize, ProblemError> {
     if file.fingers.is_empty() {
         return Err(inv("fingers", "a hand needs at least one finger"));
     }
-
-    let mut bodies: Vec<HandBody> = Vec::new();
-    let mut connections: Vec<HandConnection> = Vec::new();
-    let mut tendons: Vec<Tendon> = Vec::new();
-    let mut fingers: Vec<Finger> = Vec::new();
-    // the object is the last body: its index is known once the phalanges are counted
     let mut n_phalanges = 0;
     for (fi, f) in file.fingers.iter().enumerate() {
         let ty = file.finger_types.get(&f.finger_type).ok_or_else(|| {
@@ -235,208 +336,259 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
         })?;
         n_phalanges += ty.phalanges.len();
     }
-    let object = n_phalanges + 1;
+    Ok(n_phalanges + 1)
+}
 
-    for (fi, f) in file.fingers.iter().enumerate() {
-        let fpath = format!("fingers[{fi}] ({})", f.name);
-        if f.name.is_empty() || f.name.contains('/') {
-            return Err(inv(format!("{fpath}.name"), "must be non-empty and contain no '/'"));
+/// One finger (`fingers[fi]`, after the fingers `done`): its name, its type's shape, its
+/// frame, then its phalanges, joints, pad and tendons, added to `parts`.
+fn finger(
+    file: &HandFile,
+    fi: usize,
+    f: &FingerSpec,
+    object: usize,
+    done: &[Finger],
+    parts: &mut Parts,
+) -> Result<Finger, ProblemError> {
+    let path = format!("fingers[{fi}] ({})", f.name);
+    if f.name.is_empty() || f.name.contains('/') {
+        return Err(inv(format!("{path}.name"), "must be non-empty and contain no '/'"));
+    }
+    if done.iter().any(|g| g.name == f.name) {
+        return Err(inv(format!("{path}.name"), format!("duplicate finger name {:?}", f.name)));
+    }
+    let ty = &file.finger_types[&f.finger_type];
+    finger_type_shape(&f.finger_type, ty)?;
+    let base = vec3(&format!("{path}.base"), &f.base)?;
+    // frame() builds z = dorsal, x = distal orthogonalised: the finger frame F
+    let g_PF = frame(&path, base, &f.dorsal, &f.distal).map_err(|e| match e {
+        ProblemError::Invalid { reason, .. } => inv(format!("{path}.distal"), reason),
+        other => other,
+    })?;
+    let mut finger = Finger {
+        name: f.name.clone(),
+        bodies: Vec::new(),
+        connections: Vec::new(),
+        tendons: Vec::new(),
+        angles: Vec::new(),
+        grip: Vec::new(),
+    };
+    let mut scope = FingerScope { spec: f, ty, path, first: parts.bodies.len() + 1, names: Vec::new(), g_PF };
+    phalanges(&mut scope, &mut finger, parts)?;
+    joints(&scope, &mut finger, parts)?;
+    pad(&scope, file.object.radius, object, &mut finger, parts)?;
+    finger_tendons(&scope, &mut finger, parts)?;
+    Ok(finger)
+}
+
+/// A finger type has phalanges and one joint per phalanx.
+fn finger_type_shape(name: &str, ty: &FingerTypeSpec) -> Result<(), ProblemError> {
+    if ty.phalanges.is_empty() {
+        return Err(inv(format!("finger_types.{name}.phalanges"), "needs at least one phalanx"));
+    }
+    if ty.joints.len() != ty.phalanges.len() {
+        return Err(inv(
+            format!("finger_types.{name}.joints"),
+            format!("needs one joint per phalanx ({}), found {}", ty.phalanges.len(), ty.joints.len()),
+        ));
+    }
+    Ok(())
+}
+
+/// The finger's phalanges as bodies `finger/phalanx`, each name once and none `palm`.
+fn phalanges(scope: &mut FingerScope, finger: &mut Finger, parts: &mut Parts) -> Result<(), ProblemError> {
+    for p in &scope.ty.phalanges {
+        let idx = parts.bodies.len();
+        let name = format!("{}/{}", scope.spec.name, p.name);
+        if scope.names.contains(&p.name) || p.name == "palm" {
+            return Err(inv(format!("bodies[{idx}] ({name}).name"), "duplicate or reserved phalanx name"));
         }
-        if fingers.iter().any(|g| g.name == f.name) {
-            return Err(inv(format!("{fpath}.name"), format!("duplicate finger name {:?}", f.name)));
-        }
-        let ty = &file.finger_types[&f.finger_type];
-        if ty.phalanges.is_empty() {
-            return Err(inv(format!("finger_types.{}.phalanges", f.finger_type), "needs at least one phalanx"));
-        }
-        if ty.joints.len() != ty.phalanges.len() {
-            return Err(inv(
-                format!("finger_types.{}.joints", f.finger_type),
-                format!("needs one joint per phalanx ({}), found {}", ty.phalanges.len(), ty.joints.len()),
-            ));
-        }
-        let base = vec3(&format!("{fpath}.base"), &f.base)?;
-        let g_PF = frame(&fpath, base, &f.dorsal, &f.distal).map_err(|e| match e {
-            ProblemError::Invalid { reason, .. } => inv(format!("{fpath}.distal"), reason),
-            other => other,
-        })?;
-        // frame() builds z = dorsal, x = distal orthogonalised: the finger frame F
-        let first = bodies.len() + 1;
-        let mut local_names: Vec<String> = Vec::new();
-        let mut finger = Finger {
-            name: f.name.clone(),
-            bodies: Vec::new(),
-            connections: Vec::new(),
-            tendons: Vec::new(),
-            angles: Vec::new(),
-            grip: Vec::new(),
-        };
-        for p in &ty.phalanges {
-            let idx = bodies.len();
-            let name = format!("{}/{}", f.name, p.name);
-            if local_names.contains(&p.name) || p.name == "palm" {
-                return Err(inv(format!("bodies[{idx}] ({name}).name"), "duplicate or reserved phalanx name"));
-            }
-            let field = format!("bodies[{idx}] ({name})");
-            let inertia = inertia_matrix(&format!("{field}.inertia"), &p.inertia)?;
-            let rb = rigid(&field, p.mass, inertia)?;
-            local_names.push(p.name.clone());
-            finger.bodies.push(idx + 1);
-            bodies.push(HandBody { name, rigid: rb });
-        }
-        let resolve = |name: &str| -> Option<usize> {
-            if name == "palm" {
-                Some(0)
-            } else {
-                local_names.iter().position(|n| n == name).map(|j| first + j)
-            }
-        };
-        let identity = Pose::identity();
-        if f.angles_deg.len() != ty.joints.len() {
-            return Err(inv(format!("{fpath}.angles_deg"), format!("needs one list per joint ({})", ty.joints.len())));
-        }
-        if f.grip.len() != ty.joints.len() {
-            return Err(inv(format!("{fpath}.grip"), format!("needs one list per joint ({})", ty.joints.len())));
-        }
-        for (j, js) in ty.joints.iter().enumerate() {
-            let cidx = connections.len();
-            let name = format!("{}/{}", f.name, js.name);
-            let field = format!("connections[{cidx}] ({name})");
-            let k = kind(&format!("{field}.kind"), &js.kind)?;
-            springs(&field, k, &js.stiffness, &js.damping)?;
-            let lim = limits(&field, &js.limits, k)?;
-            let prox_place = if j == 0 { g_PF } else { identity };
-            let surface_other = surface(&format!("{field}.proximal_surface"), &js.proximal_surface, &prox_place)?;
-            let surface_body = surface(&format!("{field}.distal_surface"), &js.distal_surface, &identity)?;
-            finite(&format!("{field}.home_psi_deg"), js.home_psi_deg)?;
-            if js.rolling.is_empty() {
-                return Err(inv(format!("{field}.rolling"), "needs at least one rolling direction"));
-            }
-            let mut rolling = Vec::new();
-            for (d, r) in js.rolling.iter().enumerate() {
-                let v = Vec2::new(r[0], r[1]);
-                if !v.iter().all(|x| x.is_finite()) || v.norm() == 0.0 {
-                    return Err(inv(format!("{field}.rolling[{d}]"), "must be a finite non-zero direction"));
-                }
-                rolling.push(v);
-            }
-            for (what, list) in [("angles_deg", &f.angles_deg[j]), ("grip", &f.grip[j])] {
-                if list.len() != rolling.len() {
-                    return Err(inv(
-                        format!("{fpath}.{what}[{j}]"),
-                        format!("needs {} entries (the rolling directions of {name})", rolling.len()),
-                    ));
-                }
-                for (d, v) in list.iter().enumerate() {
-                    finite(&format!("{fpath}.{what}[{j}][{d}]"), *v)?;
-                }
-            }
-            finger.angles.push(f.angles_deg[j].iter().map(|a| a * DEG).collect());
-            finger.grip.push(f.grip[j].clone());
-            finger.connections.push(cidx);
-            connections.push(HandConnection {
-                name,
-                kind: k,
-                body: first + j,
-                other: if j == 0 { 0 } else { first + j - 1 },
-                surface_body,
-                surface_other,
-                stiffness: js.stiffness.clone(),
-                damping: js.damping.clone(),
-                limits: lim,
-                home_psi: js.home_psi_deg * DEG,
-                rolling,
-            });
-        }
-        // the pad
-        let pad = &ty.pad;
-        let cidx = connections.len();
-        let name = format!("{}/{}", f.name, pad.name);
+        let field = format!("bodies[{idx}] ({name})");
+        let inertia = inertia_matrix(&format!("{field}.inertia"), &p.inertia)?;
+        let rb = rigid(&field, p.mass, inertia)?;
+        scope.names.push(p.name.clone());
+        finger.bodies.push(idx + 1);
+        parts.bodies.push(HandBody { name, rigid: rb });
+    }
+    Ok(())
+}
+
+/// The finger's joints as connections `finger/joint`, each phalanx rolling on the one
+/// before (the first on the palm, placed at the finger frame), with the finger's nominal
+/// angles and grip directions, one entry per rolling direction.
+fn joints(scope: &FingerScope, finger: &mut Finger, parts: &mut Parts) -> Result<(), ProblemError> {
+    let (f, ty, fpath) = (scope.spec, scope.ty, &scope.path);
+    let identity = Pose::identity();
+    if f.angles_deg.len() != ty.joints.len() {
+        return Err(inv(format!("{fpath}.angles_deg"), format!("needs one list per joint ({})", ty.joints.len())));
+    }
+    if f.grip.len() != ty.joints.len() {
+        return Err(inv(format!("{fpath}.grip"), format!("needs one list per joint ({})", ty.joints.len())));
+    }
+    for (j, js) in ty.joints.iter().enumerate() {
+        let cidx = parts.connections.len();
+        let name = format!("{}/{}", f.name, js.name);
         let field = format!("connections[{cidx}] ({name})");
-        let k = kind(&format!("{field}.kind"), &pad.kind)?;
-        let body = match resolve(&pad.body) {
-            Some(b) if b > 0 => b,
-            _ => {
+        let k = kind(&format!("{field}.kind"), &js.kind)?;
+        springs(&field, k, &js.stiffness, &js.damping)?;
+        let lim = limits(&field, &js.limits, k)?;
+        let prox_place = if j == 0 { scope.g_PF } else { identity };
+        let surface_other = surface(&format!("{field}.proximal_surface"), &js.proximal_surface, &prox_place)?;
+        let surface_body = surface(&format!("{field}.distal_surface"), &js.distal_surface, &identity)?;
+        finite(&format!("{field}.home_psi_deg"), js.home_psi_deg)?;
+        let rolling = rolling_directions(&field, &js.rolling)?;
+        for (what, list) in [("angles_deg", &f.angles_deg[j]), ("grip", &f.grip[j])] {
+            if list.len() != rolling.len() {
                 return Err(inv(
-                    format!("{field}.body"),
-                    format!("unknown body \"{}/{}\" (the pad must be on a phalanx of {})", f.name, pad.body, f.name),
-                ))
+                    format!("{fpath}.{what}[{j}]"),
+                    format!("needs {} entries (the rolling directions of {name})", rolling.len()),
+                ));
             }
-        };
-        springs(&field, k, &pad.stiffness, &pad.damping)?;
-        let lim = limits(&field, &pad.limits, k)?;
-        let surface_body = surface(&format!("{field}.surface"), &pad.surface, &identity)?;
-        let object_surface = Placed::new(
-            identity,
-            AnySurface::Sphere(Sphere { radius: file.object.radius.max(f64::MIN_POSITIVE), side: Side::Convex }),
-        );
+            for (d, v) in list.iter().enumerate() {
+                finite(&format!("{fpath}.{what}[{j}][{d}]"), *v)?;
+            }
+        }
+        finger.angles.push(f.angles_deg[j].iter().map(|a| a * DEG).collect());
+        finger.grip.push(f.grip[j].clone());
         finger.connections.push(cidx);
-        connections.push(HandConnection {
+        parts.connections.push(HandConnection {
             name,
             kind: k,
-            body,
-            other: object,
+            body: scope.first + j,
+            other: if j == 0 { 0 } else { scope.first + j - 1 },
             surface_body,
-            surface_other: object_surface,
-            stiffness: pad.stiffness.clone(),
-            damping: pad.damping.clone(),
+            surface_other,
+            stiffness: js.stiffness.clone(),
+            damping: js.damping.clone(),
             limits: lim,
-            home_psi: 0.0,
-            rolling: Vec::new(),
+            home_psi: js.home_psi_deg * DEG,
+            rolling,
         });
-        // tendons
-        for ts in &ty.tendons {
-            let tidx = tendons.len();
-            let name = format!("{}/{}", f.name, ts.name);
-            let field = format!("tendons[{tidx}] ({name})");
-            if ts.route.len() < 2 {
-                return Err(inv(format!("{field}.route"), "needs at least two points"));
-            }
-            let mut route = Vec::new();
-            for (a, rp) in ts.route.iter().enumerate() {
-                let b = resolve(&rp.body).ok_or_else(|| {
-                    inv(format!("{field}.route[{a}].body"), format!("unknown body \"{}/{}\"", f.name, rp.body))
-                })?;
-                let p = vec3(&format!("{field}.route[{a}].point"), &rp.point)?;
-                let p = if b == 0 { (g_PF * Point3::from(p)).coords } else { p };
-                route.push(RoutePoint::new(b, p));
-            }
-            if route[0].body == 0 {
-                return Err(inv(
-                    format!("{field}.route[0].body"),
-                    "the first point must be an attachment on a phalanx",
-                ));
-            }
-            if route.last().map(|p| p.body) != Some(0) {
-                return Err(inv(
-                    format!("{field}.route[{}].body", route.len() - 1),
-                    "the last point must be on the palm (where the motor pulls)",
-                ));
-            }
-            positive(&format!("{field}.stiffness"), ts.stiffness)?;
-            finite(&format!("{field}.t_min"), ts.t_min)?;
-            finite(&format!("{field}.t_max"), ts.t_max)?;
-            if ts.t_min < 0.0 {
-                return Err(inv(format!("{field}.t_min"), format!("must be >= 0, found {}", num(ts.t_min))));
-            }
-            if ts.t_max <= ts.t_min {
-                return Err(inv(
-                    format!("{field}.t_max"),
-                    format!("must exceed t_min = {}, found {}", num(ts.t_min), num(ts.t_max)),
-                ));
-            }
-            for (i, w) in ts.weights.iter().enumerate() {
-                positive(&format!("{field}.weights[{i}]"), *w)?;
-            }
-            finger.tendons.push(tidx);
-            let bounds = TendonBounds { t_min: ts.t_min, t_max: ts.t_max, weights: ts.weights };
-            tendons.push(Tendon::new(name, route, ts.stiffness, bounds, Some(tidx)));
-        }
-        fingers.push(finger);
     }
-    // the object
-    let o = &file.object;
-    let oidx = bodies.len();
+    Ok(())
+}
+
+/// A joint's rolling directions: at least one, each finite and non-zero.
+fn rolling_directions(field: &str, list: &[[f64; 2]]) -> Result<Vec<Vec2>, ProblemError> {
+    if list.is_empty() {
+        return Err(inv(format!("{field}.rolling"), "needs at least one rolling direction"));
+    }
+    let mut rolling = Vec::new();
+    for (d, r) in list.iter().enumerate() {
+        let v = Vec2::new(r[0], r[1]);
+        if !v.iter().all(|x| x.is_finite()) || v.norm() == 0.0 {
+            return Err(inv(format!("{field}.rolling[{d}]"), "must be a finite non-zero direction"));
+        }
+        rolling.push(v);
+    }
+    Ok(rolling)
+}
+
+/// The finger's pad as the connection `finger/pad` between one of its phalanges and the
+/// object (body `object`, a sphere of `radius`; its surface is placed with the object).
+fn pad(
+    scope: &FingerScope,
+    radius: f64,
+    object: usize,
+    finger: &mut Finger,
+    parts: &mut Parts,
+) -> Result<(), ProblemError> {
+    let (f, pad) = (scope.spec, &scope.ty.pad);
+    let identity = Pose::identity();
+    let cidx = parts.connections.len();
+    let name = format!("{}/{}", f.name, pad.name);
+    let field = format!("connections[{cidx}] ({name})");
+    let k = kind(&format!("{field}.kind"), &pad.kind)?;
+    let body = match scope.resolve(&pad.body) {
+        Some(b) if b > 0 => b,
+        _ => {
+            return Err(inv(
+                format!("{field}.body"),
+                format!("unknown body \"{}/{}\" (the pad must be on a phalanx of {})", f.name, pad.body, f.name),
+            ))
+        }
+    };
+    springs(&field, k, &pad.stiffness, &pad.damping)?;
+    let lim = limits(&field, &pad.limits, k)?;
+    let surface_body = surface(&format!("{field}.surface"), &pad.surface, &identity)?;
+    let object_surface =
+        Placed::new(identity, AnySurface::Sphere(Sphere { radius: radius.max(f64::MIN_POSITIVE), side: Side::Convex }));
+    finger.connections.push(cidx);
+    parts.connections.push(HandConnection {
+        name,
+        kind: k,
+        body,
+        other: object,
+        surface_body,
+        surface_other: object_surface,
+        stiffness: pad.stiffness.clone(),
+        damping: pad.damping.clone(),
+        limits: lim,
+        home_psi: 0.0,
+        rolling: Vec::new(),
+    });
+    Ok(())
+}
+
+/// The finger's tendons `finger/tendon`: routes from an attachment on a phalanx to the
+/// palm (palm points given in the finger frame), stiffness and tension bounds.
+fn finger_tendons(scope: &FingerScope, finger: &mut Finger, parts: &mut Parts) -> Result<(), ProblemError> {
+    for ts in &scope.ty.tendons {
+        let tidx = parts.tendons.len();
+        let name = format!("{}/{}", scope.spec.name, ts.name);
+        let field = format!("tendons[{tidx}] ({name})");
+        let route = route(scope, &field, ts)?;
+        positive(&format!("{field}.stiffness"), ts.stiffness)?;
+        finite(&format!("{field}.t_min"), ts.t_min)?;
+        finite(&format!("{field}.t_max"), ts.t_max)?;
+        if ts.t_min < 0.0 {
+            return Err(inv(format!("{field}.t_min"), format!("must be >= 0, found {}", fmt_num(ts.t_min, None))));
+        }
+        if ts.t_max <= ts.t_min {
+            return Err(inv(
+                format!("{field}.t_max"),
+                format!("must exceed t_min = {}, found {}", fmt_num(ts.t_min, None), fmt_num(ts.t_max, None)),
+            ));
+        }
+        for (i, w) in ts.weights.iter().enumerate() {
+            positive(&format!("{field}.weights[{i}]"), *w)?;
+        }
+        finger.tendons.push(tidx);
+        let bounds = TendonBounds { t_min: ts.t_min, t_max: ts.t_max, weights: ts.weights };
+        parts.tendons.push(Tendon::new(name, route, ts.stiffness, bounds, Some(tidx)));
+    }
+    Ok(())
+}
+
+/// A tendon's route: two points or more, the first on a phalanx, the last on the palm.
+fn route(scope: &FingerScope, field: &str, ts: &TendonSpec) -> Result<Vec<RoutePoint>, ProblemError> {
+    if ts.route.len() < 2 {
+        return Err(inv(format!("{field}.route"), "needs at least two points"));
+    }
+    let mut route = Vec::new();
+    for (a, rp) in ts.route.iter().enumerate() {
+        let b = scope.resolve(&rp.body).ok_or_else(|| {
+            inv(format!("{field}.route[{a}].body"), format!("unknown body \"{}/{}\"", scope.spec.name, rp.body))
+        })?;
+        let p = vec3(&format!("{field}.route[{a}].point"), &rp.point)?;
+        let p = if b == 0 { (scope.g_PF * Point3::from(p)).coords } else { p };
+        route.push(RoutePoint::new(b, p));
+    }
+    if route[0].body == 0 {
+        return Err(inv(format!("{field}.route[0].body"), "the first point must be an attachment on a phalanx"));
+    }
+    if route.last().map(|p| p.body) != Some(0) {
+        return Err(inv(
+            format!("{field}.route[{}].body", route.len() - 1),
+            "the last point must be on the palm (where the motor pulls)",
+        ));
+    }
+    Ok(route)
+}
+
+/// The object as the last body (index `object`) and its start pose; the pads' object
+/// surfaces get its radius.
+fn object_body(o: &ObjectSpec, object: usize, parts: &mut Parts) -> Result<(Vec3, UnitQuaternion<f64>), ProblemError> {
+    let oidx = parts.bodies.len();
     let ofield = format!("bodies[{oidx}] ({})", o.name);
     positive("object.mass", o.mass).map_err(|e| rename(e, "object.mass", &format!("{ofield}.mass")))?;
     positive("object.radius", o.radius)?;
@@ -445,51 +597,25 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
         None => Mat3::identity() * (0.4 * o.mass * o.radius * o.radius),
     };
     let rb = rigid("object", o.mass, inertia)?;
-    bodies.push(HandBody { name: o.name.clone(), rigid: rb });
+    parts.bodies.push(HandBody { name: o.name.clone(), rigid: rb });
     let centre = vec3("object.centre", &o.centre)?;
     let rpy = vec3("object.rpy_deg", &o.rpy_deg)? * DEG;
     let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_euler_angles(rpy.x, rpy.y, rpy.z));
-    for conn in connections.iter_mut().filter(|c| c.other == object) {
+    for conn in parts.connections.iter_mut().filter(|c| c.other == object) {
         conn.surface_other =
             Placed::new(Pose::identity(), AnySurface::Sphere(Sphere { radius: o.radius, side: Side::Convex }));
     }
+    Ok((centre, rot))
+}
+
+/// No two bodies share a name.
+fn unique_body_names(bodies: &[HandBody]) -> Result<(), ProblemError> {
     for (i, b) in bodies.iter().enumerate() {
         if bodies[..i].iter().any(|a| a.name == b.name) {
             return Err(inv(format!("bodies[{i}] ({}).name", b.name), "duplicate body name"));
         }
     }
-
-    let mut hand = Hand {
-        name: file.name.clone(),
-        description: file.description.clone(),
-        gravity,
-        settings: ProblemSettings { kappa: file.problem.kappa, norm_smoothing: file.problem.norm_smoothing },
-        bodies,
-        connections,
-        tendons,
-        object,
-        object_radius: o.radius,
-        fingers,
-        control: Control {
-            rate_hz: c.rate_hz,
-            substeps: c.substeps,
-            kp: c.kp,
-            kv: c.kv,
-            kp_hand: c.kp_hand.unwrap_or(c.kp),
-            kv_hand: c.kv_hand.unwrap_or(c.kv),
-            posture_gain: c.posture_gain,
-        },
-        task: TaskSettings { duration: t.duration_s, semi_axes: t.semi_axes_m, axis_a, axis_b },
-        nominal: super::HandState::default(),
-        object_centre: centre,
-        object_rotation: rot,
-    };
-    hand.nominal = hand.nominal_grasp()?;
-    no_interpenetration(&hand)?;
-    // the mechanism at the nominal grasp must be valid and assemble (rank Gbar = 6n)
-    let mech = hand.mechanism(&hand.nominal)?;
-    mech.assemble()?;
-    Ok(hand)
+    Ok(())
 }
 
 /// How far two bodies may overlap at the start pose (m): the contact model's tolerance, far
@@ -518,7 +644,10 @@ fn no_interpenetration(hand: &Hand) -> Result<(), ProblemError> {
             if depth > INTERPENETRATION_TOLERANCE {
                 return Err(inv(
                     "fingers",
-                    format!("the pads of {b} and {a} interpenetrate by {} mm at the start pose", num(1e3 * depth)),
+                    format!(
+                        "the pads of {b} and {a} interpenetrate by {} mm at the start pose",
+                        fmt_num(1e3 * depth, None)
+                    ),
                 ));
             }
         }
