@@ -14,7 +14,7 @@ pub const PEAK_SIZE: usize = 64;
 
 /// GFLOP/s of [`syrk_lower`] on a [`PEAK_SIZE`]-square matrix (`n e (e + 1)` flops a
 /// call): the median of 21 batches of calls, each batch about a millisecond. Measured once
-/// per process (about 25 ms) and then returned from memory.
+/// per process and then returned from memory.
 pub fn peak_gflops() -> f64 {
     static PEAK: OnceLock<f64> = OnceLock::new();
     *PEAK.get_or_init(measure)

@@ -12,8 +12,7 @@
 //! kernel, `handforce_problems::problem::kernels::syrk_lower`, uses FMA where the CPU has it,
 //! which moves the last bits of the recorded forces).
 //!
-//! The run takes a few seconds in a release build; it is done once per process and cached
-//! ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
+//! The run (the README gives its time) is done once per process and cached ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
 //! [`handforce_problems::sim::RunSummary`]. With the paper's hand file every tick has a strictly
 //! feasible point (smallest margin about 0.47 N); a run of another hand file may leave the
 //! feasible set, and such ticks would be kept as they are.

@@ -14,14 +14,16 @@
 //! with margin; `tests/scale.rs` checks `scale-f2`, the report's bench checks the others).
 //! The reference check of `record` is not run (it would double the time).
 //!
-//! | set | e | barrier terms | recording (release, 2-core machine, one run) | smallest margin, newton-ls cold |
-//! |---|---|---|---|---|
-//! | `scale-f2` | 8 | 56 | 0.4 s | 0.91 N |
-//! | `scale-f3` | 15 | 84 | 0.7 s | 0.91 N |
-//! | `scale-f4` | 22 | 112 | 1.1 s | 0.90 N |
-//! | `scale-f6` | 36 | 168 | 2.5 s | 0.90 N |
-//! | `scale-f8` | 50 | 224 | 4.9 s | 0.90 N |
-//! | `scale-f10` | 64 | 280 | 8.0 s | 0.92 N |
+//! | set | e | barrier terms | smallest margin, newton-ls cold |
+//! |---|---|---|---|
+//! | `scale-f2` | 8 | 56 | 0.91 N |
+//! | `scale-f3` | 15 | 84 | 0.91 N |
+//! | `scale-f4` | 22 | 112 | 0.90 N |
+//! | `scale-f6` | 36 | 168 | 0.90 N |
+//! | `scale-f8` | 50 | 224 | 0.90 N |
+//! | `scale-f10` | 64 | 280 | 0.92 N |
+//!
+//! (The README gives the recording times.)
 //!
 //! (e = 7n - 6: 25 components of fbar per finger, 6 per body.)
 
