@@ -11,6 +11,7 @@ use thiserror::Error;
 
 use crate::export::ExportError;
 use crate::report::ReportError;
+use crate::sets::SetError;
 
 /// Exit code of every user error (bad input, unknown name, unwritable output).
 pub const EXIT_USAGE: i32 = 2;
@@ -24,6 +25,9 @@ pub enum Error {
     /// A malformed or invalid instance, hand file, mechanism, or an unknown set.
     #[error(transparent)]
     Problem(#[from] ProblemError),
+    /// An unknown built-in set.
+    #[error(transparent)]
+    Set(#[from] SetError),
     /// An unknown solver, or a solver list that names none.
     #[error(transparent)]
     Solver(#[from] SolverLookupError),
