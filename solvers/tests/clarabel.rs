@@ -166,7 +166,7 @@ fn plain_norms_with_moments_the_conic_value_is_v() {
         let c = solver.last_report().unwrap().primal_objective;
         assert!(rel(c, sol.objective) <= 1e-8, "conic {c} vs V(y) {}", sol.objective);
         let mut ws = p.workspace();
-        let mut rng = Rng(seed);
+        let mut rng = SyntheticRng::new(seed);
         for _ in 0..50 {
             let d = DVector::from_fn(p.dim(), |_, _| rng.range(-1.0, 1.0)) * 1e-3;
             let v = p.value(&(&sol.y + d), &mut ws);
