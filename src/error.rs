@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use handforce_problems::io::DirError;
 use handforce_problems::ProblemError;
 use handforce_solvers::registry::SolverLookupError;
 use handforce_solvers::settings::SettingsError;
@@ -10,6 +11,7 @@ use thiserror::Error;
 
 use crate::export::ExportError;
 use crate::report::ReportError;
+use crate::sets::SetError;
 
 /// Exit code of every user error (bad input, unknown name, unwritable output).
 pub const EXIT_USAGE: i32 = 2;
@@ -23,6 +25,9 @@ pub enum Error {
     /// A malformed or invalid instance, hand file, mechanism, or an unknown set.
     #[error(transparent)]
     Problem(#[from] ProblemError),
+    /// An unknown built-in set.
+    #[error(transparent)]
+    Set(#[from] SetError),
     /// An unknown solver, or a solver list that names none.
     #[error(transparent)]
     Solver(#[from] SolverLookupError),
@@ -43,12 +48,9 @@ pub enum Error {
         /// The OS error.
         source: std::io::Error,
     },
-    /// An output folder exists and is not a folder.
-    #[error("{}: not a directory", path.display())]
-    NotADirectory {
-        /// The path.
-        path: PathBuf,
-    },
+    /// An output folder could not be made (or is a file).
+    #[error(transparent)]
+    Dir(#[from] DirError),
     /// Writing the results to standard output failed (a closed pipe, say).
     #[error("stdout: {0}")]
     Output(std::io::Error),
@@ -68,13 +70,4 @@ impl Error {
             _ => EXIT_USAGE,
         }
     }
-}
-
-/// Create `dir` (and parents) or fail naming it.
-pub fn ensure_dir(dir: &std::path::Path) -> Result<(), Error> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    if !dir.is_dir() {
-        return Err(Error::NotADirectory { path: dir.to_path_buf() });
-    }
-    Ok(())
 }

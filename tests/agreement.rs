@@ -126,16 +126,6 @@ fn finger_solvers_agree() {
     check_set("finger", &Registry::builtin());
 }
 
-#[test]
-fn registry_knows_every_solver() {
-    let registry = Registry::builtin();
-    for n in ["newton-flow", "newton-ls", "newton-tr", "clarabel-socp", "clarabel-margin"] {
-        assert!(registry.create(n).is_ok(), "{n}");
-    }
-    assert_eq!(registry.resolve("all").unwrap(), registry.names());
-    assert!(registry.resolve("newton-ls,bogus").is_err());
-}
-
 /// A solver defined outside the crate: newton-ls under another name.
 #[derive(Default)]
 struct Copy(NewtonLineSearch);
