@@ -107,6 +107,6 @@ fn main() -> Result<(), handforce::Error> {
         let problems: Vec<_> = sets::load(set)?.into_iter().take(20).collect();
         records.extend(run_set(set, &problems, &config, &registry, &mut Silent)?);
     }
-    println!("{}", summary_table(&summarise(&records)));
+    println!("{}", summary_table(&summarise(&records), &registry));
     Ok(())
 }

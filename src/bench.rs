@@ -370,8 +370,8 @@ pub fn tolerance_sweep(
 }
 
 /// Write `bench.csv`, `bench.json`, `summary.json` and `summary.txt` of `records` to `dir`
-/// (created if missing).
-pub fn write_bench_files(dir: &Path, records: &[BenchRecord]) -> Result<(), Error> {
+/// (created if missing); `registry` says which solvers minimise V ([`summary_table`]).
+pub fn write_bench_files(dir: &Path, records: &[BenchRecord], registry: &Registry) -> Result<(), Error> {
     crate::error::ensure_dir(dir)?;
     let summary = summarise(records);
     let write = |file: &str, text: String| -> Result<(), Error> {
@@ -381,7 +381,7 @@ pub fn write_bench_files(dir: &Path, records: &[BenchRecord]) -> Result<(), Erro
     write("bench.csv", records_csv(records))?;
     write("bench.json", serde_json::to_string_pretty(records).expect("records serialise"))?;
     write("summary.json", serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
-    write("summary.txt", summary_table(&summary))
+    write("summary.txt", summary_table(&summary, registry))
 }
 
 /// Per-(set, solver) summary row of the bench table.
@@ -396,7 +396,7 @@ pub struct SummaryRow {
     /// Instances.
     pub instances: usize,
     /// Status `optimal`.
-    pub solved: usize,
+    pub optimal: usize,
     /// Status `violated` (converged, a constraint fails at the answer).
     pub violated: usize,
     /// Status `infeasible` (certified).
@@ -409,10 +409,15 @@ pub struct SummaryRow {
     pub p95_solve_seconds: f64,
     /// Median iterations.
     pub median_iterations: f64,
-    /// Worst gap.
+    /// Worst gap (NaN when no record has one).
     pub worst_gap: f64,
-    /// Worst violation.
+    /// Worst violation (NaN when no record has one).
     pub worst_violation: f64,
+}
+
+/// The largest finite value of `values`, NaN when there is none (every row an error).
+fn worst_finite(values: impl Iterator<Item = f64>) -> f64 {
+    values.filter(|v| v.is_finite()).reduce(f64::max).unwrap_or(f64::NAN)
 }
 
 /// Summarise records per (set, solver, tolerance), keeping the order in which they first
@@ -440,22 +445,50 @@ pub fn summarise(records: &[BenchRecord]) -> Vec<SummaryRow> {
                 solver: key.1.clone(),
                 tolerance: g[0].tolerance,
                 instances: g.len(),
-                solved: count(Status::Optimal),
+                optimal: count(Status::Optimal),
                 violated: count(Status::Violated),
                 infeasible: count(Status::Infeasible),
                 failed: count(Status::MaxIterations) + count(Status::NumericalError),
                 median_solve_seconds: median(&solve),
                 p95_solve_seconds: percentile(&solve, 95.0),
                 median_iterations: median(&iters),
-                worst_gap: g.iter().map(|r| r.gap).filter(|v| v.is_finite()).fold(0.0, f64::max),
-                worst_violation: g.iter().map(|r| r.max_violation).filter(|v| v.is_finite()).fold(0.0, f64::max),
+                worst_gap: worst_finite(g.iter().map(|r| r.gap)),
+                worst_violation: worst_finite(g.iter().map(|r| r.max_violation)),
             }
         })
         .collect()
 }
 
-/// The summary as a fixed-width text table (one per set, separated by a blank line).
-pub fn summary_table(rows: &[SummaryRow]) -> String {
+/// Whether `solver` minimises V, for the table's `min_V` column: `yes` for an exact solver
+/// of `registry`, `no` for one that optimises another objective, `-` for a name the
+/// registry does not know (an outside solver's answers).
+fn minimises_v(registry: &Registry, solver: &str) -> &'static str {
+    match registry.get(solver) {
+        Ok(entry) if entry.exact => "yes",
+        Ok(_) => "no",
+        Err(_) => "-",
+    }
+}
+
+/// What the table's columns mean, printed under it.
+pub const SUMMARY_LEGEND: &str = "\
+optimal: converged with every limit holding at the answer; failed: max_iterations or numerical_error.
+min_V: whether the solver minimises V. worst_gap: the largest (V - V_best) / max(1, |V_best|), V_best
+the smallest V any solver found on the instance: for min_V = yes its distance from min V (about its
+tolerance); for min_V = no (a QP, the max-margin problem) how much more V its forces cost, not an error.";
+
+/// A number of the table, `-` when it is not a number (no row had one).
+fn sci_or_dash(v: f64) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// The summary as a fixed-width text table (one per set, separated by a blank line),
+/// followed by [`SUMMARY_LEGEND`]; `registry` says which solvers minimise V.
+pub fn summary_table(rows: &[SummaryRow], registry: &Registry) -> String {
     let mut s = String::new();
     let mut current = "";
     for r in rows {
@@ -466,9 +499,10 @@ pub fn summary_table(rows: &[SummaryRow]) -> String {
             current = &r.set;
             s.push_str(&format!("set {} ({} instances)\n", r.set, r.instances));
             s.push_str(&format!(
-                "  {:<16} {:>6} {:>8} {:>10} {:>6} {:>12} {:>12} {:>6} {:>10} {:>10}\n",
+                "  {:<16} {:>5} {:>7} {:>8} {:>10} {:>6} {:>12} {:>12} {:>6} {:>10} {:>10}\n",
                 "solver",
-                "solved",
+                "min_V",
+                "optimal",
                 "violated",
                 "infeasible",
                 "failed",
@@ -480,21 +514,27 @@ pub fn summary_table(rows: &[SummaryRow]) -> String {
             ));
         }
         s.push_str(&format!(
-            "  {:<16} {:>6} {:>8} {:>10} {:>6} {:>12.1} {:>12.1} {:>6.0} {:>10.2e} {:>10.2e}\n",
+            "  {:<16} {:>5} {:>7} {:>8} {:>10} {:>6} {:>12.1} {:>12.1} {:>6.0} {:>10} {:>10}\n",
             match r.tolerance {
                 None => r.solver.clone(),
                 Some(t) => format!("{} @{t:e}", r.solver),
             },
-            r.solved,
+            minimises_v(registry, &r.solver),
+            r.optimal,
             r.violated,
             r.infeasible,
             r.failed,
             r.median_solve_seconds * 1e6,
             r.p95_solve_seconds * 1e6,
             r.median_iterations,
-            r.worst_gap,
-            r.worst_violation
+            sci_or_dash(r.worst_gap),
+            sci_or_dash(r.worst_violation)
         ));
+    }
+    if !rows.is_empty() {
+        s.push('\n');
+        s.push_str(SUMMARY_LEGEND);
+        s.push('\n');
     }
     s
 }

@@ -50,20 +50,23 @@ enum Command {
         /// Problem set names or instance files.
         #[arg(required = true)]
         targets: Vec<String>,
-        /// Output format.
-        #[arg(long, value_enum, default_value = "json")]
+        /// Output format (case-insensitive).
+        #[arg(long, value_enum, default_value = "json", ignore_case = true)]
         format: ExportFormat,
         /// Output folder (created if missing).
         #[arg(long)]
         out: PathBuf,
+        /// Only the first K instances of each target (K >= 1).
+        #[arg(long, value_parser = instance_count, allow_negative_numbers = true)]
+        limit: Option<usize>,
     },
     /// Solve instances (a set name or instance files) with one solver or all.
     Solve {
         /// Problem set names or instance files.
         #[arg(required = true)]
         targets: Vec<String>,
-        /// A solver name, a comma-separated list, or `all`.
-        #[arg(long, default_value = "newton-ls")]
+        /// A solver name, a comma-separated list, or `all` (`--solvers` is the same).
+        #[arg(long, visible_alias = "solvers", default_value = "newton-ls")]
         solver: String,
         /// One JSON object per (instance, solver) on its own line.
         #[arg(long)]
@@ -75,13 +78,13 @@ enum Command {
         #[arg(long)]
         hand: Option<PathBuf>,
         /// Simulated seconds, in (0, 3600] (default: the hand file's task duration).
-        #[arg(long, value_parser = duration_s)]
+        #[arg(long, value_parser = duration_s, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Control rate in Hz, in (0, 100000] (default: the hand file's).
-        #[arg(long, value_parser = rate_hz)]
+        #[arg(long, value_parser = rate_hz, allow_negative_numbers = true)]
         rate: Option<f64>,
         /// Force-distribution solver, warm-started from the previous tick.
-        #[arg(long, default_value = "newton-ls")]
+        #[arg(long, visible_alias = "solvers", default_value = "newton-ls")]
         solver: String,
         /// Output folder: layout.json, states.jsonl, summary.json.
         #[arg(long)]
@@ -89,15 +92,18 @@ enum Command {
         /// Also write the summary JSON here.
         #[arg(long)]
         summary_json: Option<PathBuf>,
+        /// Exit with code 3 (after writing everything) when a tick did not end `optimal`.
+        #[arg(long)]
+        strict: bool,
     },
     /// Write the hand file of a generated hand: FINGERS fingers round the ball, each of
     /// PHALANGES phalanges with the paper's joints and 2 PHALANGES + 2 tendons (for `record --hand`).
     Hand {
         /// Fingers, 2..=10, evenly spaced round the object.
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
         fingers: usize,
         /// Phalanges per finger, 2..=4.
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
         phalanges: usize,
         /// The hand file to write (TOML).
         #[arg(long)]
@@ -112,18 +118,18 @@ enum Command {
         /// (default: every built-in set).
         #[arg(long, num_args = 1..)]
         sets: Option<Vec<String>>,
-        /// `all` or a comma-separated list of solvers.
-        #[arg(long, default_value = "all")]
+        /// `all` or a comma-separated list of solvers (`--solver` is the same).
+        #[arg(long, visible_alias = "solver", default_value = "all")]
         solvers: String,
         /// Solves per (solver, instance), 1..=1000; the time reported is their median.
-        #[arg(long, default_value_t = 3, value_parser = repeat_count)]
+        #[arg(long, default_value_t = 3, value_parser = repeat_count, allow_negative_numbers = true)]
         repeat: usize,
         /// Only the first K instances of each set (K >= 1).
-        #[arg(long, value_parser = instance_count)]
+        #[arg(long, value_parser = instance_count, allow_negative_numbers = true)]
         limit: Option<usize>,
         /// Thin a set with more instances than K to every k-th one (at most K remain; the
         /// trajectory keeps its time span).
-        #[arg(long, default_value_t = crate::job::MAX_PER_SET, value_parser = instance_count)]
+        #[arg(long, default_value_t = crate::job::MAX_PER_SET, value_parser = instance_count, allow_negative_numbers = true)]
         max_per_set: usize,
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
@@ -135,18 +141,18 @@ enum Command {
         /// (default: every built-in set).
         #[arg(long, num_args = 1..)]
         sets: Option<Vec<String>>,
-        /// `all` or a comma-separated list of solvers.
-        #[arg(long, default_value = "all")]
+        /// `all` or a comma-separated list of solvers (`--solver` is the same).
+        #[arg(long, visible_alias = "solver", default_value = "all")]
         solvers: String,
         /// Solves per (solver, instance), 1..=1000; the time reported is their median.
-        #[arg(long, default_value_t = 5, value_parser = repeat_count)]
+        #[arg(long, default_value_t = 5, value_parser = repeat_count, allow_negative_numbers = true)]
         repeat: usize,
         /// Only the first K instances of each set (K >= 1).
-        #[arg(long, value_parser = instance_count)]
+        #[arg(long, value_parser = instance_count, allow_negative_numbers = true)]
         limit: Option<usize>,
         /// Worker threads, 1..=256: a set's instances are solved in that many contiguous chunks
         /// in parallel, each with solvers of its own.
-        #[arg(long, default_value_t = 1, value_parser = thread_count)]
+        #[arg(long, default_value_t = 1, value_parser = thread_count, allow_negative_numbers = true)]
         threads: usize,
         /// Warm start each solve from the same solver's forces on the previous instance (projected
         /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
@@ -155,9 +161,10 @@ enum Command {
         /// One JSON object per (solver, instance), the keys of `solve --json` plus `gap`.
         #[arg(long)]
         json: bool,
-        /// Folder for bench.csv, bench.json, summary.json and summary.txt.
-        #[arg(long, default_value = "reports/bench")]
-        out: PathBuf,
+        /// Folder for bench.csv, bench.json, summary.json and summary.txt (none written
+        /// without it).
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
         external: Vec<PathBuf>,
@@ -250,8 +257,10 @@ impl From<ExportFormat> for Format {
     }
 }
 
-/// Run the CLI on the process arguments; returns the exit code.
+/// Run the CLI on the process arguments, with the cache of recorded sets where the
+/// environment puts it ([`sets::cache::default_dir`]); returns the exit code.
 pub fn main() -> i32 {
+    sets::cache::set_dir(sets::cache::default_dir(|k| std::env::var(k).ok()));
     run(std::env::args_os())
 }
 
@@ -270,18 +279,42 @@ where
             return 0;
         }
         Err(e) => {
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
-            eprintln!("handforce: error: {first} (see handforce --help)");
+            eprintln!("handforce: error: {} (see handforce --help)", usage_message(&e.to_string()));
             return EXIT_USAGE;
         }
     };
     match dispatch(cli.command, &Registry::builtin()) {
         Ok(()) => 0,
+        // a reader that stopped reading (`handforce solve ... | head`) is not an error
+        Err(Error::Output(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => 0,
         Err(e) => {
             eprintln!("handforce: error: {e}");
             e.exit_code()
         }
+    }
+}
+
+/// clap's error text as one line: its first line with what the lines under it add (the
+/// missing arguments, the possible values), without the usage and help hints.
+fn usage_message(text: &str) -> String {
+    let mut parts: Vec<&str> = Vec::new();
+    for l in text.lines().map(str::trim) {
+        if l.is_empty() || l.starts_with("Usage:") || l.starts_with("For more information") {
+            if !parts.is_empty() && l.starts_with("Usage:") {
+                break;
+            }
+            continue;
+        }
+        parts.push(l.trim_start_matches("error: "));
+    }
+    if parts.is_empty() {
+        return "invalid arguments".into();
+    }
+    let first = parts.remove(0);
+    if parts.is_empty() {
+        first.to_string()
+    } else {
+        format!("{} {}", first, parts.join(", "))
     }
 }
 
@@ -309,8 +342,8 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 line(&mut out, name)?;
             }
         }
-        Command::Export { targets, format, out: dir } => {
-            let problems = load_targets(&targets)?;
+        Command::Export { targets, format, out: dir, limit } => {
+            let problems = select::load_targets_limited(&targets, limit)?;
             let n = export_all(&problems, format.into(), &dir)?;
             eprintln!("wrote {n} instance files to {}", dir.display());
         }
@@ -345,12 +378,18 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 line(&mut out, &text)
             })?;
         }
-        Command::Record { hand, duration, rate, solver, out: dir, summary_json } => {
+        Command::Record { hand, duration, rate, solver, out: dir, summary_json, strict } => {
             let opts =
                 crate::record::RecordOptions { hand, duration, rate_hz: rate, solver, out: dir.clone(), summary_json };
             let summary = crate::record::run_record(&opts, registry, &mut Bar::default())?;
             line(&mut out, &serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
             eprintln!("recorded {} ticks in {:.1} s to {}", summary.ticks, summary.wall_seconds, dir.display());
+            if let Some(note) = crate::record::not_optimal_note(&summary) {
+                eprintln!("handforce: warning: {note}");
+                if strict {
+                    return Err(Error::BadResults(format!("--strict: {note}")));
+                }
+            }
         }
         Command::Hand { fingers, phalanges, out: path } => {
             let hand = crate::hand::write_hand(fingers, phalanges, &path)?;
@@ -382,14 +421,11 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
         }
         Command::Bench { sets: names, solvers, repeat, limit, threads, warm, json, out: dir, external, tolerances } => {
             let solvers = registry.resolve(&solvers)?;
-            let mut targets = select::resolve(&set_names(names))?;
-            if let Some(k) = limit {
-                for t in &mut targets {
-                    t.problems.truncate(k);
-                }
+            let targets = select::resolve_limited(&set_names(names), limit)?;
+            let answers = score::read_answer_files(&external)?;
+            if let Some(dir) = &dir {
+                crate::error::ensure_dir(dir)?;
             }
-            let answers = external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
-            crate::error::ensure_dir(&dir)?;
             let solvers: Vec<String> = solvers.iter().map(|s| s.to_string()).collect();
             let config = BenchConfig { solvers, repeat, warm, threads, tolerance: None };
             let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();
@@ -404,19 +440,23 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                     records
                 }
             };
-            for a in &answers {
-                records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
+            let (outside, notes) = score::external_records(&answers, &targets, registry)?;
+            for note in &notes {
+                eprintln!("handforce: warning: {note}");
             }
+            records.extend(outside);
             recompute_gaps(&mut records);
             if json {
                 for r in &records {
                     line(&mut out, &serde_json::to_string(r).expect("records serialise"))?;
                 }
             } else {
-                line(&mut out, &summary_table(&summarise(&records)))?;
+                line(&mut out, &summary_table(&summarise(&records), registry))?;
             }
-            write_bench_files(&dir, &records)?;
-            eprintln!("bench results in {}", dir.display());
+            if let Some(dir) = &dir {
+                write_bench_files(dir, &records, registry)?;
+                eprintln!("bench results in {}", dir.display());
+            }
         }
         Command::Score { answers, sets: names, json } => {
             let targets = select::resolve(&names)?;
@@ -453,6 +493,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 };
                 line(&mut out, &text)?;
             }
+            score::check_judged(&scored)?;
         }
     }
     Ok(())

@@ -17,6 +17,11 @@ pub const EXIT_USAGE: i32 = 2;
 /// Exit code when writing the results themselves (standard output) failed.
 pub const EXIT_OUTPUT: i32 = 1;
 
+/// Exit code when a verb ran and wrote its output but its results fail the check asked of
+/// them: `record --strict` with a tick that is not `optimal`, `score` with no answer that
+/// could be judged.
+pub const EXIT_BAD_RESULTS: i32 = 3;
+
 /// Why a verb failed. Every message is one line and names the culprit.
 #[derive(Debug, Error)]
 pub enum Error {
@@ -43,15 +48,24 @@ pub enum Error {
         /// The OS error.
         source: std::io::Error,
     },
-    /// An output folder exists and is not a folder.
-    #[error("{}: not a directory", path.display())]
+    /// An output folder cannot be made: it, or a folder it would be in, is a file.
+    #[error(
+        "{}: cannot be an output folder: {} is a file, not a folder (name a new or existing folder)",
+        path.display(),
+        file.display()
+    )]
     NotADirectory {
-        /// The path.
+        /// The output folder asked for.
         path: PathBuf,
+        /// The file in the way (`path` itself or one of its parents).
+        file: PathBuf,
     },
     /// Writing the results to standard output failed (a closed pipe, say).
     #[error("stdout: {0}")]
     Output(std::io::Error),
+    /// The output is written but the results are bad ([`EXIT_BAD_RESULTS`]).
+    #[error("{0}")]
+    BadResults(String),
 }
 
 impl Error {
@@ -60,11 +74,12 @@ impl Error {
         Self::Io { path: path.into(), source }
     }
 
-    /// The process exit code: [`EXIT_OUTPUT`] when standard output failed, otherwise
-    /// [`EXIT_USAGE`].
+    /// The process exit code: [`EXIT_OUTPUT`] when standard output failed,
+    /// [`EXIT_BAD_RESULTS`] for [`Error::BadResults`], otherwise [`EXIT_USAGE`].
     pub fn exit_code(&self) -> i32 {
         match self {
             Self::Output(_) => EXIT_OUTPUT,
+            Self::BadResults(_) => EXIT_BAD_RESULTS,
             _ => EXIT_USAGE,
         }
     }
@@ -72,9 +87,13 @@ impl Error {
 
 /// Create `dir` (and parents) or fail naming it.
 pub fn ensure_dir(dir: &std::path::Path) -> Result<(), Error> {
+    // a file (or a file among the parents) in the way: say so, not "File exists (os error 17)"
+    if let Some(file) = dir.ancestors().find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir()) {
+        return Err(Error::NotADirectory { path: dir.to_path_buf(), file: file.to_path_buf() });
+    }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     if !dir.is_dir() {
-        return Err(Error::NotADirectory { path: dir.to_path_buf() });
+        return Err(Error::NotADirectory { path: dir.to_path_buf(), file: dir.to_path_buf() });
     }
     Ok(())
 }

@@ -96,13 +96,8 @@ fn trajectory_of(target: &TargetSet) -> Result<Option<(String, TrajectoryData)>,
 
 /// Run the job with the solvers of `registry`; returns the path of `index.html`.
 pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progress) -> Result<PathBuf, Error> {
-    let mut targets = select::resolve(&job.sets)?;
-    if let Some(k) = job.limit {
-        for t in &mut targets {
-            t.problems.truncate(k);
-        }
-    }
-    let answers = job.external.iter().map(|p| score::read_answers(p)).collect::<Result<Vec<_>, _>>()?;
+    let targets = select::resolve_limited(&job.sets, job.limit)?;
+    let answers = score::read_answer_files(&job.external)?;
     let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, ..Default::default() };
     let mut records: Vec<BenchRecord> = Vec::new();
     let mut thinned = Vec::new();
@@ -178,9 +173,11 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         .collect();
     let sweep = BenchConfig { repeat: 1, ..config.clone() };
     let precision_records = bench::tolerance_sweep(&firsts, &sweep, &bench::SWEEP_TOLERANCES, registry, progress)?;
-    for a in &answers {
-        records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
+    let (outside, outside_notes) = score::external_records(&answers, &targets, registry)?;
+    for note in &outside_notes {
+        eprintln!("handforce: warning: {note}");
     }
+    records.extend(outside);
     recompute_gaps(&mut records);
     let summary = summarise(&records);
     let motion_set = motion.map(|t| t.name.as_str()).unwrap_or(sets::paper_ellipse::NAME);
@@ -202,7 +199,12 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                 if job.external.is_empty() {
                     "none".into()
                 } else {
-                    job.external.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+                    let files = job.external.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ");
+                    if outside_notes.is_empty() {
+                        files
+                    } else {
+                        format!("{files}; {}", outside_notes.join("; "))
+                    }
                 },
             ),
             ("repeats per (solver, instance)".into(), format!("{} (median solve time, interleaved)", job.repeat)),

@@ -152,6 +152,22 @@ pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn 
     Ok(summary)
 }
 
+/// What `record` says on stderr when some ticks did not end `optimal`: how many, and the
+/// worst ([`RunSummary::worst_tick`]); `None` when every tick is optimal.
+pub fn not_optimal_note(summary: &RunSummary) -> Option<String> {
+    let w = summary.worst_tick.as_ref()?;
+    Some(format!(
+        "{} of {} ticks not optimal; worst at tick {} (t = {:.4} s): {}, max violation {:.3e} N, smallest margin {:.3e} N",
+        summary.ticks - summary.optimal_ticks,
+        summary.ticks,
+        w.tick,
+        w.time_s,
+        w.status.as_str(),
+        w.max_violation,
+        w.min_margin
+    ))
+}
+
 /// Write `lines` (each ending in a newline) to `path`, atomically.
 fn write_lines(path: &Path, lines: impl Iterator<Item = String>) -> Result<(), Error> {
     let io = |e| Error::io(path, e);
@@ -438,7 +454,7 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
         contact_margins_n,
         reference_margin_n,
         reference_limit,
-        flexor_ratio: Some(rec.summary(hand).flexor_ratio_finger3),
+        flexor_ratio: finger.and_then(|f| rec.flexor_ratio(hand, &f.name)),
         snapshots,
         ..Default::default()
     }

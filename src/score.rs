@@ -16,8 +16,12 @@
 //! rule every built-in solver is judged by (`Solution::assess`): `optimal` only if the claim
 //! is a success and no limit is violated at y. An answer whose y has the wrong length or a
 //! non-finite entry, whose claim is not a status name, or whose instance is in none of the
-//! targets is an error row with a reason, never a crash and never `optimal`. A line that is
-//! not a JSON object with the three required keys is an error naming the line and the key.
+//! targets, or that claims `infeasible` with a y that holds every limit (its own y refutes
+//! the claim) is an error row with a reason, never a crash and never `optimal`. A line that
+//! is not a JSON object with the three required keys, a file without a single answer, and a
+//! second answer of the same solver for the same instance are errors naming the file and the
+//! line (exit code 2); when not one answer could be judged (every row is an error row),
+//! `score` prints the rows and exits with code 3.
 //! `gap` is `(V - V_ref) / max(1, |V_ref|)`, `V_ref` the smallest V the built-in exact
 //! Newton solvers (`newton-ls`, `newton-tr`) reach on the instance (negative: the outside
 //! answer is better).
@@ -132,7 +136,50 @@ pub fn read_answers(path: &Path) -> Result<Vec<Answer>, Error> {
             status,
         });
     }
+    check_answers(path, &out)?;
     Ok(out)
+}
+
+/// Every file of `paths` read by [`read_answers`], with its path.
+pub fn read_answer_files(paths: &[std::path::PathBuf]) -> Result<Vec<(std::path::PathBuf, Vec<Answer>)>, Error> {
+    paths.iter().map(|p| Ok((p.clone(), read_answers(p)?))).collect()
+}
+
+/// An answers file must hold at least one answer and at most one per (instance, solver).
+fn check_answers(path: &Path, answers: &[Answer]) -> Result<(), Error> {
+    if answers.is_empty() {
+        return Err(Error::from(
+            ProblemError::Malformed {
+                path: String::new(),
+                message: "no answers (the file has no non-blank line)".into(),
+            }
+            .in_file(path, None),
+        ));
+    }
+    let mut first: HashMap<(&str, &str), usize> = HashMap::new();
+    for a in answers {
+        if let Some(&earlier) = first.get(&(a.instance.as_str(), a.solver.as_str())) {
+            return Err(malformed(
+                path,
+                a.line,
+                format!(
+                    "a second answer of solver {:?} for instance {:?} (the first is line {earlier})",
+                    a.solver, a.instance
+                ),
+            ));
+        }
+        first.insert((a.instance.as_str(), a.solver.as_str()), a.line);
+    }
+    Ok(())
+}
+
+/// [`Error::BadResults`] when not one answer of `scored` could be judged (every row is an
+/// error row): `score`'s exit code 3.
+pub fn check_judged(scored: &[Scored]) -> Result<(), Error> {
+    if scored.iter().any(|s| s.result.is_ok()) {
+        return Ok(());
+    }
+    Err(Error::BadResults(format!("none of the {} answers could be judged (every row is an error)", scored.len())))
 }
 
 /// The outcome an outside solver claims.
@@ -158,7 +205,21 @@ fn judge(a: &Answer, p: &InternalForceProblem) -> Result<Solution, String> {
     let outcome = claimed(a.status.as_deref())?;
     let y = DVector::from_iterator(a.y.len(), a.y.iter().map(|v| v.unwrap_or(f64::NAN)));
     let seconds = a.solve_seconds.unwrap_or(f64::NAN);
-    Ok(Solution::assess(&a.solver, p, outcome, y, a.iterations.unwrap_or(0), 0.0, seconds))
+    let sol = Solution::assess(&a.solver, p, outcome, y, a.iterations.unwrap_or(0), 0.0, seconds);
+    refute_infeasible_claim(&sol)?;
+    Ok(sol)
+}
+
+/// An `infeasible` claim is a certificate that no y holds every limit: the answer's own y
+/// refutes it when it holds every one.
+fn refute_infeasible_claim(sol: &Solution) -> Result<(), String> {
+    if sol.status == Status::Infeasible && sol.max_violation == 0.0 {
+        return Err(format!(
+            "claims infeasible, but its y holds every limit (smallest margin {:.3e} N)",
+            sol.min_margin
+        ));
+    }
+    Ok(())
 }
 
 /// Judge every answer against the instances of `targets`; the reference V of each instance
@@ -226,6 +287,47 @@ pub fn scored_json(s: &Scored) -> Value {
             "line": s.answer.line,
         }),
     }
+}
+
+/// The bench rows of the outside answers `answers` (each file's path and its answers, read
+/// by [`read_answers`]) on `targets` ([`score`], then [`bench_records`]), with one line per
+/// problem for stderr: each answer that could not be judged (its file, line, solver,
+/// instance and reason), and per file the count of answers dropped because their instance
+/// is in none of the targets.
+pub fn external_records(
+    answers: &[(std::path::PathBuf, Vec<Answer>)],
+    targets: &[TargetSet],
+    registry: &Registry,
+) -> Result<(Vec<BenchRecord>, Vec<String>), Error> {
+    let mut records = Vec::new();
+    let mut notes = Vec::new();
+    for (path, list) in answers {
+        let scored = score(list, targets, registry)?;
+        let mut dropped = 0;
+        for s in &scored {
+            match (&s.set, &s.result) {
+                (None, _) => dropped += 1,
+                (Some(_), Err(reason)) => notes.push(format!(
+                    "{} line {}: solver {:?}, instance {:?}: {reason} (a numerical_error row)",
+                    path.display(),
+                    s.answer.line,
+                    s.answer.solver,
+                    s.answer.instance
+                )),
+                _ => {}
+            }
+        }
+        if dropped > 0 {
+            let first = scored.iter().find(|s| s.set.is_none()).map(|s| s.answer.instance.as_str()).unwrap_or("");
+            notes.push(format!(
+                "{}: {dropped} of {} answers dropped: their instance is in none of the sets (the first: {first:?})",
+                path.display(),
+                scored.len()
+            ));
+        }
+        records.extend(bench_records(&scored, targets));
+    }
+    Ok((records, notes))
 }
 
 /// Bench rows of the judged answers (instances found in the targets only), the solver

@@ -10,7 +10,9 @@
 //! 3. a folder of instance files: every `*.json` in it, sorted by file name;
 //! 4. a `.jsonl` file: one instance object per line;
 //! 5. an instance file;
-//! 6. one instance of a built-in set by its full name (`finger/007`, `paper-ellipse/t0100`).
+//! 6. one instance of a built-in set by its full name (`finger/007`, `paper-ellipse/t0100`);
+//! 7. one instance of a target of kinds 2 to 4 by the target followed by `/` and the last
+//!    part of the instance's name (`grasp/t0003` for the recording folder `grasp`).
 //!
 //! Anything else is an error naming the target. The set name of what a target gives (in
 //! bench rows and the report) is the built-in name, the folder name, or the file stem.
@@ -124,14 +126,36 @@ pub fn resolve_one(target: &str) -> Result<TargetSet, ProblemError> {
         let problem = found.ok_or_else(|| invalid(target, format!("the set {set:?} has no instance of that name")))?;
         return Ok(TargetSet { name: set.to_string(), problems: vec![problem], recording: None });
     }
+    if let Some(found) = instance_of_folder(target)? {
+        return Ok(found);
+    }
     Err(invalid(
         target,
         format!(
             "neither a problem set ({}), nor one of their instances (`set/name`), nor a recording folder, \
-             a folder of instance files, a .jsonl file or an instance file",
+             a folder of instance files, a .jsonl file, an instance file or one instance of these (`DIR/t0003`)",
             sets::names().join(", ")
         ),
     ))
+}
+
+/// One instance of a folder or `.jsonl` target by its name: `grasp/t0003` for the instance
+/// `grasp/t0003` of the recording folder `grasp` (also `runs/grasp/t0003`, the folder given
+/// by its path); `None` when `target` has no such prefix.
+fn instance_of_folder(target: &str) -> Result<Option<TargetSet>, ProblemError> {
+    let Some((prefix, last)) = target.rsplit_once('/') else {
+        return Ok(None);
+    };
+    if prefix.is_empty() || last.is_empty() || !Path::new(prefix).exists() {
+        return Ok(None);
+    }
+    let set = resolve_one(prefix)?;
+    let wanted = format!("{}/{last}", set.name);
+    let Some(problem) = set.problems.iter().find(|p| p.name() == target || p.name() == wanted) else {
+        let first = set.problems.first().map(|p| p.name()).unwrap_or("");
+        return Err(invalid(target, format!("{prefix:?} has no instance named {wanted:?} (its first is {first:?})")));
+    };
+    Ok(Some(TargetSet { name: set.name.clone(), problems: vec![problem.clone()], recording: None }))
 }
 
 /// Resolve every target of `args`, each argument split at commas (blanks around the
@@ -146,5 +170,21 @@ pub fn resolve(args: &[String]) -> Result<Vec<TargetSet>, ProblemError> {
 
 /// Every instance of every target of `args`, in order.
 pub fn load_targets(args: &[String]) -> Result<Vec<InternalForceProblem>, ProblemError> {
-    Ok(resolve(args)?.into_iter().flat_map(|t| t.problems).collect())
+    load_targets_limited(args, None)
+}
+
+/// The first `limit` instances (all with `None`) of every target of `args`, in order.
+pub fn load_targets_limited(args: &[String], limit: Option<usize>) -> Result<Vec<InternalForceProblem>, ProblemError> {
+    Ok(resolve_limited(args, limit)?.into_iter().flat_map(|t| t.problems).collect())
+}
+
+/// [`resolve`], each target cut to its first `limit` instances (`None`: all).
+pub fn resolve_limited(args: &[String], limit: Option<usize>) -> Result<Vec<TargetSet>, ProblemError> {
+    let mut targets = resolve(args)?;
+    if let Some(k) = limit {
+        for t in &mut targets {
+            t.problems.truncate(k);
+        }
+    }
+    Ok(targets)
 }

@@ -168,7 +168,8 @@ fn short_closed_loop_run_tracks_and_keeps_every_constraint() {
     let rel = (&last.contact_forces - &last.planned_contact_forces).norm() / last.planned_contact_forces.norm();
     assert!(rel < 0.05, "actual vs planned contact forces differ by {rel}");
     // third finger: flexors 1 and 3 well above the antagonists (the paper's Figs. 5-6)
-    assert!(s.flexor_ratio_finger3 >= 5.0, "{s:?}");
+    assert!(s.flexor_ratios["finger3"] >= 5.0, "{s:?}");
+    assert_eq!(s.flexor_ratios.len(), 3, "every finger of the paper's hand: {s:?}");
     // the reference motion admits a distribution at every tick, and while the loop tracks
     // it that closely its margin is the run's own (same problem, up to the tracking error)
     assert_eq!(rec.reference.len(), 50);

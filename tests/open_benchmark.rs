@@ -124,6 +124,12 @@ fn targets_that_are_not_problem_sets_are_named() {
     assert_eq!(json_lines(&run_ok(&["solve", s(&files), "--json"])).len(), 10);
     let jsonl = run.join("problems.jsonl");
     assert_eq!(json_lines(&run_ok(&["solve", s(&jsonl), "--json"])).len(), 10);
+    // one instance of the recording by its own name, the folder given by its path
+    let one = json_lines(&run_ok(&["solve", &format!("{}/t0003", s(&run)), "--json"]));
+    assert_eq!(one.len(), 1);
+    assert_eq!(one[0]["instance"], "short/t0003");
+    let o = bin().args(["solve", &format!("{}/t0099", s(&run))]).output().unwrap();
+    assert_usage_error(&o, &["short/t0099", "its first is \"short/t0000\""]);
     // commas and several arguments
     let both = json_lines(&run_ok(&["solve", &format!("{},finger/003", s(&files)), "sphere3/001", "--json"]));
     assert_eq!(both.len(), 12);
@@ -154,21 +160,52 @@ fn bad_answers_are_errors_or_error_rows_never_optimal() {
     let mut with_null = y.clone();
     with_null[0] = Value::Null;
     let rows = [
-        serde_json::json!({"instance": "finger/001", "solver": "x", "y": short}),
-        serde_json::json!({"instance": "finger/001", "solver": "x", "y": with_null}),
-        serde_json::json!({"instance": "finger/999", "solver": "x", "y": y}),
-        serde_json::json!({"instance": "finger/001", "solver": "x", "y": y, "status": "great"}),
-        serde_json::json!({"instance": "finger/001", "solver": "x", "y": y, "status": "infeasible"}),
+        serde_json::json!({"instance": "finger/001", "solver": "a", "y": short}),
+        serde_json::json!({"instance": "finger/001", "solver": "b", "y": with_null}),
+        serde_json::json!({"instance": "finger/999", "solver": "c", "y": y}),
+        serde_json::json!({"instance": "finger/001", "solver": "d", "y": y, "status": "great"}),
+        // newton-ls's y holds every limit: it refutes a claim of infeasibility
+        serde_json::json!({"instance": "finger/001", "solver": "e", "y": y, "status": "infeasible"}),
+        serde_json::json!({"instance": "finger/001", "solver": "f", "y": y, "status": "max_iterations"}),
     ];
+    assert_eq!(good[0]["status"], "optimal");
     let answers = dir.join("answers.jsonl");
     std::fs::write(&answers, rows.iter().map(|r| r.to_string() + "\n").collect::<String>()).unwrap();
     let out = json_lines(&run_ok(&["score", s(&answers), "--sets", "finger", "--json"]));
-    assert_eq!(out.len(), 5);
-    for (k, want) in [(0, "entries"), (1, "y[0]"), (2, "none of the targets"), (3, "\"great\"")] {
+    assert_eq!(out.len(), 6);
+    for (k, want) in
+        [(0, "entries"), (1, "y[0]"), (2, "none of the targets"), (3, "\"great\""), (4, "claims infeasible")]
+    {
         assert!(out[k]["status"].is_null(), "row {k}: {}", out[k]);
         assert!(out[k]["error"].as_str().unwrap().contains(want), "row {k}: {}", out[k]);
     }
-    assert_eq!(out[4]["status"], "infeasible", "the outside claim is kept, not upgraded to optimal");
+    assert_eq!(out[5]["status"], "max_iterations", "the outside claim is kept, not upgraded to optimal");
+    // bench --external shows each answer error and counts the answers it drops
+    let o = bin()
+        .args(["bench", "--sets", "finger", "--limit", "2", "--repeat", "1", "--solvers", "newton-ls"])
+        .args(["--external", s(&answers), "--out", s(&dir.join("bench"))])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    for want in
+        ["line 1: solver \"a\"", "line 2: solver \"b\"", "line 4", "line 5", "1 of 6 answers dropped", "finger/999"]
+    {
+        assert!(err.contains(want), "bench stderr should say {want:?}: {err}");
+    }
+    // every row an error: the rows, then exit code 3
+    std::fs::write(&answers, format!("{}\n{}\n", rows[0], rows[2])).unwrap();
+    let o = bin().args(["score", s(&answers), "--sets", "finger", "--json"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(json_lines(&String::from_utf8_lossy(&o.stdout)).len(), 2, "the rows are printed");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("none of the 2 answers could be judged"));
+    // an empty file, and a second answer of a solver for the same instance, are errors
+    std::fs::write(&answers, "\n  \n").unwrap();
+    let o = bin().args(["score", s(&answers), "--sets", "finger"]).output().unwrap();
+    assert_usage_error(&o, &["answers.jsonl", "no answers"]);
+    std::fs::write(&answers, format!("{}\n{}\n{}\n", rows[5], rows[1], rows[5])).unwrap();
+    let o = bin().args(["score", s(&answers), "--sets", "finger"]).output().unwrap();
+    assert_usage_error(&o, &["answers.jsonl", "line 3", "\"f\"", "finger/001", "line 1"]);
     // a malformed line and a missing key stop with the line and the key named
     std::fs::write(&answers, format!("{}\n{{\"instance\": \"finger/001\", \"solver\"\n", rows[4])).unwrap();
     let o = bin().args(["score", s(&answers), "--sets", "finger"]).output().unwrap();

@@ -94,7 +94,7 @@ fn bad_hand_files_and_arguments_exit_with_code_2() {
         (
             r#"{ body = "p2", point = [0.009, 0.0, 0.004] },"#,
             r#"{ body = "p4", point = [0.009, 0.0, 0.004] },"#,
-            &["tendons[5] (finger1/t6).route[1].body", "finger1/p4"],
+            &["tendons[5] (finger1/t6).route[1].body", "finger1/p4", "known: palm, finger1/p1, finger1/p2, finger1/p3"],
         ),
         ("{ name = \"p2\", mass = 0.010,", "{ name = \"p2\", mass = -0.010,", &["bodies[1] (finger1/p2).mass"]),
         ("stiffness = 1.0e4", "stiffness = 0.0", &["tendons[0] (finger1/t1).stiffness"]),
@@ -168,4 +168,72 @@ fn paper_ellipse_is_every_tick_of_the_default_run_reproducibly() {
     // the instances are the problems of a moving hand: the particular solutions change
     let d = (set[1].particular() - set[600].particular()).norm();
     assert!(d > 1e-3, "{d}");
+}
+
+/// A design that cannot keep its limits (pads with mu = 0.1) records every file, says on
+/// stderr how many ticks were not optimal and where the worst was, and `--strict` turns
+/// that into exit code 3.
+#[test]
+fn ticks_that_are_not_optimal_are_reported_and_strict_fails() {
+    let dir = tmpdir("strict");
+    let path = dir.join("slippery.toml");
+    let from = "limits = { mu = 0.8,";
+    assert!(PAPER_TOML.contains(from));
+    std::fs::write(&path, PAPER_TOML.replacen(from, "limits = { mu = 0.1,", 1)).unwrap();
+    let record = |out: &str, strict: bool| {
+        let mut c = bin();
+        c.args(["record", "--duration", "0.02", "--hand"]).arg(&path).arg("--out").arg(dir.join(out));
+        if strict {
+            c.arg("--strict");
+        }
+        c.output().unwrap()
+    };
+    let o = record("loose", false);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("loose/summary.json")).unwrap()).unwrap();
+    let ticks = summary["ticks"].as_u64().unwrap();
+    let bad = ticks - summary["optimal_ticks"].as_u64().unwrap();
+    assert!(bad > 0, "mu = 0.1 cannot hold the ball: {summary}");
+    assert!(err.contains(&format!("{bad} of {ticks} ticks not optimal")), "{err}");
+    let worst = &summary["worst_tick"];
+    assert!(err.contains(&format!("worst at tick {}", worst["tick"])), "{err}");
+    assert_ne!(worst["status"], "optimal");
+    let o = record("strict", true);
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("strict/summary.json").is_file(), "--strict still writes everything");
+    // the paper's hand: every tick optimal, no warning, --strict passes
+    let o = bin().args(["record", "--duration", "0.02", "--strict", "--out"]).arg(dir.join("paper")).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("not optimal"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("paper/summary.json")).unwrap()).unwrap();
+    assert!(summary["worst_tick"].is_null());
+}
+
+/// A hand whose tendons cannot hold every joint (only t1 and t2 per finger: nothing resists
+/// the PIP and DIP flexion) is an error that names the motions nothing holds.
+#[test]
+fn a_rank_deficient_hand_names_what_nothing_holds() {
+    let dir = tmpdir("rank");
+    let marker = "[[finger_types.paper.tendons]]";
+    let mut parts: Vec<&str> = PAPER_TOML.split(marker).collect();
+    let last = parts.pop().unwrap();
+    let (t8, tail) = last.split_at(last.find("# ----").unwrap());
+    parts.push(t8);
+    let kept: String = parts[1..]
+        .iter()
+        .filter(|p| p.contains("name = \"t1\"") || p.contains("name = \"t2\""))
+        .map(|p| format!("{marker}{p}"))
+        .collect();
+    assert_eq!(kept.matches(marker).count(), 2);
+    let path = dir.join("two-tendons.toml");
+    std::fs::write(&path, format!("{}{kept}{tail}", parts[0])).unwrap();
+    let o = bin().args(["record", "--out"]).arg(dir.join("out")).arg("--hand").arg(&path).output().unwrap();
+    // per finger one motion of p2 and p3 about their joint axes (y) that no tendon resists
+    assert_usage_error(
+        &o,
+        &["grasp_matrix", "nothing holds", "finger1/p2 (rotation about y)", "finger3/p3 (rotation about y)"],
+    );
 }

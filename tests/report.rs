@@ -286,14 +286,16 @@ fn writes_every_figure_referenced_by_both_indexes() {
     // the opening paragraph: newton-tr takes half of newton-ls's median on sphere3
     // (medians 12.5 and 6.25 us, by construction), and the violated / failed answers
     let found = files.findings.join(" ");
-    assert!(found.contains("On sphere3, newton-tr is fastest"), "{found}");
-    assert!(found.contains("0.5x the median of newton-ls (12.5 us)"), "{found}");
+    // one table, not a sentence per set: set, fastest, its median, against the reference,
+    // the faster solvers that did not answer every instance
+    assert!(!found.contains("is fastest by median"), "{found}");
+    assert!(md.contains("| sphere3 | newton-tr | 6.25 us | 0.5x the median of newton-ls (12.5 us) | - |"), "{md}");
     assert!(found.contains("newton-tr: 1 violated, worst violation 0.25 N"), "{found}");
     assert!(found.contains("clarabel-socp: 1 numerical_error"), "{found}");
     // on paper-ellipse only newton-ls answered every instance; newton-tr (0.8x) is faster
     // but has a violated answer
-    assert!(found.contains("On paper-ellipse, newton-ls is fastest"), "{found}");
-    assert!(found.contains("without an answer on every instance: newton-tr (0.8x)"), "{found}");
+    assert!(md.contains("| paper-ellipse | newton-ls | "), "{md}");
+    assert!(md.contains(" | newton-tr (0.8x) |"), "{md}");
     // exact solvers: worst relative difference 1e-10 (newton-tr on sphere3) < 1e-6
     assert!(found.contains("agree on all"), "{found}");
     // at matched accuracy only newton-ls's 1e-8 rows qualify (gap 1e-9; 1e-5 at 1e-4 does
@@ -576,4 +578,28 @@ fn margins_follow_instance_order_and_times() {
     assert_eq!(m.x_axis, TickAxis::Index);
     assert_eq!(m.series[0].x[9], 9.0);
     assert!(solver_margins_from_records(&r, "nope", None).is_none());
+}
+
+/// A report written into the folder of an earlier one keeps none of its figures, and with
+/// one problem size the cost-of-growth figures are not drawn but listed as not drawn.
+#[test]
+fn a_reused_folder_keeps_only_this_reports_figures() {
+    let dir = tmpdir("report-reused");
+    write_report(&dir, &inputs(true)).unwrap();
+    assert!(dir.join("fig_snapshots.svg").is_file() && dir.join("fig_growth.svg").is_file());
+    let mut one = inputs(false);
+    one.solver_margins = None;
+    for list in [&mut one.records, &mut one.warm_records, &mut one.precision_records] {
+        list.retain(|r| r.set == "sphere3");
+    }
+    let files = write_report(&dir, &one).unwrap();
+    let mut written: Vec<String> = files.figures.iter().map(|f| f.file.clone()).collect();
+    written.sort();
+    assert_eq!(svg_files(&dir), written, "only this report's figures are in the folder");
+    assert!(!dir.join("fig_snapshots.svg").exists() && !dir.join("fig_growth.svg").exists());
+    let skipped: Vec<&str> = files.skipped.iter().map(|s| s.title.as_str()).collect();
+    for title in ["median solve time vs problem size", "median iterations vs problem size"] {
+        assert!(skipped.iter().any(|t| t.contains(title)), "{title} not listed: {skipped:?}");
+    }
+    assert!(files.skipped.iter().any(|s| s.reason.contains("only one problem size")));
 }

@@ -110,8 +110,8 @@ pub struct TrajectoryData {
     /// Tendon tensions of that finger, one series per tendon (Figs. 5-6 of the paper).
     pub tensions: Vec<TendonSeries>,
     /// Median over ticks of mean(t1, t3) / mean(t2, t4..t8) of that finger (the paper's
-    /// flexor claim; `RunSummary::flexor_ratio_finger3` of the run), stated in the opening
-    /// paragraph; `None`: not stated.
+    /// flexor claim; `Recording::flexor_ratio` of the run), stated in the opening paragraph;
+    /// `None`: not stated (the finger has no tendons t1..t8).
     pub flexor_ratio: Option<f64>,
     /// Lower tension limit t_min, newtons, drawn as a dashed line (the paper: 0.1 N).
     pub tension_min_n: Option<f64>,

@@ -10,4 +10,4 @@ pub mod recording;
 pub mod task;
 
 pub use closed_loop::{simulate, SimulationOptions};
-pub use recording::{ContactEvents, Recording, ReferenceTick, RunSummary, TickRecord, REFERENCE_TIGHTEST};
+pub use recording::{ContactEvents, Recording, ReferenceTick, RunSummary, TickRecord, WorstTick, REFERENCE_TIGHTEST};

@@ -112,6 +112,47 @@ pub struct ReferenceTick {
 /// How many of the tightest limits [`ReferenceTick`] keeps.
 pub const REFERENCE_TIGHTEST: usize = 5;
 
+/// Where a run was worst: a tick whose solve did not end `optimal` ([`RunSummary::worst_tick`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct WorstTick {
+    /// Tick index.
+    pub tick: usize,
+    /// Time (s).
+    pub time_s: f64,
+    /// The solver's status there.
+    pub status: Status,
+    /// Worst violation of the true constraints there (N; 0 when every limit holds).
+    pub max_violation: f64,
+    /// Smallest margin there (N; negative when a limit is violated).
+    pub min_margin: f64,
+}
+
+impl WorstTick {
+    /// The worst of the ticks of `ticks` that are not `optimal`: largest violation first,
+    /// then smallest margin (NaN counts as worst).
+    pub fn of(ticks: &[TickRecord]) -> Option<Self> {
+        let key = |t: &TickRecord| {
+            let v = if t.max_violation.is_nan() { f64::INFINITY } else { t.max_violation };
+            let m = if t.min_margin.is_nan() { f64::NEG_INFINITY } else { t.min_margin };
+            (v, -m)
+        };
+        ticks
+            .iter()
+            .filter(|t| t.status != Status::Optimal)
+            .max_by(|a, b| {
+                let (ka, kb) = (key(a), key(b));
+                ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(b.tick.cmp(&a.tick))
+            })
+            .map(|t| Self {
+                tick: t.tick,
+                time_s: t.time,
+                status: t.status,
+                max_violation: t.max_violation,
+                min_margin: t.min_margin,
+            })
+    }
+}
+
 /// The figures of merit of a run (the `summary.json` of the `record` verb).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunSummary {
@@ -143,6 +184,9 @@ pub struct RunSummary {
     pub max_violation: f64,
     /// Ticks whose solve ended `optimal`.
     pub optimal_ticks: usize,
+    /// The worst tick that did not end `optimal` (largest violation, then smallest margin);
+    /// `None` when every tick is optimal.
+    pub worst_tick: Option<WorstTick>,
     /// Connections that separated or slipped at least once.
     pub lost_contacts: usize,
     /// Per-connection events (only those with events).
@@ -158,9 +202,11 @@ pub struct RunSummary {
     pub reference_tightest_s: Option<f64>,
     /// The tightest limits there, tightest first (empty without the reference check).
     pub reference_tightest_limits: Vec<TightLimit>,
-    /// Median over ticks of mean(t1, t3) / mean(t2, t4..t8) of the third finger (or of the
-    /// last finger if there is no `finger3`; NaN without tendons named t1..t8).
-    pub flexor_ratio_finger3: f64,
+    /// Per finger with tendons named `t1` ... `t8` (the paper's pattern: `t1`, `t3` the
+    /// flexors of the distal joints, `t2`, `t4`..`t8` the extensors and ab/adductors), by
+    /// finger name: the median over ticks of mean(t1, t3) / mean(t2, t4..t8), the paper's
+    /// "about an order of magnitude" claim. Fingers without those tendons are left out.
+    pub flexor_ratios: std::collections::BTreeMap<String, f64>,
     /// Mean solver iterations per tick.
     pub mean_iterations: f64,
     /// Wall-clock seconds of the run.
@@ -168,6 +214,19 @@ pub struct RunSummary {
 }
 
 impl Recording {
+    /// The median over ticks of mean(t1, t3) / mean(t2, t4..t8) of `finger`'s tendons
+    /// ([`RunSummary::flexor_ratios`]); `None` when it lacks one of them.
+    pub fn flexor_ratio(&self, hand: &Hand, finger: &str) -> Option<f64> {
+        let idx = |j: usize| hand.tendon_index(&format!("{finger}/t{j}"));
+        // t5 is a flexor but the paper plots it with the low tensions (Fig. 6): the issue's
+        // criterion compares 1 and 3 with 2 and 4..8
+        let flex = [1, 3].iter().map(|&j| idx(j)).collect::<Option<Vec<usize>>>()?;
+        let anta = [2, 4, 5, 6, 7, 8].iter().map(|&j| idx(j)).collect::<Option<Vec<usize>>>()?;
+        let mean = |t: &DVector<f64>, ids: &[usize]| ids.iter().map(|&j| t[j]).sum::<f64>() / ids.len() as f64;
+        let ratios: Vec<f64> = self.ticks.iter().map(|t| mean(&t.tensions, &flex) / mean(&t.tensions, &anta)).collect();
+        Some(median(&ratios))
+    }
+
     /// The summary of the run; `hand` is the simulated hand (for tendon names).
     pub fn summary(&self, hand: &Hand) -> RunSummary {
         let errs: Vec<f64> = self
@@ -180,27 +239,9 @@ impl Recording {
         let fmin = |it: &mut dyn Iterator<Item = f64>| it.fold(f64::INFINITY, f64::min);
         let min_tension = fmin(&mut self.ticks.iter().map(|t| t.tensions.min()));
         let max_tension = self.ticks.iter().map(|t| t.tensions.max()).fold(f64::NEG_INFINITY, f64::max);
-        let finger = hand.finger("finger3").or(hand.fingers.last()).map(|f| f.name.clone()).unwrap_or_default();
-        let idx = |j: usize| hand.tendon_index(&format!("{finger}/t{j}"));
-        let flex: Vec<usize> = [1, 3].iter().filter_map(|&j| idx(j)).collect();
-        let anta: Vec<usize> = [2, 4, 5, 6, 7, 8].iter().filter_map(|&j| idx(j)).collect();
         let tightest_reference = self.reference.iter().min_by(|a, b| a.min_margin.total_cmp(&b.min_margin));
-        // t5 is a flexor but the paper plots it with the low tensions (Fig. 6): the issue's
-        // criterion compares 1 and 3 with 2 and 4..8
-        let ratio = if flex.len() == 2 && anta.len() == 6 {
-            let ratios: Vec<f64> = self
-                .ticks
-                .iter()
-                .map(|t| {
-                    let f = flex.iter().map(|&j| t.tensions[j]).sum::<f64>() / 2.0;
-                    let a = anta.iter().map(|&j| t.tensions[j]).sum::<f64>() / 6.0;
-                    f / a
-                })
-                .collect();
-            median(&ratios)
-        } else {
-            f64::NAN
-        };
+        let flexor_ratios =
+            hand.fingers.iter().filter_map(|f| self.flexor_ratio(hand, &f.name).map(|r| (f.name.clone(), r))).collect();
         let events: Vec<ContactEvents> =
             self.events.iter().filter(|e| e.separations > 0 || e.slips > 0).cloned().collect();
         RunSummary {
@@ -218,6 +259,7 @@ impl Recording {
             min_contact_margin_n: fmin(&mut self.ticks.iter().map(|t| t.contact_margin())),
             max_violation: self.ticks.iter().map(|t| t.max_violation).fold(0.0, f64::max),
             optimal_ticks: self.ticks.iter().filter(|t| t.status == Status::Optimal).count(),
+            worst_tick: WorstTick::of(&self.ticks),
             lost_contacts: events.len(),
             contact_events: events,
             reference_optimal_ticks: (!self.reference.is_empty())
@@ -226,7 +268,7 @@ impl Recording {
             reference_first_infeasible_s: self.reference.iter().find(|r| r.status != Status::Optimal).map(|r| r.time),
             reference_tightest_s: tightest_reference.map(|r| r.time),
             reference_tightest_limits: tightest_reference.map(|r| r.tightest.clone()).unwrap_or_default(),
-            flexor_ratio_finger3: ratio,
+            flexor_ratios,
             mean_iterations: self.ticks.iter().map(|t| t.iterations as f64).sum::<f64>() / n,
             wall_seconds: self.wall_seconds,
         }

@@ -11,9 +11,98 @@ use crate::report::figures::order;
 use crate::report::stats::fmt_sig;
 use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
 
-/// The opening paragraph: one sentence per finding, generated from the records, the summary
-/// and the trajectory.
-pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
+/// One row of the opening's table: the fastest solver of a set by median solve time among
+/// those that answered every instance (optimal, or infeasible / violated where no y is
+/// feasible), against the reference solver (or the next fastest), and the faster solvers
+/// that did not answer every instance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fastest {
+    /// The set.
+    pub set: String,
+    /// The fastest solver, with a note when no solver answered every instance.
+    pub solver: String,
+    /// Its median solve time, e.g. `12.5 us`.
+    pub median: String,
+    /// Against the reference solver (`0.5x the median of newton-ls (12.5 us)`) or, when it is
+    /// the reference, the next fastest; empty when there is neither.
+    pub versus: String,
+    /// The solvers faster than it without an answer on every instance, e.g. `newton-tr (0.8x)`.
+    pub faster: Vec<String>,
+}
+
+/// The rows of the opening's table ([`Fastest`]), one per set in summary order.
+pub fn fastest_per_set(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<Fastest> {
+    let opt = &inputs.options;
+    let mut out = Vec::new();
+    let mut set_order: Vec<&str> = Vec::new();
+    for r in summary {
+        if !set_order.contains(&r.set.as_str()) {
+            set_order.push(&r.set);
+        }
+    }
+    for set in set_order {
+        let rows: Vec<&SummaryRow> =
+            summary.iter().filter(|r| r.set == set && r.median_solve_seconds.is_finite()).collect();
+        // a solver is complete on a set when every answer is a success by the rule of the
+        // performance profile (optimal; or infeasible / violated where nobody found a feasible y)
+        let feasible_found = |instance: &str| {
+            inputs.records.iter().any(|q| q.set == set && q.instance == instance && q.status == Status::Optimal)
+        };
+        let complete_solver = |solver: &str| {
+            inputs
+                .records
+                .iter()
+                .filter(|q| q.set == set && q.solver == solver)
+                .all(|q| crate::report::profile::is_success(q.status, feasible_found(&q.instance)))
+        };
+        let complete: Vec<&SummaryRow> =
+            rows.iter().copied().filter(|r| r.instances > 0 && complete_solver(&r.solver)).collect();
+        let (mut cand, note) = if complete.is_empty() {
+            (rows.clone(), " (no solver answered every instance: all ranked)")
+        } else {
+            (complete, "")
+        };
+        cand.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
+        let Some(best) = cand.first() else { continue };
+        let us = |r: &SummaryRow| format!("{} us", fmt_sig(r.median_solve_seconds * 1e6));
+        let reference = rows.iter().find(|r| r.solver == opt.reference_solver);
+        let versus = match reference {
+            Some(rf) if rf.solver != best.solver && rf.median_solve_seconds > 0.0 => format!(
+                "{}x the median of {} ({})",
+                fmt_sig(best.median_solve_seconds / rf.median_solve_seconds),
+                rf.solver,
+                us(rf)
+            ),
+            Some(_) => match cand.get(1) {
+                Some(next) if best.median_solve_seconds > 0.0 => format!(
+                    "the next, {}, takes {}x as long ({})",
+                    next.solver,
+                    fmt_sig(next.median_solve_seconds / best.median_solve_seconds),
+                    us(next)
+                ),
+                _ => String::new(),
+            },
+            None => String::new(),
+        };
+        let faster: Vec<String> = rows
+            .iter()
+            .filter(|r| r.median_solve_seconds < best.median_solve_seconds && best.median_solve_seconds > 0.0)
+            .map(|r| format!("{} ({}x)", r.solver, fmt_sig(r.median_solve_seconds / best.median_solve_seconds)))
+            .collect();
+        out.push(Fastest {
+            set: set.to_string(),
+            solver: format!("{}{note}", best.solver),
+            median: us(best),
+            versus,
+            faster,
+        });
+    }
+    out
+}
+
+/// The opening paragraph: one sentence per finding, generated from the records and the
+/// trajectory (the fastest solver per set is the table of [`fastest_per_set`]).
+pub fn findings(inputs: &ReportInputs) -> Vec<String> {
     let mut out = Vec::new();
     let records = &inputs.records;
     let opt = &inputs.options;
@@ -40,73 +129,6 @@ pub fn findings(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<String> {
             if sets.len() == 1 { "" } else { "s" },
             per_set.join(", "),
             records.len()
-        ));
-    }
-
-    // fastest per set
-    let mut set_order: Vec<&str> = Vec::new();
-    for r in summary {
-        if !set_order.contains(&r.set.as_str()) {
-            set_order.push(&r.set);
-        }
-    }
-    for set in set_order {
-        let rows: Vec<&SummaryRow> =
-            summary.iter().filter(|r| r.set == set && r.median_solve_seconds.is_finite()).collect();
-        // a solver is complete on a set when every answer is a success by the rule of the
-        // performance profile (optimal; or infeasible / violated where nobody found a feasible y)
-        let feasible_found = |instance: &str| {
-            inputs.records.iter().any(|q| q.set == set && q.instance == instance && q.status == Status::Optimal)
-        };
-        let complete_solver = |solver: &str| {
-            inputs
-                .records
-                .iter()
-                .filter(|q| q.set == set && q.solver == solver)
-                .all(|q| crate::report::profile::is_success(q.status, feasible_found(&q.instance)))
-        };
-        let complete: Vec<&SummaryRow> =
-            rows.iter().copied().filter(|r| r.instances > 0 && complete_solver(&r.solver)).collect();
-        let (mut cand, note) = if complete.is_empty() {
-            (rows.clone(), " (no solver converged on every instance, so all are ranked)")
-        } else {
-            (complete, "")
-        };
-        cand.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
-        let Some(best) = cand.first() else { continue };
-        let us = |r: &SummaryRow| format!("{} us", fmt_sig(r.median_solve_seconds * 1e6));
-        let reference = rows.iter().find(|r| r.solver == opt.reference_solver);
-        let tail = match reference {
-            Some(rf) if rf.solver != best.solver && rf.median_solve_seconds > 0.0 => format!(
-                ", {}x the median of {} ({})",
-                fmt_sig(best.median_solve_seconds / rf.median_solve_seconds),
-                rf.solver,
-                us(rf)
-            ),
-            Some(_) => match cand.get(1) {
-                Some(next) if best.median_solve_seconds > 0.0 => format!(
-                    "; the next, {}, takes {}x as long ({})",
-                    next.solver,
-                    fmt_sig(next.median_solve_seconds / best.median_solve_seconds),
-                    us(next)
-                ),
-                _ => String::new(),
-            },
-            None => String::new(),
-        };
-        let faster: Vec<String> = rows
-            .iter()
-            .filter(|r| r.median_solve_seconds < best.median_solve_seconds && best.median_solve_seconds > 0.0)
-            .map(|r| format!("{} ({}x)", r.solver, fmt_sig(r.median_solve_seconds / best.median_solve_seconds)))
-            .collect();
-        let mut tail = tail;
-        if !faster.is_empty() {
-            tail.push_str(&format!("; faster, but without an answer on every instance: {}", faster.join(", ")));
-        }
-        out.push(format!(
-            "On {set}, {} is fastest by median solve time among the solvers that answered every instance (optimal, or infeasible/violated where no y is feasible){note}: {}{tail}.",
-            best.solver,
-            us(best)
         ));
     }
 
@@ -368,7 +390,7 @@ fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
     for set in sets {
         // per solver, its fastest accurate row
         let mut best: Vec<&SummaryRow> = Vec::new();
-        for r in rows.iter().filter(|r| r.set == set && r.solved == r.instances && r.worst_gap <= MATCHED_GAP) {
+        for r in rows.iter().filter(|r| r.set == set && r.optimal == r.instances && r.worst_gap <= MATCHED_GAP) {
             match best.iter_mut().find(|b| b.solver == r.solver) {
                 Some(b) if r.median_solve_seconds < b.median_solve_seconds => *b = r,
                 Some(_) => {}

@@ -16,9 +16,11 @@ use super::plots::Palette;
 use super::stats::fmt_sig;
 use super::{FigureInfo, Section, Skipped};
 use crate::bench::SummaryRow;
+use handforce_solvers::registry::SolverEntry;
 
-const SUMMARY_HEAD: [&str; 12] = [
+const SUMMARY_HEAD: [&str; 13] = [
     "solver",
+    "minimises V",
     "instances",
     "optimal",
     "violated",
@@ -32,17 +34,25 @@ const SUMMARY_HEAD: [&str; 12] = [
     "worst violation [N]",
 ];
 
-/// 0 as "0", anything else with 3 significant digits in scientific notation.
+/// 0 as "0", NaN (no value) as "-", anything else with 3 significant digits in scientific
+/// notation.
 fn sci(v: f64) -> String {
     if v == 0.0 {
         "0".to_string()
+    } else if v.is_nan() {
+        "-".to_string()
     } else {
         format!("{v:.2e}")
     }
 }
 
 /// Summary rows as table rows, grouped by set in order of appearance.
-fn summary_rows(summary: &[SummaryRow], reference: &str, palette: &Palette) -> Vec<(String, Vec<Vec<Cell>>)> {
+fn summary_rows(
+    summary: &[SummaryRow],
+    reference: &str,
+    palette: &Palette,
+    entries: &[SolverEntry],
+) -> Vec<(String, Vec<Vec<Cell>>)> {
     let mut sets: Vec<(String, Vec<Vec<Cell>>)> = Vec::new();
     for r in summary {
         let rf = summary.iter().find(|x| x.set == r.set && x.solver == reference);
@@ -54,8 +64,14 @@ fn summary_rows(summary: &[SummaryRow], reference: &str, palette: &Palette) -> V
         };
         let row: Vec<Cell> = vec![
             Cell { text: r.solver.clone(), swatch: Some(palette.hex(&r.solver)) },
+            match entries.iter().find(|e| e.name == r.solver) {
+                Some(e) if e.exact => "yes",
+                Some(_) => "no",
+                None => "-",
+            }
+            .into(),
             r.instances.to_string().into(),
-            r.solved.to_string().into(),
+            r.optimal.to_string().into(),
             r.violated.to_string().into(),
             r.infeasible.to_string().into(),
             r.failed.to_string().into(),
@@ -109,13 +125,42 @@ pub(crate) fn document(p: &PageContent) -> Document {
         ));
     }
     blocks.push(if items.is_empty() { Block::Paragraph(intro) } else { Block::List { intro, items } });
+    let fastest = findings::fastest_per_set(inputs, p.summary);
+    if !fastest.is_empty() {
+        blocks.push(Block::Paragraph(
+            "The fastest solver of each set by median solve time, among those that answered every instance \
+             (optimal, or infeasible / violated where no y is feasible):"
+                .into(),
+        ));
+        let rows = fastest
+            .into_iter()
+            .map(|f| {
+                let swatch = Some(p.palette.hex(f.solver.split(" (").next().unwrap_or(&f.solver)));
+                vec![
+                    f.set.into(),
+                    Cell { text: f.solver, swatch },
+                    f.median.into(),
+                    if f.versus.is_empty() { "-".into() } else { f.versus.into() },
+                    if f.faster.is_empty() { "-".into() } else { f.faster.join(", ").into() },
+                ]
+            })
+            .collect();
+        blocks.push(Block::Table {
+            head: ["set", "fastest", "median", "compared", "faster, without an answer on every instance"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            rows,
+            align: Align::Text,
+        });
+    }
 
     blocks.push(Block::Heading(2, "Summary".into()));
     if p.summary.is_empty() {
         blocks.push(Block::Paragraph("No bench records.".into()));
     }
     let reference = &inputs.options.reference_solver;
-    for (set, rows) in summary_rows(p.summary, reference, p.palette) {
+    for (set, rows) in summary_rows(p.summary, reference, p.palette, &inputs.solvers) {
         blocks.push(Block::Heading(3, format!("Set {set}")));
         blocks.push(Block::Table {
             head: SUMMARY_HEAD.iter().map(|s| s.to_string()).collect(),
@@ -125,8 +170,9 @@ pub(crate) fn document(p: &PageContent) -> Document {
     }
     blocks.push(Block::Paragraph(format!(
         "Times are solve times (setup excluded), each the median of the bench's repeats; \"median vs ref\" \
-         is the ratio to {reference}; gaps are relative to the smallest V any solver found on the instance; failed = \
-         max_iterations or numerical_error."
+         is the ratio to {reference}; gaps are relative to the smallest V any solver found on the instance: for a solver \
+         that minimises V its distance from min V, for the others (a QP, the max-margin problem) how much more V their \
+         forces cost, not an error; failed = max_iterations or numerical_error."
     )));
 
     let mut number = 0;
