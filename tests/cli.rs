@@ -314,3 +314,81 @@ fn a_tolerance_sweep_tags_rows_and_tighter_tolerances_close_the_gap() {
         assert_usage_error(&o, "--tolerances");
     }
 }
+
+/// Errors that say what to do: the missing argument named, the formats listed, a negative
+/// number a range error, both spellings of the solver option, a file where a folder is
+/// needed named as such.
+#[test]
+fn argument_errors_say_what_to_do() {
+    let dir = tmpdir("say-what");
+    let o = bin().args(["solve", "--solver", "newton-ls"]).output().unwrap();
+    assert_usage_error(&o, "<TARGETS>");
+    let o = bin().args(["export", "finger/001", "--format", "cbv", "--out"]).arg(dir.join("x")).output().unwrap();
+    common::assert_usage_error(&o, &["cbv", "json", "cbf", "clarabel-json"]);
+    let o = bin().args(["export", "finger/001", "--format", "CBF", "--out"]).arg(dir.join("cbf")).output().unwrap();
+    assert!(o.status.success(), "formats are case-insensitive: {}", stderr(&o));
+    assert!(dir.join("cbf/finger_001.cbf").is_file());
+    let o = bin().args(["record", "--duration", "-1", "--out"]).arg(dir.join("r")).output().unwrap();
+    common::assert_usage_error(&o, &["--duration", "-1", "(0, 3600]"]);
+    let o = bin().args(["bench", "--sets", "finger", "--limit", "-3"]).output().unwrap();
+    common::assert_usage_error(&o, &["--limit", "-3"]);
+    // --solver and --solvers are one option everywhere
+    for (verb, spelling) in [("solve", "--solvers"), ("bench", "--solver")] {
+        let mut c = bin();
+        c.args([verb]);
+        if verb == "solve" {
+            c.arg("finger/001");
+        } else {
+            c.args(["--sets", "finger", "--limit", "1", "--repeat", "1"]);
+        }
+        let o = c.args([spelling, "newton-tr"]).output().unwrap();
+        assert!(o.status.success(), "{verb} {spelling}: {}", stderr(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("newton-tr"), "{verb} {spelling}");
+    }
+    // an --out that is a file
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let o = bin().args(["export", "finger/001", "--out"]).arg(&file).output().unwrap();
+    common::assert_usage_error(&o, &["a-file is a file, not a folder"]);
+    let o = bin().args(["export", "finger/001", "--out"]).arg(file.join("below")).output().unwrap();
+    common::assert_usage_error(&o, &["a-file/below: cannot be an output folder", "a-file is a file, not a folder"]);
+    // export --limit
+    let o = bin().args(["export", "finger", "sphere3", "--limit", "2", "--out"]).arg(dir.join("two")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir.join("two")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into()).collect();
+    names.sort();
+    assert_eq!(names, ["finger_000.json", "finger_001.json", "sphere3_000.json", "sphere3_001.json"]);
+}
+
+/// A solver of handforce that this build leaves out names the feature that builds it.
+#[cfg(not(feature = "osqp"))]
+#[test]
+fn a_solver_behind_a_feature_names_the_feature() {
+    let o = bin().args(["solve", "finger/001", "--solver", "osqp-qp"]).output().unwrap();
+    common::assert_usage_error(&o, &["osqp-qp", "feature `osqp`"]);
+}
+
+/// A reader that stops reading (`solve ... | head -1`) ends the run quietly.
+#[test]
+fn a_closed_pipe_ends_the_run_quietly() {
+    use std::io::{BufRead, BufReader};
+    // far more output than a pipe buffers, so that the writer meets the closed pipe
+    let targets = vec!["finger"; 40];
+    let mut child = bin()
+        .arg("solve")
+        .args(&targets)
+        .args(["--solver", "all", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut first).unwrap();
+    assert!(first.starts_with('{'), "{first}");
+    // the reader is dropped here: the pipe is closed
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.is_empty(), "nothing on stderr: {err}");
+}

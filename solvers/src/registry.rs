@@ -62,6 +62,14 @@ pub enum SolverLookupError {
         /// The names known, comma separated.
         known: String,
     },
+    /// A solver of handforce that this build leaves out: it needs a cargo feature.
+    #[error("solver {name:?} is not in this build: it needs the cargo feature `{feature}` (cargo build --release --features {feature}; see the README)")]
+    NotBuilt {
+        /// The name asked for.
+        name: String,
+        /// The feature that builds it.
+        feature: String,
+    },
     /// The list was empty (`--solver ""`, `--solver ","`).
     #[error("no solver named in {spec:?} (known: {known})")]
     Empty {
@@ -92,16 +100,24 @@ pub enum SolverLookupError {
     },
 }
 
-/// Okabe-Ito colours (colour-blind safe), one per built-in solver.
+/// The solvers of handforce that only a cargo feature builds, `(name, feature)`: asking for
+/// one in a build without it is [`SolverLookupError::NotBuilt`].
+pub const FEATURE_GATED: &[(&str, &str)] = &[("osqp-qp", "osqp")];
+
+/// One colour per built-in solver, each of a different hue family so that no two read
+/// alike on a white page: the Okabe-Ito blue, vermillion, green and reddish purple; the
+/// slots named `SKY`, `YELLOW` and `ORANGE` hold a dark brown, a dark gold and a grey (the
+/// Okabe-Ito sky blue and orange read as the blue and the vermillion, its yellow is
+/// unreadable on white).
 mod colours {
     pub const BLUE: [u8; 3] = [0, 114, 178];
     pub const VERMILLION: [u8; 3] = [213, 94, 0];
-    pub const SKY: [u8; 3] = [86, 180, 233];
+    pub const SKY: [u8; 3] = [120, 72, 32];
     pub const GREEN: [u8; 3] = [0, 158, 115];
     pub const PURPLE: [u8; 3] = [204, 121, 167];
-    pub const YELLOW: [u8; 3] = [240, 228, 66];
+    pub const YELLOW: [u8; 3] = [176, 148, 0];
     #[cfg(feature = "osqp")]
-    pub const ORANGE: [u8; 3] = [230, 159, 0];
+    pub const ORANGE: [u8; 3] = [96, 96, 96];
 }
 
 /// Every solver compiled into this build, in listing order.
@@ -222,7 +238,10 @@ impl Registry {
     }
 
     fn unknown(&self, name: &str) -> SolverLookupError {
-        SolverLookupError::Unknown { name: name.to_string(), known: self.names().join(", ") }
+        match FEATURE_GATED.iter().find(|(n, _)| *n == name) {
+            Some((_, feature)) => SolverLookupError::NotBuilt { name: name.to_string(), feature: feature.to_string() },
+            None => SolverLookupError::Unknown { name: name.to_string(), known: self.names().join(", ") },
+        }
     }
 
     /// The entry called `name`.

@@ -236,7 +236,15 @@ impl Hand {
             if !converged {
                 return Err(ProblemError::invalid(
                     field,
-                    format!("the pad does not reach the object along the grip direction (gap {g1:e} m)"),
+                    if g1 < 0.0 {
+                        format!(
+                            "the pad overlaps the object ({:e} m inside it where moving along the grip direction \
+                             stopped): open the finger's angles_deg, or move the finger base and the object apart",
+                            -g1
+                        )
+                    } else {
+                        format!("the pad does not reach the object along the grip direction (gap {g1:e} m)")
+                    },
                 ));
             }
             let (p, cc) = self.finger_configuration(f, &angles_at(s1))?;

@@ -395,7 +395,15 @@ pub(super) fn build_hand(file: &HandFile) -> Result<Hand, ProblemError> {
             let mut route = Vec::new();
             for (a, rp) in ts.route.iter().enumerate() {
                 let b = resolve(&rp.body).ok_or_else(|| {
-                    inv(format!("{field}.route[{a}].body"), format!("unknown body \"{}/{}\"", f.name, rp.body))
+                    inv(
+                        format!("{field}.route[{a}].body"),
+                        format!(
+                            "unknown body \"{}/{}\" (known: palm, {})",
+                            f.name,
+                            rp.body,
+                            local_names.iter().map(|n| format!("{}/{n}", f.name)).collect::<Vec<_>>().join(", ")
+                        ),
+                    )
                 })?;
                 let p = vec3(&format!("{field}.route[{a}].point"), &rp.point)?;
                 let p = if b == 0 { (g_PF * Point3::from(p)).coords } else { p };

@@ -13,7 +13,7 @@
 //!   generating matrix whose singular values exceed [`RANK_TOLERANCE`] times the largest
 //!   singular value of the generating matrix or of the matrix it was projected from
 //!   (`Kbar Gammabar^T`, resp. `M`), whichever is larger ([`column_basis`]).
-//!   The production path ([`internal_basis_closed_form`], model notes section 1) is
+//!   The production path ([`internal_basis_closed_form`], docs/model.md, section 1) is
 //!   `E = colbasis((I - G_K^R Gbar) Kbar Gammabar^T)`; the paper's route
 //!   ([`internal_basis_null_space`]) `E = colbasis(M B)`, `B` a basis of `N(Gbar M)`, spans
 //!   the same space (tested). `N(Gbar M)` is taken from faer's full SVD (nalgebra's SVD is
@@ -166,6 +166,32 @@ pub fn column_basis(a: &DMatrix<f64>, reference: f64) -> Result<DMatrix<f64>, Pr
     Ok(DMatrix::from_fn(m, rank, |r, c| u[(r, c)]))
 }
 
+/// An orthonormal basis of the left null space of `a` (m x k, `a^T w = 0` for each column
+/// w): the left singular vectors (faer's full SVD) beyond the numerical rank of
+/// [`numerical_rank`]. For a grasp matrix Gbar these are the body motions (stacked body
+/// twists) that no connection or tendon resists.
+///
+/// ```
+/// use handforce_problems::mechanics::distribution::left_null_space;
+/// let a = nalgebra::DMatrix::from_row_slice(3, 1, &[1.0, 0.0, 0.0]);
+/// let w = left_null_space(&a).unwrap();
+/// assert_eq!(w.ncols(), 2);
+/// assert!((a.transpose() * &w).norm() < 1e-12);
+/// ```
+pub fn left_null_space(a: &DMatrix<f64>) -> Result<DMatrix<f64>, ProblemError> {
+    let (m, n) = a.shape();
+    if m == 0 {
+        return Ok(DMatrix::zeros(0, 0));
+    }
+    if n == 0 {
+        return Ok(DMatrix::identity(m, m));
+    }
+    let (sv, u, _) = svd_seq(a, ComputeSvdVectors::Full, ComputeSvdVectors::No)?;
+    let rank = count_rank(&sv);
+    let u = u.expect("u was requested");
+    Ok(DMatrix::from_fn(m, m - rank, |r, c| u[(r, rank + c)]))
+}
+
 /// The largest singular value of `a` (0 for an empty matrix).
 fn spectral_norm(a: &DMatrix<f64>) -> Result<f64, ProblemError> {
     if a.is_empty() {
@@ -190,7 +216,7 @@ pub fn null_space(a: &DMatrix<f64>) -> Result<DMatrix<f64>, ProblemError> {
     Ok(DMatrix::from_fn(n, n - rank, |r, c| v[(r, rank + c)]))
 }
 
-/// `E = colbasis((I - G_K^R Gbar) Kbar Gammabar^T)` (model notes section 1): the production
+/// `E = colbasis((I - G_K^R Gbar) Kbar Gammabar^T)` (docs/model.md, section 1): the production
 /// route to the basis of eq. (23), orthonormal columns. `right_inverse` is `G_K^R`. The rank
 /// tolerance is relative to the norm of `Kbar Gammabar^T` (see [`column_basis`]).
 pub fn internal_basis_closed_form(

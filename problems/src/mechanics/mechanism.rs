@@ -320,9 +320,50 @@ impl Mechanism {
 
     /// Assemble Gbar, Kbar, Gammabar and the distribution (G_K^R, E). Errors with
     /// [`ProblemError::RankDeficient`] (`grasp_matrix`) when Gbar has rank < 6n.
+    /// The error says which bodies move in the motions nothing resists
+    /// ([`Mechanism::unheld_motions`]).
     pub fn assemble(&self) -> Result<Assembly, ProblemError> {
-        let distribution = Distribution::new(self.grasp_matrix(), self.stiffness(), self.gamma_bar())?;
+        let distribution = match Distribution::new(self.grasp_matrix(), self.stiffness(), self.gamma_bar()) {
+            Err(e @ ProblemError::RankDeficient { .. }) => {
+                return Err(match self.unheld_motions() {
+                    Ok(what) if !what.is_empty() => e.in_context(&format!("nothing holds {what}")),
+                    _ => e,
+                })
+            }
+            other => other?,
+        };
         Ok(Assembly { distribution, contacts: self.contact_limits(), tendons: self.tendon_limits() })
+    }
+
+    /// The body motions no connection or tendon resists (the left null space of Gbar), in
+    /// words: how many, and per body the coordinates of its twist (body frame) they move,
+    /// e.g. `1 motion, which moves finger1/p3 (rotation about x)`. Empty when Gbar has full
+    /// row rank.
+    pub fn unheld_motions(&self) -> Result<String, ProblemError> {
+        const COORDINATES: [&str; 6] = [
+            "translation along x",
+            "translation along y",
+            "translation along z",
+            "rotation about x",
+            "rotation about y",
+            "rotation about z",
+        ];
+        let w = super::distribution::left_null_space(&self.grasp_matrix())?;
+        if w.ncols() == 0 {
+            return Ok(String::new());
+        }
+        // the diagonal of the projector on the null space: how much of each coordinate moves
+        let moved = |row: usize| w.row(row).norm_squared();
+        let mut bodies = Vec::new();
+        for (b, body) in self.bodies.iter().enumerate() {
+            let coords: Vec<&str> = (0..6).filter(|&c| moved(6 * b + c) > 0.05).map(|c| COORDINATES[c]).collect();
+            if !coords.is_empty() {
+                bodies.push(format!("{} ({})", body.name, coords.join(", ")));
+            }
+        }
+        let k = w.ncols();
+        let (plural, verb) = if k == 1 { ("", "moves") } else { ("s", "move") };
+        Ok(format!("{k} motion{plural}, which {verb} {}", bodies.join("; ")))
     }
 }
 
