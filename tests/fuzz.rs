@@ -25,7 +25,7 @@ fn program() -> &'static Path {
 fn mutated_inputs_never_crash_or_hang() {
     let dir = common::tmpdir("fuzz");
     let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tests/data/reference-sphere3.json");
-    let seeds = mutate::seeds(program(), &[], &dir, &reference);
+    let seeds = mutate::seeds(program(), &common::TEST_ENV, &dir, &reference);
     let mut rng = Rng(0x5EED_F022);
     let mut failures = Vec::new();
     let mut counts = std::collections::BTreeMap::new();
@@ -36,7 +36,7 @@ fn mutated_inputs_never_crash_or_hang() {
             let file = case.join("input");
             let (text, args) = mutate::case(kind, &seeds, &mut rng, &file, &case.join("out"));
             std::fs::write(&file, &text).unwrap();
-            let (verdict, err) = mutate::run(program(), &args, &[], TIMEOUT);
+            let (verdict, err) = mutate::run(program(), &args, &common::TEST_ENV, TIMEOUT);
             *counts.entry((kind, verdict)).or_insert(0usize) += 1;
             if verdict.is_failure() {
                 failures.push(format!("{kind:?} {k}: {verdict:?} {args:?}: {err}"));
@@ -71,7 +71,7 @@ fn the_regression_corpus_stays_fixed() {
         } else {
             mutate::args_for(kind, &path, &out)
         };
-        let (verdict, err) = mutate::run(program(), &args, &[], TIMEOUT);
+        let (verdict, err) = mutate::run(program(), &args, &common::TEST_ENV, TIMEOUT);
         assert!(!verdict.is_failure(), "{name}: {verdict:?}: {err}");
         ran += 1;
     }

@@ -3,8 +3,10 @@
 //! [`handforce_problems::sets`]) and the set recorded with the registry's `newton-ls`
 //! along the paper's trajectory ([`paper_ellipse`]) and along the first 0.2 s of it by
 //! generated hands of 2 to 10 fingers ([`scale`]: `scale-f2` ... `scale-f10`). A set recorded
-//! with a solver is simulated the first time it is loaded, once per process.
+//! with a solver is simulated the first time it is loaded, once per process, unless the cache
+//! of recorded sets ([`cache`]) holds its instances.
 
+pub mod cache;
 pub mod paper_ellipse;
 pub mod scale;
 
@@ -56,6 +58,12 @@ fn record_run(hand: Hand, mut options: SimulationOptions) -> Result<(Hand, Recor
         .map_err(|e| ProblemError::invalid("solver", e.to_string()))?;
     let rec = simulate(&hand, solver.as_mut(), &options, &mut |_, _| {})?;
     Ok((hand, rec))
+}
+
+/// The recording solver's name and settings, for the cache key of a recorded set.
+fn solver_identity() -> String {
+    let settings = Registry::builtin().get(paper_ellipse::SOLVER).map(|e| (e.settings)()).unwrap_or_default();
+    format!("{} {settings:?}", paper_ellipse::SOLVER)
 }
 
 /// The instances of a recorded set `name`, one per tick of `rec`, named `<name>/t0000`, ...

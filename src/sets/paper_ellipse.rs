@@ -12,15 +12,16 @@
 //! kernel, `handforce_problems::problem::kernels::syrk_lower`, uses FMA where the CPU has it,
 //! which moves the last bits of the recorded forces).
 //!
-//! The run takes a few seconds in a release build; it is done once per process and cached
-//! ([`recording`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
+//! The run takes a few seconds in a release build; it is done once per process ([`recording`]),
+//! and the command line keeps its instances in the cache of recorded sets between processes
+//! ([`super::cache`]). What the run shows (tracking, tensions, margins, lost contacts) is in its
 //! [`handforce_problems::sim::RunSummary`]. With the paper's hand file every tick has a strictly
 //! feasible point (smallest margin about 0.47 N); a run of another hand file may leave the
 //! feasible set, and such ticks would be kept as they are.
 
 use std::sync::OnceLock;
 
-use handforce_problems::hand::Hand;
+use handforce_problems::hand::{Hand, PAPER_TOML};
 use handforce_problems::sets::SetEntry;
 use handforce_problems::sim::{Recording, SimulationOptions};
 use handforce_problems::{InternalForceProblem, ProblemError};
@@ -51,8 +52,7 @@ static RUN: OnceLock<Result<(Hand, Recording), String>> = OnceLock::new();
 pub fn recording() -> Result<&'static (Hand, Recording), ProblemError> {
     RUN.get_or_init(|| {
         let run = || -> Result<(Hand, Recording), ProblemError> {
-            let hand = Hand::paper()?;
-            let options = SimulationOptions::from_hand(&hand);
+            let (hand, options) = setup()?;
             super::record_run(hand, options)
         };
         run().map_err(|e| e.to_string())
@@ -61,7 +61,18 @@ pub fn recording() -> Result<&'static (Hand, Recording), ProblemError> {
     .map_err(|e| ProblemError::invalid(NAME, format!("the default closed-loop run failed: {e}")))
 }
 
-/// The instances, one per tick, named `paper-ellipse/t0000`, ...
+/// The hand and the options of the run.
+fn setup() -> Result<(Hand, SimulationOptions), ProblemError> {
+    let hand = Hand::paper()?;
+    let options = SimulationOptions::from_hand(&hand);
+    Ok((hand, options))
+}
+
+/// The instances, one per tick, named `paper-ellipse/t0000`, ...: from the cache of
+/// recorded sets when it holds this run ([`super::cache`]), else from [`recording`].
 pub fn instances() -> Result<Vec<InternalForceProblem>, ProblemError> {
-    super::tick_instances(NAME, &recording()?.1)
+    let options = format!("{:?}", setup()?.1);
+    super::cache::cached(NAME, &[PAPER_TOML, &options, &super::solver_identity()], || {
+        super::tick_instances(NAME, &recording()?.1)
+    })
 }

@@ -27,6 +27,7 @@
 
 use std::sync::OnceLock;
 
+use handforce_problems::hand::generate::generate_toml;
 use handforce_problems::hand::Hand;
 use handforce_problems::sets::SetEntry;
 use handforce_problems::sim::{Recording, SimulationOptions};
@@ -85,9 +86,7 @@ pub fn recording(k: usize) -> Result<&'static (Hand, Recording), ProblemError> {
     cell.get_or_init(|| {
         let run = || -> Result<(Hand, Recording), ProblemError> {
             let hand = hand(n)?;
-            let mut options = SimulationOptions::from_hand(&hand);
-            options.duration = DURATION_S;
-            options.check_reference = false;
+            let options = options(&hand);
             super::record_run(hand, options)
         };
         run().map_err(|e| e.to_string())
@@ -96,7 +95,22 @@ pub fn recording(k: usize) -> Result<&'static (Hand, Recording), ProblemError> {
     .map_err(|e| ProblemError::invalid(ENTRIES[k].name, format!("the closed-loop run failed: {e}")))
 }
 
-/// The instances of the `K`-th set of [`ENTRIES`], one per tick.
+/// The options of the run of `hand`: the hand file's, for [`DURATION_S`], without the
+/// reference check.
+fn options(hand: &Hand) -> SimulationOptions {
+    let mut options = SimulationOptions::from_hand(hand);
+    options.duration = DURATION_S;
+    options.check_reference = false;
+    options
+}
+
+/// The instances of the `K`-th set of [`ENTRIES`], one per tick: from the cache of recorded
+/// sets when it holds this run ([`super::cache`]), else from [`recording`].
 pub fn instances<const K: usize>() -> Result<Vec<InternalForceProblem>, ProblemError> {
-    super::tick_instances(ENTRIES[K].name, &recording(K)?.1)
+    let n = FINGERS[K];
+    let text = generate_toml(n, PHALANGES).map_err(ProblemError::from)?;
+    let options = format!("{:?}", options(&hand(n)?));
+    super::cache::cached(ENTRIES[K].name, &[&text, &options, &super::solver_identity()], || {
+        super::tick_instances(ENTRIES[K].name, &recording(K)?.1)
+    })
 }

@@ -4,9 +4,18 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The `handforce` binary of this build.
+/// The cache of recorded sets of every test run of the binary (in the build's own
+/// temporary folder, never the user's cache).
+pub const CACHE_DIR: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/set-cache");
+
+/// The environment of every test run of the binary: [`CACHE_DIR`] as its cache.
+pub const TEST_ENV: [(&str, &str); 2] = [("HANDFORCE_CACHE_DIR", CACHE_DIR), ("HANDFORCE_CACHE", "on")];
+
+/// The `handforce` binary of this build, with [`TEST_ENV`].
 pub fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_handforce"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_handforce"));
+    c.envs(TEST_ENV);
+    c
 }
 
 /// A fresh, empty temporary folder for one test, removed when dropped unless the test is
