@@ -146,8 +146,9 @@ fn write(path: PathBuf, text: &str) -> Result<PathBuf, ReportError> {
     Ok(path)
 }
 
-/// Write the report into `dir` (created if missing; files of the same names are replaced):
-/// one SVG per figure, `index.html` and `index.md`. Inconsistent inputs give
+/// Write the report into `dir` (created if missing; files of the same names are replaced,
+/// and an earlier report's figures that this one does not draw are removed): one SVG per
+/// figure, `index.html` and `index.md`. Inconsistent inputs give
 /// [`ReportError::Input`] before anything is written.
 pub fn write_report(dir: &Path, inputs: &ReportInputs) -> Result<ReportFiles, ReportError> {
     let figs = figures::build(inputs)?;
@@ -158,7 +159,7 @@ pub fn write_report(dir: &Path, inputs: &ReportInputs) -> Result<ReportFiles, Re
     } else {
         &inputs.summary[..]
     };
-    let findings = page::findings(inputs, summary);
+    let findings = page::findings(inputs);
     let palette = figures::palette(inputs);
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.to_path_buf(), source })?;
     for f in &figs.figures {
@@ -176,5 +177,21 @@ pub fn write_report(dir: &Path, inputs: &ReportInputs) -> Result<ReportFiles, Re
     let doc = page::document(&content);
     let index_html = write(dir.join("index.html"), &doc.html())?;
     let index_md = write(dir.join("index.md"), &doc.markdown())?;
+    remove_stale_figures(dir, &infos)?;
     Ok(ReportFiles { index_html, index_md, figures: infos, skipped: figs.skipped, findings })
+}
+
+/// Remove the figures (`fig_*.svg`) of an earlier report in `dir` that this one did not
+/// write, so that a reused folder holds only what its index shows.
+fn remove_stale_figures(dir: &Path, written: &[FigureInfo]) -> Result<(), ReportError> {
+    let io = |path: &Path, source| ReportError::Io { path: path.to_path_buf(), source };
+    for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))? {
+        let path = entry.map_err(|e| io(dir, e))?.path();
+        let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        let figure = name.starts_with("fig_") && name.ends_with(".svg");
+        if figure && path.is_file() && !written.iter().any(|f| f.file == name) {
+            std::fs::remove_file(&path).map_err(|e| io(&path, e))?;
+        }
+    }
+    Ok(())
 }

@@ -272,6 +272,11 @@ pub(super) fn solver_figures(
         ),
     ];
     for (title, file, x_name, x_of, y_name, y_of) in growth {
+        let distinct: std::collections::BTreeSet<usize> = cold_growth.iter().map(x_of).collect();
+        if distinct.len() < 2 {
+            out.skipped.push(skip(S, title, "only one problem size was run: there is no growth to draw"));
+            continue;
+        }
         let sizes: Vec<String> = growth_sets
             .iter()
             .map(|set| {
@@ -313,7 +318,7 @@ pub(super) fn solver_figures(
              and, where several sizes were run warm-started from tick to tick, warm (dashed). {}{}",
             sizes.join(", "),
             if slopes.is_empty() {
-                "Only one size was run, so no growth rate can be fitted.".to_string()
+                "No solver ran at two sizes, so no growth rate can be fitted.".to_string()
             } else {
                 format!(
                     "Fitted growth exponent k (least-squares slope of the logs, value ~ size^k): {}.",
