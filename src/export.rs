@@ -2,7 +2,7 @@
 //! (CBF, version 3) and Clarabel's own JSON problem file.
 //!
 //! Both write the one conic program built by [`handforce_problems::problem::conic::ConicForm`]
-//! (model notes, section 3): with the barrier of eqs. (28)-(29) and the Table-I rows of
+//! (docs/model.md, section 3): with the barrier of eqs. (28)-(29) and the Table-I rows of
 //! eq. (25) written through epigraph variables and rotated cones, its optimal value *equals*
 //! min V of handforce's barrier cost, and its `y` variables are the minimiser. No second
 //! copy of the problem is built here.

@@ -91,7 +91,7 @@ fn lowering_a_barrier_variable_leaves_the_feasible_set() {
 
 #[test]
 fn barrier_is_the_infimal_convolution_of_h_and_g() {
-    // phi(s) = min { h(u) + g(v) : u <= -kappa, v >= 0, u + v >= s } (model notes, section 3),
+    // phi(s) = min { h(u) + g(v) : u <= -kappa, v >= 0, u + v >= s } (docs/model.md, section 3),
     // checked by brute force over u on a fine grid, against the printed eqs. (28)-(29).
     let kappa = 0.05f64;
     let h = |u: f64| 1.0 / (2.0 * u * u);

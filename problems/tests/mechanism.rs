@@ -1,4 +1,4 @@
-//! Identities of the mechanism model and the force distribution (model notes section 5),
+//! Identities of the mechanism model and the force distribution (docs/model.md, section 5),
 //! on `sphere3`, `finger` and random mechanisms. (About 680 lines: the identities, the
 //! error cases and the random-mechanism property tests share the builders at the top.)
 
@@ -40,7 +40,7 @@ fn rank_of(a: &DMatrix<f64>) -> usize {
     s.iter().filter(|&&x| x > RANK_TOLERANCE * smax).count()
 }
 
-/// Every identity of model notes section 5 that concerns the mechanism and the distribution.
+/// Every identity of docs/model.md, section 5 that concerns the mechanism and the distribution.
 ///
 /// `tol_e` bounds `||Gbar E||` and the distance of the two E projectors. The rank tolerance
 /// (1e-9 relative) admits directions of E whose singular value is barely above it, whose

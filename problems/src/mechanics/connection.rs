@@ -8,7 +8,7 @@
 //! - `C_{k,i}` and `C_{i,k}` are normalized Gauss frames: origin at the common contact point,
 //!   x, y tangent, z the outward normal of the surface they belong to. So `z` of `C_{k,i}`
 //!   points from k into i, and **`f_z > 0` is compressive** (k pushes i away): the sign the
-//!   min-normal-force row of Table I needs (model notes, section 2.4).
+//!   min-normal-force row of Table I needs (docs/model.md, section 2.4).
 //! - Wrenches are `(f, m)` (force first). The wrench basis `B` (6 x c, eqs. 8, 10) selects
 //!   the constrained directions; the components of `f` are, in this order:
 //!

@@ -1,4 +1,4 @@
-//! The scalar barrier of eqs. (28)-(29), with the erratum of the model notes applied.
+//! The scalar barrier of eqs. (28)-(29), with the erratum of docs/model.md (section 2) applied.
 //!
 //! The paper prints `(2 sigma)^-1` inside the admissible set; the coefficients it gives,
 //! `a = 3/(2 kappa^4)`, `b = 4/kappa^3`, `c = 3/kappa^2`, match value, slope and curvature

@@ -4,7 +4,7 @@
 //! This is the one cost evaluator of handforce: every Newton variant minimises it and the
 //! metrics that judge every solver (objective, violation, margin) are computed with it.
 //!
-//! Conventions (model notes, section 2):
+//! Conventions (docs/model.md, section 2):
 //! - every norm is smoothed, `||x||_eps = sqrt(||x||^2 + eps^2)`, with `eps` =
 //!   [`InternalForceProblem::norm_smoothing`]; `eps = 0` gives the plain norm;
 //! - friction (Table I, k = 3): `alpha = (1 + mu^2)^-1/2` on the full force norm and

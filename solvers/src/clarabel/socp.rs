@@ -1,4 +1,4 @@
-//! `clarabel-socp`: the exact conic form of `min_y V(y)` (eq. 30; model notes, section 3)
+//! `clarabel-socp`: the exact conic form of `min_y V(y)` (eq. 30; docs/model.md, section 3)
 //! solved by Clarabel's interior-point method.
 //!
 //! The program is built by [`handforce_problems::problem::conic::ConicForm`], the same data the CBF

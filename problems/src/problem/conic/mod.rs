@@ -16,7 +16,7 @@
 //! square of each `v` in a diagonal P (one variable, three rows and one cone fewer per
 //! barrier term: CVXPY's form, what `clarabel-socp` solves).
 //!
-//! # Why the form is exact (model notes, section 3)
+//! # Why the form is exact (docs/model.md, section 3)
 //!
 //! For the barrier of eqs. (28)-(29) (with the erratum `phi(s) = 1/(2 s^2)` inside Omega),
 //!
@@ -316,7 +316,7 @@ pub struct ConicForm {
 }
 
 impl ConicForm {
-    /// The exact conic form of `min_y V(y)` (eqs. 25-30; model notes, section 3) with the
+    /// The exact conic form of `min_y V(y)` (eqs. 25-30; docs/model.md, section 3) with the
     /// uniform scales `c = d = kappa` (module docs). Its optimal value equals `min V` and its
     /// `y` part is the minimiser.
     pub fn min_v(problem: &InternalForceProblem) -> Result<Self, ProblemError> {
