@@ -19,6 +19,11 @@ pub const EXIT_USAGE: i32 = 2;
 /// Exit code when writing the results themselves (standard output) failed.
 pub const EXIT_OUTPUT: i32 = 1;
 
+/// Exit code when a verb ran and wrote its output but its results fail the check asked of
+/// them: `record --strict` with a tick that is not `optimal`, `score` with no answer that
+/// could be judged.
+pub const EXIT_BAD_RESULTS: i32 = 3;
+
 /// Why a verb failed. Every message is one line and names the culprit.
 #[derive(Debug, Error)]
 pub enum Error {
@@ -54,6 +59,9 @@ pub enum Error {
     /// Writing the results to standard output failed (a closed pipe, say).
     #[error("stdout: {0}")]
     Output(std::io::Error),
+    /// The output is written but the results are bad ([`EXIT_BAD_RESULTS`]).
+    #[error("{0}")]
+    BadResults(String),
 }
 
 impl Error {
@@ -62,11 +70,12 @@ impl Error {
         Self::Io { path: path.into(), source }
     }
 
-    /// The process exit code: [`EXIT_OUTPUT`] when standard output failed, otherwise
-    /// [`EXIT_USAGE`].
+    /// The process exit code: [`EXIT_OUTPUT`] when standard output failed,
+    /// [`EXIT_BAD_RESULTS`] for [`Error::BadResults`], otherwise [`EXIT_USAGE`].
     pub fn exit_code(&self) -> i32 {
         match self {
             Self::Output(_) => EXIT_OUTPUT,
+            Self::BadResults(_) => EXIT_BAD_RESULTS,
             _ => EXIT_USAGE,
         }
     }

@@ -48,19 +48,30 @@ pub enum DirError {
         #[source]
         source: std::io::Error,
     },
-    /// The path exists and is not a folder.
-    #[error("{}: not a directory", path.display())]
+    /// The folder, or a folder it would be in, is a file.
+    #[error(
+        "{}: cannot be an output folder: {} is a file, not a folder (name a new or existing folder)",
+        path.display(),
+        file.display()
+    )]
     NotADirectory {
-        /// The path.
+        /// The output folder asked for.
         path: PathBuf,
+        /// The file in the way (`path` itself or one of its parents).
+        file: PathBuf,
     },
+}
 }
 
 /// Create `dir` (and its parents) unless it exists, or fail naming it.
 pub fn ensure_dir(dir: &Path) -> Result<(), DirError> {
+    // a file (or a file among the parents) in the way: say so, not "File exists (os error 17)"
+    if let Some(file) = dir.ancestors().find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir()) {
+        return Err(DirError::NotADirectory { path: dir.to_path_buf(), file: file.to_path_buf() });
+    }
     std::fs::create_dir_all(dir).map_err(|source| DirError::Create { path: dir.to_path_buf(), source })?;
     if !dir.is_dir() {
-        return Err(DirError::NotADirectory { path: dir.to_path_buf() });
+        return Err(DirError::NotADirectory { path: dir.to_path_buf(), file: dir.to_path_buf() });
     }
     Ok(())
 }

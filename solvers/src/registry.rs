@@ -90,6 +90,14 @@ pub enum SolverLookupError {
         /// The names known, comma separated.
         known: String,
     },
+    /// A solver of handforce that this build leaves out: it needs a cargo feature.
+    #[error("solver {name:?} is not in this build: it needs the cargo feature `{feature}` (cargo build --release --features {feature}; see the README)")]
+    NotBuilt {
+        /// The name asked for.
+        name: String,
+        /// The feature that builds it.
+        feature: String,
+    },
     /// The list was empty (`--solver ""`, `--solver ","`).
     #[error("no solver named in {spec:?} (known: {known})")]
     Empty {
@@ -120,6 +128,10 @@ pub enum SolverLookupError {
     },
 }
 
+/// The solvers of handforce that only a cargo feature builds, `(name, feature)`: asking for
+/// one in a build without it is [`SolverLookupError::NotBuilt`].
+pub const FEATURE_GATED: &[(&str, &str)] = &[("osqp-qp", "osqp")];
+
 /// The colours of the table, by position: Okabe-Ito (colour-blind safe), ordered so that
 /// neighbours in the table differ in hue (no two blues, no orange beside vermillion), then
 /// Tableau hues; past the end they cycle (a table that long is read by its legend).
@@ -129,7 +141,7 @@ pub const PALETTE: [[u8; 3]; 12] = [
     [213, 94, 0],    // vermillion
     [0, 158, 115],   // bluish green
     [204, 121, 167], // reddish purple
-    [240, 228, 66],  // yellow
+    [176, 148, 0],   // dark gold (Okabe-Ito's yellow is unreadable on white)
     [140, 86, 75],   // brown
     [127, 127, 127], // grey
     [230, 159, 0],   // orange
@@ -178,7 +190,10 @@ impl Registry {
     }
 
     fn unknown(&self, name: &str) -> SolverLookupError {
-        SolverLookupError::Unknown { name: name.to_string(), known: self.names().join(", ") }
+        match FEATURE_GATED.iter().find(|(n, _)| *n == name) {
+            Some((_, feature)) => SolverLookupError::NotBuilt { name: name.to_string(), feature: feature.to_string() },
+            None => SolverLookupError::Unknown { name: name.to_string(), known: self.names().join(", ") },
+        }
     }
 
     /// The entry called `name`.

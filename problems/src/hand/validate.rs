@@ -567,7 +567,11 @@ fn route(scope: &FingerScope, field: &str, ts: &TendonSpec) -> Result<Vec<RouteP
     let mut route = Vec::new();
     for (a, rp) in ts.route.iter().enumerate() {
         let b = scope.resolve(&rp.body).ok_or_else(|| {
-            inv(format!("{field}.route[{a}].body"), format!("unknown body \"{}/{}\"", scope.spec.name, rp.body))
+            let known = scope.names.iter().map(|n| format!("{}/{n}", scope.spec.name)).collect::<Vec<_>>().join(", ");
+            inv(
+                format!("{field}.route[{a}].body"),
+                format!("unknown body \"{}/{}\" (known: palm, {known})", scope.spec.name, rp.body),
+            )
         })?;
         let p = vec3(&format!("{field}.route[{a}].point"), &rp.point)?;
         let p = if b == 0 { (scope.g_PF * Point3::from(p)).coords } else { p };
