@@ -89,6 +89,36 @@ enum Command {
         /// Also write the summary JSON here.
         #[arg(long)]
         summary_json: Option<PathBuf>,
+        /// How y is chosen at every tick: `solve` (the solver's answer) or `flow` (eq. 32
+        /// integrated with the plant, --zeta required; --solver is then the referee).
+        #[arg(long, value_enum, default_value = "solve")]
+        forces: ForcesArg,
+        /// zeta of eq. (32) in 1/s (finite, > 0), with --forces flow.
+        #[arg(long)]
+        zeta: Option<f64>,
+        /// Iteration budget per tick of a Newton solver (>= 1); the loop carries on with what
+        /// it returns, a converged newton-ls measures the gap beside it.
+        #[arg(long)]
+        iterations: Option<usize>,
+    },
+    /// The paper's warning measured: the closed loop with y by eq. (32) at each zeta, and
+    /// newton-ls on an iteration budget, against the converged run (one row per run).
+    FlowSweep {
+        /// Hand file (TOML); default: the paper's hand.
+        #[arg(long)]
+        hand: Option<PathBuf>,
+        /// Simulated seconds, in (0, 3600] (default: the hand file's task duration).
+        #[arg(long, value_parser = duration_s)]
+        duration: Option<f64>,
+        /// zeta values of eq. (32) in 1/s, comma separated (each finite, > 0).
+        #[arg(long, value_delimiter = ',', default_value = "25,100,400,1600,3200,4000,6400")]
+        zetas: Vec<f64>,
+        /// Iteration budgets per tick of newton-ls, comma separated (each >= 1).
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        budgets: Vec<usize>,
+        /// One JSON object per run (variant, zeta, h zeta, the run's summary or its error).
+        #[arg(long)]
+        json: bool,
     },
     /// Write the hand file of a generated hand: FINGERS fingers round the ball, each of
     /// PHALANGES phalanges with the paper's joints and 2 PHALANGES + 2 tendons (for `record --hand`).
@@ -240,6 +270,24 @@ fn rate_hz(text: &str) -> Result<f64, String> {
     bounded_positive(text, handforce_problems::limits::MAX_RATE_HZ)
 }
 
+/// `record --forces`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ForcesArg {
+    /// The solver's answer at every tick.
+    Solve,
+    /// The flow of eq. (32) integrated with the plant.
+    Flow,
+}
+
+impl From<ForcesArg> for crate::record::Forces {
+    fn from(f: ForcesArg) -> Self {
+        match f {
+            ForcesArg::Solve => Self::Solve,
+            ForcesArg::Flow => Self::Flow,
+        }
+    }
+}
+
 impl From<ExportFormat> for Format {
     fn from(f: ExportFormat) -> Self {
         match f {
@@ -345,12 +393,43 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 line(&mut out, &text)
             })?;
         }
-        Command::Record { hand, duration, rate, solver, out: dir, summary_json } => {
-            let opts =
-                crate::record::RecordOptions { hand, duration, rate_hz: rate, solver, out: dir.clone(), summary_json };
+        Command::Record { hand, duration, rate, solver, out: dir, summary_json, forces, zeta, iterations } => {
+            let opts = crate::record::RecordOptions {
+                hand,
+                duration,
+                rate_hz: rate,
+                solver,
+                out: dir.clone(),
+                summary_json,
+                forces: forces.into(),
+                zeta,
+                iterations,
+            };
             let summary = crate::record::run_record(&opts, registry, &mut Bar::default())?;
             line(&mut out, &serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
             eprintln!("recorded {} ticks in {:.1} s to {}", summary.ticks, summary.wall_seconds, dir.display());
+        }
+        Command::FlowSweep { hand, duration, zetas, budgets, json } => {
+            let (hand, _) = crate::record::load_hand(hand.as_deref())?;
+            // every value checked before the first run
+            for &z in &zetas {
+                handforce_problems::sim::Zeta::new(z)?;
+            }
+            if budgets.contains(&0) {
+                return Err(handforce_problems::ProblemError::invalid("budgets", "every budget must be >= 1").into());
+            }
+            use crate::dynamic::Variant;
+            let mut variants = vec![Variant::Converged];
+            variants.extend(zetas.iter().map(|&z| Variant::Flow(z)));
+            variants.extend(budgets.iter().map(|&k| Variant::Budget(k)));
+            for row in crate::dynamic::sweep(&hand, duration, &variants, registry) {
+                let text = if json {
+                    serde_json::to_string(&row).expect("rows serialise")
+                } else {
+                    crate::dynamic::row_text(&row)
+                };
+                line(&mut out, &text)?;
+            }
         }
         Command::Hand { fingers, phalanges, out: path } => {
             let hand = crate::hand::write_hand(fingers, phalanges, &path)?;

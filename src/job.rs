@@ -61,6 +61,12 @@ pub const PRECISION_INSTANCES: usize = 30;
 /// job (measured: `report --sets` of the six scale sets alone, recordings included, 50 s).
 pub const SCALE_INSTANCES: usize = 6;
 
+/// The zeta values (1/s) of eq. (32) whose flow the report runs on the paper's motion.
+pub const DYNAMIC_ZETAS: [f64; 3] = [100.0, 400.0, 1600.0];
+
+/// The iteration budget per tick of the report's budgeted newton-ls run.
+pub const DYNAMIC_BUDGET: usize = 1;
+
 /// How many of the first ticks of the trajectory set the warm pass solves (bounded by the
 /// job's `limit`).
 pub const WARM_TICKS: usize = 300;
@@ -130,6 +136,27 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
     let (hand_label, trajectory) = match motion.map(trajectory_of).transpose()?.flatten() {
         Some((label, t)) => (Some(label), Some(t)),
         None => (None, None),
+    };
+    // the paper's dynamic optimisation on the paper's own motion: the flow of eq. (32) and a
+    // budgeted newton-ls against the converged run, over the ticks the job covers
+    let (dynamic, dynamic_note) = match motion.map(|t| &t.recording) {
+        Some(Some(Recording::Builtin)) => {
+            let hand = handforce_problems::hand::Hand::paper()?;
+            let duration = job.limit.map(|k| k as f64 / hand.control.rate_hz).filter(|d| *d < hand.task.duration);
+            progress.start("dynamic optimisation runs", 0);
+            let (data, failed) =
+                crate::dynamic::dynamic_data(&hand, duration, &DYNAMIC_ZETAS, DYNAMIC_BUDGET, registry)?;
+            progress.finish();
+            let note = format!(
+                "the paper's hand over {} ticks: newton-ls converged, the flow of eq. (32) at zeta = {} 1/s, \
+                 newton-ls at {DYNAMIC_BUDGET} iteration per tick; V* from a converged newton-ls beside each run{}",
+                data.time_s.len(),
+                DYNAMIC_ZETAS.map(|z| z.to_string()).join(", "),
+                if failed.is_empty() { String::new() } else { format!("; failed: {}", failed.join("; ")) }
+            );
+            (Some(data), note)
+        }
+        _ => (None, "none (the paper-ellipse motion is not among the targets)".to_string()),
     };
     // the controller's view: the same solvers on the same ticks, warm-started from tick to tick
     let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
@@ -244,6 +271,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                     bench::SWEEP_TOLERANCES.map(|t| format!("{t:e}")).join(", ")
                 ),
             ),
+            ("dynamic optimisation".into(), dynamic_note),
             (
                 "warm pass".into(),
                 match motion {
@@ -270,6 +298,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         throughput,
         precision_records,
         solvers: registry.entries().to_vec(),
+        dynamic,
         ..Default::default()
     };
     let files = write_report(&job.out, &inputs)?;

@@ -18,6 +18,7 @@
 
 pub mod bench;
 pub mod cli;
+pub mod dynamic;
 pub mod error;
 pub mod export;
 pub mod hand;

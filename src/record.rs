@@ -24,11 +24,39 @@
 //!     distribution along the *reference* motion at that tick (the solver's status there, its
 //!     smallest margin and the limit that sets it), when the run checked the reference
 //!     (null otherwise);
+//!   - only in a run with a referee (`--forces flow`, or `--iterations K`; absent from the
+//!     default run, whose bytes they would change): `y`, the free vector the controller
+//!     applied (eq. 35, length e); `objective_optimal`, V* of the tick's problem from a
+//!     converged `newton-ls` solved beside the loop (warm-started from its own previous
+//!     answer, never fed to the loop); `gap`, `V(y) - V*` (`objective - objective_optimal`,
+//!     >= 0 up to rounding); `tendon_margin_n`, the smallest Table II margin of the applied
+//!     tensions; `within_limits`, whether every Table I and II limit holds at the applied
+//!     forces (`max_violation` = 0). In `--forces flow`, `status` is `max_iterations` (a
+//!     fixed number of Euler steps, not a converged solve; `numerical_error` if y is not
+//!     finite) and `iterations` is the number of Euler steps over the tick.
 //! - `problems.jsonl`: the internal-force problem of every tick, one instance object per
 //!   line in the documented instance format, named `<folder name>/t0000`, ... (so that the
 //!   folder is a problem set of its own for `solve`, `bench`, `export`, `report`, `score`);
 //! - `hand.toml`: the hand file of the run (the report redraws the hand from it);
-//! - `summary.json`: [`RunSummary`] (also written to `--summary-json` when given).
+//! - `summary.json`: [`RunSummary`] (also written to `--summary-json` when given). A run
+//!   with a referee adds the keys of
+//!   [`GapSummary`](handforce_problems::sim::recording::GapSummary): `y_law` (`solve` or `flow`),
+//!   `zeta_per_s`, `iteration_budget`, `referee`, `gap_median`, `gap_max`, `gap_settled`
+//!   (median gap over the second half of the ticks), `within_limits_ticks`, `min_margin_n`
+//!   (every limit, all ticks) and `min_tendon_margin_n`; `layout.json` then also has
+//!   `y_law`, `zeta_per_s` and `referee`.
+//!
+//! # How y is chosen (`--forces`)
+//!
+//! - `solve` (default): the solver's answer at every tick, warm-started from the previous
+//!   tick's forces. With `--iterations K` (a Newton solver only) the solver stops after K
+//!   iterations per tick and the loop carries on with what it returned (real-time
+//!   iteration); the run then has a referee, whose converged answer is applied at tick 0
+//!   (the loop starts at the optimum).
+//! - `flow --zeta Z`: the paper's dynamic optimisation, y integrated with the plant by eq.
+//!   (32) at the integration step (`handforce_problems::sim::flow`: one explicit Euler
+//!   step per integration step on the tick's problem, carried to the next tick's basis E
+//!   like a warm start, y(0) the minimiser of tick 0). `--solver` is then the referee.
 //!
 //! [`load_recording`] reads such a folder back (the motion figures of `report --sets DIR`).
 
@@ -39,7 +67,8 @@ use handforce_problems::hand::{Hand, HandState, PAPER_TOML};
 use handforce_problems::mechanics::surface::Surface;
 use handforce_problems::problem::instance::to_json;
 use handforce_problems::sim::{
-    simulate, ContactEvents, Recording, ReferenceTick, RunSummary, SimulationOptions, TickRecord,
+    simulate_with_referee, ContactEvents, Recording, ReferenceTick, RunSummary, SimulationOptions, TickRecord, YLaw,
+    Zeta,
 };
 use handforce_problems::ForceSolver;
 use handforce_solvers::registry::Registry;
@@ -67,6 +96,75 @@ pub struct RecordOptions {
     pub out: PathBuf,
     /// Where to write a copy of the summary.
     pub summary_json: Option<PathBuf>,
+    /// How y is chosen at every tick (module documentation, `--forces`).
+    pub forces: Forces,
+    /// zeta of eq. (32) (1/s), required by [`Forces::Flow`] and refused otherwise.
+    pub zeta: Option<f64>,
+    /// Iteration budget per tick of a Newton `solver` (>= 1), with [`Forces::Solve`] only.
+    pub iterations: Option<usize>,
+}
+
+/// `record --forces`: how the controller chooses y at every tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Forces {
+    /// The solver's answer (to convergence, or within `--iterations`).
+    #[default]
+    Solve,
+    /// The flow of eq. (32) integrated with the plant.
+    Flow,
+}
+
+/// The referee of runs that measure the gap: a converged newton-ls.
+pub const REFEREE: &str = "newton-ls";
+
+/// The loop's y law, its solver and its referee for `opts` (module documentation): a typed
+/// error naming `zeta` or `iterations` when they do not fit `--forces`, or when the
+/// iteration budget is given for a solver that is not a Newton solver.
+#[allow(clippy::type_complexity)]
+pub fn loop_solvers(
+    opts: &RecordOptions,
+    registry: &Registry,
+) -> Result<(YLaw, Box<dyn ForceSolver>, Option<Box<dyn ForceSolver>>), Error> {
+    let law = match (opts.forces, opts.zeta) {
+        (Forces::Flow, Some(z)) => YLaw::Flow(Zeta::new(z)?),
+        (Forces::Flow, None) => return Err(invalid("zeta", "required with --forces flow (1/s, finite, > 0)")),
+        (Forces::Solve, Some(_)) => return Err(invalid("zeta", "only with --forces flow")),
+        (Forces::Solve, None) => YLaw::Solve,
+    };
+    let solver = match opts.iterations {
+        None => registry.create(&opts.solver)?,
+        Some(_) if law != YLaw::Solve => return Err(invalid("iterations", "only with --forces solve")),
+        Some(0) => return Err(invalid("iterations", "must be >= 1, found 0")),
+        Some(k) => budgeted_newton(&opts.solver, k)?,
+    };
+    let referee = if opts.iterations.is_some() { Some(registry.create(REFEREE)?) } else { None };
+    Ok((law, solver, referee))
+}
+
+fn invalid(field: &str, reason: &str) -> Error {
+    Error::Problem(handforce_problems::ProblemError::invalid(field, reason))
+}
+
+/// The Newton solver `name` with its default settings but at most `k` iterations per solve.
+fn budgeted_newton(name: &str, k: usize) -> Result<Box<dyn ForceSolver>, Error> {
+    use handforce_solvers::newton::{NewtonFlow, NewtonLineSearch, NewtonSettings, NewtonTrustRegion};
+    Ok(match name {
+        NewtonLineSearch::NAME => {
+            Box::new(NewtonLineSearch::new(NewtonSettings { max_iterations: k, ..Default::default() })?)
+        }
+        NewtonTrustRegion::NAME => {
+            Box::new(NewtonTrustRegion::new(NewtonSettings { max_iterations: k, ..Default::default() })?)
+        }
+        NewtonFlow::NAME => Box::new(NewtonFlow::new(NewtonSettings { max_iterations: k, ..Default::default() })?),
+        other => {
+            return Err(invalid(
+                "iterations",
+                &format!(
+                    "an iteration budget needs a Newton solver (newton-ls, newton-tr, newton-flow), not {other:?}"
+                ),
+            ))
+        }
+    })
 }
 
 /// Load the hand of `path` (or the paper's) with the text of its file.
@@ -86,15 +184,17 @@ fn set_name(out: &Path) -> String {
     canonical.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "recording".into())
 }
 
-/// Run the closed loop with `solver`, reporting every tick to `progress`.
+/// Run the closed loop with `solver` (and `referee` beside it,
+/// [`simulate_with_referee`]), reporting every tick to `progress`.
 pub fn simulate_with_progress(
     hand: &Hand,
     options: &SimulationOptions,
     solver: &mut dyn ForceSolver,
+    referee: Option<&mut dyn ForceSolver>,
     progress: &mut dyn Progress,
 ) -> Result<Recording, Error> {
     progress.start("closed loop", options.ticks() as u64);
-    let rec = simulate(hand, solver, options, &mut |k, _| progress.advance(k as u64));
+    let rec = simulate_with_referee(hand, solver, referee, options, &mut |k, _| progress.advance(k as u64));
     progress.finish();
     Ok(rec?)
 }
@@ -111,8 +211,9 @@ pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn 
     if let Some(r) = opts.rate_hz {
         options.rate_hz = r;
     }
-    // an unknown solver is an error before anything is written
-    let mut solver = registry.create(&opts.solver)?;
+    // an unknown solver or a bad zeta or budget is an error before anything is written
+    let (law, mut solver, mut referee) = loop_solvers(opts, registry)?;
+    options.y_law = law;
     ensure_dir(&opts.out)?;
     // summary.json says a run is complete: remove an earlier run's before this one starts,
     // write this one's last, so that a killed or failed run never looks complete
@@ -121,8 +222,17 @@ pub fn run_record(opts: &RecordOptions, registry: &Registry, progress: &mut dyn 
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Error::io(&summary_path, e)),
         _ => {}
     }
-    let rec = simulate_with_progress(&hand, &options, solver.as_mut(), progress)?;
-    let summary = rec.summary(&hand);
+    let rec = simulate_with_progress(
+        &hand,
+        &options,
+        solver.as_mut(),
+        referee.as_deref_mut().map(|r| r as &mut dyn ForceSolver),
+        progress,
+    )?;
+    let mut summary = rec.summary(&hand);
+    if let Some(m) = summary.measured.as_mut() {
+        m.iteration_budget = opts.iterations;
+    }
     let write = |path: &Path, text: String| {
         handforce_problems::io::write_atomic(path, text.as_bytes()).map_err(|e| Error::io(path, e))
     };
@@ -163,7 +273,7 @@ fn write_lines(path: &Path, lines: impl Iterator<Item = String>) -> Result<(), E
 }
 
 fn layout(hand: &Hand, rec: &Recording) -> Value {
-    json!({
+    let mut layout = json!({
         "format": "handforce.states",
         "version": 1,
         "hand": hand.name,
@@ -177,7 +287,16 @@ fn layout(hand: &Hand, rec: &Recording) -> Value {
             "components": c.kind.components(),
         })).collect::<Vec<_>>(),
         "tendons": hand.tendons.iter().map(|t| t.name.clone()).collect::<Vec<_>>(),
-    })
+    });
+    if let Some(referee) = &rec.referee {
+        layout["referee"] = json!(referee);
+        layout["y_law"] = json!(rec.y_law.as_str());
+        layout["zeta_per_s"] = json!(match rec.y_law {
+            YLaw::Flow(z) => Some(z.get()),
+            YLaw::Solve => None,
+        });
+    }
+    layout
 }
 
 fn vec_of(v: &nalgebra::DVector<f64>) -> Vec<f64> {
@@ -200,7 +319,7 @@ pub fn tick_json(t: &TickRecord, reference: Option<&ReferenceTick>) -> Value {
     let contacts: Vec<[f64; 5]> =
         t.state.contacts.iter().map(|c| [c.alpha_i[0], c.alpha_i[1], c.alpha_k[0], c.alpha_k[1], c.psi]).collect();
     let r = t.reference_object;
-    json!({
+    let mut line = json!({
         "tick": t.tick,
         "time_s": t.time,
         "poses": poses,
@@ -221,7 +340,15 @@ pub fn tick_json(t: &TickRecord, reference: Option<&ReferenceTick>) -> Value {
         "reference_status": reference.map(|r| r.status),
         "reference_min_margin_n": reference.map(|r| r.min_margin),
         "reference_tightest_limit": reference.and_then(|r| r.tightest.first()).map(|l| l.limit.clone()),
-    })
+    });
+    if let Some(v) = t.optimal_objective {
+        line["y"] = json!(vec_of(&t.y));
+        line["objective_optimal"] = json!(v);
+        line["gap"] = json!(t.objective - v);
+        line["tendon_margin_n"] = json!(t.tendon_margin);
+        line["within_limits"] = json!(t.within_limits());
+    }
+    line
 }
 
 /// One line of `states.jsonl`, as [`load_recording`] reads it back.
@@ -250,6 +377,12 @@ struct StateLine {
     reference_min_margin_n: Option<f64>,
     #[serde(default)]
     reference_tightest_limit: Option<String>,
+    #[serde(default)]
+    y: Vec<Option<f64>>,
+    #[serde(default)]
+    objective_optimal: Option<f64>,
+    #[serde(default)]
+    tendon_margin_n: Option<f64>,
 }
 
 /// A JSON number that may have been written as `null` (not finite): NaN.
@@ -285,6 +418,11 @@ pub fn load_recording(dir: &Path) -> Result<(Hand, Recording), Error> {
     let dt = field("dt_s")?.as_f64().ok_or_else(|| malformed(&layout_path, None, "`dt_s` is not a number".into()))?;
     let step = field("integration_step_s")?.as_f64().unwrap_or(f64::NAN);
     let solver = field("solver")?.as_str().unwrap_or_default().to_string();
+    let referee = layout.get("referee").and_then(Value::as_str).map(str::to_string);
+    let y_law = match layout.get("zeta_per_s").and_then(Value::as_f64) {
+        Some(z) => YLaw::Flow(Zeta::new(z).map_err(|e| malformed(&layout_path, None, e.to_string()))?),
+        None => YLaw::Solve,
+    };
     let (states_path, states_text) = read("states.jsonl")?;
     let (n, m) = (hand.num_bodies(), hand.connections.len());
     let mut ticks = Vec::new();
@@ -345,6 +483,9 @@ pub fn load_recording(dir: &Path) -> Result<(Hand, Recording), Error> {
             max_violation: num(l.max_violation),
             min_margin: num(l.min_margin),
             connection_margins: l.connection_margins_n.iter().map(|x| num(*x)).collect(),
+            tendon_margin: num(l.tendon_margin_n),
+            y: dvec(&l.y),
+            optimal_objective: l.objective_optimal,
         });
     }
     if reference.len() != ticks.len() {
@@ -368,6 +509,8 @@ pub fn load_recording(dir: &Path) -> Result<(Hand, Recording), Error> {
         problems: Vec::new(),
         events,
         solver,
+        referee,
+        y_law,
         reference,
         wall_seconds: 0.0,
     };

@@ -195,6 +195,28 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         precision_records: precision_records(),
         solvers: handforce_solvers::registry::BUILTIN.to_vec(),
         options: Default::default(),
+        dynamic: Some(dynamic()),
+    }
+}
+
+/// Ten ticks of a converged run and a flow run whose gap decays from 1e-3.
+fn dynamic() -> handforce::report::DynamicData {
+    use handforce::report::{DynamicData, DynamicRun};
+    let run = |label: &str, gap: Vec<f64>, t1: f64| DynamicRun {
+        label: label.into(),
+        gap,
+        tensions_n: vec![vec![t1; 10], vec![t1 / 2.0; 10]],
+        tracking_rms_m: 1e-4,
+        min_margin_n: 0.4,
+        within_limits_ticks: 10,
+    };
+    DynamicData {
+        time_s: (0..10).map(|k| 0.002 * k as f64).collect(),
+        tendons: vec!["finger3/t1".into(), "finger3/t3".into()],
+        runs: vec![
+            run("converged newton-ls", Vec::new(), 6.0),
+            run("flow, zeta = 400 1/s", (0..10).map(|k| 1e-3 / (1 + k) as f64).collect(), 6.5),
+        ],
     }
 }
 
@@ -267,9 +289,16 @@ fn writes_every_figure_referenced_by_both_indexes() {
         "fig_throughput.svg",
         "fig_work_precision_gap_sphere3.svg",
         "fig_work_precision_margin_sphere3.svg",
+        "fig_flow_gap.svg",
+        "fig_flow_tensions.svg",
     ] {
         assert!(svgs.contains(&name.to_string()), "missing {name}: {svgs:?}");
     }
+    // the dynamic-optimisation figures state the settled gap and every run's facts
+    let gap = files.figures.iter().find(|f| f.file == "fig_flow_gap.svg").unwrap();
+    assert!(gap.caption.contains("flow, zeta = 400 1/s"), "{}", gap.caption);
+    let ten = files.figures.iter().find(|f| f.file == "fig_flow_tensions.svg").unwrap();
+    assert!(ten.caption.contains("10 of 10 ticks within every limit"), "{}", ten.caption);
     // the work-precision gap figure draws the minimiser of V and says why the other is left out
     let wp = files.figures.iter().find(|f| f.file == "fig_work_precision_gap_sphere3.svg").unwrap();
     assert!(

@@ -49,6 +49,38 @@ pub struct ReportInputs {
     pub solvers: Vec<SolverEntry>,
     /// Choices that change what the plots and the opening paragraph show.
     pub options: ReportOptions,
+    /// The paper's dynamic optimisation (section V): the same motion with y integrated by
+    /// eq. (32) and on an iteration budget, against the converged run; `None` draws nothing.
+    pub dynamic: Option<DynamicData>,
+}
+
+/// Runs of one motion that differ in how y is chosen per tick (`record --forces flow`,
+/// `record --iterations K`, the converged default), for the dynamic-optimisation figures.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DynamicData {
+    /// Time of every tick (s), the same for every run.
+    pub time_s: Vec<f64>,
+    /// The tendons whose tensions are drawn (names, e.g. `finger3/t1`).
+    pub tendons: Vec<String>,
+    /// The runs; the first is the converged one the others are compared with.
+    pub runs: Vec<DynamicRun>,
+}
+
+/// One run of [`DynamicData`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DynamicRun {
+    /// Legend entry, e.g. `flow, zeta = 400 1/s`.
+    pub label: String,
+    /// `V(y) - V*` per tick; empty for a run without a referee (the converged one).
+    pub gap: Vec<f64>,
+    /// Per drawn tendon ([`DynamicData::tendons`]), the commanded tension per tick (N).
+    pub tensions_n: Vec<Vec<f64>>,
+    /// RMS tracking error of the object barycenter (m).
+    pub tracking_rms_m: f64,
+    /// Smallest margin over every limit of the applied forces, all ticks (N).
+    pub min_margin_n: f64,
+    /// Ticks at which every Table I and II limit holds.
+    pub within_limits_ticks: usize,
 }
 
 /// Which size the cost-of-growth plot puts on its x axis.

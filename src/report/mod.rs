@@ -40,9 +40,9 @@ pub mod warm;
 use std::path::{Path, PathBuf};
 
 pub use data::{
-    solver_margins_from_records, NamedSeries, Plane, ReportInputs, ReportOptions, Segment, SegmentKind, SizeAxis,
-    Snapshot, SolverMarginSeries, SolverMargins, Sphere, SphereKind, TendonSeries, TickAxis, TrajectoryData,
-    ViewAngles,
+    solver_margins_from_records, DynamicData, DynamicRun, NamedSeries, Plane, ReportInputs, ReportOptions, Segment,
+    SegmentKind, SizeAxis, Snapshot, SolverMarginSeries, SolverMargins, Sphere, SphereKind, TendonSeries, TickAxis,
+    TrajectoryData, ViewAngles,
 };
 pub use profile::{is_success, PerformanceProfile};
 
@@ -86,17 +86,20 @@ pub enum Section {
     Solvers,
     /// Feasibility: margins along the motion.
     Feasibility,
+    /// The paper's dynamic optimisation: y by eq. (32) or on a budget, against converged.
+    Dynamic,
 }
 
 impl Section {
     /// Sections in index order.
-    pub const ALL: [Section; 3] = [Section::Trajectory, Section::Solvers, Section::Feasibility];
+    pub const ALL: [Section; 4] = [Section::Trajectory, Section::Solvers, Section::Feasibility, Section::Dynamic];
     /// Heading in the index.
     pub fn heading(self) -> &'static str {
         match self {
             Section::Trajectory => "The motion (paper Figs. 3-6)",
             Section::Solvers => "Solver comparison",
             Section::Feasibility => "Feasibility",
+            Section::Dynamic => "Dynamic optimisation (paper section V, eq. 32)",
         }
     }
 }

@@ -43,6 +43,13 @@
 //! part of fbar (clamped at 0: a tendon cannot push) and motor forces `tau = Gamma t`
 //! (eq. 36; Gamma = identity in the paper's hand). At tick 0 the spring states are set to
 //! the planned contact forces, `s = f / K`, so the loop starts in equilibrium.
+//!
+//! That is [`YLaw::Solve`], the default. With [`YLaw::Flow`] y is instead a state of the
+//! loop integrated by eq. (32) beside the plant ([`crate::sim::flow`]). Either way a
+//! *referee* ([`simulate_with_referee`]: a converged solver, warm-started from its own
+//! previous answer) can solve every tick's problem beside the loop, without feeding the
+//! loop, to record the gap `V(y) - V*` of the y the controller applied
+//! ([`TickRecord::optimal_objective`]).
 
 #![allow(non_snake_case)]
 
@@ -50,14 +57,15 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::controller::{connection_margins, distribute, reference_distribution, Distribution};
+use super::controller::{connection_margins, reference_distribution, solve_warm, tick_problem};
+use super::flow::{euler_step, FlowWorkspace, YLaw};
 use super::plant::{contact_events, evaluate, Drive, Layout};
 use super::recording::{ContactEvents, Recording, TickRecord};
 use crate::error::ProblemError;
 use crate::hand::Hand;
 use crate::limits;
 use crate::mechanics::dynamics::{lie_rk4_step, LieState};
-use crate::problem::solver::ForceSolver;
+use crate::problem::solver::{ForceSolver, Outcome, Solution};
 use crate::problem::{InternalForceProblem, Provenance};
 use crate::sim::task::{pack_coords, reference_trajectory, Ellipse, Reference};
 
@@ -78,6 +86,8 @@ pub struct SimulationOptions {
     /// [`Recording::reference`]. It tells a task that no distribution can hold from a
     /// controller that failed.
     pub check_reference: bool,
+    /// How y is chosen at every tick: solved (the default) or integrated by eq. (32).
+    pub y_law: YLaw,
 }
 
 impl SimulationOptions {
@@ -90,6 +100,7 @@ impl SimulationOptions {
             keep_problems: false,
             keep_grasp_matrix: false,
             check_reference: true,
+            y_law: YLaw::Solve,
         }
     }
 
@@ -118,6 +129,27 @@ pub fn simulate(
     options: &SimulationOptions,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Recording, ProblemError> {
+    simulate_with_referee(hand, solver, None, options, progress)
+}
+
+/// [`simulate`] with a `referee`: a converged solver that solves every tick's problem beside
+/// the loop (warm-started from its own previous answer, never feeding the loop) so that
+/// every [`TickRecord`] has V* and the gap of the applied y. The one exception is tick 0,
+/// which applies the referee's answer, so that a budgeted solver starts at the optimum as
+/// the flow does (the springs start in equilibrium with it). The referee also runs the
+/// reference check in place of `solver` (the best any controller can do, whatever
+/// `solver`'s budget).
+///
+/// With [`YLaw::Flow`], `solver` is not used by the loop: y(0) is the minimiser of the first
+/// tick's problem found by the referee (or by `solver` when there is none, which then also
+/// acts as the referee).
+pub fn simulate_with_referee(
+    hand: &Hand,
+    solver: &mut dyn ForceSolver,
+    mut referee: Option<&mut dyn ForceSolver>,
+    options: &SimulationOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Recording, ProblemError> {
     let t_start = Instant::now();
     options.validate()?;
     let ticks = options.ticks().max(1);
@@ -143,6 +175,14 @@ pub fn simulate(
     let mut records = Vec::with_capacity(ticks);
     let mut problems = Vec::new();
     let mut previous: Option<DVector<f64>> = None;
+    // the referee's own chain of warm starts, beside the loop
+    let mut previous_optimum: Option<DVector<f64>> = None;
+    let mut flow_ws: Option<FlowWorkspace> = None;
+    let referee_name = match (&referee, options.y_law) {
+        (Some(r), _) => Some(r.name().to_string()),
+        (None, YLaw::Flow(_)) => Some(solver.name().to_string()),
+        (None, YLaw::Solve) => None,
+    };
     let r = hand.tendons.len();
     for k in 0..ticks {
         let time = k as f64 * dt;
@@ -150,8 +190,31 @@ pub fn simulate(
         let state = lay.state(&y);
         let (reference_state, accel) = (&reference.states[k], &reference.accels[k]);
         let name = format!("{}/{k:04}", hand.name);
-        let Distribution { mech, wrench, mut problem, sol } =
-            distribute(hand, &bodies, &state, reference_state, accel, name, solver, previous.as_ref()).map_err(at)?;
+        let (mech, wrench, mut problem) =
+            tick_problem(hand, &bodies, &state, reference_state, accel, name).map_err(at)?;
+        // V* beside the loop: the referee, or the solver itself when the flow drives y
+        let optimum = match (&mut referee, options.y_law) {
+            (Some(referee), _) => Some(solve_warm(&mut **referee, &problem, previous_optimum.as_ref())),
+            (None, YLaw::Flow(_)) => Some(solve_warm(solver, &problem, previous_optimum.as_ref())),
+            (None, YLaw::Solve) => None,
+        };
+        previous_optimum = optimum.as_ref().map(|o| o.fbar.clone());
+        let sol = match options.y_law {
+            // with a referee, tick 0 applies its converged answer: the loop starts at the
+            // optimum whatever the solver's budget, as the flow does
+            YLaw::Solve if k == 0 && optimum.is_some() => optimum.clone().expect("checked"),
+            YLaw::Solve => solve_warm(solver, &problem, previous.as_ref()),
+            YLaw::Flow(_) => {
+                let y = match &previous {
+                    None => optimum.as_ref().expect("the flow always has V*").y.clone(),
+                    Some(f) => problem.warm_start_from(f).ok_or_else(|| {
+                        at(ProblemError::invalid("y", "the flow's y cannot be carried to this tick's basis E"))
+                    })?,
+                };
+                // a fixed number of Euler steps, not a converged solve: judged as max_iterations
+                Solution::assess("flow", &problem, Outcome::MaxIterations, y, options.substeps, 0.0, 0.0)
+            }
+        };
         if !options.keep_grasp_matrix {
             let data = problem.data().clone();
             problem = InternalForceProblem::new(crate::problem::ProblemData {
@@ -173,7 +236,7 @@ pub fn simulate(
         let drive = Drive::new(hand, tensions.clone(), &state.poses_with_ground());
         let (actual, _) = evaluate(hand, &bodies, &lay, &drive, &y, false)?;
         let motor_forces = mech.gamma() * &tensions;
-        let margins = connection_margins(&problem, &sol.y);
+        let (margins, tendon_margin) = connection_margins(&problem, &sol.y);
         records.push(TickRecord {
             tick: k,
             time,
@@ -190,13 +253,18 @@ pub fn simulate(
             max_violation: sol.max_violation,
             min_margin: sol.min_margin,
             connection_margins: margins,
+            tendon_margin,
+            y: sol.y.clone(),
+            optimal_objective: optimum.map(|o| o.objective),
         });
-        previous = Some(sol.fbar.clone());
-        if options.keep_problems {
-            problems.push(problem);
-        }
+        let mut y_flow = sol.y;
+        previous = Some(sol.fbar);
         for sub in 0..options.substeps {
             let t0 = time + sub as f64 * h;
+            if let YLaw::Flow(zeta) = options.y_law {
+                let ws = flow_ws.get_or_insert_with(|| FlowWorkspace::new(&problem));
+                euler_step(&problem, &mut y_flow, zeta, h, ws).map_err(at)?;
+            }
             y = lie_rk4_step::<ProblemError, _>(&y, t0, h, |_, yy| {
                 let (_, rate) = evaluate(hand, &bodies, &lay, &drive, yy, true)?;
                 Ok(rate.expect("rates requested"))
@@ -204,10 +272,19 @@ pub fn simulate(
             .map_err(at)?;
             contact_events(hand, &lay, &mut y, t0 + h, &mut events);
         }
+        if matches!(options.y_law, YLaw::Flow(_)) {
+            previous = Some(problem.fbar(&y_flow));
+        }
+        if options.keep_problems {
+            problems.push(problem);
+        }
         progress(k + 1, ticks);
     }
     let reference_ticks = if options.check_reference {
-        reference_distribution(hand, &bodies, &reference, solver, dt)?
+        match referee {
+            Some(referee) => reference_distribution(hand, &bodies, &reference, referee, dt)?,
+            None => reference_distribution(hand, &bodies, &reference, solver, dt)?,
+        }
     } else {
         Vec::new()
     };
@@ -219,7 +296,12 @@ pub fn simulate(
         ticks: records,
         problems,
         events,
-        solver: solver.name().to_string(),
+        solver: match options.y_law {
+            YLaw::Solve => solver.name().to_string(),
+            YLaw::Flow(_) => "flow".to_string(),
+        },
+        referee: referee_name,
+        y_law: options.y_law,
         reference: reference_ticks,
         wall_seconds: t_start.elapsed().as_secs_f64(),
     })

@@ -14,50 +14,51 @@ use crate::problem::solver::{ForceSolver, Solution};
 use crate::problem::{ConstraintKind, InternalForceProblem};
 use crate::sim::task::{computed_torque, Reference};
 
-/// The smallest Table I margin (-sigma, N) of each connection at `y`.
-pub(super) fn connection_margins(problem: &InternalForceProblem, y: &DVector<f64>) -> Vec<f64> {
+/// The smallest Table I margin (-sigma, N) of each connection at `y`, and the smallest
+/// Table II margin (-nu, N) over the tendons (infinite without tendons).
+pub(super) fn connection_margins(problem: &InternalForceProblem, y: &DVector<f64>) -> (Vec<f64>, f64) {
     let mut ws = problem.workspace();
     let mut out = vec![0.0; problem.num_constraints()];
     problem.constraint_values(y, &mut ws, &mut out);
     let mut margins = vec![f64::INFINITY; problem.data().contacts.len()];
+    let mut tendons = f64::INFINITY;
     for ((kind, c), s) in problem.constraint_kinds().iter().zip(&out) {
-        if matches!(kind, ConstraintKind::MaxForce | ConstraintKind::MinNormal | ConstraintKind::Friction) {
-            margins[*c] = margins[*c].min(-s);
+        match kind {
+            ConstraintKind::MaxForce | ConstraintKind::MinNormal | ConstraintKind::Friction => {
+                margins[*c] = margins[*c].min(-s)
+            }
+            ConstraintKind::MaxTension | ConstraintKind::MinTension => tendons = tendons.min(-s),
         }
     }
-    margins
+    (margins, tendons)
 }
 
-/// One control tick's force distribution, what [`distribute`] returns.
-pub(super) struct Distribution {
-    pub(super) mech: crate::mechanics::mechanism::Mechanism,
-    pub(super) wrench: DVector<f64>,
-    pub(super) problem: InternalForceProblem,
-    pub(super) sol: Solution,
-}
-
-/// Eqs. (34)-(35) at one state: the mechanism at `state`, F^B by computed torque towards
-/// `reference` (`accel` its accelerations), the internal-force problem `name`, and its
-/// solution warm-started from the previous tick's forces `previous` (projected on this
-/// tick's basis E). The closed loop and the reference check both take this path.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn distribute(
+/// Eq. (34) at one state: the mechanism at `state`, F^B by computed torque towards
+/// `reference` (`accel` its accelerations) and the internal-force problem `name` of eq. (35)
+/// there (unsolved). The closed loop and the reference check both take this path.
+pub(super) fn tick_problem(
     hand: &Hand,
     bodies: &[RigidBody],
     state: &HandState,
     reference: &HandState,
     accel: &DVector<f64>,
     name: String,
-    solver: &mut dyn ForceSolver,
-    previous: Option<&DVector<f64>>,
-) -> Result<Distribution, ProblemError> {
+) -> Result<(crate::mechanics::mechanism::Mechanism, DVector<f64>, InternalForceProblem), ProblemError> {
     let mech = hand.mechanism(state)?;
     let asm = mech.assemble()?;
     let wrench = computed_torque(hand, bodies, state, reference, accel)?;
     let problem = asm.problem(name, &wrench, &hand.settings)?;
+    Ok((mech, wrench, problem))
+}
+
+/// `solver` on `problem`, warm-started from the forces `previous` projected on its basis E.
+pub(super) fn solve_warm(
+    solver: &mut dyn ForceSolver,
+    problem: &InternalForceProblem,
+    previous: Option<&DVector<f64>>,
+) -> Solution {
     let start = previous.and_then(|f| problem.warm_start_from(f));
-    let sol = solver.solve(&problem, start.as_ref());
-    Ok(Distribution { mech, wrench, problem, sol })
+    solver.solve(problem, start.as_ref())
 }
 
 /// [`ReferenceTick`] for every state of `reference` (zero tracking error: the feed-forward
@@ -73,8 +74,8 @@ pub(super) fn reference_distribution(
     let mut previous: Option<DVector<f64>> = None;
     for (k, (state, accel)) in reference.states.iter().zip(&reference.accels).enumerate() {
         let name = format!("{}/reference/{k:04}", hand.name);
-        let Distribution { problem, sol, .. } =
-            distribute(hand, bodies, state, state, accel, name, solver, previous.as_ref())?;
+        let (_, _, problem) = tick_problem(hand, bodies, state, state, accel, name)?;
+        let sol = solve_warm(solver, &problem, previous.as_ref());
         out.push(ReferenceTick {
             time: k as f64 * dt,
             status: sol.status,

@@ -5,6 +5,7 @@
 use crate::hand::{Hand, HandState};
 use crate::problem::solver::Status;
 use crate::problem::{InternalForceProblem, TightLimit};
+use crate::sim::flow::YLaw;
 use crate::sim::task::Ellipse;
 use crate::stats::median;
 use nalgebra::DVector;
@@ -42,6 +43,13 @@ pub struct TickRecord {
     pub min_margin: f64,
     /// The smallest Table I margin of each connection (hand order), N.
     pub connection_margins: Vec<f64>,
+    /// The smallest Table II margin over the tendons (min of `t - t_min`, `t_max - t`), N.
+    pub tendon_margin: f64,
+    /// The y the controller applied (eq. 35), length e.
+    pub y: DVector<f64>,
+    /// V* of this tick's problem, from the referee solved beside the loop
+    /// ([`simulate_with_referee`](crate::sim::simulate_with_referee)); `None` without one.
+    pub optimal_objective: Option<f64>,
 }
 
 impl TickRecord {
@@ -49,6 +57,17 @@ impl TickRecord {
     /// [`TickRecord::connection_margins`] (infinite without connections).
     pub fn contact_margin(&self) -> f64 {
         self.connection_margins.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// `V(y) - V*` of the applied y (>= 0 up to rounding when the referee converged), when
+    /// the run had a referee.
+    pub fn gap(&self) -> Option<f64> {
+        self.optimal_objective.map(|v| self.objective - v)
+    }
+
+    /// Every Table I and II limit holds at the applied forces (`max_violation` = 0).
+    pub fn within_limits(&self) -> bool {
+        self.max_violation == 0.0
     }
 }
 
@@ -84,8 +103,12 @@ pub struct Recording {
     pub problems: Vec<InternalForceProblem>,
     /// Contact events, per connection.
     pub events: Vec<ContactEvents>,
-    /// Solver name.
+    /// Solver name (`flow` when y followed eq. 32).
     pub solver: String,
+    /// The solver that measured V* beside the loop, if any.
+    pub referee: Option<String>,
+    /// How y was chosen.
+    pub y_law: YLaw,
     /// The distribution along the reference motion, one per tick (when
     /// [`SimulationOptions::check_reference`](crate::sim::SimulationOptions::check_reference)).
     pub reference: Vec<ReferenceTick>,
@@ -165,6 +188,37 @@ pub struct RunSummary {
     pub mean_iterations: f64,
     /// Wall-clock seconds of the run.
     pub wall_seconds: f64,
+    /// The applied y against V*, when the run had a referee (absent from `summary.json`
+    /// otherwise, so that the default run's summary keeps its keys).
+    #[serde(flatten)]
+    pub measured: Option<GapSummary>,
+}
+
+/// The keys a run with a referee adds to its summary: how y was chosen and how far the
+/// applied y was from the minimiser of every tick.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GapSummary {
+    /// `solve` or `flow` ([`YLaw`]).
+    pub y_law: String,
+    /// zeta of eq. (32) (1/s), for the flow.
+    pub zeta_per_s: Option<f64>,
+    /// The solver's iteration limit per tick, when the run set one (`record --iterations`).
+    pub iteration_budget: Option<usize>,
+    /// The solver that measured V* beside the loop.
+    pub referee: String,
+    /// Median over ticks of `V(y) - V*`.
+    pub gap_median: f64,
+    /// Largest `V(y) - V*`.
+    pub gap_max: f64,
+    /// Median of `V(y) - V*` over the second half of the ticks: the neighbourhood the loop
+    /// settles in.
+    pub gap_settled: f64,
+    /// Ticks at which every Table I and II limit holds at the applied forces.
+    pub within_limits_ticks: usize,
+    /// Smallest margin over every limit of the applied forces, all ticks (N).
+    pub min_margin_n: f64,
+    /// Smallest Table II (tendon) margin of the applied forces, all ticks (N).
+    pub min_tendon_margin_n: f64,
 }
 
 impl Recording {
@@ -229,6 +283,30 @@ impl Recording {
             flexor_ratio_finger3: ratio,
             mean_iterations: self.ticks.iter().map(|t| t.iterations as f64).sum::<f64>() / n,
             wall_seconds: self.wall_seconds,
+            measured: self.gap_summary(),
         }
+    }
+
+    /// [`GapSummary`] of a run with a referee.
+    fn gap_summary(&self) -> Option<GapSummary> {
+        let referee = self.referee.clone()?;
+        let gaps: Vec<f64> = self.ticks.iter().filter_map(TickRecord::gap).collect();
+        let settled = &gaps[gaps.len() / 2..];
+        let fmin = |it: &mut dyn Iterator<Item = f64>| it.fold(f64::INFINITY, f64::min);
+        Some(GapSummary {
+            y_law: self.y_law.as_str().to_string(),
+            zeta_per_s: match self.y_law {
+                YLaw::Flow(z) => Some(z.get()),
+                YLaw::Solve => None,
+            },
+            iteration_budget: None,
+            referee,
+            gap_median: median(&gaps),
+            gap_max: gaps.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            gap_settled: median(settled),
+            within_limits_ticks: self.ticks.iter().filter(|t| t.within_limits()).count(),
+            min_margin_n: fmin(&mut self.ticks.iter().map(|t| t.min_margin)),
+            min_tendon_margin_n: fmin(&mut self.ticks.iter().map(|t| t.tendon_margin)),
+        })
     }
 }

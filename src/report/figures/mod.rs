@@ -2,12 +2,14 @@
 //! solver comparison ([`solvers`]) and feasibility ([`feasibility`]); what each one shows,
 //! its caption, and when it is skipped.
 
+mod dynamic;
 mod feasibility;
 mod precision;
 mod solvers;
 mod throughput;
 mod trajectory;
 
+use dynamic::dynamic_figures;
 use feasibility::feasibility_figures;
 use precision::precision_figures;
 use solvers::{solver_figures, warm_figure};
@@ -87,5 +89,8 @@ pub(crate) fn build(inputs: &ReportInputs) -> Result<FigureSet, ReportError> {
     throughput_figure(inputs, &palette, size, &mut out)?;
     precision_figures(inputs, &palette, size, &mut out)?;
     feasibility_figures(inputs, &palette, size, &mut out)?;
+    if let Some(d) = &inputs.dynamic {
+        dynamic_figures(d, size, &mut out)?;
+    }
     Ok(out)
 }
