@@ -111,7 +111,7 @@ enum Command {
         #[arg(long, value_parser = duration_s)]
         duration: Option<f64>,
         /// zeta values of eq. (32) in 1/s, comma separated (each finite, > 0).
-        #[arg(long, value_delimiter = ',', default_value = "25,100,400,1600,3200,4000,6400")]
+        #[arg(long, value_delimiter = ',', default_value = "25,100,400,1600,4000,7000,8000,9000,12000")]
         zetas: Vec<f64>,
         /// Iteration budgets per tick of newton-ls, comma separated (each >= 1).
         #[arg(long, value_delimiter = ',', default_value = "1,2")]

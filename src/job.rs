@@ -61,8 +61,10 @@ pub const PRECISION_INSTANCES: usize = 30;
 /// job (measured: `report --sets` of the six scale sets alone, recordings included, 50 s).
 pub const SCALE_INSTANCES: usize = 6;
 
-/// The zeta values (1/s) of eq. (32) whose flow the report runs on the paper's motion.
-pub const DYNAMIC_ZETAS: [f64; 3] = [100.0, 400.0, 1600.0];
+/// The zeta values (1/s) of eq. (32) whose flow the report runs on the paper's motion: one
+/// below the stable range's useful part, one inside it, and `2 / h` (h = 0.25 ms), where the
+/// discrete flow's contraction `|1 - h zeta|` reaches 1.
+pub const DYNAMIC_ZETAS: [f64; 3] = [100.0, 1600.0, 8000.0];
 
 /// The iteration budget per tick of the report's budgeted newton-ls run.
 pub const DYNAMIC_BUDGET: usize = 1;
