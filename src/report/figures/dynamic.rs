@@ -58,7 +58,7 @@ fn run_facts(d: &DynamicData) -> String {
 
 pub(super) fn dynamic_figures(d: &DynamicData, size: (u32, u32), out: &mut FigureSet) -> Result<(), ReportError> {
     validate(d)?;
-    let S = Section::Dynamic;
+    let section = Section::Dynamic;
     let t = &d.time_s;
     let with_gap: Vec<(usize, &DynamicRun)> = d.runs.iter().enumerate().filter(|(_, r)| !r.gap.is_empty()).collect();
     if !with_gap.is_empty() {
@@ -88,7 +88,7 @@ pub(super) fn dynamic_figures(d: &DynamicData, size: (u32, u32), out: &mut Figur
             settled.join(", "),
             clamps.note("", "gaps")
         );
-        out.figures.push(figure("fig_flow_gap.svg", S, T_GAP, caption, svg));
+        out.figures.push(figure("fig_flow_gap.svg", section, T_GAP, caption, svg));
     }
     if !d.tendons.is_empty() && !d.runs.is_empty() {
         let mut c = XyChart::new(T_TENSIONS, Axis::linear("time [s]"), Axis::linear("tension [N]"));
@@ -108,7 +108,7 @@ pub(super) fn dynamic_figures(d: &DynamicData, size: (u32, u32), out: &mut Figur
             d.tendons.join(" and "),
             run_facts(d)
         );
-        out.figures.push(figure("fig_flow_tensions.svg", S, T_TENSIONS, caption, svg));
+        out.figures.push(figure("fig_flow_tensions.svg", section, T_TENSIONS, caption, svg));
     }
     Ok(())
 }
