@@ -37,6 +37,8 @@ enum ExportFormat {
     Cbf,
     /// The same conic form in the file format of Clarabel's `save_to_file`.
     ClarabelJson,
+    /// The polyhedral QP of osqp-qp in qpsolvers' `Problem.save` container (`.npz`).
+    Qp,
 }
 
 #[derive(Debug, Subcommand)]
@@ -246,6 +248,7 @@ impl From<ExportFormat> for Format {
             ExportFormat::Json => Format::Json,
             ExportFormat::Cbf => Format::Cbf,
             ExportFormat::ClarabelJson => Format::ClarabelJson,
+            ExportFormat::Qp => Format::Qp,
         }
     }
 }

@@ -54,6 +54,20 @@
 //! ([`ClarabelSettings::default`]: gap and feasibility tolerances 1e-10, step fraction 0.95),
 //! used by the loader unless it is given other settings. Clarabel's format has no objective
 //! constant; the min-V form has none (a form with one gives [`ExportError::Constant`]).
+//! handforce adds one key, `handforce` ([`CLARABEL_METADATA_KEY`]), which Clarabel's loader
+//! ignores: `instance`, `y_indices` (0-based, `x[y_indices[j]] = y[j]`, as the CBF comments
+//! give them), `scaling`, `reference_v_newton_ls` and a sentence saying the optimum is min V.
+//!
+//! # QP (`.npz`)
+//!
+//! [`write_qp`] writes the polyhedral QP of `osqp-qp` (`handforce_solvers::qp`, the default
+//! `QpFormulation`: mid-range objective, inscribed pyramids) in the container of qpsolvers'
+//! `Problem.save` (what `np.savez` writes, [`crate::npz`]; the format of qpbenchmark's test
+//! sets): `minimise 1/2 x'Px + q'x  s.t.  Gx <= h` over x = y, with `P` (e x e), `q` (e),
+//! `G` (m x e), `h` (m) as float64 and `A`, `b`, `lb`, `ub` as `None` (no equality or bound
+//! rows). `qpsolvers.Problem.load(path)` reads it. Two more keys, which `Problem.load`
+//! ignores: `instance` (the name, a 0-d string) and `objective_constant` (0-d: J at y = 0, so
+//! that `J = 1/2 x'Px + q'x + objective_constant` is `osqp-qp`'s objective).
 
 #![allow(non_snake_case)]
 
@@ -65,6 +79,9 @@ use handforce_problems::problem::conic::{ConeKind, ConicForm};
 use handforce_problems::{ForceSolver, InternalForceProblem, ProblemError};
 use handforce_solvers::clarabel::{ClarabelData, ClarabelSettings};
 use handforce_solvers::newton::NewtonLineSearch;
+use handforce_solvers::qp::{PolyhedralQp, QpFormulation};
+
+use crate::npz::NpyArray;
 use thiserror::Error;
 
 /// File extension of CBF exports (without the dot).
@@ -72,6 +89,9 @@ pub const CBF_EXTENSION: &str = "cbf";
 
 /// File extension of Clarabel-JSON exports (without the leading dot).
 pub const CLARABEL_JSON_EXTENSION: &str = "clarabel.json";
+
+/// File extension of QP exports (without the dot).
+pub const QP_EXTENSION: &str = "npz";
 
 /// What [`ExportError`] names as the file when the export goes to a string ([`cbf_string`]).
 pub const IN_MEMORY: &str = "(in memory)";
@@ -120,6 +140,16 @@ pub enum ExportError {
         /// Instance name.
         instance: String,
         /// Clarabel's message.
+        message: String,
+    },
+    /// The polyhedral QP of the instance could not be built, or not stored.
+    #[error("{}: cannot write the QP of {instance}: {message}", file.display())]
+    Qp {
+        /// The file being written.
+        file: PathBuf,
+        /// Instance name.
+        instance: String,
+        /// What went wrong.
         message: String,
     },
     /// Creating or writing the file failed.
@@ -352,8 +382,51 @@ pub fn write_clarabel_json_with(
             message: e.to_string().replace('\n', " "),
         }
     })?;
-    handforce_problems::io::write_atomic_with(path, |file| solver.save_to_file(file))
-        .map_err(|source| ExportError::Io { file: path.to_path_buf(), source })
+    let io = |source| ExportError::Io { file: path.to_path_buf(), source };
+    let raw = clarabel_file_text(&solver, path).map_err(io)?;
+    let text = with_metadata(&raw, clarabel_metadata(problem, &ex)).map_err(io)?;
+    handforce_problems::io::write_atomic(path, text.as_bytes()).map_err(io)
+}
+
+/// What Clarabel's `save_to_file` writes for `solver`: it only writes to a `File`, so it
+/// writes to a scratch file beside `path` (removed after) and the text is read back.
+fn clarabel_file_text(solver: &clarabel::solver::DefaultSolver<f64>, path: &Path) -> std::io::Result<String> {
+    use std::io::{Read, Seek};
+    let name = path.file_name().map_or("export".into(), |n| n.to_string_lossy().into_owned());
+    let scratch = path.with_file_name(format!(".{name}.{}.clarabel-raw", std::process::id()));
+    let result = (|| {
+        let mut file = std::fs::OpenOptions::new().read(true).write(true).create(true).truncate(true).open(&scratch)?;
+        solver.save_to_file(&mut file)?;
+        file.rewind()?;
+        let mut text = String::new();
+        file.read_to_string(&mut text)?;
+        Ok(text)
+    })();
+    let _ = std::fs::remove_file(&scratch);
+    result
+}
+
+/// Key of the metadata object in a Clarabel-JSON export (module docs).
+pub const CLARABEL_METADATA_KEY: &str = "handforce";
+
+/// What a Clarabel-JSON export says about itself (module docs): the instance, which
+/// variables are y, the scaling, newton-ls's V.
+fn clarabel_metadata(problem: &InternalForceProblem, ex: &Exported) -> serde_json::Value {
+    serde_json::json!({
+        "instance": problem.name(),
+        "optimum": "the optimal value of this program equals min V; its y variables are the minimiser",
+        "y_indices": ex.form.y_indices,
+        "scaling": ex.scaling.describe(),
+        "reference_v_newton_ls": ex.reference_value.filter(|v| v.is_finite()),
+    })
+}
+
+/// `text`, a JSON object, with `metadata` added under [`CLARABEL_METADATA_KEY`].
+fn with_metadata(text: &str, metadata: serde_json::Value) -> std::io::Result<String> {
+    let mut value: serde_json::Value = serde_json::from_str(text).map_err(std::io::Error::other)?;
+    let object = value.as_object_mut().ok_or_else(|| std::io::Error::other("Clarabel wrote no JSON object"))?;
+    object.insert(CLARABEL_METADATA_KEY.to_string(), metadata);
+    serde_json::to_string(&value).map_err(std::io::Error::other)
 }
 
 /// [`write_clarabel_json_with`] with the default [`Scaling::AtMinimiser`].
@@ -370,6 +443,8 @@ pub enum Format {
     Cbf,
     /// The same conic form in the file format of Clarabel's `save_to_file` (`.clarabel.json`).
     ClarabelJson,
+    /// The polyhedral QP of `osqp-qp` in qpsolvers' `Problem.save` container (`.npz`).
+    Qp,
 }
 
 impl Format {
@@ -379,6 +454,7 @@ impl Format {
             Format::Json => "json",
             Format::Cbf => CBF_EXTENSION,
             Format::ClarabelJson => CLARABEL_JSON_EXTENSION,
+            Format::Qp => QP_EXTENSION,
         }
     }
 }
@@ -399,7 +475,45 @@ pub fn export_all(problems: &[InternalForceProblem], format: Format, dir: &Path)
             Format::Json => handforce_problems::problem::instance::write_instance(p, &path)?,
             Format::Cbf => write_cbf(p, &path)?,
             Format::ClarabelJson => write_clarabel_json(p, &path)?,
+            Format::Qp => write_qp(p, &path)?,
         }
     }
     Ok(problems.len())
+}
+
+/// The bytes of the `.npz` file of the polyhedral QP of `osqp-qp` (its default
+/// [`QpFormulation`]) for `problem` (module docs, "QP"). Errors name `file`.
+pub fn qp_npz_bytes(problem: &InternalForceProblem, file: &Path) -> Result<Vec<u8>, ExportError> {
+    let error =
+        |message: String| ExportError::Qp { file: file.to_path_buf(), instance: problem.name().to_string(), message };
+    let qp = PolyhedralQp::build(problem, &QpFormulation::default()).map_err(|e| error(e.to_string()))?;
+    let (e, m) = (qp.num_variables(), qp.num_rows());
+    // nalgebra stores columns; the file wants rows
+    let P: Vec<f64> = qp.P.transpose().iter().copied().collect();
+    let G: Vec<f64> = qp.A.transpose().iter().copied().collect();
+    let values = [("P", &P[..]), ("q", qp.q.as_slice()), ("G", &G[..]), ("h", qp.u.as_slice())];
+    if let Some((name, v)) = values.iter().find_map(|(n, d)| d.iter().find(|v| !v.is_finite()).map(|v| (n, v))) {
+        return Err(error(format!("non-finite entry {v} in {name}")));
+    }
+    let constant = [qp.constant];
+    crate::npz::npz_bytes(&[
+        ("P", NpyArray::F64 { shape: vec![e, e], data: &P }),
+        ("q", NpyArray::F64 { shape: vec![e], data: qp.q.as_slice() }),
+        ("G", NpyArray::F64 { shape: vec![m, e], data: &G }),
+        ("h", NpyArray::F64 { shape: vec![m], data: qp.u.as_slice() }),
+        ("A", NpyArray::None),
+        ("b", NpyArray::None),
+        ("lb", NpyArray::None),
+        ("ub", NpyArray::None),
+        ("instance", NpyArray::Str(problem.name())),
+        ("objective_constant", NpyArray::F64 { shape: vec![], data: &constant }),
+    ])
+    .map_err(error)
+}
+
+/// Write the `.npz` file of the polyhedral QP of `problem` (see [`qp_npz_bytes`]) to `path`.
+pub fn write_qp(problem: &InternalForceProblem, path: &Path) -> Result<(), ExportError> {
+    let bytes = qp_npz_bytes(problem, path)?;
+    handforce_problems::io::write_atomic(path, &bytes)
+        .map_err(|source| ExportError::Io { file: path.to_path_buf(), source })
 }

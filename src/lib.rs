@@ -22,6 +22,7 @@ pub mod error;
 pub mod export;
 pub mod hand;
 pub mod job;
+pub mod npz;
 pub mod output;
 pub mod peak;
 pub mod progress;
