@@ -342,7 +342,7 @@ pub fn run_bench(
 
 /// The tolerances of the report's work-precision pass and the default of
 /// `bench --tolerances` examples.
-pub const SWEEP_TOLERANCES: [f64; 4] = [1e-4, 1e-6, 1e-8, 1e-10];
+pub const SWEEP_TOLERANCES: [f64; 3] = [1e-3, 1e-6, 1e-9];
 
 /// A work-precision sweep: [`run_bench`] once per tolerance with every solver of
 /// `config.solvers` that has a tolerance knob (the others are left out), each at that

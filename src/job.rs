@@ -178,9 +178,23 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         .collect();
     let sweep = BenchConfig { repeat: 1, ..config.clone() };
     let precision_records = bench::tolerance_sweep(&firsts, &sweep, &bench::SWEEP_TOLERANCES, registry, progress)?;
+    let mut precision_records = precision_records;
+    let mut scored = Vec::new();
     for a in &answers {
-        records.extend(score::bench_records(&score::score(a, &targets, registry)?, &targets));
+        let these = score::score(a, &targets, registry)?;
+        // default-settings answers join the tables; answers at a tolerance join the sweep
+        let (sweep, plain): (Vec<_>, Vec<_>) =
+            score::bench_records(&these, &targets).into_iter().partition(|r| r.tolerance.is_some());
+        records.extend(plain);
+        precision_records.extend(sweep);
+        scored.extend(these);
     }
+    let mut outside_solvers = Vec::new();
+    for path in &job.external {
+        outside_solvers.extend(crate::overview::read_manifest(path)?);
+    }
+    let problems: Vec<_> = targets.iter().flat_map(|t| &t.problems).collect();
+    let overview = crate::overview::build(&records, &precision_records, &scored, &problems, registry);
     recompute_gaps(&mut records);
     let summary = summarise(&records);
     let motion_set = motion.map(|t| t.name.as_str()).unwrap_or(sets::paper_ellipse::NAME);
@@ -270,6 +284,8 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         throughput,
         precision_records,
         solvers: registry.entries().to_vec(),
+        overview: Some(overview),
+        outside_solvers,
         ..Default::default()
     };
     let files = write_report(&job.out, &inputs)?;

@@ -11,6 +11,8 @@
 //! | `solve_seconds` | optional | the outside solver's own time |
 //! | `iterations` | optional | its iteration count |
 //! | `status` | optional | its own claim, one of handforce's status names (`optimal`, `violated`, `infeasible`, `max_iterations`, `numerical_error`); absent means a claim of success |
+//! | `problem` | optional | the problem the answer solves: `min-v` (the default), `qp` (`osqp-qp`'s polyhedral QP, `export --format qp`) or `margin` (`clarabel-margin`'s max-margin SOCP); [`crate::judge`] |
+//! | `tolerance` | optional | the accuracy the outside solver was asked for (null or absent: its defaults), carried into the bench rows |
 //!
 //! Each answer is evaluated by the problem's own evaluator and its status decided by the
 //! rule every built-in solver is judged by (`Solution::assess`): `optimal` only if the claim
@@ -18,9 +20,13 @@
 //! non-finite entry, whose claim is not a status name, or whose instance is in none of the
 //! targets is an error row with a reason, never a crash and never `optimal`. A line that is
 //! not a JSON object with the three required keys is an error naming the line and the key.
-//! `gap` is `(V - V_ref) / max(1, |V_ref|)`, `V_ref` the smallest V the built-in exact
-//! Newton solvers (`newton-ls`, `newton-tr`) reach on the instance (negative: the outside
-//! answer is better).
+//! An answer to `qp` or `margin` is judged by that problem's evaluator ([`crate::judge`]):
+//! its row's `status`, `objective` and `max_violation` are the problem's (J and the QP rows;
+//! the margin), with `v`, V at y, beside them, and a claim of `infeasible` where y holds
+//! every limit of its problem is an error row. `gap` is `(objective - best) / max(1, |best|)`
+//! (for the margin `best - objective`), `best` the best objective built-in solvers reach for
+//! that problem on the instance ([`crate::judge::Reference`]; for min V the smallest V of
+//! `newton-ls` and `newton-tr`); negative: the outside answer is better.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -31,11 +37,12 @@ use nalgebra::DVector;
 use serde_json::{json, Value};
 
 use crate::bench::BenchRecord;
+use crate::judge::{self, ProblemKind, Verdict};
 use crate::select::TargetSet;
 use crate::Error;
 
 /// The built-in solvers whose best V is the reference of `gap`.
-pub const REFERENCE_SOLVERS: [&str; 2] = ["newton-ls", "newton-tr"];
+pub const REFERENCE_SOLVERS: [&str; 2] = judge::MIN_V_REFERENCE;
 
 /// The suffix that marks an outside solver's name in bench rows and the report.
 pub const OUTSIDE: &str = " (outside)";
@@ -57,6 +64,10 @@ pub struct Answer {
     pub iterations: Option<usize>,
     /// Its claimed status, if given.
     pub status: Option<String>,
+    /// The problem it answers (`problem`; `None`: absent, min V), as written.
+    pub problem: Option<String>,
+    /// The accuracy it was asked for (`tolerance`), if given.
+    pub tolerance: Option<f64>,
 }
 
 /// An answer judged: the solution by handforce's yardstick, or why there is none.
@@ -66,9 +77,13 @@ pub struct Scored {
     pub answer: Answer,
     /// The set of the instance, when it was found in the targets.
     pub set: Option<String>,
-    /// The judged solution, or the reason the answer could not be judged.
+    /// The judged solution (its status the problem's verdict), or the reason the answer
+    /// could not be judged.
     pub result: Result<Solution, String>,
-    /// The gap to the reference V (NaN without a solution).
+    /// The problem the answer solves and its evaluator's verdict, when it was judged.
+    pub verdict: Option<(ProblemKind, Verdict)>,
+    /// The gap to the best objective of built-in solvers for that problem (NaN without a
+    /// verdict).
     pub gap: f64,
 }
 
@@ -117,10 +132,10 @@ pub fn read_answers(path: &Path) -> Result<Vec<Answer>, Error> {
                     .ok_or_else(|| malformed(path, n, "key `iterations`: not a count".into()))?,
             ),
         };
-        let status = match obj.get("status") {
-            None | Some(Value::Null) => None,
-            Some(Value::String(s)) => Some(s.clone()),
-            Some(_) => return Err(malformed(path, n, "key `status`: not a string".into())),
+        let optional_text = |k: &str| match obj.get(k) {
+            None | Some(Value::Null) => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.clone())),
+            Some(_) => Err(malformed(path, n, format!("key `{k}`: not a string"))),
         };
         out.push(Answer {
             line: n,
@@ -129,7 +144,9 @@ pub fn read_answers(path: &Path) -> Result<Vec<Answer>, Error> {
             y,
             solve_seconds: optional_f64("solve_seconds")?,
             iterations,
-            status,
+            status: optional_text("status")?,
+            problem: optional_text("problem")?,
+            tolerance: optional_f64("tolerance")?,
         });
     }
     Ok(out)
@@ -148,7 +165,8 @@ fn claimed(status: Option<&str>) -> Result<Outcome, String> {
     }
 }
 
-fn judge(a: &Answer, p: &InternalForceProblem) -> Result<Solution, String> {
+fn judge(a: &Answer, p: &InternalForceProblem) -> Result<(Solution, ProblemKind, Verdict), String> {
+    let kind = a.problem.as_deref().map_or(Ok(ProblemKind::MinV), ProblemKind::parse)?;
     if a.y.len() != p.dim() {
         return Err(format!("y has {} entries, the instance has e = {}", a.y.len(), p.dim()));
     }
@@ -157,12 +175,15 @@ fn judge(a: &Answer, p: &InternalForceProblem) -> Result<Solution, String> {
     }
     let outcome = claimed(a.status.as_deref())?;
     let y = DVector::from_iterator(a.y.len(), a.y.iter().map(|v| v.unwrap_or(f64::NAN)));
+    let verdict = judge::verdict(kind, p, outcome, &y)?;
     let seconds = a.solve_seconds.unwrap_or(f64::NAN);
-    Ok(Solution::assess(&a.solver, p, outcome, y, a.iterations.unwrap_or(0), 0.0, seconds))
+    let solution = Solution::assess(&a.solver, p, outcome, y, a.iterations.unwrap_or(0), 0.0, seconds);
+    Ok((Solution { status: verdict.status, ..solution }, kind, verdict))
 }
 
-/// Judge every answer against the instances of `targets`; the reference V of each instance
-/// that has an answer comes from [`REFERENCE_SOLVERS`] of `registry`.
+/// Judge every answer against the instances of `targets`; the reference of each gap comes
+/// from the built-in solvers of `registry` ([`judge::Reference`]), once per instance and
+/// problem.
 pub fn score(answers: &[Answer], targets: &[TargetSet], registry: &Registry) -> Result<Vec<Scored>, Error> {
     let mut by_name: HashMap<&str, (&str, &InternalForceProblem)> = HashMap::new();
     for t in targets {
@@ -170,8 +191,8 @@ pub fn score(answers: &[Answer], targets: &[TargetSet], registry: &Registry) -> 
             by_name.entry(p.name()).or_insert((t.name.as_str(), p));
         }
     }
-    let mut reference_solvers = REFERENCE_SOLVERS.iter().map(|n| registry.create(n)).collect::<Result<Vec<_>, _>>()?;
-    let mut reference: HashMap<String, f64> = HashMap::new();
+    let references = judge::Reference::new(registry);
+    let mut best: HashMap<(String, ProblemKind), f64> = HashMap::new();
     let mut out = Vec::with_capacity(answers.len());
     for a in answers {
         let Some(&(set, p)) = by_name.get(a.instance.as_str()) else {
@@ -179,23 +200,24 @@ pub fn score(answers: &[Answer], targets: &[TargetSet], registry: &Registry) -> 
                 answer: a.clone(),
                 set: None,
                 result: Err(format!("instance {:?} is in none of the targets", a.instance)),
+                verdict: None,
                 gap: f64::NAN,
             });
             continue;
         };
-        let result = judge(a, p);
-        let v_ref = *reference.entry(a.instance.clone()).or_insert_with(|| {
-            reference_solvers
-                .iter_mut()
-                .map(|s| s.solve(p, None).objective)
-                .filter(|v| v.is_finite())
-                .fold(f64::INFINITY, f64::min)
-        });
-        let gap = match &result {
-            Ok(s) if s.objective.is_finite() && v_ref.is_finite() => (s.objective - v_ref) / v_ref.abs().max(1.0),
-            _ => f64::NAN,
+        let judged = judge(a, p);
+        let gap = match &judged {
+            Ok((_, kind, v)) => {
+                let best = *best.entry((a.instance.clone(), *kind)).or_insert_with(|| references.objective(*kind, p));
+                judge::gap(*kind, v.objective, best)
+            }
+            Err(_) => f64::NAN,
         };
-        out.push(Scored { answer: a.clone(), set: Some(set.to_string()), result, gap });
+        let (result, verdict) = match judged {
+            Ok((s, kind, v)) => (Ok(s), Some((kind, v))),
+            Err(e) => (Err(e), None),
+        };
+        out.push(Scored { answer: a.clone(), set: Some(set.to_string()), result, verdict, gap });
     }
     Ok(out)
 }
@@ -214,6 +236,14 @@ pub fn scored_json(s: &Scored) -> Value {
     match &s.result {
         Ok(sol) => {
             let mut row = crate::output::solution_json(&s.answer.instance, sol);
+            if let Some((kind, v)) = s.verdict {
+                row["problem"] = json!(kind.as_str());
+                if kind != ProblemKind::MinV {
+                    row["v"] = finite(sol.objective);
+                    row["objective"] = finite(v.objective);
+                    row["max_violation"] = finite(v.max_violation);
+                }
+            }
             row["gap"] = finite(s.gap);
             row["line"] = json!(s.answer.line);
             row
@@ -254,7 +284,7 @@ pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecor
                 len: p.len(),
                 constraints: p.num_constraints(),
                 solver,
-                tolerance: None,
+                tolerance: s.answer.tolerance,
                 status: Status::NumericalError,
                 objective: f64::NAN,
                 gap: f64::NAN,

@@ -235,7 +235,7 @@ fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
 /// The size of the exact conic form of min V on the paper's hand (rustdoc of `ConicForm`):
 /// the all-cone form the exporters write, and the form with the squares in P that
 /// clarabel-socp solves, which has the size CVXPY 1.9.3 builds for the same model
-/// (`benches/cvxpy_form.py`: 372 variables, 849 rows, 190 cones).
+/// (`benches/outside/cvxpy_form.py`: 372 variables, 849 rows, 190 cones).
 #[test]
 fn paper_ellipse_conic_form_sizes() {
     use handforce_problems::problem::conic::{ConicForm, SquareOfV, TermScale};

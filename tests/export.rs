@@ -21,6 +21,7 @@ use handforce::sets;
 use handforce_problems::problem::conic::ConeKind;
 use handforce_problems::problem::instance::read_instance;
 use handforce_problems::{ForceSolver, InternalForceProblem};
+use handforce_solvers::clarabel::ClarabelSettings as ClarabelSettingsTight;
 use handforce_solvers::newton::NewtonLineSearch;
 use nalgebra::DVector;
 
@@ -344,6 +345,12 @@ fn clarabel_json_loads_and_solves_to_newton_optimum() {
         assert_eq!(json["A"]["n"].as_u64(), Some(form.num_vars() as u64));
         assert_eq!(json["q"].as_array().unwrap().len(), form.num_vars());
         assert_eq!(json["settings"]["tol_gap_rel"].as_f64(), Some(1e-10));
+        // the metadata key says which variables are y, as the CBF comments do
+        let meta = &json[export::CLARABEL_METADATA_KEY];
+        assert_eq!(meta["instance"].as_str(), Some(p.name()));
+        let y_meta: Vec<usize> =
+            meta["y_indices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
+        assert_eq!(y_meta, form.y_indices);
         // save_to_file undoes Clarabel's equilibration: the data are the form's up to rounding
         let close = |file: &serde_json::Value, ours: &[f64], what: &str| {
             let file: Vec<f64> = file.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
@@ -436,4 +443,115 @@ fn errors_name_the_file_on_one_line() {
     assert!(!msg.contains('\n'));
     let e = export::write_clarabel_json(&p, &path.with_extension("clarabel.json")).unwrap_err();
     assert!(e.to_string().contains("x.clarabel.json") && !e.to_string().contains('\n'), "{e}");
+}
+
+// ---------------------------------------------------------------- the QP (.npz)
+
+/// One float64 array of an `.npy` member: shape and entries (row-major); `None` for an
+/// object array (`np.array(None)`). A reader written from NumPy's format description, sharing
+/// nothing with the writer.
+fn parse_npy(bytes: &[u8]) -> Result<Option<(Vec<usize>, Vec<f64>)>, String> {
+    if bytes.len() < 10 || &bytes[..8] != b"\x93NUMPY\x01\x00" {
+        return Err("not an npy 1.0 member".into());
+    }
+    let len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + len]).map_err(|e| e.to_string())?;
+    if header.contains("'descr': '|O'") {
+        return Ok(None);
+    }
+    if !header.contains("'descr': '<f8'") || !header.contains("'fortran_order': False") {
+        return Err(format!("not a C-order float64 array: {header}"));
+    }
+    let shape_text = header.split("'shape': (").nth(1).and_then(|s| s.split(')').next()).ok_or("no shape")?;
+    let shape: Vec<usize> =
+        shape_text.split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect();
+    let data: Vec<f64> = bytes[10 + len..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+    if data.len() != shape.iter().product::<usize>() {
+        return Err(format!("shape {shape:?} but {} entries", data.len()));
+    }
+    Ok(Some((shape, data)))
+}
+
+/// The members of a stored (uncompressed) ZIP archive, walked by local headers.
+fn parse_zip(bytes: &[u8]) -> BTreeMap<String, Vec<u8>> {
+    let u16_at = |i: usize| u16::from_le_bytes([bytes[i], bytes[i + 1]]) as usize;
+    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap()) as usize;
+    let mut out = BTreeMap::new();
+    let mut at = 0;
+    while u32_at(at) == 0x0403_4b50 {
+        assert_eq!(u16_at(at + 8), 0, "members are stored, as np.savez stores them");
+        let size = u32_at(at + 18);
+        let (name_len, extra_len) = (u16_at(at + 26), u16_at(at + 28));
+        let name = String::from_utf8(bytes[at + 30..at + 30 + name_len].to_vec()).unwrap();
+        let start = at + 30 + name_len + extra_len;
+        out.insert(name, bytes[start..start + size].to_vec());
+        at = start + size;
+    }
+    out
+}
+
+#[test]
+fn qp_export_reads_back_and_solves_to_the_qp_solvers_optimum() {
+    let dir = tmpdir("export-qp");
+    let registry = handforce_solvers::registry::Registry::builtin();
+    let mut checked = 0;
+    for p in instances() {
+        let path = file_for(&dir, &p, export::QP_EXTENSION);
+        export::write_qp(&p, &path).unwrap();
+        let members = parse_zip(&std::fs::read(&path).unwrap());
+        let keys: Vec<&str> = members.keys().map(String::as_str).collect();
+        for k in ["P", "q", "G", "h", "A", "b", "lb", "ub"] {
+            assert!(keys.contains(&format!("{k}.npy").as_str()), "{}: member {k} missing from {keys:?}", p.name());
+        }
+        let array = |k: &str| parse_npy(&members[&format!("{k}.npy")]).unwrap();
+        for k in ["A", "b", "lb", "ub"] {
+            assert!(array(k).is_none(), "{k} is None: the QP has inequalities only");
+        }
+        let (ps, P) = array("P").unwrap();
+        let (_, q) = array("q").unwrap();
+        let (gs, G) = array("G").unwrap();
+        let (_, h) = array("h").unwrap();
+        let (_, constant) = array("objective_constant").unwrap();
+        let e = p.dim();
+        assert_eq!(ps, vec![e, e]);
+        assert_eq!(gs[1], e);
+        let m = gs[0];
+        // the file's QP, solved by handforce's QP referee (Clarabel, tight tolerances)
+        let qp = handforce_solvers::qp::PolyhedralQp {
+            P: nalgebra::DMatrix::from_row_slice(e, e, &P),
+            q: DVector::from_column_slice(&q),
+            constant: constant[0],
+            A: nalgebra::DMatrix::from_row_slice(m, e, &G),
+            u: DVector::from_column_slice(&h),
+            rows: Vec::new(),
+        };
+        let Some(y) = handforce_solvers::clarabel::polyhedral_qp_minimiser(&qp, &ClarabelSettingsTight::default())
+        else {
+            // the golden instances are QP-infeasible (module docs of handforce_solvers::qp)
+            assert!(p.name().contains("reference"), "{}: the QP of a regular instance solves", p.name());
+            continue;
+        };
+        let j_file = qp.objective(&y);
+        // the file's J is osqp-qp's: its y (solved by OSQP to its tolerance) has the same J
+        if let Ok(mut osqp) = registry.create("osqp-qp") {
+            let sol = osqp.solve(&p, None);
+            let jo = qp.objective(&sol.y);
+            assert!(rel(jo, j_file) <= 1e-3, "{}: osqp-qp J {jo} vs the file's optimum {j_file}", p.name());
+            let worst = qp.max_row_violation(&sol.y);
+            assert!(worst <= 1e-3, "{}: osqp-qp's y violates a row of the file by {worst}", p.name());
+        }
+        // clarabel-qp solves the same J over the exact cones, a superset of the polyhedron
+        let mut cqp = registry.create("clarabel-qp").unwrap();
+        let jc = qp.objective(&cqp.solve(&p, None).y);
+        assert!(
+            jc <= j_file + 1e-6 * j_file.abs().max(1.0),
+            "{}: clarabel-qp J {jc} above the QP's {j_file}",
+            p.name()
+        );
+        // the QP's minimiser keeps every true limit with margin kappa
+        let margin = p.assess(&y).min_margin;
+        assert!(margin >= p.kappa() - 1e-6, "{}: margin {margin} at the QP's minimiser", p.name());
+        checked += 1;
+    }
+    assert!(checked >= 6, "the sphere3 and finger instances are QP-feasible ({checked})");
 }

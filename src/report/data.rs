@@ -49,6 +49,68 @@ pub struct ReportInputs {
     pub solvers: Vec<SolverEntry>,
     /// Choices that change what the plots and the opening paragraph show.
     pub options: ReportOptions,
+    /// The overview table that opens the page ([`crate::overview`]); `None` leaves it out.
+    pub overview: Option<Overview>,
+    /// The outside solvers of the run as their harness's manifest lists them (ran, not
+    /// installed, cannot take the form), with their settings at each accuracy level.
+    pub outside_solvers: Vec<OutsideSolver>,
+}
+
+/// The overview table ([`crate::overview`]): one row per solver, one column pair (default,
+/// high) per set group.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overview {
+    /// Set groups, in column order.
+    pub groups: Vec<String>,
+    /// One row per solver.
+    pub rows: Vec<OverviewRow>,
+    /// The overview instances per group, as text (e.g. `finger 8, scale 12`).
+    pub instances: String,
+}
+
+/// One solver's row of the [`Overview`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OverviewRow {
+    /// Solver name (outside ones with " (outside)").
+    pub solver: String,
+    /// The problem it solves (`min-v`, `qp`, `margin`, ...).
+    pub problem: String,
+    /// Per group: the default and the high-accuracy cell (`None`: not run).
+    pub cells: Vec<[Option<OverviewCell>; 2]>,
+}
+
+/// One cell of the [`Overview`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct OverviewCell {
+    /// Runs.
+    pub instances: usize,
+    /// Verified successes.
+    pub successes: usize,
+    /// Shifted geometric mean of solve time, failures charged (s).
+    pub sgm_seconds: f64,
+    /// Median solve time over the successes (s; NaN without any).
+    pub median_solved_seconds: f64,
+}
+
+/// One outside solver of a harness manifest.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OutsideSolver {
+    /// Its name in the answers.
+    pub name: String,
+    /// Its Python package and version (`None`: not installed).
+    pub package: String,
+    /// The version, when installed.
+    pub version: Option<String>,
+    /// The problem it solves.
+    pub problem: String,
+    /// `ran`, `not installed`, `not run`, `cannot take the form`.
+    pub state: String,
+    /// Why it did not run, when it did not.
+    pub reason: Option<String>,
+    /// `solver` (its own reported solve time) or `wall` (wall clock round the call).
+    pub time_source: Option<String>,
+    /// Its settings at default, 1e-3, 1e-6, 1e-9.
+    pub settings: [String; 4],
 }
 
 /// Which size the cost-of-growth plot puts on its x axis.

@@ -21,7 +21,7 @@ pub mod qp;
 pub mod socp;
 
 pub use margin::{ClarabelMargin, ClarabelMarginSettings, MarginSolve};
-pub use qp::{ClarabelQp, ClarabelQpSettings};
+pub use qp::{polyhedral_qp_minimiser, ClarabelQp, ClarabelQpSettings};
 pub use socp::{ClarabelSocp, ClarabelSocpSettings};
 
 use std::time::Instant;
@@ -211,7 +211,7 @@ pub struct ClarabelData {
 
 /// The upper triangle of an n x n matrix from `(row, col, value)` entries with row <= col,
 /// duplicates summed, every position given stored (zero or not), rows sorted per column.
-fn upper_csc(n: usize, mut entries: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
+pub(crate) fn upper_csc(n: usize, mut entries: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
     entries.sort_by_key(|&(r, c, _)| (c, r));
     let mut col_ptr = vec![0usize; n + 1];
     let (mut rows, mut vals): (Vec<usize>, Vec<f64>) = (Vec::new(), Vec::new());

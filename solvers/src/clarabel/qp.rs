@@ -160,3 +160,33 @@ impl ForceSolver for ClarabelQp {
         Solution { passes: Some(run.report.passes), ..solution }
     }
 }
+
+/// The minimiser of the polyhedral QP `qp` (`min 1/2 y'Py + q'y s.t. A y <= u`, the problem
+/// `osqp-qp` solves) by Clarabel with `settings`: the QP's referee (the reference J of
+/// outside QP answers, and of the QP export's test). `None` unless Clarabel ends `Solved` or
+/// `AlmostSolved` (e.g. `PrimalInfeasible`: the polyhedron is empty).
+pub fn polyhedral_qp_minimiser(qp: &crate::qp::PolyhedralQp, settings: &ClarabelSettings) -> Option<DVector<f64>> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{IPSolver, SolverStatus, SupportedConeT};
+    let (e, m) = (qp.num_variables(), qp.num_rows());
+    let upper = (0..e).flat_map(|j| (0..=j).map(move |i| (i, j))).map(|(i, j)| (i, j, qp.P[(i, j)])).collect();
+    let (mut col_ptr, mut rows, mut vals) = (vec![0], Vec::new(), Vec::new());
+    for j in 0..e {
+        for i in (0..m).filter(|&i| qp.A[(i, j)] != 0.0) {
+            rows.push(i);
+            vals.push(qp.A[(i, j)]);
+        }
+        col_ptr.push(rows.len());
+    }
+    let data = super::ClarabelData {
+        P: super::upper_csc(e, upper),
+        q: qp.q.as_slice().to_vec(),
+        A: CscMatrix::new(m, e, col_ptr, rows, vals),
+        b: qp.u.as_slice().to_vec(),
+        cones: vec![SupportedConeT::NonnegativeConeT(m)],
+    };
+    let mut solver = data.solver(settings.to_clarabel()).ok()?;
+    solver.solve();
+    matches!(solver.solution.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+        .then(|| DVector::from_column_slice(&solver.solution.x))
+}

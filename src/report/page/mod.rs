@@ -5,6 +5,7 @@
 
 mod document;
 mod findings;
+mod overview;
 
 pub use document::{escape_html, escape_md};
 pub use findings::findings;
@@ -97,7 +98,8 @@ fn key_values(head: [&str; 2], kv: &[(String, String)]) -> Block {
 pub(crate) fn document(p: &PageContent) -> Document {
     let inputs = p.inputs;
     let title = if inputs.title.trim().is_empty() { "handforce report".to_string() } else { inputs.title.clone() };
-    let mut blocks = vec![Block::Heading(2, "What was run and what it found".into())];
+    let mut blocks = inputs.overview.as_ref().map_or_else(Vec::new, |o| overview::blocks(o, p.palette));
+    blocks.push(Block::Heading(2, "What was run and what it found".into()));
     // what was run, then one bullet per finding: a reader scans a list, not a wall of text
     let (intro, rest) = p.findings.split_first().map_or((String::new(), &[][..]), |(f, r)| (f.clone(), r));
     let mut items = rest.to_vec();
@@ -154,6 +156,7 @@ pub(crate) fn document(p: &PageContent) -> Document {
         }
     }
 
+    blocks.extend(overview::outside_blocks(&inputs.outside_solvers));
     blocks.push(Block::Heading(2, "Solver settings".into()));
     let (ran, _) = super::figures::order(&inputs.records);
     let mut rows: Vec<Vec<Cell>> = Vec::new();

@@ -273,7 +273,7 @@ pub struct Variable {
 /// | [`SquareOfV::Objective`] (`clarabel-socp`) | 15 + 21 + 4 x 84 = 372 | 93 + 9 x 84 = 849 | 1 + 21 + 2 x 84 = 190 | 84 diagonal entries |
 /// | CVXPY 1.9.3 | 372 | 849 | 190 | 84 diagonal entries |
 ///
-/// The CVXPY row is `benches/cvxpy_form.py` (the same infimal convolution written with
+/// The CVXPY row is `benches/outside/cvxpy_form.py` (the same infimal convolution written with
 /// `cp.power(w, -2)`, `cp.square(v)` and `cp.norm`, paper-ellipse/t0000): it writes
 /// `1/(2 w^2)` with the same two 3-dimensional cones and keeps the square of `v` in P, as
 /// [`SquareOfV::Objective`] does. A variant with one 4-dimensional cone per term for both

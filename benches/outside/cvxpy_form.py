@@ -17,7 +17,7 @@ Not needed by the build or CI. To run it:
 
     python3 -m venv /tmp/cvxenv && /tmp/cvxenv/bin/pip install cvxpy clarabel
     cargo run --release -- export paper-ellipse/t0000 --format json --out /tmp/x
-    /tmp/cvxenv/bin/python benches/cvxpy_form.py /tmp/x/paper-ellipse_t0000.json
+    /tmp/cvxenv/bin/python benches/outside/cvxpy_form.py /tmp/x/paper-ellipse_t0000.json
 
 The instance format is documented in the README ("Instance files") and in
 `problems/src/problem/instance.rs`.
