@@ -178,15 +178,12 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         .collect();
     let sweep = BenchConfig { repeat: 1, ..config.clone() };
     let precision_records = bench::tolerance_sweep(&firsts, &sweep, &bench::SWEEP_TOLERANCES, registry, progress)?;
-    let mut precision_records = precision_records;
     let mut scored = Vec::new();
     for a in &answers {
         let these = score::score(a, &targets, registry)?;
-        // default-settings answers join the tables; answers at a tolerance join the sweep
-        let (sweep, plain): (Vec<_>, Vec<_>) =
-            score::bench_records(&these, &targets).into_iter().partition(|r| r.tolerance.is_some());
-        records.extend(plain);
-        precision_records.extend(sweep);
+        // default-settings answers join the tables; answers at a tolerance only the overview
+        // (the sweep's findings compare gaps in V, which a QP answer is not judged by)
+        records.extend(score::bench_records(&these, &targets).into_iter().filter(|r| r.tolerance.is_none()));
         scored.extend(these);
     }
     let mut outside_solvers = Vec::new();

@@ -56,14 +56,15 @@ impl ProblemKind {
     }
 
     /// The problem a built-in solver solves, by its registry name: `osqp-qp` the QP,
-    /// `clarabel-margin` the margin, the exact solvers min V; `None` for the others
-    /// (`clarabel-qp`: the QP's objective under exact cones, a problem of its own).
-    pub fn of_builtin(name: &str, exact: bool) -> Option<Self> {
+    /// `clarabel-margin` the margin, `clarabel-qp` none of these (the QP's objective under
+    /// exact cones, a problem of its own: `None`), every other solver min V (the exact ones
+    /// and `newton-flow`, which minimises V to a looser stopping test).
+    pub fn of_builtin(name: &str) -> Option<Self> {
         match name {
             "osqp-qp" => Some(ProblemKind::Qp),
             "clarabel-margin" => Some(ProblemKind::Margin),
-            _ if exact => Some(ProblemKind::MinV),
-            _ => None,
+            "clarabel-qp" => None,
+            _ => Some(ProblemKind::MinV),
         }
     }
 

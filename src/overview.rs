@@ -195,7 +195,7 @@ pub fn build(
     let mut runs: Vec<Run> = Vec::new();
     let mut sweep_runs: Vec<Run> = Vec::new();
     for entry in registry.entries() {
-        let kind = ProblemKind::of_builtin(entry.name, entry.exact);
+        let kind = ProblemKind::of_builtin(entry.name);
         let mine = |r: &&BenchRecord| r.solver == entry.name;
         runs.extend(records.iter().filter(mine).filter_map(|r| judge.builtin(r, kind, false)));
         sweep_runs.extend(
