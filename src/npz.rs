@@ -160,7 +160,8 @@ mod tests {
         assert_eq!(b.len(), 10 + len + 48);
         assert_eq!(f64::from_le_bytes(b[10 + len + 40..].try_into().unwrap()), 6.0);
         let one = npy_bytes(&NpyArray::F64 { shape: vec![4], data: &data[..4] }).unwrap();
-        assert!(std::str::from_utf8(&one[10..40]).unwrap().contains("'shape': (4,)"));
+        let one_len = u16::from_le_bytes([one[8], one[9]]) as usize;
+        assert!(std::str::from_utf8(&one[10..10 + one_len]).unwrap().contains("'shape': (4,)"));
         assert!(npy_bytes(&NpyArray::F64 { shape: vec![4], data: &data }).is_err());
     }
 

@@ -527,8 +527,8 @@ fn qp_export_reads_back_and_solves_to_the_qp_solvers_optimum() {
         };
         let Some(y) = handforce_solvers::clarabel::polyhedral_qp_minimiser(&qp, &ClarabelSettingsTight::default())
         else {
-            // the golden instances are QP-infeasible (module docs of handforce_solvers::qp)
-            assert!(p.name().contains("reference"), "{}: the QP of a regular instance solves", p.name());
+            // the golden instances are QP-infeasible (module docs of handforce_solvers::qp);
+            // the count below says the regular ones are not
             continue;
         };
         let j_file = qp.objective(&y);
