@@ -39,6 +39,8 @@ enum ExportFormat {
     Cbf,
     /// The same conic form in the file format of Clarabel's `save_to_file`.
     ClarabelJson,
+    /// The polyhedral QP of osqp-qp in qpsolvers' `Problem.save` container (`.npz`).
+    Qp,
 }
 
 #[derive(Debug, Subcommand)]
@@ -322,6 +324,7 @@ impl From<ExportFormat> for Format {
             ExportFormat::Json => Format::Json,
             ExportFormat::Cbf => Format::Cbf,
             ExportFormat::ClarabelJson => Format::ClarabelJson,
+            ExportFormat::Qp => Format::Qp,
         }
     }
 }
@@ -553,7 +556,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                     records
                 }
             };
-            let (outside, notes) = score::external_records(&answers, &targets, registry)?;
+            let (outside, notes, _) = score::external_records(&answers, &targets, registry)?;
             for note in &notes {
                 eprintln!("handforce: warning: {note}");
             }

@@ -204,11 +204,17 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         .collect();
     let sweep = BenchConfig { repeat: 1, ..config.clone() };
     let precision_records = bench::tolerance_sweep(&firsts, &sweep, &bench::SWEEP_TOLERANCES, registry, progress)?;
-    let (outside, outside_notes) = score::external_records(&answers, &targets, registry)?;
+    let (outside, outside_notes, scored) = score::external_records(&answers, &targets, registry)?;
     for note in &outside_notes {
         eprintln!("handforce: warning: {note}");
     }
     records.extend(outside);
+    let mut outside_solvers = Vec::new();
+    for path in &job.external {
+        outside_solvers.extend(crate::overview::read_manifest(path)?);
+    }
+    let problems: Vec<_> = targets.iter().flat_map(|t| &t.problems).collect();
+    let overview = crate::overview::build(&records, &precision_records, &scored, &problems, registry);
     recompute_gaps(&mut records);
     let summary = summarise(&records);
     let motion_set = motion.map(|t| t.name.as_str()).unwrap_or(sets::paper_ellipse::NAME);
@@ -305,6 +311,8 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         precision_records,
         solvers: registry.entries().to_vec(),
         dynamic,
+        overview: Some(overview),
+        outside_solvers,
         ..Default::default()
     };
     let files = write_report(&job.out, &inputs)?;
