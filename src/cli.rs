@@ -256,7 +256,6 @@ impl From<LimitArgs> for SolveLimits {
     }
 }
 
-
 /// `1..=max` for a count flag: clap's own range check (its message names the flag and the
 /// range), with the bounds of [`handforce_problems::limits`].
 fn count_up_to(max: usize) -> RangedU64ValueParser<usize> {

@@ -143,7 +143,7 @@ pub fn row_text(row: &SweepRow) -> String {
                 m.map_or(0, |m| m.within_limits_ticks),
                 s.ticks,
                 s.lost_contacts,
-                s.flexor_ratio_finger3,
+                s.flexor_ratios.values().last().copied().unwrap_or(f64::NAN),
                 s.mean_iterations,
             )
         }

@@ -108,7 +108,8 @@ fn trajectory_of(target: &TargetSet) -> Result<Option<(String, TrajectoryData)>,
 pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progress) -> Result<PathBuf, Error> {
     let targets = select::resolve_limited(&job.sets, job.limit)?;
     let answers = score::read_answer_files(&job.external)?;
-    let config = BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, limits: job.limits, ..Default::default() };
+    let config =
+        BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, limits: job.limits, ..Default::default() };
     let mut records: Vec<BenchRecord> = Vec::new();
     let mut thinned = Vec::new();
     let mut scale_cold: Vec<(String, Vec<_>)> = Vec::new();

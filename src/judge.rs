@@ -135,6 +135,7 @@ pub fn verdict(
             Outcome::Converged => Status::Violated,
             Outcome::Infeasible => Status::Infeasible,
             Outcome::MaxIterations => Status::MaxIterations,
+            Outcome::TimeLimit => Status::TimeLimit,
             Outcome::NumericalError => Status::NumericalError,
         }
     };

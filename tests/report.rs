@@ -196,6 +196,8 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         solvers: handforce_solvers::registry::BUILTIN.to_vec(),
         options: Default::default(),
         dynamic: Some(dynamic()),
+        overview: None,
+        outside_solvers: Vec::new(),
     }
 }
 

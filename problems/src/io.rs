@@ -61,7 +61,6 @@ pub enum DirError {
         file: PathBuf,
     },
 }
-}
 
 /// Create `dir` (and its parents) unless it exists, or fail naming it.
 pub fn ensure_dir(dir: &Path) -> Result<(), DirError> {

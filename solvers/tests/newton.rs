@@ -4,8 +4,8 @@
 
 use handforce_problems::problem::instance::read_instance;
 use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
-use handforce_problems::{ForceSolver, Status};
 use handforce_problems::{Deadline, InternalForceProblem, Outcome, RunLimits};
+use handforce_problems::{ForceSolver, Status};
 use handforce_solvers::newton::{
     Armijo, Dogleg, FixedStep, FlowSettings, LineSearchSettings, Newton, NewtonFlow, NewtonLineSearch, NewtonReport,
     NewtonSettings, NewtonTrustRegion, NewtonWorkspace, StepRule,

@@ -34,7 +34,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{num, ProblemError};
+use crate::error::ProblemError;
+use crate::number::fmt_num;
 use crate::problem::CostWorkspace;
 use crate::problem::InternalForceProblem;
 
@@ -55,7 +56,7 @@ impl Zeta {
             return Err(ProblemError::NonFinite { field: "zeta".into(), value: zeta });
         }
         if zeta <= 0.0 {
-            return Err(ProblemError::invalid("zeta", format!("must be > 0 (1/s), found {}", num(zeta))));
+            return Err(ProblemError::invalid("zeta", format!("must be > 0 (1/s), found {}", fmt_num(zeta, None))));
         }
         Ok(Self(zeta))
     }

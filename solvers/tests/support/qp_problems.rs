@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::problem::instance::read_instance;
+#[allow(unused_imports)]
 pub use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticRng, SyntheticShape};
 use handforce_problems::{ContactLimits, InternalForceProblem, ProblemData, Provenance, TendonLimits};
 use handforce_solvers::qp::PolyhedralQp;

@@ -5,8 +5,8 @@
 use super::{figure, FigureSet};
 use crate::report::data::{DynamicData, DynamicRun};
 use crate::report::plots::{render_xy, series_colour, Axis, Line, XyChart};
-use crate::report::stats::fmt_sig;
 use crate::report::{ReportError, Section};
+use handforce_problems::number::fmt_num;
 
 const T_GAP: &str = "Gap V(y) - V* along the motion";
 const T_TENSIONS: &str = "Flexor tensions with y by eq. (32) and on a budget, against converged";
@@ -47,8 +47,8 @@ fn run_facts(d: &DynamicData) -> String {
             format!(
                 "{}: tracking RMS {} mm, smallest margin {} N, {} of {n} ticks within every limit",
                 r.label,
-                fmt_sig(1e3 * r.tracking_rms_m),
-                fmt_sig(r.min_margin_n),
+                fmt_num(1e3 * r.tracking_rms_m, Some(3)),
+                fmt_num(r.min_margin_n, Some(3)),
                 r.within_limits_ticks
             )
         })
@@ -75,7 +75,7 @@ pub(super) fn dynamic_figures(d: &DynamicData, size: (u32, u32), out: &mut Figur
             .iter()
             .map(|(_, r)| {
                 let half = &r.gap[r.gap.len() / 2..];
-                format!("{} {}", r.label, fmt_sig(handforce_problems::stats::median(half)))
+                format!("{} {}", r.label, fmt_num(handforce_problems::stats::median(half), Some(3)))
             })
             .collect();
         let caption = format!(

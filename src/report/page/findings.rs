@@ -65,12 +65,12 @@ pub fn fastest_per_set(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<Fas
         };
         cand.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
         let Some(best) = cand.first() else { continue };
-        let us = |r: &SummaryRow| format!("{} us", fmt_sig(r.median_solve_seconds * 1e6));
+        let us = |r: &SummaryRow| format!("{} us", fmt_num(r.median_solve_seconds * 1e6, Some(3)));
         let reference = rows.iter().find(|r| r.solver == opt.reference_solver);
         let versus = match reference {
             Some(rf) if rf.solver != best.solver && rf.median_solve_seconds > 0.0 => format!(
                 "{}x the median of {} ({})",
-                fmt_sig(best.median_solve_seconds / rf.median_solve_seconds),
+                fmt_num(best.median_solve_seconds / rf.median_solve_seconds, Some(3)),
                 rf.solver,
                 us(rf)
             ),
@@ -78,7 +78,7 @@ pub fn fastest_per_set(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<Fas
                 Some(next) if best.median_solve_seconds > 0.0 => format!(
                     "the next, {}, takes {}x as long ({})",
                     next.solver,
-                    fmt_sig(next.median_solve_seconds / best.median_solve_seconds),
+                    fmt_num(next.median_solve_seconds / best.median_solve_seconds, Some(3)),
                     us(next)
                 ),
                 _ => String::new(),
@@ -88,7 +88,9 @@ pub fn fastest_per_set(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<Fas
         let faster: Vec<String> = rows
             .iter()
             .filter(|r| r.median_solve_seconds < best.median_solve_seconds && best.median_solve_seconds > 0.0)
-            .map(|r| format!("{} ({}x)", r.solver, fmt_sig(r.median_solve_seconds / best.median_solve_seconds)))
+            .map(|r| {
+                format!("{} ({}x)", r.solver, fmt_num(r.median_solve_seconds / best.median_solve_seconds, Some(3)))
+            })
             .collect();
         out.push(Fastest {
             set: set.to_string(),

@@ -5,16 +5,19 @@ use super::document::{Align, Block, Cell};
 use crate::overview::{DEFAULT_JUDGED_AT, FAILURE_SECONDS, HIGH, SHIFT_SECONDS};
 use crate::report::data::{OutsideSolver, Overview, OverviewCell};
 use crate::report::plots::Palette;
-use crate::report::stats::fmt_sig;
+use handforce_problems::number::fmt_num;
 
 /// `successes/instances  sgm [median]` in microseconds, or `-` when not run.
 fn cell_text(c: &Option<OverviewCell>) -> String {
     match c {
         None => "-".into(),
         Some(c) => {
-            let median =
-                if c.median_solved_seconds.is_finite() { fmt_sig(c.median_solved_seconds * 1e6) } else { "-".into() };
-            format!("{}/{} {} [{}]", c.successes, c.instances, fmt_sig(c.sgm_seconds * 1e6), median)
+            let median = if c.median_solved_seconds.is_finite() {
+                fmt_num(c.median_solved_seconds * 1e6, Some(3))
+            } else {
+                "-".into()
+            };
+            format!("{}/{} {} [{}]", c.successes, c.instances, fmt_num(c.sgm_seconds * 1e6, Some(3)), median)
         }
     }
 }
@@ -47,8 +50,8 @@ pub(crate) fn blocks(o: &Overview, palette: &Palette) -> Vec<Block> {
              or {:e} (the matched high level, the solver at tolerance 1e-9), QP row violation too (clarabel-qp: \
              status only). Instances per group: {}. Outside times are each solver's own reported solve time \
              unless the outside-solver table says wall clock.",
-            fmt_sig(SHIFT_SECONDS * 1e6),
-            fmt_sig(FAILURE_SECONDS),
+            fmt_num(SHIFT_SECONDS * 1e6, Some(3)),
+            fmt_num(FAILURE_SECONDS, Some(3)),
             DEFAULT_JUDGED_AT,
             HIGH,
             o.instances
