@@ -106,11 +106,11 @@ enum Command {
         #[arg(long, value_enum, default_value = "solve")]
         forces: ForcesArg,
         /// zeta of eq. (32) in 1/s (finite, > 0), with --forces flow.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         zeta: Option<f64>,
         /// Iteration budget per tick of a Newton solver (>= 1); the loop carries on with what
         /// it returns, a converged newton-ls measures the gap beside it.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         iterations: Option<usize>,
     },
     /// The paper's warning measured: the closed loop with y by eq. (32) at each zeta, and

@@ -245,6 +245,45 @@ pub fn build(
     Overview { groups, rows, instances: counts.join(", ") }
 }
 
+/// The manifest the outside harness writes beside an answers file: `X.jsonl` ->
+/// `X.manifest.json` (`benches/outside/README.md`).
+pub fn manifest_path(answers: &std::path::Path) -> std::path::PathBuf {
+    let name = answers.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    let stem = name.strip_suffix(".jsonl").unwrap_or(&name);
+    answers.with_file_name(format!("{stem}.manifest.json"))
+}
+
+/// The outside solvers of the manifest beside `answers`, if there is one (none: empty).
+/// A manifest that is not JSON with a `solvers` array is an error naming the file.
+pub fn read_manifest(answers: &std::path::Path) -> Result<Vec<crate::report::data::OutsideSolver>, crate::Error> {
+    let path = manifest_path(answers);
+    if !path.is_file() {
+        return Ok(Vec::new());
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| crate::Error::io(&path, e))?;
+    let bad = |message: String| {
+        crate::Error::from(
+            handforce_problems::ProblemError::Malformed { path: String::new(), message }.in_file(&path, None),
+        )
+    };
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let solvers = v["solvers"].as_array().ok_or_else(|| bad("key `solvers`: not an array".into()))?;
+    let text_of = |s: &serde_json::Value, k: &str| s[k].as_str().map(str::to_string);
+    Ok(solvers
+        .iter()
+        .map(|s| crate::report::data::OutsideSolver {
+            name: text_of(s, "name").unwrap_or_default(),
+            package: text_of(s, "package").unwrap_or_default(),
+            version: text_of(s, "version"),
+            problem: text_of(s, "problem").unwrap_or_default(),
+            state: text_of(s, "state").unwrap_or_default(),
+            reason: text_of(s, "reason"),
+            time_source: text_of(s, "time_source"),
+            settings: ["default", "low", "mid", "high"].map(|l| text_of(&s["settings"], l).unwrap_or_default()),
+        })
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -286,43 +325,4 @@ mod tests {
         assert!(!passes(Some(ProblemKind::MinV), Status::Optimal, f64::NAN, 0.0, DEFAULT_JUDGED_AT));
         assert!(passes(None, Status::Optimal, f64::NAN, 0.0, HIGH));
     }
-}
-
-/// The manifest the outside harness writes beside an answers file: `X.jsonl` ->
-/// `X.manifest.json` (`benches/outside/README.md`).
-pub fn manifest_path(answers: &std::path::Path) -> std::path::PathBuf {
-    let name = answers.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
-    let stem = name.strip_suffix(".jsonl").unwrap_or(&name);
-    answers.with_file_name(format!("{stem}.manifest.json"))
-}
-
-/// The outside solvers of the manifest beside `answers`, if there is one (none: empty).
-/// A manifest that is not JSON with a `solvers` array is an error naming the file.
-pub fn read_manifest(answers: &std::path::Path) -> Result<Vec<crate::report::data::OutsideSolver>, crate::Error> {
-    let path = manifest_path(answers);
-    if !path.is_file() {
-        return Ok(Vec::new());
-    }
-    let text = std::fs::read_to_string(&path).map_err(|e| crate::Error::io(&path, e))?;
-    let bad = |message: String| {
-        crate::Error::from(
-            handforce_problems::ProblemError::Malformed { path: String::new(), message }.in_file(&path, None),
-        )
-    };
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    let solvers = v["solvers"].as_array().ok_or_else(|| bad("key `solvers`: not an array".into()))?;
-    let text_of = |s: &serde_json::Value, k: &str| s[k].as_str().map(str::to_string);
-    Ok(solvers
-        .iter()
-        .map(|s| crate::report::data::OutsideSolver {
-            name: text_of(s, "name").unwrap_or_default(),
-            package: text_of(s, "package").unwrap_or_default(),
-            version: text_of(s, "version"),
-            problem: text_of(s, "problem").unwrap_or_default(),
-            state: text_of(s, "state").unwrap_or_default(),
-            reason: text_of(s, "reason"),
-            time_source: text_of(s, "time_source"),
-            settings: ["default", "low", "mid", "high"].map(|l| text_of(&s["settings"], l).unwrap_or_default()),
-        })
-        .collect())
 }

@@ -29,7 +29,7 @@
 //!     applied (eq. 35, length e); `objective_optimal`, V* of the tick's problem from a
 //!     converged `newton-ls` solved beside the loop (warm-started from its own previous
 //!     answer, never fed to the loop); `gap`, `V(y) - V*` (`objective - objective_optimal`,
-//!     >= 0 up to rounding); `tendon_margin_n`, the smallest Table II margin of the applied
+//!     nonnegative up to rounding); `tendon_margin_n`, the smallest Table II margin of the applied
 //!     tensions; `within_limits`, whether every Table I and II limit holds at the applied
 //!     forces (`max_violation` = 0). In `--forces flow`, `status` is `max_iterations` (a
 //!     fixed number of Euler steps, not a converged solve; `numerical_error` if y is not

@@ -296,6 +296,10 @@ pub fn scored_json(s: &Scored) -> Value {
     }
 }
 
+/// What [`external_records`] gives: the bench rows of the answers at default settings, the
+/// notes on answers that could not be judged or were dropped, and every judged answer.
+pub type ExternalRecords = (Vec<BenchRecord>, Vec<String>, Vec<Scored>);
+
 /// The bench rows of the outside answers `answers` (each file's path and its answers, read
 /// by [`read_answers`]) on `targets` ([`score`], then [`bench_records`]), with one line per
 /// problem for stderr: each answer that could not be judged (its file, line, solver,
@@ -305,7 +309,7 @@ pub fn external_records(
     answers: &[(std::path::PathBuf, Vec<Answer>)],
     targets: &[TargetSet],
     registry: &Registry,
-) -> Result<(Vec<BenchRecord>, Vec<String>, Vec<Scored>), Error> {
+) -> Result<ExternalRecords, Error> {
     let mut records = Vec::new();
     let mut notes = Vec::new();
     let mut all = Vec::new();

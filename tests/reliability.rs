@@ -93,7 +93,7 @@ fn numbers_on_the_command_line_have_ranges() {
         let o = bin().args(&args).output().unwrap();
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(flag) && err.contains("must be"), "{args:?}: {err}");
+        assert!(err.contains(flag) && (err.contains("must be") || err.contains("is not in")), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
     // a hand file asking for unbounded work

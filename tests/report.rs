@@ -304,7 +304,7 @@ fn writes_every_figure_referenced_by_both_indexes() {
     // the work-precision gap figure draws the minimiser of V and says why the other is left out
     let wp = files.figures.iter().find(|f| f.file == "fig_work_precision_gap_sphere3.svg").unwrap();
     assert!(
-        wp.caption.contains("newton-ls: gap 1.00e-5 at 40 us (tolerance 1e-4) to 1.00e-9 at 60 us (1e-8)"),
+        wp.caption.contains("newton-ls: gap 1e-5 at 40 us (tolerance 1e-4) to 1e-9 at 60 us (1e-8)"),
         "{}",
         wp.caption
     );
@@ -358,8 +358,9 @@ fn missing_trajectory_is_skipped_and_said() {
     inp.solver_margins = None;
     let files = write_report(&dir, &inp).unwrap();
     let svgs = svg_files(&dir);
-    // the motion figures and the margins along the trajectory (not the work-precision ones)
-    let motion = |n: &&String| !n.starts_with("fig_work_precision");
+    // the motion figures and the margins along the trajectory (not the work-precision ones,
+    // nor the dynamic-optimisation runs, which have data of their own)
+    let motion = |n: &&String| !n.starts_with("fig_work_precision") && !n.starts_with("fig_flow");
     assert!(!svgs
         .iter()
         .filter(motion)
@@ -505,7 +506,7 @@ fn report_with_zero_times_and_gaps_says_so() {
     inp.summary.clear(); // recomputed from the records
     let files = write_report(&dir, &inp).unwrap();
     let gap = files.figures.iter().find(|f| f.file == "fig_gap.svg").unwrap();
-    assert!(gap.caption.contains("drawn at 1.00e-16"), "{}", gap.caption);
+    assert!(gap.caption.contains("drawn at 1e-16"), "{}", gap.caption);
     let t = files.figures.iter().find(|f| f.file == "fig_solve_time_sphere3.svg").unwrap();
     assert!(t.caption.contains("drawn at"), "{}", t.caption);
 }

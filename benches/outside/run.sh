@@ -53,8 +53,8 @@ instances() {
 t0=$SECONDS
 setup_venv
 if [[ -n $SMOKE ]]; then
-    # the debug build CI's test steps already made: no second compile of the crate
-    cargo build --quiet
+    # the debug binary CI's test steps already made: no second compile of the crate
+    [[ -x target/debug/handforce ]] || cargo build --quiet
     BIN=target/debug/handforce
 else
     cargo build --release --quiet --features osqp

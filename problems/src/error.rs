@@ -164,4 +164,13 @@ impl ProblemError {
     pub fn in_context(self, context: &str) -> Self {
         Self::InContext { context: context.to_string(), source: Box::new(self) }
     }
+
+    /// The error under every [`ProblemError::InContext`] wrapper (itself when there is none):
+    /// the typed reason, for callers that match on it.
+    pub fn innermost(&self) -> &ProblemError {
+        match self {
+            Self::InContext { source, .. } => source.innermost(),
+            other => other,
+        }
+    }
 }

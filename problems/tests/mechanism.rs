@@ -354,9 +354,9 @@ fn rank_deficient_grasp_matrix_is_a_typed_error() {
     let frames = ContactFrames::from_world(&g, 1, 0, &poses).unwrap();
     let c = Connection::new("one", ConnectionKind::SoftFinger, 1, 0, frames, vec![1e4, 1e4, 1e4, 1.0], LIM);
     let m = Mechanism::new(vec![box_body(pose)], vec![c], vec![]).unwrap();
-    match m.assemble() {
+    match m.assemble().as_ref().map_err(ProblemError::innermost) {
         Err(ProblemError::RankDeficient { field, rank, expected, .. }) => {
-            assert_eq!((field.as_str(), rank, expected), ("grasp_matrix", 4, 6));
+            assert_eq!((field.as_str(), *rank, *expected), ("grasp_matrix", 4, 6));
         }
         other => panic!("expected RankDeficient, got {other:?}"),
     }
@@ -608,11 +608,11 @@ proptest! {
         let s = singular_values(&gbar);
         let smax = s.iter().cloned().fold(0.0, f64::max);
         let rank = s.iter().filter(|&&x| x > RANK_TOLERANCE * smax).count();
-        match m.assemble() {
+        match m.assemble().as_ref().map_err(ProblemError::innermost) {
             Err(ProblemError::RankDeficient { field, rank: r, expected, .. }) => {
                 prop_assert_eq!(field.as_str(), "grasp_matrix");
-                prop_assert_eq!(expected, 6 * m.num_bodies());
-                prop_assert!(rank < expected && r == rank);
+                prop_assert_eq!(*expected, 6 * m.num_bodies());
+                prop_assert!(rank < *expected && *r == rank);
             }
             Err(e) => prop_assert!(false, "unexpected error {e}"),
             Ok(_) => {
@@ -648,7 +648,12 @@ fn random_mechanisms_are_mostly_full_rank() {
     let mechs: Vec<Mechanism> = seeds.map(random_mechanism).collect();
     let full = mechs.iter().filter(|m| m.assemble().is_ok()).count();
     let checked = mechs.iter().filter(|m| m.assemble().is_ok() && well_conditioned(m)).count();
-    let deficient = mechs.iter().filter(|m| matches!(m.assemble(), Err(ProblemError::RankDeficient { .. }))).count();
+    let deficient = mechs
+        .iter()
+        .filter(|m| {
+            matches!(m.assemble().as_ref().map_err(ProblemError::innermost), Err(ProblemError::RankDeficient { .. }))
+        })
+        .count();
     let with_e = mechs.iter().filter(|m| m.assemble().map(|a| a.distribution.dim() > 0).unwrap_or(false)).count();
     let with_tendons = mechs.iter().filter(|m| m.num_tendons() > 0 && m.assemble().is_ok()).count();
     eprintln!("{n} random mechanisms: {full} full rank, {checked} checked, {deficient} deficient, {with_e} with e > 0, {with_tendons} with tendons");

@@ -145,7 +145,13 @@ fn random_instances_match_newton_and_the_conic_value_is_v() {
         let sol = solver.solve(p, None);
         assert!(matches!(sol.status, Status::Optimal | Status::Violated), "{}: {:?}", p.name(), sol.status);
         let c = solver.last_report().unwrap().primal_objective;
-        assert!(rel(c, sol.objective) <= 1e-8, "{}: conic {c} vs V(y) {}", p.name(), sol.objective);
+        // the certificate's measure: relative to max(1, |V|)
+        assert!(
+            (c - sol.objective).abs() <= 1e-8 * sol.objective.abs().max(1.0),
+            "{}: conic {c} vs V(y) {}",
+            p.name(),
+            sol.objective
+        );
         let yn = newton(p, DVector::zeros(p.dim()));
         let vn = p.value(&yn, &mut p.workspace());
         assert!(rel(sol.objective, vn) <= 1e-7, "{}: clarabel {} vs newton {vn}", p.name(), sol.objective);

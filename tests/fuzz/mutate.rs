@@ -342,7 +342,9 @@ pub fn run(program: &Path, args: &[String], envs: &[(&str, &str)], timeout: Dura
                 } else {
                     match status.code() {
                         Some(0) => Verdict::Ok,
-                        Some(2) => Verdict::Usage,
+                        // 3: the documented exit for results judged bad (`score` with every
+                        // row an error, `record --strict`): an answer, not a crash
+                        Some(2) | Some(3) => Verdict::Usage,
                         Some(c) => Verdict::OtherExit(c),
                         None => Verdict::Signal,
                     }

@@ -78,6 +78,9 @@ impl ClarabelQpSettings {
     }
 }
 
+/// The program of one solve: the form and J's `P`, `q` and constant.
+type Program = (ConicForm, DMatrix<f64>, DVector<f64>, f64);
+
 /// `clarabel-qp`: the QP's objective under the exact cones (module docs).
 #[derive(Debug, Clone, Default)]
 pub struct ClarabelQp {
@@ -87,7 +90,7 @@ pub struct ClarabelQp {
     cache: ClarabelCache,
     /// The program [`ForceSolver::prepare`] built: the form and J's `P`, `q` and constant,
     /// or why it could not be built.
-    prepared: Option<Result<(ConicForm, DMatrix<f64>, DVector<f64>, f64), String>>,
+    prepared: Option<Result<Program, String>>,
     y: DVector<f64>,
 }
 
