@@ -22,12 +22,15 @@ use handforce_solvers::newton::Armijo;
 use handforce_solvers::registry::{entry, Registered, Registry};
 use nalgebra::{DMatrix, DVector};
 
+/// The evaluator's scratch, g, the (unused) Hessian, the direction and the trial point.
+type Scratch = (CostWorkspace, DVector<f64>, DMatrix<f64>, DVector<f64>, DVector<f64>);
+
 /// Steepest descent with Armijo backtracking on V; stops when `||g||^2 / 2 <= tolerance
 /// max(1, |V|)` (a gradient test, in the units of V per unit of y squared).
 #[derive(Default)]
 struct SteepestDescent {
     y: DVector<f64>,
-    scratch: Option<(CostWorkspace, DVector<f64>, DMatrix<f64>, DVector<f64>, DVector<f64>)>,
+    scratch: Option<Scratch>,
 }
 
 impl ForceSolver for SteepestDescent {

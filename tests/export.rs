@@ -450,7 +450,10 @@ fn errors_name_the_file_on_one_line() {
 /// One float64 array of an `.npy` member: shape and entries (row-major); `None` for an
 /// object array (`np.array(None)`). A reader written from NumPy's format description, sharing
 /// nothing with the writer.
-fn parse_npy(bytes: &[u8]) -> Result<Option<(Vec<usize>, Vec<f64>)>, String> {
+/// An npy array: its shape and its float64 values in C order.
+type Npy = (Vec<usize>, Vec<f64>);
+
+fn parse_npy(bytes: &[u8]) -> Result<Option<Npy>, String> {
     if bytes.len() < 10 || &bytes[..8] != b"\x93NUMPY\x01\x00" {
         return Err("not an npy 1.0 member".into());
     }

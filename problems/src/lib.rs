@@ -26,6 +26,7 @@ pub mod stats;
 
 pub use error::ProblemError;
 pub use problem::solver::{
-    Deadline, ForceSolver, Harness, LimitsError, Outcome, Run, RunLimits, Solution, SolveLimits, Start, Status,
+    take_start, Deadline, ForceSolver, Harness, LimitsError, Outcome, Run, RunLimits, Solution, SolveLimits, Start,
+    Status,
 };
 pub use problem::{ContactLimits, InternalForceProblem, ProblemData, Provenance, Stiffness, TendonLimits};

@@ -372,7 +372,10 @@ fn rank_deficient_grasp_matrix_is_a_typed_error() {
     ));
     // a body with no connection at all
     let m = Mechanism::new(vec![box_body(pose)], vec![], vec![]).unwrap();
-    assert!(matches!(m.assemble(), Err(ProblemError::RankDeficient { rank: 0, .. })));
+    assert!(matches!(
+        m.assemble().as_ref().map_err(ProblemError::innermost),
+        Err(ProblemError::RankDeficient { rank: 0, .. })
+    ));
 }
 
 #[test]

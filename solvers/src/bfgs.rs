@@ -30,7 +30,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::problem::CostWorkspace;
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
+use handforce_problems::{take_start, ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 use crate::newton::Armijo;
 use crate::registry::Registered;
@@ -169,14 +169,7 @@ impl ForceSolver for Bfgs {
         if !self.ws.as_ref().is_some_and(|ws| ws.fits(problem)) {
             self.ws = Some(Workspace::new(problem));
         }
-        if self.y.len() != problem.dim() {
-            self.y = DVector::zeros(problem.dim());
-        }
-        self.cold = true;
-        if let Some(s) = start.filter(|s| s.len() == problem.dim()) {
-            self.y.copy_from(s);
-            self.cold = false;
-        }
+        self.cold = take_start(&mut self.y, problem, start);
     }
 
     fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {

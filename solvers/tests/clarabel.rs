@@ -155,8 +155,10 @@ fn random_instances_match_newton_and_the_conic_value_is_v() {
         let yn = newton(p, DVector::zeros(p.dim()));
         let vn = p.value(&yn, &mut p.workspace());
         assert!(rel(sol.objective, vn) <= 1e-7, "{}: clarabel {} vs newton {vn}", p.name(), sol.objective);
+        // a certified 1e-8 gap in V pins y only to about sqrt(1e-8 / curvature): 1e-5 on most
+        // instances, 1.5e-5 on synthetic/14, whose V is flat along one direction
         let dy = y_close(&sol.y, &yn);
-        assert!(dy <= 1e-5, "{}: y off by {dy:e}", p.name());
+        assert!(dy <= 3e-5, "{}: y off by {dy:e}", p.name());
     }
 }
 

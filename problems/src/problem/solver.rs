@@ -163,6 +163,22 @@ impl Solution {
     }
 }
 
+/// The usual first half of [`ForceSolver::prepare`] for a solver that keeps its iterate:
+/// resize `y` to length e (allocating only when the length changes) and copy `start` into it;
+/// `true` when there is no start and the run must start cold.
+pub fn take_start(y: &mut DVector<f64>, problem: &InternalForceProblem, start: Option<&DVector<f64>>) -> bool {
+    if y.len() != problem.dim() {
+        *y = DVector::zeros(problem.dim());
+    }
+    match start.filter(|s| s.len() == problem.dim()) {
+        Some(s) => {
+            y.copy_from(s);
+            false
+        }
+        None => true,
+    }
+}
+
 /// Where a solve starts.
 #[derive(Debug, Clone, Copy)]
 pub enum Start<'a> {

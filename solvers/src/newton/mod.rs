@@ -47,7 +47,7 @@ use std::fmt::Debug;
 
 use nalgebra::DVector;
 
-use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
+use handforce_problems::{take_start, ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 pub use rules::{Armijo, Dogleg, FixedStep};
 pub use workspace::NewtonWorkspace;
@@ -422,14 +422,7 @@ where
         if !self.workspace.as_ref().is_some_and(|ws| ws.fits(problem)) {
             self.workspace = Some(NewtonWorkspace::new(problem));
         }
-        if self.y.len() != problem.dim() {
-            self.y = DVector::zeros(problem.dim());
-        }
-        self.cold = true;
-        if let Some(s) = start.filter(|s| s.len() == problem.dim()) {
-            self.y.copy_from(s);
-            self.cold = false;
-        }
+        self.cold = take_start(&mut self.y, problem, start);
     }
 
     /// From the prepared start, or cold from the best of `t y_c`, `t` in 1, 1/2, 1/4, 1/8,
