@@ -172,19 +172,22 @@ fn check_answers(path: &Path, answers: &[Answer]) -> Result<(), Error> {
             .in_file(path, None),
         ));
     }
-    let mut first: HashMap<(&str, &str), usize> = HashMap::new();
+    // one answer per (instance, solver, problem, tolerance): a solver may answer the same
+    // instance at several accuracy levels, or for several problems
+    let mut first: HashMap<(&str, &str, Option<&str>, Option<u64>), usize> = HashMap::new();
     for a in answers {
-        if let Some(&earlier) = first.get(&(a.instance.as_str(), a.solver.as_str())) {
+        let key = (a.instance.as_str(), a.solver.as_str(), a.problem.as_deref(), a.tolerance.map(f64::to_bits));
+        if let Some(&earlier) = first.get(&key) {
             return Err(malformed(
                 path,
                 a.line,
                 format!(
-                    "a second answer of solver {:?} for instance {:?} (the first is line {earlier})",
+                    "a second answer of solver {:?} for instance {:?} at the same problem and tolerance (the first is line {earlier})",
                     a.solver, a.instance
                 ),
             ));
         }
-        first.insert((a.instance.as_str(), a.solver.as_str()), a.line);
+        first.insert(key, a.line);
     }
     Ok(())
 }
