@@ -162,6 +162,9 @@ pub fn read_answer_files(paths: &[std::path::PathBuf]) -> Result<Vec<(std::path:
 }
 
 /// An answers file must hold at least one answer and at most one per (instance, solver).
+/// What makes an answer unique: (instance, solver, problem, tolerance bits).
+type AnswerKey<'a> = (&'a str, &'a str, Option<&'a str>, Option<u64>);
+
 fn check_answers(path: &Path, answers: &[Answer]) -> Result<(), Error> {
     if answers.is_empty() {
         return Err(Error::from(
@@ -174,7 +177,7 @@ fn check_answers(path: &Path, answers: &[Answer]) -> Result<(), Error> {
     }
     // one answer per (instance, solver, problem, tolerance): a solver may answer the same
     // instance at several accuracy levels, or for several problems
-    let mut first: HashMap<(&str, &str, Option<&str>, Option<u64>), usize> = HashMap::new();
+    let mut first: HashMap<AnswerKey, usize> = HashMap::new();
     for a in answers {
         let key = (a.instance.as_str(), a.solver.as_str(), a.problem.as_deref(), a.tolerance.map(f64::to_bits));
         if let Some(&earlier) = first.get(&key) {
