@@ -12,14 +12,18 @@
 //! when the curvature condition `s^T r > 0` holds (it does for the strictly convex V; an
 //! update that would lose positive definiteness is skipped). `B` starts as the identity,
 //! rescaled after the first step by `s^T r / r^T r` (Nocedal and Wright, eq. 6.20). It stops
-//! when the quasi-Newton decrement `g^T B g / 2 <= tolerance max(1, |V|)`; since B only
-//! approximates H^-1, that is a weaker certificate than Newton's decrement, so `bfgs` is
-//! not counted among the exact solvers.
+//! when both the quasi-Newton decrement `g^T B g / 2` and `g^T g / 2` are at most
+//! `tolerance max(1, |V|)`. The first alone is no certificate on the barrier: B can
+//! underestimate H^-1 along g by orders of magnitude (a decrement of 5e-12 with |g| = 1e-2
+//! and a gap of 1e-3 on the paper's ticks), so the gradient itself must be small too. Since
+//! neither bounds the gap to V* the way Newton's decrement does, `bfgs` is not counted among
+//! the exact solvers. When no step decreases V measurably (the floating-point floor), the
+//! same test at the looser floor tolerance of the Newton solvers decides between converged
+//! and a numerical error.
 //!
 //! What it shows: how many iterations the curvature of V is worth (superlinear against
-//! quadratic convergence). The evaluator forms the Hessian with the gradient
-//! (`InternalForceProblem::value_grad_hess`) and BFGS ignores it, so its time per iteration
-//! is Newton's less the factorisation: compare iterations, not time.
+//! quadratic convergence). Each iteration evaluates V and its gradient only
+//! (`InternalForceProblem::value_grad`), never the Hessian.
 //!
 //! The cold start is the centre start of the Newton solvers (the projection of the forces
 //! at the middle of every limit, or y = 0 when V is lower there). The workspace is kept
@@ -32,14 +36,15 @@ use nalgebra::{DMatrix, DVector};
 use handforce_problems::problem::CostWorkspace;
 use handforce_problems::{take_start, ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
-use crate::newton::Armijo;
+use crate::newton::{Armijo, FLOOR_TOLERANCE};
 use crate::registry::Registered;
 use crate::settings::{at_least_one, positive, SettingsError};
 
 /// Settings of [`Bfgs`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BfgsSettings {
-    /// Stop when `g^T B g / 2 <= tolerance * max(1, |V|)` (finite, > 0). Default 1e-12.
+    /// Stop when `g^T B g / 2` and `g^T g / 2` are `<= tolerance * max(1, |V|)` (finite,
+    /// > 0). Default 1e-12.
     pub tolerance: f64,
     /// Iteration limit (>= 1). Default 2000.
     pub max_iterations: usize,
@@ -64,7 +69,7 @@ impl BfgsSettings {
     /// Every setting as `name = value` pairs, for settings tables.
     pub fn describe(&self) -> Vec<(&'static str, String)> {
         let mut out = vec![
-            ("stop", format!("g^T B g/2 <= {:e} max(1, |V|)", self.tolerance)),
+            ("stop", format!("g^T B g/2 and g^T g/2 <= {:e} max(1, |V|)", self.tolerance)),
             ("max_iterations", self.max_iterations.to_string()),
             ("B_0", "identity, rescaled by s^T r / r^T r after the first step".into()),
         ];
@@ -79,8 +84,6 @@ struct Workspace {
     cost: CostWorkspace,
     g: DVector<f64>,
     g_new: DVector<f64>,
-    /// The Hessian the evaluator fills (unused).
-    H: DMatrix<f64>,
     /// The inverse-Hessian estimate.
     B: DMatrix<f64>,
     d: DVector<f64>,
@@ -100,7 +103,6 @@ impl Workspace {
             cost: problem.workspace(),
             g: v(),
             g_new: v(),
-            H: DMatrix::zeros(e, e),
             B: DMatrix::zeros(e, e),
             d: v(),
             trial: v(),
@@ -187,14 +189,18 @@ impl ForceSolver for Bfgs {
         }
         ws.B.fill_with_identity();
         let max_iterations = limits.iterations(self.settings.max_iterations);
-        let mut v = problem.value_grad_hess(y, &mut ws.cost, &mut ws.g, &mut ws.H);
+        let mut v = problem.value_grad(y, &mut ws.cost, &mut ws.g);
         for k in 0..=max_iterations {
             ws.d.gemv(-1.0, &ws.B, &ws.g, 0.0);
             let decrement = -ws.g.dot(&ws.d);
             if !v.is_finite() || !decrement.is_finite() {
                 return Run::new(Outcome::NumericalError, k);
             }
-            if 0.5 * decrement <= self.settings.tolerance * v.abs().max(1.0) {
+            let small = |tolerance: f64| {
+                let stop = tolerance * v.abs().max(1.0);
+                0.5 * decrement <= stop && 0.5 * ws.g.norm_squared() <= stop
+            };
+            if small(self.settings.tolerance) {
                 return Run::new(Outcome::Converged, k);
             }
             if k == max_iterations {
@@ -205,9 +211,11 @@ impl ForceSolver for Bfgs {
             }
             let search = &self.settings.line_search;
             if search.search(problem, y, &ws.d, v, decrement, &mut ws.trial, &mut ws.cost).is_none() {
-                return Run::new(Outcome::NumericalError, k + 1);
+                // no step decreases V measurably: the floating-point floor, or a bad direction
+                let floor = small(FLOOR_TOLERANCE);
+                return Run::new(if floor { Outcome::Converged } else { Outcome::NumericalError }, k + 1);
             }
-            v = problem.value_grad_hess(&ws.trial, &mut ws.cost, &mut ws.g_new, &mut ws.H);
+            v = problem.value_grad(&ws.trial, &mut ws.cost, &mut ws.g_new);
             ws.s.copy_from(&ws.trial);
             ws.s -= &*y;
             ws.r.copy_from(&ws.g_new);
