@@ -32,6 +32,17 @@ fn the_readme_solver_table_is_the_registry() {
     let registry = Registry::builtin();
     let documented: Vec<&(String, bool)> =
         rows.iter().filter(|(name, _)| cfg!(feature = "osqp") || name != "osqp-qp").collect();
+    // a solver without its row: say which row to add (its name, exactness and description)
+    for entry in registry.entries() {
+        let exact = if entry.exact { "yes" } else { "no" };
+        assert!(
+            documented.iter().any(|(name, _)| name == entry.name),
+            "README.md's `## Solvers` table has no row for `{0}`: add, in the registry's order,\n\
+             | `{0}` | {exact} | {1} | (what it is for) |",
+            entry.name,
+            entry.description,
+        );
+    }
     assert_eq!(documented.len(), BUILTIN.len(), "rows {rows:?}");
     for ((name, exact), entry) in documented.iter().zip(registry.entries()) {
         assert_eq!(name, entry.name, "order of the rows");
