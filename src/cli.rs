@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use clap::builder::RangedU64ValueParser;
 use clap::{Parser, Subcommand, ValueEnum};
 
-use handforce_problems::{limits, ProblemError, SolveLimits};
+use handforce_problems::{bounds, ProblemError, SolveLimits};
 use handforce_solvers::registry::Registry;
 
 use crate::bench::{
@@ -84,10 +84,10 @@ enum Command {
         #[arg(long)]
         hand: Option<PathBuf>,
         /// Simulated seconds, in (0, 3600] (default: the hand file's task duration).
-        #[arg(long, value_parser = positive_up_to(limits::MAX_DURATION_S), allow_negative_numbers = true)]
+        #[arg(long, value_parser = positive_up_to(bounds::MAX_DURATION_S), allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Control rate in Hz, in (0, 100000] (default: the hand file's).
-        #[arg(long, value_parser = positive_up_to(limits::MAX_RATE_HZ), allow_negative_numbers = true)]
+        #[arg(long, value_parser = positive_up_to(bounds::MAX_RATE_HZ), allow_negative_numbers = true)]
         rate: Option<f64>,
         /// Force-distribution solver, warm-started from the previous tick.
         #[arg(long, visible_alias = "solvers", default_value = "newton-ls")]
@@ -120,7 +120,7 @@ enum Command {
         #[arg(long)]
         hand: Option<PathBuf>,
         /// Simulated seconds, in (0, 3600] (default: the hand file's task duration).
-        #[arg(long, value_parser = positive_up_to(limits::MAX_DURATION_S), allow_negative_numbers = true)]
+        #[arg(long, value_parser = positive_up_to(bounds::MAX_DURATION_S), allow_negative_numbers = true)]
         duration: Option<f64>,
         /// zeta values of eq. (32) in 1/s, comma separated (each finite, > 0).
         #[arg(long, value_delimiter = ',', default_value = "25,100,400,1600,4000,7000,8000,9000,12000")]
@@ -158,7 +158,7 @@ enum Command {
         #[arg(long, visible_alias = "solver", default_value = "all")]
         solvers: String,
         /// Solves per (solver, instance), 1..=1000; the time reported is their median.
-        #[arg(long, default_value_t = 3, value_parser = count_up_to(limits::MAX_REPEAT), allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 3, value_parser = count_up_to(bounds::MAX_REPEAT), allow_negative_numbers = true)]
         repeat: usize,
         /// Only the first K instances of each set (K >= 1).
         #[arg(long, value_parser = count_up_to(MAX_INSTANCES), allow_negative_numbers = true)]
@@ -183,14 +183,14 @@ enum Command {
         #[arg(long, visible_alias = "solver", default_value = "all")]
         solvers: String,
         /// Solves per (solver, instance), 1..=1000; the time reported is their median.
-        #[arg(long, default_value_t = 5, value_parser = count_up_to(limits::MAX_REPEAT), allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 5, value_parser = count_up_to(bounds::MAX_REPEAT), allow_negative_numbers = true)]
         repeat: usize,
         /// Only the first K instances of each set (K >= 1).
         #[arg(long, value_parser = count_up_to(MAX_INSTANCES), allow_negative_numbers = true)]
         limit: Option<usize>,
         /// Worker threads, 1..=256: a set's instances are solved in that many contiguous chunks
         /// in parallel, each with solvers of its own.
-        #[arg(long, default_value_t = 1, value_parser = count_up_to(limits::MAX_THREADS), allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 1, value_parser = count_up_to(bounds::MAX_THREADS), allow_negative_numbers = true)]
         threads: usize,
         /// Warm start each solve from the same solver's forces on the previous instance (projected
         /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
@@ -257,17 +257,17 @@ impl From<LimitArgs> for SolveLimits {
 }
 
 /// `1..=max` for a count flag: clap's own range check (its message names the flag and the
-/// range), with the bounds of [`handforce_problems::limits`].
+/// range), with the bounds of [`handforce_problems::bounds`].
 fn count_up_to(max: usize) -> RangedU64ValueParser<usize> {
     RangedU64ValueParser::new().range(1..=max as u64)
 }
 
 /// `(0, max]` for a real flag (clap has no range check for reals): the check of
-/// [`limits::positive_up_to`], which the hand file's fields get too.
+/// [`bounds::positive_up_to`], which the hand file's fields get too.
 fn positive_up_to(max: f64) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
     move |text: &str| {
         let v: f64 = text.trim().parse().map_err(|_| format!("must be a number in (0, {max}]"))?;
-        limits::positive_up_to("", v, max).map(|()| v).map_err(|e| match e {
+        bounds::positive_up_to("", v, max).map(|()| v).map_err(|e| match e {
             ProblemError::Invalid { reason, .. } => reason,
             other => other.to_string(),
         })
@@ -275,7 +275,7 @@ fn positive_up_to(max: f64) -> impl Fn(&str) -> Result<f64, String> + Clone + Se
 }
 
 /// Most instances `--limit` and `--max-per-set` take.
-const MAX_INSTANCES: usize = limits::MAX_COMPONENTS * 100;
+const MAX_INSTANCES: usize = bounds::MAX_COMPONENTS * 100;
 
 /// The values of `--tolerances`.
 #[derive(Debug, Clone, PartialEq)]

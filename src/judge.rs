@@ -4,7 +4,7 @@
 //!
 //! | [`ProblemKind`] | the problem | objective | constraints judged |
 //! |---|---|---|---|
-//! | `min-v` (default) | `min_y V(y)`, eq. (30) | V(y), minimised | every true limit, `sigma_i(y) <= 0`, `nu_h(y) <= 0` (as [`Solution::assess`]) |
+//! | `min-v` (default) | `min_y V(y)`, eq. (30) | V(y), minimised | every true limit, `sigma_i(y) <= 0`, `nu_h(y) <= 0` (as [`Solution::assess`](handforce_problems::Solution::assess)) |
 //! | `qp` | `osqp-qp`'s polyhedral QP (`handforce export --format qp`) | J(y), minimised | every row `A y <= u`, within [`QP_FEASIBILITY`] |
 //! | `margin` | `clarabel-margin`'s `max s s.t. sigma_i(y) <= -s` | the smallest margin s(y) = `min_i -sigma_i(y)`, maximised | none (s is free) |
 //!

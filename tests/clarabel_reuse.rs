@@ -25,7 +25,7 @@ fn clarabel_socp_reuse_matches_fresh_builds() {
         // a start marks the next tick of a trajectory (its values are ignored)
         let start = (k > 0).then(|| nalgebra::DVector::zeros(p.dim()));
         let reused = kept.solve(p, start.as_ref());
-        let report = kept.last_report().unwrap().clone();
+        let report = kept.last_info().unwrap().clone();
         let fresh = ClarabelSocp::default().solve(p, None);
         assert_eq!(reused.status, Status::Optimal, "{}", p.name());
         assert_eq!(fresh.status, Status::Optimal, "{}", p.name());
@@ -56,7 +56,7 @@ fn clarabel_qp_reuse_matches_fresh_builds() {
     for (k, p) in problems.iter().enumerate() {
         let start = (k > 0).then(|| nalgebra::DVector::zeros(p.dim()));
         let reused = kept.solve(p, start.as_ref());
-        let (j_reused, report) = (kept.last_objective(), kept.last_report().unwrap().clone());
+        let (j_reused, report) = (kept.last_objective(), kept.last_info().unwrap().clone());
         let mut fresh_solver = ClarabelQp::default();
         let fresh = fresh_solver.solve(p, None);
         assert_eq!(reused.status, fresh.status, "{}", p.name());
@@ -75,7 +75,7 @@ fn clarabel_margin_reuse_matches_fresh_builds() {
     let mut kept = ClarabelMargin::default();
     for (k, p) in problems.iter().enumerate() {
         let reused = kept.solve_margin_reusing(p, k > 0);
-        let report = kept.last_report().unwrap().clone();
+        let report = kept.last_info().unwrap().clone();
         let fresh = ClarabelMargin::default().solve_margin(p);
         assert_eq!(reused.solution.status, fresh.solution.status, "{}", p.name());
         // both margins certified to 1e-4 N
@@ -93,7 +93,7 @@ fn a_change_of_structure_builds_a_new_solver() {
     // a warm solve keeps its solvers (a cold one keeps nothing)
     kept.solve(&finger, Some(&nalgebra::DVector::zeros(finger.dim())));
     let warm = kept.solve(&sphere, Some(&nalgebra::DVector::zeros(sphere.dim())));
-    let report = kept.last_report().unwrap().clone();
+    let report = kept.last_info().unwrap().clone();
     // the estimate and the first tight pass are built anew; only later tight passes update
     assert_eq!(report.reused, report.passes - 2, "{report:?}");
     let fresh = ClarabelSocp::default().solve(&sphere, None);
@@ -102,9 +102,9 @@ fn a_change_of_structure_builds_a_new_solver() {
     // and back: the kept solvers now have the sphere's structure
     let mut qp = ClarabelQp::default();
     qp.solve(&finger, Some(&nalgebra::DVector::zeros(finger.dim())));
-    assert_eq!(qp.last_report().unwrap().reused, 0);
+    assert_eq!(qp.last_info().unwrap().reused, 0);
     qp.solve(&sphere, Some(&nalgebra::DVector::zeros(sphere.dim())));
-    assert_eq!(qp.last_report().unwrap().reused, 0);
+    assert_eq!(qp.last_info().unwrap().reused, 0);
     qp.solve(&sphere, Some(&nalgebra::DVector::zeros(sphere.dim())));
-    assert_eq!(qp.last_report().unwrap().reused, 1);
+    assert_eq!(qp.last_info().unwrap().reused, 1);
 }

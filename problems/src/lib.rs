@@ -13,10 +13,10 @@
 //! | [`sets`] | built-in problem sets that need no solver | |
 
 pub mod alloc_count;
+pub mod bounds;
 pub mod error;
 pub mod hand;
 pub mod io;
-pub mod limits;
 pub mod mechanics;
 pub mod number;
 pub mod problem;

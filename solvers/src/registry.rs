@@ -4,7 +4,7 @@
 //! A solver is one file and one line: its file defines a type that implements
 //! [`handforce_problems::ForceSolver`] (prepare, run, y) and [`Registered`] (its name,
 //! description, exactness, settings and constructors); its line is `module::Type` in the
-//! `files` list of the [`builtin_solvers!`] table in `solvers/src/lib.rs`, which declares the
+//! `files` list of the `builtin_solvers!` table in `solvers/src/lib.rs`, which declares the
 //! module and adds the row [`entry::<Type>()`](entry). Colours come from the palette, by
 //! position ([`PALETTE`]). A program can also register its own solvers without
 //! touching this crate: [`Registry::with`] adds an entry to a copy of the table, and every

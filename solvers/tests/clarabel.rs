@@ -106,7 +106,7 @@ fn golden_reference_instances() {
         let dy = y_close(&sol.y, &yref);
         assert!(dy <= 1e-5, "{file}: y off by {dy:e} relative");
         // the conic optimum is V itself, not a bound on it
-        let c = solver.last_report().unwrap().primal_objective;
+        let c = solver.last_info().unwrap().primal_objective;
         assert!(rel(c, sol.objective) <= 1e-7, "{file}: conic {c} vs V(y) {}", sol.objective);
         assert!(sol.iterations > 0 && sol.solve_seconds >= 0.0 && sol.setup_seconds >= 0.0);
     }
@@ -144,7 +144,7 @@ fn random_instances_match_newton_and_the_conic_value_is_v() {
         let mut solver = ClarabelSocp::default();
         let sol = solver.solve(p, None);
         assert!(matches!(sol.status, Status::Optimal | Status::Violated), "{}: {:?}", p.name(), sol.status);
-        let c = solver.last_report().unwrap().primal_objective;
+        let c = solver.last_info().unwrap().primal_objective;
         // the certificate's measure: relative to max(1, |V|)
         assert!(
             (c - sol.objective).abs() <= 1e-8 * sol.objective.abs().max(1.0),
@@ -171,7 +171,7 @@ fn plain_norms_with_moments_the_conic_value_is_v() {
         let mut solver = ClarabelSocp::default();
         let sol = solver.solve(&p, None);
         assert!(matches!(sol.status, Status::Optimal | Status::Violated));
-        let c = solver.last_report().unwrap().primal_objective;
+        let c = solver.last_info().unwrap().primal_objective;
         assert!(rel(c, sol.objective) <= 1e-8, "conic {c} vs V(y) {}", sol.objective);
         let mut ws = p.workspace();
         let mut rng = SyntheticRng::new(seed);
@@ -353,13 +353,13 @@ fn one_uniform_pass_suffices_on_the_reference() {
     let mut solver = ClarabelSocp::new(settings).unwrap();
     let sol = solver.solve(&inst.problem, None);
     assert_eq!(sol.status, Status::Optimal);
-    assert_eq!(solver.last_report().unwrap().passes, 1);
+    assert_eq!(solver.last_info().unwrap().passes, 1);
     assert!(rel(sol.objective, reference.objective) <= 1e-7);
     // the default runs an estimate and at least one rescaled pass
     let mut solver = ClarabelSocp::default();
     let sol = solver.solve(&inst.problem, None);
     assert_eq!(sol.status, Status::Optimal);
-    assert!(solver.last_report().unwrap().passes >= 2);
+    assert!(solver.last_info().unwrap().passes >= 2);
 }
 
 /// When Clarabel cannot run (here: the max-margin program of a problem without any
@@ -371,7 +371,7 @@ fn a_refusal_is_reported_with_its_reason() {
     let mut margin = ClarabelMargin::default();
     let sol = margin.solve(&p, None);
     assert_eq!(sol.status, Status::NumericalError);
-    let report = margin.last_report().expect("a report of the refused run");
+    let report = margin.last_info().expect("a report of the refused run");
     assert!(report.status.is_none());
     let why = report.refusal.as_deref().expect("a reason");
     assert!(why.starts_with("the max-margin conic form: ") && why.contains("no constraints"), "{why}");

@@ -7,7 +7,7 @@ use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
 use handforce_problems::{Deadline, InternalForceProblem, Outcome, RunLimits};
 use handforce_problems::{ForceSolver, Status};
 use handforce_solvers::newton::{
-    Armijo, Dogleg, FixedStep, FlowSettings, LineSearchSettings, Newton, NewtonFlow, NewtonLineSearch, NewtonReport,
+    Armijo, Dogleg, FixedStep, FlowSettings, LineSearchSettings, Newton, NewtonFlow, NewtonInfo, NewtonLineSearch,
     NewtonSettings, NewtonTrustRegion, NewtonWorkspace, StepRule,
 };
 use nalgebra::DVector;
@@ -189,7 +189,7 @@ fn solve_from<R: StepRule>(
     settings: &NewtonSettings<R>,
     p: &InternalForceProblem,
     y0: &DVector<f64>,
-) -> (NewtonReport, DVector<f64>) {
+) -> (NewtonInfo, DVector<f64>) {
     let mut ws = NewtonWorkspace::new(p);
     let mut y = y0.clone();
     let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };

@@ -13,7 +13,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use handforce_problems::{ContactLimits, ForceSolver, InternalForceProblem, Status};
-use handforce_solvers::qp::osqp::{OsqpQp, OsqpQpSettings, QpReport, QpStatus};
+use handforce_solvers::qp::osqp::{OsqpQp, OsqpQpSettings, QpInfo, QpStatus};
 use handforce_solvers::qp::{ForceBound, PolyhedralQp, QpError, QpFormulation, QpObjective};
 
 // ---------------------------------------------------------------- helpers
@@ -35,8 +35,8 @@ fn precise(objective: QpObjective) -> OsqpQpSettings {
     }
 }
 
-fn solve(settings: OsqpQpSettings, p: &InternalForceProblem) -> (handforce_problems::Solution, QpReport) {
-    OsqpQp::new(settings).expect("valid settings").solve_with_report(p, None)
+fn solve(settings: OsqpQpSettings, p: &InternalForceProblem) -> (handforce_problems::Solution, QpInfo) {
+    OsqpQp::new(settings).expect("valid settings").solve_with_info(p, None)
 }
 
 // ---------------------------------------------------------------- the polyhedron
@@ -266,7 +266,7 @@ fn qp_infeasible_but_truly_feasible_is_not_reported_infeasible() {
     };
     let mut solver = OsqpQp::new(settings).expect("valid settings");
     let sol = solver.solve(&p, None);
-    let rep = solver.last_report().unwrap();
+    let rep = solver.last_info().unwrap();
     assert_eq!(rep.status, QpStatus::PrimalInfeasible);
     assert!(rep.status.qp_infeasible());
     assert_eq!(sol.status, Status::NumericalError);
@@ -353,7 +353,7 @@ fn warm_start_and_workspace_reuse_give_the_same_answer() {
     ];
     for (k, (p, J_ref, fresh, start)) in seq.into_iter().enumerate() {
         let sol = solver.solve(p, start);
-        let rep = solver.last_report().unwrap();
+        let rep = solver.last_info().unwrap();
         assert_eq!(rep.reused_workspace, k > 0, "call {k}");
         assert_eq!(sol.status, Status::Optimal, "call {k}");
         let J = rep.objective.unwrap();
@@ -366,7 +366,7 @@ fn warm_start_and_workspace_reuse_give_the_same_answer() {
         OsqpQp::new(OsqpQpSettings { reuse_workspace: false, ..Default::default() }).expect("valid settings");
     solver.solve(&a, None);
     solver.solve(&a, None);
-    assert!(!solver.last_report().unwrap().reused_workspace);
+    assert!(!solver.last_info().unwrap().reused_workspace);
 }
 
 #[test]

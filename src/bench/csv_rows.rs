@@ -92,7 +92,7 @@ fn sci_or_empty<S: serde::Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S:
 }
 
 /// Records as CSV (RFC 4180 through the `csv` crate: names with commas or quotes are
-/// quoted; one row per (solver, instance); y omitted), the header from [`CsvRow`]'s fields.
+/// quoted; one row per (solver, instance); y omitted), the header from `CsvRow`'s fields.
 pub fn records_csv(records: &[BenchRecord]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
     if records.is_empty() {

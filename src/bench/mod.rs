@@ -141,9 +141,9 @@ pub fn run_set(
     registry: &Registry,
     progress: &mut dyn Progress,
 ) -> Result<Vec<BenchRecord>, Error> {
-    use handforce_problems::limits;
-    limits::count("repeat", config.repeat, limits::MAX_REPEAT)?;
-    limits::count("threads", config.threads, limits::MAX_THREADS)?;
+    use handforce_problems::bounds;
+    bounds::count("repeat", config.repeat, bounds::MAX_REPEAT)?;
+    bounds::count("threads", config.threads, bounds::MAX_THREADS)?;
     for n in &config.solvers {
         registry.get(n)?;
     }

@@ -274,8 +274,8 @@ fn problem_settings(p: &ProblemSpec) -> Result<ProblemSettings, ProblemError> {
 /// `[control]`: rate, substeps and gains (the hand's gains default to the object's).
 fn control(c: &ControlSpec) -> Result<Control, ProblemError> {
     positive("control.rate_hz", c.rate_hz)?;
-    crate::limits::positive_up_to("control.rate_hz", c.rate_hz, crate::limits::MAX_RATE_HZ)?;
-    crate::limits::count("control.substeps", c.substeps, crate::limits::MAX_SUBSTEPS)?;
+    crate::bounds::positive_up_to("control.rate_hz", c.rate_hz, crate::bounds::MAX_RATE_HZ)?;
+    crate::bounds::count("control.substeps", c.substeps, crate::bounds::MAX_SUBSTEPS)?;
     if c.substeps == 0 {
         return Err(inv("control.substeps", "must be >= 1"));
     }
@@ -305,7 +305,7 @@ fn control(c: &ControlSpec) -> Result<Control, ProblemError> {
 /// `[task]`: the ellipse (duration, semi-axes, two orthogonal unit axes).
 fn task(t: &TaskSpec) -> Result<TaskSettings, ProblemError> {
     positive("task.duration_s", t.duration_s)?;
-    crate::limits::positive_up_to("task.duration_s", t.duration_s, crate::limits::MAX_DURATION_S)?;
+    crate::bounds::positive_up_to("task.duration_s", t.duration_s, crate::bounds::MAX_DURATION_S)?;
     positive("task.semi_axes_m[0]", t.semi_axes_m[0])?;
     positive("task.semi_axes_m[1]", t.semi_axes_m[1])?;
     let axis_a = unit("task.axis_a", &t.axis_a)?;

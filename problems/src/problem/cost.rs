@@ -8,8 +8,8 @@ use nalgebra::{DMatrix, DVector};
 use super::{ConstraintKind, ContactBlock, InternalForceProblem, TightLimit};
 
 /// Most rows of one contact block: 3 force and 3 moment components
-/// ([`crate::limits::MAX_CONTACT_COMPONENTS`] each).
-const MAX_BLOCK: usize = 2 * crate::limits::MAX_CONTACT_COMPONENTS;
+/// ([`crate::bounds::MAX_CONTACT_COMPONENTS`] each).
+const MAX_BLOCK: usize = 2 * crate::bounds::MAX_CONTACT_COMPONENTS;
 
 /// Scratch space for [`InternalForceProblem`] evaluations; build once, reuse for every call.
 #[derive(Debug, Clone)]

@@ -215,7 +215,7 @@ pub struct SolveLimits {
 impl SolveLimits {
     /// The default wall-clock limit of one solve, seconds: far above any built-in instance
     /// (whose slowest solves take well under a second) and low enough that a run on an
-    /// instance at the input limits ([`crate::limits`]) ends.
+    /// instance at the input limits ([`crate::bounds`]) ends.
     pub const DEFAULT_TIME_LIMIT: f64 = 10.0;
 
     /// Limits with this time limit (checked) and no iteration budget.

@@ -1,8 +1,8 @@
 //! Validation of [`ProblemData`]: every field checked, errors that name it.
 
 use super::{ContactLimits, InternalForceProblem, ProblemData, TendonLimits};
+use crate::bounds;
 use crate::error::ProblemError;
-use crate::limits;
 pub use crate::mechanics::distribution::numerical_rank;
 use crate::number::fmt_num;
 
@@ -32,22 +32,22 @@ impl InternalForceProblem {
     /// Errors name the offending field: non-finite numbers, indices outside fbar, a basis
     /// whose row count differs from `particular`, `kappa <= 0`, `mu <= 0`, `f_min > f_max`,
     /// non-positive weights, and an internal basis E without full column rank. Sizes are
-    /// bounded first ([`crate::limits`]): N, e and N e, and at most three distinct force and
+    /// bounded first ([`crate::bounds`]): N, e and N e, and at most three distinct force and
     /// three distinct moment indices per contact (a contact transmits one wrench), so that
     /// the evaluator's memory stays proportional to the data.
     pub fn new(data: ProblemData) -> Result<Self, ProblemError> {
         let n = data.particular.len();
         let e = data.internal_basis.ncols();
-        if n > limits::MAX_COMPONENTS {
+        if n > bounds::MAX_COMPONENTS {
             return Err(ProblemError::invalid(
                 "particular",
-                format!("{n} components, at most {}", limits::MAX_COMPONENTS),
+                format!("{n} components, at most {}", bounds::MAX_COMPONENTS),
             ));
         }
-        if e > limits::MAX_FREE || n.saturating_mul(e) > limits::MAX_BASIS_ENTRIES {
+        if e > bounds::MAX_FREE || n.saturating_mul(e) > bounds::MAX_BASIS_ENTRIES {
             return Err(ProblemError::invalid(
                 "internal_basis",
-                format!("{n} x {e}: at most {} columns and {} entries", limits::MAX_FREE, limits::MAX_BASIS_ENTRIES),
+                format!("{n} x {e}: at most {} columns and {} entries", bounds::MAX_FREE, bounds::MAX_BASIS_ENTRIES),
             ));
         }
         for (i, v) in data.particular.iter().enumerate() {
@@ -103,7 +103,7 @@ fn validate_contact(c: usize, ct: &ContactLimits, n: usize) -> Result<(), Proble
     if ct.force.is_empty() {
         return Err(ProblemError::invalid(f("force"), "must list at least one index"));
     }
-    let most = limits::MAX_CONTACT_COMPONENTS;
+    let most = bounds::MAX_CONTACT_COMPONENTS;
     for (what, list) in [("force", &ct.force), ("moment", &ct.moment)] {
         if list.len() > most {
             return Err(ProblemError::invalid(f(what), format!("{} indices, at most {most} (one wrench)", list.len())));

@@ -61,9 +61,9 @@ use super::controller::{connection_margins, reference_distribution, solve_warm, 
 use super::flow::{euler_step, FlowWorkspace, YLaw};
 use super::plant::{contact_events, evaluate, Drive, Layout};
 use super::recording::{ContactEvents, Recording, TickRecord};
+use crate::bounds;
 use crate::error::ProblemError;
 use crate::hand::Hand;
-use crate::limits;
 use crate::mechanics::dynamics::{lie_rk4_step, LieState};
 use crate::problem::solver::{ForceSolver, Outcome, Solution};
 use crate::problem::{InternalForceProblem, Provenance};
@@ -104,15 +104,15 @@ impl SimulationOptions {
         }
     }
 
-    /// Check the options against [`crate::limits`]: rate in (0, 100 kHz], duration in
+    /// Check the options against [`crate::bounds`]: rate in (0, 100 kHz], duration in
     /// (0, 3600 s], substeps in 1..=1000, at most 10^6 ticks and 2 10^7 integration steps.
     pub fn validate(&self) -> Result<(), ProblemError> {
-        limits::positive_up_to("rate_hz", self.rate_hz, limits::MAX_RATE_HZ)?;
-        limits::positive_up_to("duration", self.duration, limits::MAX_DURATION_S)?;
-        limits::count("substeps", self.substeps, limits::MAX_SUBSTEPS)?;
+        bounds::positive_up_to("rate_hz", self.rate_hz, bounds::MAX_RATE_HZ)?;
+        bounds::positive_up_to("duration", self.duration, bounds::MAX_DURATION_S)?;
+        bounds::count("substeps", self.substeps, bounds::MAX_SUBSTEPS)?;
         let ticks = self.ticks().max(1);
-        limits::count("ticks (duration x rate)", ticks, limits::MAX_TICKS)?;
-        limits::count("integration steps (ticks x substeps)", ticks.saturating_mul(self.substeps), limits::MAX_STEPS)
+        bounds::count("ticks (duration x rate)", ticks, bounds::MAX_TICKS)?;
+        bounds::count("integration steps (ticks x substeps)", ticks.saturating_mul(self.substeps), bounds::MAX_STEPS)
     }
 
     /// Number of control ticks, `round(duration * rate_hz)` (saturating).

@@ -23,7 +23,7 @@ use nalgebra::DVector;
 use handforce_problems::problem::conic::ConicForm;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits, Solution};
 
-use super::{ClarabelCache, ClarabelReport, ClarabelSettings};
+use super::{ClarabelCache, ClarabelInfo, ClarabelSettings};
 use crate::registry::Registered;
 use crate::settings::SettingsError;
 
@@ -87,7 +87,7 @@ pub struct ClarabelMargin {
     settings: ClarabelMarginSettings,
     last_margin: Option<f64>,
     last_upper_bound: Option<f64>,
-    last_report: Option<ClarabelReport>,
+    last_info: Option<ClarabelInfo>,
     cache: ClarabelCache,
     /// The program [`ForceSolver::prepare`] built, or why it could not be built.
     prepared: Option<Result<ConicForm, String>>,
@@ -116,8 +116,8 @@ impl ClarabelMargin {
 
     /// Clarabel's numbers for the last solve (`None` before the first or when the
     /// program could not be built).
-    pub fn last_report(&self) -> Option<&ClarabelReport> {
-        self.last_report.as_ref()
+    pub fn last_info(&self) -> Option<&ClarabelInfo> {
+        self.last_info.as_ref()
     }
 
     /// Solve the max-margin program and return the solution with `s*`, with a new Clarabel
@@ -166,7 +166,7 @@ impl ForceSolver for ClarabelMargin {
     fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
         self.last_margin = None;
         self.last_upper_bound = None;
-        self.last_report = None;
+        self.last_info = None;
         self.y = DVector::zeros(problem.dim());
         self.prepared = Some(match ConicForm::max_margin(problem) {
             Ok(form) => {
@@ -182,16 +182,16 @@ impl ForceSolver for ClarabelMargin {
         let form = match self.prepared.take() {
             Some(Ok(form)) => form,
             Some(Err(reason)) => {
-                self.last_report = Some(ClarabelReport::refused(reason));
+                self.last_info = Some(ClarabelInfo::refused(reason));
                 return Run::new(Outcome::NumericalError, 0);
             }
             None => return Run::new(Outcome::NumericalError, 0),
         };
         let run = self.cache.solve(&form, self.settings.clarabel.max_iter, limits);
-        self.last_report = Some(run.report.clone());
+        self.last_info = Some(run.info.clone());
         self.y = form.extract_y(&run.x);
         let achieved = if self.y.iter().all(|v| v.is_finite()) { problem.assess(&self.y).min_margin } else { f64::NAN };
-        let upper = -run.report.dual_objective;
+        let upper = -run.info.dual_objective;
         let (outcome, margin) = match run.outcome(-achieved, &self.settings.clarabel) {
             Outcome::Converged if achieved.is_finite() => {
                 if upper < -self.settings.infeasibility_tolerance {
@@ -207,7 +207,7 @@ impl ForceSolver for ClarabelMargin {
         };
         self.last_margin = margin;
         self.last_upper_bound = margin.map(|_| upper);
-        Run { outcome, iterations: run.iterations, passes: Some(run.report.passes) }
+        Run { outcome, iterations: run.iterations, passes: Some(run.info.passes) }
     }
 
     fn y(&self) -> &DVector<f64> {

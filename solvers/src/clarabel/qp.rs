@@ -22,8 +22,8 @@
 //! problem's infeasibility (a margin between 0 and kappa may still exist): it is reported as a
 //! numerical error, as `osqp-qp` does.
 //!
-//! As for every solver, the returned [`Solution::objective`] is V(y) (eq. 30) at the QP's
-//! minimiser, via [`Solution::assess`].
+//! As for every solver, the returned [`Solution::objective`](handforce_problems::Solution::objective) is V(y) (eq. 30) at the QP's
+//! minimiser, via [`Solution::assess`](handforce_problems::Solution::assess).
 
 #![allow(non_snake_case)]
 
@@ -32,7 +32,7 @@ use nalgebra::{DMatrix, DVector};
 use handforce_problems::problem::conic::ConicForm;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
-use super::{ClarabelCache, ClarabelData, ClarabelReport, ClarabelSettings};
+use super::{ClarabelCache, ClarabelData, ClarabelInfo, ClarabelSettings};
 use crate::qp::{quadratic_value, QpFormulation};
 use crate::registry::Registered;
 use crate::settings::SettingsError;
@@ -85,7 +85,7 @@ type Program = (ConicForm, DMatrix<f64>, DVector<f64>, f64);
 #[derive(Debug, Clone, Default)]
 pub struct ClarabelQp {
     settings: ClarabelQpSettings,
-    last_report: Option<ClarabelReport>,
+    last_info: Option<ClarabelInfo>,
     last_objective: Option<f64>,
     cache: ClarabelCache,
     /// The program [`ForceSolver::prepare`] built: the form and J's `P`, `q` and constant,
@@ -110,8 +110,8 @@ impl ClarabelQp {
     }
 
     /// Clarabel's numbers for the last solve.
-    pub fn last_report(&self) -> Option<&ClarabelReport> {
-        self.last_report.as_ref()
+    pub fn last_info(&self) -> Option<&ClarabelInfo> {
+        self.last_info.as_ref()
     }
 
     /// J at the last returned y (with the regularisation), when Clarabel converged.
@@ -143,7 +143,7 @@ impl ForceSolver for ClarabelQp {
     /// solve, updated, when a start is given and the structure allows (module docs of
     /// [`super`]); the start's values are ignored (Clarabel has no warm start).
     fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
-        self.last_report = None;
+        self.last_info = None;
         self.last_objective = None;
         self.y = DVector::zeros(problem.dim());
         self.prepared = Some(match ConicForm::within_kappa(problem) {
@@ -163,7 +163,7 @@ impl ForceSolver for ClarabelQp {
         let (form, P, q, constant) = match self.prepared.take() {
             Some(Ok(prepared)) => prepared,
             Some(Err(reason)) => {
-                self.last_report = Some(ClarabelReport::refused(reason));
+                self.last_info = Some(ClarabelInfo::refused(reason));
                 return Run::new(Outcome::NumericalError, 0);
             }
             None => return Run::new(Outcome::NumericalError, 0),
@@ -180,8 +180,8 @@ impl ForceSolver for ClarabelQp {
             o @ (Outcome::MaxIterations | Outcome::TimeLimit) => o,
             _ => Outcome::NumericalError,
         };
-        self.last_report = Some(run.report.clone());
-        Run { outcome, iterations: run.iterations, passes: Some(run.report.passes) }
+        self.last_info = Some(run.info.clone());
+        Run { outcome, iterations: run.iterations, passes: Some(run.info.passes) }
     }
 
     fn y(&self) -> &DVector<f64> {

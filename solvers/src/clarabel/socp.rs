@@ -67,7 +67,7 @@
 //! solve builds every pass afresh, as a one-off solve would, and keeps nothing: a solver
 //! built to be updated keeps its explicit zeros, and built that way 2 of the 100 `scale-f2`
 //! instances ended cold in numerical error (0 as one-off builds). The passes and how many of them reused a solver are in
-//! [`ClarabelReport::passes`] and [`ClarabelReport::reused`].
+//! [`ClarabelInfo::passes`] and [`ClarabelInfo::reused`].
 //!
 //! On every built-in set, pass 2 is certified on almost every instance (V to ~1e-12
 //! relative, y to ~1e-6 against Newton). Iterations are summed over the passes. `prepare`
@@ -90,7 +90,7 @@
 
 use nalgebra::DVector;
 
-use super::{ClarabelCache, ClarabelReport, ClarabelSettings};
+use super::{ClarabelCache, ClarabelInfo, ClarabelSettings};
 use crate::registry::Registered;
 use crate::settings::SettingsError;
 use handforce_problems::problem::conic::{ConicForm, SquareOfV, TermScale};
@@ -166,7 +166,7 @@ impl Default for ClarabelSocpSettings {
 #[derive(Debug, Clone, Default)]
 pub struct ClarabelSocp {
     settings: ClarabelSocpSettings,
-    last_report: Option<ClarabelReport>,
+    last_info: Option<ClarabelInfo>,
     /// The Clarabel solver of the estimate pass (uniform scales, loose tolerance).
     estimate: ClarabelCache,
     /// The Clarabel solver of the tight passes (rescaled forms, tight tolerances).
@@ -203,8 +203,8 @@ impl ClarabelSocp {
 
     /// Clarabel's numbers for the last pass of the last solve (`None` before the first, or
     /// when the problem had no constraint or its conic form could not be built).
-    pub fn last_report(&self) -> Option<&ClarabelReport> {
-        self.last_report.as_ref()
+    pub fn last_info(&self) -> Option<&ClarabelInfo> {
+        self.last_info.as_ref()
     }
 }
 
@@ -271,7 +271,7 @@ impl ForceSolver for ClarabelSocp {
     /// start is given ("Reuse along a trajectory"); the start's values are ignored (Clarabel
     /// has no warm start).
     fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&DVector<f64>>) {
-        self.last_report = None;
+        self.last_info = None;
         self.y = DVector::zeros(problem.dim());
         if problem.num_constraints() == 0 {
             self.prepared = None;
@@ -301,7 +301,7 @@ impl ForceSolver for ClarabelSocp {
         let mut estimate_value = first.estimate_value;
         let mut form = first.form;
         // the certified pass, or else the pass with the lowest V(y) (reported as not converged)
-        let mut best: Option<(Outcome, DVector<f64>, ClarabelReport, f64)> = None;
+        let mut best: Option<(Outcome, DVector<f64>, ClarabelInfo, f64)> = None;
         let mut refusal: Option<String> = None;
         let mut stopped = None;
         for pass in 0..=self.settings.max_rescales {
@@ -325,7 +325,7 @@ impl ForceSolver for ClarabelSocp {
             let run = cache.solve(&f, settings.max_iter, &budget);
             iterations += run.iterations;
             passes += 1;
-            reused += run.report.reused;
+            reused += run.info.reused;
             let y = f.extract_y(&run.x);
             let value = value_at(problem, &y);
             // min V is always feasible (V is finite everywhere): an infeasibility
@@ -342,7 +342,7 @@ impl ForceSolver for ClarabelSocp {
                 Some((_, _, _, v)) => value.is_finite() && (v.is_nan() || value < *v),
             };
             if outcome == Outcome::Converged || better {
-                best = Some((outcome, y.clone(), run.report, value));
+                best = Some((outcome, y.clone(), run.info, value));
             }
             if outcome == Outcome::Converged {
                 break;
@@ -373,7 +373,7 @@ impl ForceSolver for ClarabelSocp {
             Some((outcome, y, mut report, _)) => {
                 report.passes = passes;
                 report.reused = reused;
-                self.last_report = Some(report);
+                self.last_info = Some(report);
                 self.y = y;
                 match (outcome, stopped) {
                     (Outcome::Converged, _) => Outcome::Converged,
@@ -382,7 +382,7 @@ impl ForceSolver for ClarabelSocp {
                 }
             }
             None => {
-                self.last_report = refusal.map(ClarabelReport::refused);
+                self.last_info = refusal.map(ClarabelInfo::refused);
                 Outcome::NumericalError
             }
         };

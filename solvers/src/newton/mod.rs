@@ -188,7 +188,7 @@ pub type NewtonTrustRegion = Newton<Dogleg>;
 
 /// How an in-place Newton solve ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NewtonReport {
+pub struct NewtonInfo {
     /// Converged, MaxIterations, TimeLimit or NumericalError.
     pub outcome: Outcome,
     /// Step attempts (accepted or rejected).
@@ -203,7 +203,7 @@ pub struct NewtonReport {
     pub evaluations: usize,
 }
 
-impl NewtonReport {
+impl NewtonInfo {
     /// A numerical failure after `iterations` iterations.
     fn failed(iterations: usize) -> Self {
         Self { outcome: Outcome::NumericalError, iterations, value: f64::NAN, lambda2: f64::NAN, evaluations: 0 }
@@ -359,18 +359,18 @@ impl<R: StepRule> Newton<R> {
         problem: &InternalForceProblem,
         y: &mut DVector<f64>,
         limits: &RunLimits,
-    ) -> NewtonReport {
+    ) -> NewtonInfo {
         let rule = &settings.rule;
         let max_iterations = limits.iterations(settings.max_iterations);
         let mut state = rule.start();
         let Some(mut point) = ws.newton_point(problem, y) else {
-            return NewtonReport::failed(0);
+            return NewtonInfo::failed(0);
         };
         let full_steps = settings.full_step_stop && rule.takes_full_steps();
         let mut k = 0;
         let mut evaluations = 1;
         loop {
-            let report = |outcome, k, p: NewtonPoint| NewtonReport {
+            let info = |outcome, k, p: NewtonPoint| NewtonInfo {
                 outcome,
                 iterations: k,
                 value: p.value,
@@ -378,18 +378,18 @@ impl<R: StepRule> Newton<R> {
                 evaluations,
             };
             if decrement_small(point.lambda2, point.value, settings.tolerance) {
-                return report(Outcome::Converged, k, point);
+                return info(Outcome::Converged, k, point);
             }
             if k == max_iterations {
-                return report(Outcome::MaxIterations, k, point);
+                return info(Outcome::MaxIterations, k, point);
             }
             if limits.deadline.expired() {
-                return report(Outcome::TimeLimit, k, point);
+                return info(Outcome::TimeLimit, k, point);
             }
             k += 1;
             if full_steps && decrement_small(point.lambda2, point.value, FULL_STEP_WINDOW) {
                 if let Some(p) = ws.full_step(problem, y, point, settings.tolerance) {
-                    return report(Outcome::Converged, k, p);
+                    return info(Outcome::Converged, k, p);
                 }
             }
             match rule.step(&mut state, ws, problem, y, point) {
@@ -398,10 +398,10 @@ impl<R: StepRule> Newton<R> {
                         point = p;
                         evaluations += 1;
                     }
-                    None => return NewtonReport::failed(k),
+                    None => return NewtonInfo::failed(k),
                 },
                 Step::Rejected => {}
-                Step::Stop(outcome) => return report(outcome, k, point),
+                Step::Stop(outcome) => return info(outcome, k, point),
             }
         }
     }
@@ -438,8 +438,8 @@ where
         if self.cold {
             ws.cold_start(problem, &mut self.y);
         }
-        let report = Self::solve_in_place(&self.settings, ws, problem, &mut self.y, limits);
-        Run::new(report.outcome, report.iterations)
+        let info = Self::solve_in_place(&self.settings, ws, problem, &mut self.y, limits);
+        Run::new(info.outcome, info.iterations)
     }
 
     fn y(&self) -> &DVector<f64> {

@@ -79,7 +79,7 @@
 //! almost linear program) and [`QpObjective::MinForceNorm`] (`1/2 ||fbar||^2`) are kept for
 //! comparison. `reg` ([`QpFormulation::regularization`], default 1e-9) only matters for them.
 //!
-//! J is reported in the OSQP adapter's `QpReport::objective`; the returned [`Solution::objective`](handforce_problems::Solution::objective) is the
+//! J is reported in the OSQP adapter's `QpInfo::objective`; the returned [`Solution::objective`](handforce_problems::Solution::objective) is the
 //! barrier cost V(y) of eq. (30) at the QP's minimiser, via [`Solution::assess`](handforce_problems::Solution::assess), so that
 //! every solver is judged by the same yardstick.
 //! [`QpObjective::quadratic`] gives J alone, for solvers of the same objective under other

@@ -104,7 +104,7 @@ pub fn fastest_per_set(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<Fas
 }
 
 /// The opening paragraph: one sentence per finding, generated from the records and the
-/// trajectory (the fastest solver per set is the table of [`fastest_per_set`]).
+/// trajectory (the fastest solver per set is the table of `fastest_per_set`).
 pub fn findings(inputs: &ReportInputs) -> Vec<String> {
     let mut out = Vec::new();
     let records = &inputs.records;

@@ -13,7 +13,7 @@ use crate::settings::{open_interval, positive, SettingsError};
 /// `V(y + t d) <= V(y) - c1 t lambda^2` (the Armijo condition). V is convex and C2, so this
 /// converges globally, and quadratically once full steps are accepted.
 ///
-/// **Expansion.** When the full step decreases V by more than [`EXPANSION_RATIO`] times the
+/// **Expansion.** When the full step decreases V by more than `EXPANSION_RATIO` times the
 /// quadratic model's `lambda^2 / 2`, V is steeper than its model along d and its minimum
 /// along the ray lies beyond t = 1: then t = 2, 4, ... up to `expand` are tried while V keeps
 /// decreasing, and the best is taken. This is what a barrier `1/(2 s^2)` needs far from y*:

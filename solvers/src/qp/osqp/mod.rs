@@ -16,7 +16,7 @@
 //! problem may well be feasible (the test suite has such an instance). `max_iterations` would
 //! be false too (no limit was hit). The honest reading is "the baseline gave up without a
 //! point", which is what `numerical_error` ("a solver that gave up") stands for; the precise
-//! reason, [`QpStatus::PrimalInfeasible`], is kept in [`OsqpQp::last_report`]. In that case
+//! reason, [`QpStatus::PrimalInfeasible`], is kept in [`OsqpQp::last_info`]. In that case
 //! the returned y is the start (when given and valid) or y = 0, i.e. fbar = f_p.
 //!
 //! # OSQP settings, from a work-precision sweep
@@ -85,7 +85,7 @@
 //! `start = Some(y0)` the solve is warm, `osqp_warm_start(x0, lambda0)` with `x0` from y0 and
 //! `lambda0` the multipliers the previous call returned if it had exactly these rows (same
 //! [`crate::qp::QpRow`] list: the same contacts and tendons, as on consecutive ticks), zero
-//! otherwise ([`QpReport::warm_duals`] says which), and rho stays where the previous solve
+//! otherwise ([`QpInfo::warm_duals`] says which), and rho stays where the previous solve
 //! adapted it; with `start = None` the solve is cold, even on a reused workspace, so that
 //! `None` never depends on history: the duals zero, rho back to its initial value, and the
 //! primal at the forces in the middle of every limit projected on E
@@ -97,7 +97,7 @@
 //! above was taken from x = 0.
 //! `prepare` builds the QP data (whitening included) and calls `osqp::Problem::new` (or
 //! the update) and the warm start: the harness times it as `setup_seconds`; `run` is
-//! `osqp::Problem::solve` (ADMM and polishing), timed as `solve_seconds`. The residuals in [`QpReport`] are
+//! `osqp::Problem::solve` (ADMM and polishing), timed as `solve_seconds`. The residuals in [`QpInfo`] are
 //! OSQP's, in its variables (the dual residual of the whitened problem is `L^-1` times the
 //! one in y).
 
@@ -108,138 +108,19 @@ use std::time::Duration;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{PolyhedralQp, QpError, QpFormulation, QpRow};
+use super::{PolyhedralQp, QpError, QpRow};
 use crate::registry::Registered;
-use crate::settings::{nonnegative, positive, SettingsError};
+use crate::settings::SettingsError;
 use handforce_problems::{ForceSolver, InternalForceProblem, Outcome, Run, RunLimits, Solution};
+
+mod settings;
+pub use settings::OsqpQpSettings;
 
 /// The QP's errors, under the name this adapter has always used.
 pub type OsqpQpError = QpError;
 
 /// OSQP's infinity (`OSQP_INFTY` in its `constants.h`): bounds beyond it are treated as absent.
 pub const OSQP_INFINITY: f64 = 1e30;
-
-/// Settings of [`OsqpQp`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OsqpQpSettings {
-    /// OSQP's absolute tolerance `eps_abs`: rows in N, the dual residual in units of J (per
-    /// unit of the whitened x). Default 1e-4 (module docs: the sweep).
-    pub eps_abs: f64,
-    /// OSQP's relative tolerance `eps_rel`. Default 1e-4.
-    pub eps_rel: f64,
-    /// OSQP's initial ADMM step rho. Default 0.1 (OSQP's own).
-    pub rho: f64,
-    /// Iterations of OSQP's Ruiz equilibration of the KKT matrix; `None` (or 0) turns it off.
-    /// Default 10 (OSQP's own).
-    pub scaling_iterations: Option<u32>,
-    /// Adapt rho every this many ADMM iterations (OSQP's `adaptive_rho_interval`); `None`
-    /// keeps rho fixed. Set explicitly: OSQP 0.6 is built with profiling, and its automatic
-    /// interval depends on the measured setup time, which makes iteration counts vary from
-    /// run to run. Default every 25 iterations.
-    pub adaptive_rho_interval: Option<u32>,
-    /// Check the termination criteria every this many iterations (OSQP's `check_termination`,
-    /// so iteration counts are multiples of it). Default 25 (OSQP's own).
-    pub check_termination: u32,
-    /// OSQP's ADMM iteration limit. Default 4000.
-    pub max_iter: u32,
-    /// Polish the ADMM solution (solve the KKT system of the guessed active set). Default on.
-    pub polish: bool,
-    /// The QP itself: force bound, objective, regularisation.
-    pub formulation: QpFormulation,
-    /// Keep OSQP's workspace between calls and update it in place when the dimensions match.
-    /// Default on.
-    pub reuse_workspace: bool,
-    /// Solve in whitened variables `x = L^T y`, `P = L L^T` (module docs); falls back to y
-    /// when P is not numerically positive definite or badly conditioned (`Whitened::new`).
-    /// Default on.
-    pub whiten: bool,
-}
-
-impl Default for OsqpQpSettings {
-    fn default() -> Self {
-        Self {
-            eps_abs: 1e-4,
-            eps_rel: 1e-4,
-            rho: 0.1,
-            scaling_iterations: Some(10),
-            adaptive_rho_interval: Some(25),
-            check_termination: 25,
-            max_iter: 4000,
-            polish: true,
-            formulation: QpFormulation::default(),
-            reuse_workspace: true,
-            whiten: true,
-        }
-    }
-}
-
-impl OsqpQpSettings {
-    /// These settings with `eps_abs = eps_rel = tol` (the tolerance knob of
-    /// [`crate::registry::SolverEntry::with_tolerance`]).
-    pub fn with_tolerance(self, tol: f64) -> Self {
-        Self { eps_abs: tol, eps_rel: tol, ..self }
-    }
-
-    /// Check every setting: tolerances finite and >= 0, not both zero; `rho` finite and > 0;
-    /// `formulation.regularization` finite and >= 0; the iteration counts within OSQP's C
-    /// `int` (and >= 1 where 0 has no meaning). The error names the setting that failed.
-    pub fn validate(&self) -> Result<(), SettingsError> {
-        nonnegative("eps_abs", self.eps_abs)?;
-        nonnegative("eps_rel", self.eps_rel)?;
-        if self.eps_abs == 0.0 && self.eps_rel == 0.0 {
-            return Err(SettingsError::new("eps_abs", "eps_abs and eps_rel cannot both be 0"));
-        }
-        nonnegative("regularization", self.formulation.regularization)?;
-        positive("rho", self.rho)?;
-        let c_int = |field: &'static str, v: Option<u32>, zero_ok: bool| match v {
-            Some(k) if k > i32::MAX as u32 || (k == 0 && !zero_ok) => Err(SettingsError::new(
-                field,
-                format!("must be in {}..={}, found {k}", if zero_ok { 0 } else { 1 }, i32::MAX),
-            )),
-            _ => Ok(()),
-        };
-        c_int("scaling_iterations", self.scaling_iterations, true)?;
-        c_int("adaptive_rho_interval", self.adaptive_rho_interval, false)?;
-        c_int("check_termination", Some(self.check_termination), false)?;
-        // OSQP takes max_iter as a C int: larger values panic on 32-bit targets.
-        c_int("max_iter", Some(self.max_iter), false)?;
-        Ok(())
-    }
-
-    /// Every setting as `name = value` pairs, for settings tables.
-    pub fn describe(&self) -> Vec<(&'static str, String)> {
-        let f = &self.formulation;
-        vec![
-            ("objective", format!("{:?}, regularisation {:e}", f.objective, f.regularization)),
-            ("force bound", format!("{:?}", f.force_bound)),
-            ("eps_abs / eps_rel", format!("{:e} / {:e}", self.eps_abs, self.eps_rel)),
-            ("rho", self.rho.to_string()),
-            ("adaptive rho", self.adaptive_rho_interval.map_or("off".into(), |k| format!("every {k} iterations"))),
-            ("scaling", self.scaling_iterations.map_or("off".into(), |k| format!("{k} Ruiz passes"))),
-            ("check termination", format!("every {} iterations", self.check_termination)),
-            ("max_iter", self.max_iter.to_string()),
-            ("polish", self.polish.to_string()),
-            ("reuse workspace", self.reuse_workspace.to_string()),
-            ("variables", if self.whiten { "whitened, x = L^T y (P = L L^T)" } else { "y" }.into()),
-            ("warm start", "primal from the start, duals of the previous call when its rows match".into()),
-        ]
-    }
-
-    fn osqp(&self) -> ::osqp::Settings {
-        ::osqp::Settings::default()
-            .verbose(false)
-            .eps_abs(self.eps_abs)
-            .eps_rel(self.eps_rel)
-            .rho(self.rho)
-            .scaling(self.scaling_iterations.filter(|&k| k > 0))
-            .adaptive_rho(self.adaptive_rho_interval.is_some())
-            .adaptive_rho_interval(self.adaptive_rho_interval)
-            .check_termination(Some(self.check_termination))
-            .max_iter(self.max_iter)
-            .polish(self.polish)
-            .warm_start(true)
-    }
-}
 
 /// P's upper triangle in OSQP's CSC form, dense (explicit zeros kept).
 fn P_csc(qp: &PolyhedralQp) -> ::osqp::CscMatrix<'static> {
@@ -374,7 +255,7 @@ impl QpStatus {
 
 /// What the last [`OsqpQp`] solve did, beyond the [`Solution`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct QpReport {
+pub struct QpInfo {
     /// OSQP's status.
     pub status: QpStatus,
     /// J(y) at the returned y when OSQP returned a point (QP objective, not V).
@@ -422,7 +303,7 @@ pub struct OsqpQp {
     settings: OsqpQpSettings,
     cache: Option<Cached>,
     previous: Option<Previous>,
-    last: Option<QpReport>,
+    last: Option<QpInfo>,
     /// What [`ForceSolver::prepare`] left for [`ForceSolver::run`].
     prepared: Option<Prepared>,
     y: DVector<f64>,
@@ -430,9 +311,9 @@ pub struct OsqpQp {
 
 /// The state between [`ForceSolver::prepare`] and [`ForceSolver::run`].
 enum Prepared {
-    /// Nothing to iterate: the answer and its report are known (a formulation error, a
+    /// Nothing to iterate: the answer and its info are known (a formulation error, a
     /// refused setup, no free variable).
-    Done(DVector<f64>, Box<QpReport>),
+    Done(DVector<f64>, Box<QpInfo>),
     /// OSQP is set up (its workspace built or updated, its iterates warm started).
     Ready {
         qp: Box<PolyhedralQp>,
@@ -477,26 +358,26 @@ impl OsqpQp {
         &self.settings
     }
 
-    /// The report of the last solve, if any.
-    pub fn last_report(&self) -> Option<&QpReport> {
+    /// OSQP's numbers for the last solve, if any.
+    pub fn last_info(&self) -> Option<&QpInfo> {
         self.last.as_ref()
     }
 
-    /// Solve and return the report too (also kept in [`Self::last_report`], which is how the
+    /// Solve and return the report too (also kept in [`Self::last_info`], which is how the
     /// [`ForceSolver::solve`] path exposes it).
-    pub fn solve_with_report(
+    pub fn solve_with_info(
         &mut self,
         problem: &InternalForceProblem,
         start: Option<&DVector<f64>>,
-    ) -> (Solution, QpReport) {
+    ) -> (Solution, QpInfo) {
         let solution = self.solve(problem, start);
-        let report = self.last.clone().expect("every run leaves a report");
-        (solution, report)
+        let info = self.last.clone().expect("every run leaves its info");
+        (solution, info)
     }
 
-    /// The report of a run that never reached OSQP's iterations.
-    fn failed(err: OsqpQpError, rows: usize) -> QpReport {
-        QpReport {
+    /// The info of a run that never reached OSQP's iterations.
+    fn failed(err: OsqpQpError, rows: usize) -> QpInfo {
+        QpInfo {
             status: QpStatus::Failed(err),
             objective: None,
             duals: None,
@@ -523,7 +404,7 @@ impl OsqpQp {
         if e == 0 {
             // Nothing to choose: the QP is feasible iff every row holds at y = ().
             let feasible = qp.u.iter().all(|&ur| ur >= 0.0);
-            let report = QpReport {
+            let info = QpInfo {
                 status: if feasible { QpStatus::TrivialFeasible } else { QpStatus::TrivialInfeasible },
                 objective: feasible.then_some(qp.constant),
                 duals: feasible.then(|| DVector::zeros(m)),
@@ -535,7 +416,7 @@ impl OsqpQp {
                 reused_workspace: false,
                 warm_duals: false,
             };
-            return Prepared::Done(DVector::zeros(0), Box::new(report));
+            return Prepared::Done(DVector::zeros(0), Box::new(info));
         }
 
         let white = if self.settings.whiten { Whitened::new(&qp) } else { None };
@@ -590,8 +471,8 @@ impl OsqpQp {
     }
 
     /// Run OSQP on what [`Self::prepare_inner`] set up, under `limits` (OSQP's own time and
-    /// iteration limits); the answer and its report.
-    fn run_inner(&mut self, prepared: Prepared, limits: &RunLimits) -> (DVector<f64>, QpReport) {
+    /// iteration limits); the answer and its info.
+    fn run_inner(&mut self, prepared: Prepared, limits: &RunLimits) -> (DVector<f64>, QpInfo) {
         let (qp, white, fallback, reuse, warm_duals) = match prepared {
             Prepared::Done(y, report) => return (y, *report),
             Prepared::Ready { qp, white, fallback, reuse, warm_duals } => (qp, white, fallback, reuse, warm_duals),
@@ -620,7 +501,7 @@ impl OsqpQp {
             ::osqp::Status::NonConvex(_) => (QpStatus::NonConvex, None),
             _ => (QpStatus::Failed(OsqpQpError::Setup("unknown OSQP status".into())), None),
         };
-        let mut report = QpReport {
+        let mut report = QpInfo {
             status: qp_status,
             objective: None,
             duals: None,
