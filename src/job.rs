@@ -169,6 +169,20 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
             r.set = t.name.clone();
         }
     }
+    // every solver on a per-tick budget along the same ticks (real-time iteration)
+    let mut budget = None;
+    if let (Some(t), Some(traj)) = (motion, &trajectory) {
+        let n = t.problems.len().min(warm_ticks).min(traj.time_s.len());
+        let ticks = crate::budget::Ticks { set: &t.name, problems: &t.problems[..n], time_s: &traj.time_s[..n] };
+        budget = Some(crate::budget::budget_data(
+            ticks,
+            &job.solvers,
+            &crate::budget::Budget::report_set(),
+            &job.limits,
+            registry,
+            progress,
+        )?);
+    }
     // the scale sets warm, after the motion's (the warm figure draws the first warm set)
     let warm = BenchConfig { warm: true, ..config.clone() };
     for (name, ticks) in &scale_cold {
@@ -286,6 +300,19 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
             ),
             ("dynamic optimisation".into(), dynamic_note),
             (
+                "per-tick budgets".into(),
+                match &budget {
+                    Some(b) => format!(
+                        "first {} ticks of {}, warm-started, once each, every solver at {}; V* from a converged {}",
+                        b.time_s.len(),
+                        b.set,
+                        b.budgets.iter().map(|r| r.label.as_str()).collect::<Vec<_>>().join(", "),
+                        crate::budget::REFEREE
+                    ),
+                    None => "none (no target with a motion behind it)".into(),
+                },
+            ),
+            (
                 "warm pass".into(),
                 match motion {
                     Some(t) if !warm_records.is_empty() => format!(
@@ -312,6 +339,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         precision_records,
         solvers: registry.entries().to_vec(),
         dynamic,
+        budget,
         overview: Some(overview),
         outside_solvers,
         ..Default::default()

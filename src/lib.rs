@@ -17,6 +17,7 @@
 //! | [`cli`] | clap and exit codes, nothing else |
 
 pub mod bench;
+pub mod budget;
 pub mod cli;
 pub mod dynamic;
 pub mod error;

@@ -196,6 +196,7 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         solvers: handforce_solvers::registry::BUILTIN.to_vec(),
         options: Default::default(),
         dynamic: Some(dynamic()),
+        budget: None,
         overview: None,
         outside_solvers: Vec::new(),
     }

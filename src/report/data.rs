@@ -52,6 +52,8 @@ pub struct ReportInputs {
     /// The paper's dynamic optimisation (section V): the same motion with y integrated by
     /// eq. (32) and on an iteration budget, against the converged run; `None` draws nothing.
     pub dynamic: Option<DynamicData>,
+    /// Every solver on a per-tick budget along the trajectory; `None` draws nothing.
+    pub budget: Option<BudgetData>,
     /// The overview table that opens the page ([`crate::overview`]); `None` leaves it out.
     pub overview: Option<Overview>,
     /// The outside solvers of the run as their harness's manifest lists them (ran, not
@@ -86,6 +88,47 @@ pub struct DynamicRun {
     pub min_margin_n: f64,
     /// Ticks at which every Table I and II limit holds.
     pub within_limits_ticks: usize,
+}
+
+/// Every solver on a per-tick budget along the trajectory (real-time iteration): each tick
+/// starts from the forces the same solver returned at the previous tick and stops after K
+/// iterations or a time budget, whatever it reached; its answer is judged against V* of a
+/// converged newton-ls on the same tick.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BudgetData {
+    /// The set whose consecutive ticks ran.
+    pub set: String,
+    /// Time of every tick (s).
+    pub time_s: Vec<f64>,
+    /// One entry per budget, in column order (the converged warm run first).
+    pub budgets: Vec<BudgetRuns>,
+}
+
+/// The solvers' runs at one budget of [`BudgetData`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BudgetRuns {
+    /// The budget, e.g. `1 iteration`, `100 us`, `converged`.
+    pub label: String,
+    /// One series per solver.
+    pub series: Vec<BudgetSeries>,
+}
+
+/// One solver along the ticks at one budget ([`BudgetRuns`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BudgetSeries {
+    /// Solver name.
+    pub solver: String,
+    /// `(V(y) - V*) / max(1, |V*|)` per tick; NaN where V(y) is not finite (y outside the
+    /// barrier's domain) or V* is unknown.
+    pub gap: Vec<f64>,
+    /// Worst violation of the true limits per tick (N, 0 when every limit holds).
+    pub violation_n: Vec<f64>,
+    /// Smallest margin per tick (N).
+    pub margin_n: Vec<f64>,
+    /// Solve time per tick (s).
+    pub solve_s: Vec<f64>,
+    /// Iterations per tick (the solver's own).
+    pub iterations: Vec<usize>,
 }
 
 /// The overview table ([`crate::overview`]): one row per solver, one column pair (default,

@@ -40,9 +40,9 @@ pub mod warm;
 use std::path::{Path, PathBuf};
 
 pub use data::{
-    solver_margins_from_records, DynamicData, DynamicRun, NamedSeries, Plane, ReportInputs, ReportOptions, Segment,
-    SegmentKind, SizeAxis, Snapshot, SolverMarginSeries, SolverMargins, Sphere, SphereKind, TendonSeries, TickAxis,
-    TrajectoryData, ViewAngles,
+    solver_margins_from_records, BudgetData, BudgetRuns, BudgetSeries, DynamicData, DynamicRun, NamedSeries, Plane,
+    ReportInputs, ReportOptions, Segment, SegmentKind, SizeAxis, Snapshot, SolverMarginSeries, SolverMargins, Sphere,
+    SphereKind, TendonSeries, TickAxis, TrajectoryData, ViewAngles,
 };
 pub use profile::{is_success, PerformanceProfile};
 

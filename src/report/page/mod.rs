@@ -3,6 +3,7 @@
 //! drawn and why, every solver's settings, the configuration, versions and machine. The
 //! content is built once as one document model and written out in both formats.
 
+mod budget;
 mod document;
 mod findings;
 mod overview;
@@ -167,7 +168,12 @@ pub(crate) fn document(p: &PageContent) -> Document {
     for section in Section::ALL {
         let figs: Vec<&FigureInfo> = p.figures.iter().filter(|f| f.section == section).collect();
         let skipped: Vec<&Skipped> = p.skipped.iter().filter(|s| s.section == section).collect();
-        if figs.is_empty() && skipped.is_empty() {
+        let tables = if section == Section::Dynamic {
+            inputs.budget.as_ref().map_or_else(Vec::new, |d| budget::blocks(d, p.palette))
+        } else {
+            Vec::new()
+        };
+        if figs.is_empty() && skipped.is_empty() && tables.is_empty() {
             continue;
         }
         blocks.push(Block::Heading(2, section.heading().into()));
@@ -180,6 +186,7 @@ pub(crate) fn document(p: &PageContent) -> Document {
                 caption: f.caption.clone(),
             });
         }
+        blocks.extend(tables);
         if !skipped.is_empty() {
             blocks.push(Block::List {
                 intro: "Not drawn:".into(),
