@@ -36,8 +36,9 @@
 //! `{x : x_1 >= ||(x_2, .., x_d)||}`, the bound first, as in Clarabel). All variables are
 //! free (`VAR n 1` / `F n`). Zero coefficients are omitted, and so is `OBJBCOORD` when the
 //! constant is 0 (some readers, e.g. SCIP-SDP's, reject it). `#` comment lines after `VER`
-//! give the instance name, the statement that the optimal value equals min V, the scaling,
-//! newton-ls's V as a reference, the indices of y in x, and every variable's name. Numbers
+//! give the instance name and digest, the statement that the optimal value equals min V,
+//! the scaling, newton-ls's V as a reference, the indices of y in x, and every variable's
+//! name. Numbers
 //! are written in the shortest round-trip scientific notation.
 //!
 //! # Clarabel JSON (`.clarabel.json`)
@@ -50,7 +51,7 @@
 //! used by the loader unless it is given other settings. Clarabel's format has no objective
 //! constant; the min-V form has none (a form with one gives [`ExportError::Constant`]).
 //! handforce adds one key, `handforce` ([`CLARABEL_METADATA_KEY`]), which Clarabel's loader
-//! ignores: `instance`, `y_indices` (0-based, `x[y_indices[j]] = y[j]`, as the CBF comments
+//! ignores: `instance`, `instance_digest`, `y_indices` (0-based, `x[y_indices[j]] = y[j]`, as the CBF comments
 //! give them), `scaling`, `reference_v_newton_ls` and a sentence saying the optimum is min V.
 //!
 //! # QP (`.npz`)
@@ -61,8 +62,17 @@
 //! sets): `minimise 1/2 x'Px + q'x  s.t.  Gx <= h` over x = y, with `P` (e x e), `q` (e),
 //! `G` (m x e), `h` (m) as float64 and `A`, `b`, `lb`, `ub` as `None` (no equality or bound
 //! rows). `qpsolvers.Problem.load(path)` reads it. Two more keys, which `Problem.load`
-//! ignores: `instance` (the name, a 0-d string) and `objective_constant` (0-d: J at y = 0, so
-//! that `J = 1/2 x'Px + q'x + objective_constant` is `osqp-qp`'s objective).
+//! ignores: `instance` (the name, a 0-d string), `instance_digest` (0-d string) and
+//! `objective_constant` (0-d: J at y = 0, so that `J = 1/2 x'Px + q'x + objective_constant`
+//! is `osqp-qp`'s objective).
+//!
+//! # The instance digest
+//!
+//! Every export names its instance and gives its digest
+//! ([`handforce_problems::problem::instance::digest`]: FNV-1a of the instance's compact
+//! JSON). An outside solver's answer that copies it as `instance_digest` is checked by
+//! `score` against the instance it is judged on, so an answer to an older version of an
+//! instance (a recorded set re-simulated since the export) is an error row, not a gap.
 
 #![allow(non_snake_case)]
 
@@ -264,6 +274,7 @@ fn cbf_text(problem: &InternalForceProblem, ex: &Exported, file: &Path) -> Resul
     line(format_args!("3"));
     line(format_args!(""));
     line(format_args!("# handforce instance {}", problem.name().replace(['\n', '\r'], " ")));
+    line(format_args!("# instance digest {}", handforce_problems::problem::instance::digest(problem)));
     line(format_args!("# exact conic form of min_y V(y) (handforce's barrier cost, eq. 30 of Gabiccini et al.):"));
     line(format_args!("# the optimal value of this program equals min V, its y variables are the minimiser"));
     line(format_args!("# {}", ex.scaling.describe()));
@@ -415,6 +426,7 @@ pub const CLARABEL_METADATA_KEY: &str = "handforce";
 fn clarabel_metadata(problem: &InternalForceProblem, ex: &Exported) -> serde_json::Value {
     serde_json::json!({
         "instance": problem.name(),
+        "instance_digest": handforce_problems::problem::instance::digest(problem),
         "optimum": "the optimal value of this program equals min V; its y variables are the minimiser",
         "y_indices": ex.form.y_indices,
         "scaling": ex.scaling.describe(),
@@ -507,6 +519,7 @@ pub fn qp_npz_bytes(problem: &InternalForceProblem, file: &Path) -> Result<Vec<u
         ("lb", NpyArray::None),
         ("ub", NpyArray::None),
         ("instance", NpyArray::Str(problem.name())),
+        ("instance_digest", NpyArray::Str(&handforce_problems::problem::instance::digest(problem))),
         ("objective_constant", NpyArray::F64 { shape: vec![], data: &constant }),
     ])
     .map_err(error)

@@ -71,6 +71,9 @@ pub struct Answer {
     pub problem: Option<String>,
     /// The accuracy it was asked for (`tolerance`), if given.
     pub tolerance: Option<f64>,
+    /// The digest of the instance it solved (`instance_digest`, copied from the export),
+    /// if given: checked against the instance it is judged on.
+    pub instance_digest: Option<String>,
 }
 
 /// An answer judged: the solution by handforce's yardstick, or why there is none.
@@ -150,6 +153,7 @@ pub fn read_answers(path: &Path) -> Result<Vec<Answer>, Error> {
             status: optional_text("status")?,
             problem: optional_text("problem")?,
             tolerance: optional_f64("tolerance")?,
+            instance_digest: optional_text("instance_digest")?,
         });
     }
     check_answers(path, &out)?;
@@ -217,7 +221,20 @@ fn claimed(status: Option<&str>) -> Result<Outcome, String> {
     }
 }
 
+/// How the reason of an answer to another version of its instance begins.
+const STALE: &str = "the answer is for another version of instance";
+
 fn judge(a: &Answer, p: &InternalForceProblem) -> Result<(Solution, ProblemKind, Verdict), String> {
+    if let Some(d) = &a.instance_digest {
+        let here = handforce_problems::problem::instance::digest(p);
+        if *d != here {
+            return Err(format!(
+                "{STALE} {:?} (its digest {d}, this instance's {here}): export the instance again and re-run \
+                 the solver",
+                a.instance
+            ));
+        }
+    }
     let kind = a.problem.as_deref().map_or(Ok(ProblemKind::MinV), ProblemKind::parse)?;
     if a.y.len() != p.dim() {
         return Err(format!("y has {} entries, the instance has e = {}", a.y.len(), p.dim()));
@@ -322,9 +339,32 @@ pub fn external_records(
     for (path, list) in answers {
         let scored = score(list, targets, registry)?;
         let mut dropped = 0;
+        let stale: Vec<&Scored> =
+            scored.iter().filter(|s| s.result.as_ref().is_err_and(|r| r.starts_with(STALE))).collect();
+        if let Some(first) = stale.first() {
+            notes.push(format!(
+                "{}: {} of {} answers are for another version of their instance (numerical_error rows; the first, \
+                 line {}: {})",
+                path.display(),
+                stale.len(),
+                scored.len(),
+                first.answer.line,
+                first.result.as_ref().err().map_or("", String::as_str)
+            ));
+        }
+        let unchecked = scored.iter().filter(|s| s.answer.instance_digest.is_none()).count();
+        if unchecked > 0 {
+            notes.push(format!(
+                "{}: {unchecked} of {} answers carry no instance_digest: not checked against the version of the \
+                 instance they answered",
+                path.display(),
+                scored.len()
+            ));
+        }
         for s in &scored {
             match (&s.set, &s.result) {
                 (None, _) => dropped += 1,
+                (Some(_), Err(reason)) if reason.starts_with(STALE) => {}
                 (Some(_), Err(reason)) => notes.push(format!(
                     "{} line {}: solver {:?}, instance {:?}: {reason} (a numerical_error row)",
                     path.display(),

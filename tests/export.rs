@@ -19,7 +19,7 @@ use clarabel::solver::{
 use handforce::export::{self, ExportError, Scaling};
 use handforce::sets;
 use handforce_problems::problem::conic::ConeKind;
-use handforce_problems::problem::instance::read_instance;
+use handforce_problems::problem::instance::{digest, fnv1a64, read_instance};
 use handforce_problems::{ForceSolver, InternalForceProblem};
 use handforce_solvers::clarabel::ClarabelSettings as ClarabelSettingsTight;
 use handforce_solvers::newton::NewtonLineSearch;
@@ -348,6 +348,7 @@ fn clarabel_json_loads_and_solves_to_newton_optimum() {
         // the metadata key says which variables are y, as the CBF comments do
         let meta = &json[export::CLARABEL_METADATA_KEY];
         assert_eq!(meta["instance"].as_str(), Some(p.name()));
+        assert_eq!(meta["instance_digest"].as_str(), Some(digest(&p).as_str()));
         let y_meta: Vec<usize> =
             meta["y_indices"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
         assert_eq!(y_meta, form.y_indices);
@@ -443,6 +444,31 @@ fn errors_name_the_file_on_one_line() {
     assert!(!msg.contains('\n'));
     let e = export::write_clarabel_json(&p, &path.with_extension("clarabel.json")).unwrap_err();
     assert!(e.to_string().contains("x.clarabel.json") && !e.to_string().contains('\n'), "{e}");
+}
+
+/// The digest names one version of an instance: an instance read back from its export has
+/// the digest it was written with, and a change of one number changes it.
+#[test]
+fn the_digest_survives_the_round_trip_and_changes_with_the_data() {
+    // FNV-1a 64 test vectors of its specification
+    assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+    let dir = tmpdir("export-digest");
+    let all = instances();
+    let mut seen = std::collections::HashSet::new();
+    for p in &all {
+        let path = file_for(&dir, p, "json");
+        handforce_problems::problem::instance::write_instance(p, &path).unwrap();
+        let back = read_instance(&path).unwrap().problem;
+        assert_eq!(digest(&back), digest(p), "{}", p.name());
+        assert!(seen.insert(digest(p)), "{}: two instances with one digest", p.name());
+    }
+    let text = std::fs::read_to_string(file_for(&dir, &all[0], "json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let kappa = v["kappa"].as_f64().unwrap();
+    v["kappa"] = serde_json::json!(kappa * (1.0 + 1e-15));
+    let changed = dir.join("changed.json");
+    std::fs::write(&changed, v.to_string()).unwrap();
+    assert_ne!(digest(&read_instance(&changed).unwrap().problem), digest(&all[0]));
 }
 
 // ---------------------------------------------------------------- the QP (.npz)

@@ -167,15 +167,22 @@ fn bad_answers_are_errors_or_error_rows_never_optimal() {
         // newton-ls's y holds every limit: it refutes a claim of infeasibility
         serde_json::json!({"instance": "finger/001", "solver": "e", "y": y, "status": "infeasible"}),
         serde_json::json!({"instance": "finger/001", "solver": "f", "y": y, "status": "max_iterations"}),
+        // the right point, but the digest of another version of the instance
+        serde_json::json!({"instance": "finger/001", "solver": "g", "y": y, "instance_digest": "fnv1a64:0123456789abcdef"}),
     ];
     assert_eq!(good[0]["status"], "optimal");
     let answers = dir.join("answers.jsonl");
     std::fs::write(&answers, rows.iter().map(|r| r.to_string() + "\n").collect::<String>()).unwrap();
     let out = json_lines(&run_ok(&["score", s(&answers), "--sets", "finger", "--json"]));
-    assert_eq!(out.len(), 6);
-    for (k, want) in
-        [(0, "entries"), (1, "y[0]"), (2, "none of the targets"), (3, "\"great\""), (4, "claims infeasible")]
-    {
+    assert_eq!(out.len(), 7);
+    for (k, want) in [
+        (0, "entries"),
+        (1, "y[0]"),
+        (2, "none of the targets"),
+        (3, "\"great\""),
+        (4, "claims infeasible"),
+        (6, "another version of instance \"finger/001\""),
+    ] {
         assert!(out[k]["status"].is_null(), "row {k}: {}", out[k]);
         assert!(out[k]["error"].as_str().unwrap().contains(want), "row {k}: {}", out[k]);
     }
@@ -188,9 +195,16 @@ fn bad_answers_are_errors_or_error_rows_never_optimal() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    for want in
-        ["line 1: solver \"a\"", "line 2: solver \"b\"", "line 4", "line 5", "1 of 6 answers dropped", "finger/999"]
-    {
+    for want in [
+        "line 1: solver \"a\"",
+        "line 2: solver \"b\"",
+        "line 4",
+        "line 5",
+        "1 of 7 answers dropped",
+        "finger/999",
+        "1 of 7 answers are for another version of their instance",
+        "6 of 7 answers carry no instance_digest",
+    ] {
         assert!(err.contains(want), "bench stderr should say {want:?}: {err}");
     }
     // every row an error: the rows, then exit code 3
@@ -229,11 +243,22 @@ fn an_exported_instance_solved_outside_comes_back_scored() {
         let mut file = std::fs::File::open(exported.join(format!("{e}.clarabel.json"))).unwrap();
         let mut solver = DefaultSolver::<f64>::load_from_file(&mut file, None).unwrap();
         solver.solve();
+        // the metadata says which variables are y and which version of the instance this is
+        let text = std::fs::read_to_string(exported.join(format!("{e}.clarabel.json"))).unwrap();
+        let meta: Value = serde_json::from_str::<Value>(&text).unwrap()["handforce"].clone();
+        assert_eq!(meta["instance"], name);
+        let y: Vec<f64> = meta["y_indices"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|i| solver.solution.x[i.as_u64().unwrap() as usize])
+            .collect();
         let dim = json_lines(&run_ok(&["solve", name, "--json"]))[0]["y"].as_array().unwrap().len();
-        let y = &solver.solution.x[..dim];
+        assert_eq!(y.len(), dim);
         answers.push_str(&format!(
             "{}\n",
-            serde_json::json!({"instance": name, "solver": "clarabel-file", "y": y, "solve_seconds": solver.solution.solve_time})
+            serde_json::json!({"instance": name, "instance_digest": meta["instance_digest"], "solver": "clarabel-file",
+                               "y": y, "solve_seconds": solver.solution.solve_time})
         ));
     }
     let path = dir.join("answers.jsonl");

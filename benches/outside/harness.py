@@ -61,6 +61,9 @@ class Conic:
             d = json.load(f)
         meta = d["handforce"]
         self.instance = meta["instance"]
+        # the digest of the instance this form was built from; every answer carries it, so that
+        # `handforce score` can tell an answer to an older version of the instance
+        self.digest = meta.get("instance_digest")
         self.y_indices = np.array(meta["y_indices"], int)
         self.P, self.A = csc(d["P"]), csc(d["A"])
         self.q, self.b = np.array(d["q"], float), np.array(d["b"], float)
@@ -97,6 +100,7 @@ class Qp:
 
         z = np.load(path, allow_pickle=False)
         self.instance = str(z["instance"])
+        self.digest = str(z["instance_digest"]) if "instance_digest" in z.files else None
         self.problem = qpsolvers.Problem.load(path)
         self.P, self.q, self.G, self.h = self.problem.P, self.problem.q, self.problem.G, self.problem.h
 
@@ -427,6 +431,9 @@ def load_input(source, stem):
     """The data a solver of input kind `source` takes, and the instance's conic export."""
     conic = Conic(stem + ".clarabel.json")
     data = {"conic": lambda: conic, "instance": lambda: stem + ".json", "qp": lambda: Qp(stem + ".npz")}[source]()
+    if isinstance(data, Qp) and data.digest != conic.digest:
+        raise ValueError(f"{stem}: the .npz and .clarabel.json exports are of different versions of the instance "
+                         f"({data.digest} and {conic.digest}): export them again together")
     return conic, data
 
 
@@ -501,7 +508,8 @@ def main(argv=None):
                         failures.append(f"{conic.instance} ({level}): {type(e).__name__}: {e}")
                         r = dict(y=[None] * len(conic.y_indices), seconds=None, iterations=None,
                                  status="numerical_error", raw=f"exception: {e}")
-                    answer = dict(instance=conic.instance, solver=name, problem=problem, tolerance=tol,
+                    answer = dict(instance=conic.instance, instance_digest=conic.digest,
+                                  solver=name, problem=problem, tolerance=tol,
                                   y=r["y"], solve_seconds=r["seconds"], iterations=r["iterations"],
                                   status=r["status"], solver_status=r["raw"], time_source=time_source)
                     out.write(json.dumps(answer) + "\n")

@@ -347,6 +347,30 @@ pub fn read_instances_jsonl(path: &Path) -> Result<Vec<Instance>, ProblemError> 
         .collect()
 }
 
+/// The digest of an instance: FNV-1a (64 bit) of its compact JSON ([`to_json`], as
+/// [`to_jsonl_line`] writes it without the newline), as `fnv1a64:` and 16 hex digits. Two
+/// instances with the same name but different data (a set re-simulated by a newer
+/// handforce, say) have different digests, so an answer that carries the digest of the
+/// instance it solved can be checked against the instance it is judged on. FNV-1a is
+/// specified (offset 0xcbf29ce484222325, prime 0x100000001b3), so the digest is the same on
+/// every machine and Rust version; it guards against stale files, not against forgery.
+///
+/// ```
+/// use handforce_problems::problem::instance::{digest, fnv1a64};
+/// assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+/// assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+/// let p = handforce_problems::sets::sphere3::instances().unwrap().remove(0);
+/// assert!(digest(&p).starts_with("fnv1a64:") && digest(&p).len() == 24);
+/// ```
+pub fn digest(problem: &InternalForceProblem) -> String {
+    format!("fnv1a64:{:016x}", fnv1a64(to_json(problem).to_string().as_bytes()))
+}
+
+/// FNV-1a, 64 bit, of `bytes`.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x100000001b3))
+}
+
 /// One instance per line: the compact JSON of [`to_json`], ending in a newline.
 pub fn to_jsonl_line(problem: &InternalForceProblem) -> String {
     to_json(problem).to_string() + "\n"
