@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use plotters::prelude::*;
 
 use super::data::{SegmentKind, Snapshot, SphereKind, ViewAngles};
-use super::plots::{equalise, house_mesh, plot_err, svg_document, Scale, Ticked, FONT};
+use super::plots::{equalise, house_mesh, plot_err, svg_document, titled, Scale, Ticked, FONT, PANEL_TITLE_SIZE};
 use super::ReportError;
 
 /// An orthographic projection onto the screen plane of a viewer at azimuth a and elevation e
@@ -135,11 +135,11 @@ pub fn render_snapshots(
     let size = (cols as u32 * 450, rows as u32 * 380 + 40);
     let (bx, by) = bounds(&all);
     svg_document(figure, size, |root| {
-        let inner = root.titled(title, (FONT, 22)).map_err(plot_err(figure))?;
+        let inner = titled(root, title, figure)?;
         let panels = inner.split_evenly((rows, cols));
         for (k, (panel, its)) in panels.iter().zip(&all).enumerate() {
             let area = panel
-                .titled(&format!("t = {} s", fmt_num(snaps[k].time_s, Some(3))), (FONT, 16))
+                .titled(&format!("t = {} s", fmt_num(snaps[k].time_s, Some(3))), (FONT, PANEL_TITLE_SIZE))
                 .map_err(plot_err(figure))?;
             let (w, h) = area.dim_in_pixel();
             let (mut xr, mut yr) = (bx, by);

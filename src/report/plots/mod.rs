@@ -18,7 +18,7 @@ pub use axis::{Axis, Scale};
 pub use boxes::{render_boxes, BoxChart, BoxGroup};
 pub(crate) use palette::series_colour;
 pub use palette::Palette;
-pub use xy::{render_xy, Clamps, HLine, Line, XyChart};
+pub use xy::{render_panels, render_xy, Clamps, HLine, Line, XyChart};
 
 use std::fmt::Display;
 
@@ -38,6 +38,9 @@ pub(crate) type Chart2d<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<T
 pub(crate) const FONT: &str = "sans-serif";
 
 pub(crate) const TITLE_SIZE: u32 = 22;
+
+/// Title size of a panel of a multi-panel figure.
+pub(crate) const PANEL_TITLE_SIZE: u32 = 16;
 
 pub(crate) const MARGIN: u32 = 12;
 

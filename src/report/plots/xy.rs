@@ -284,24 +284,57 @@ pub(crate) fn side_legend(area: &Area, entries: &[LegendEntry], figure: &str) ->
     Ok(())
 }
 
-/// Render an [`XyChart`] into `area`.
-pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, ReportError> {
+/// A chart's data on its axes: the drawable runs of every line, the heights of the reference
+/// lines, the transformed ranges, and what was clamped on the way.
+struct Prepared {
+    line_runs: Vec<Vec<Vec<(f64, f64)>>>,
+    hl: Vec<Option<f64>>,
+    xr: (f64, f64),
+    yr: (f64, f64),
+    clamps: Clamps,
+}
+
+fn prepare(c: &XyChart) -> Prepared {
     let mut clamps = Clamps { x: LogClamp::new(c.x.scale.floor()), y: LogClamp::new(c.y.scale.floor()) };
     let line_runs: Vec<Vec<Vec<(f64, f64)>>> =
         c.lines.iter().map(|l| runs(&l.points, c.x.scale, c.y.scale, &mut clamps)).collect();
     let mut hl_clamp = LogClamp::new(c.y.scale.floor());
     let hl: Vec<Option<f64>> = c.hlines.iter().map(|h| c.y.scale.forward(h.y, &mut hl_clamp)).collect();
-    let mut xr = axis_range(line_runs.iter().flatten().flatten().map(|p| p.0), &c.x);
-    let mut yr =
-        axis_range(line_runs.iter().flatten().flatten().map(|p| p.1).chain(hl.iter().flatten().copied()), &c.y);
-    let inner = titled(area, &c.title, figure)?;
+    let xr = axis_range(line_runs.iter().flatten().flatten().map(|p| p.0), &c.x);
+    let yr = axis_range(line_runs.iter().flatten().flatten().map(|p| p.1).chain(hl.iter().flatten().copied()), &c.y);
+    Prepared { line_runs, hl, xr, yr, clamps }
+}
+
+/// How an [`XyChart`] is drawn into its area.
+#[derive(Debug, Clone, Copy)]
+enum Style {
+    /// A whole plot: the legend beside it when it is long ([`SIDE_LEGEND_MIN`]), else in the
+    /// chart's position or the emptiest corner.
+    Plot,
+    /// One panel of a multi-panel figure: smaller title and labels, the legend in a column of
+    /// this width beside the plot, the same in every panel so that the plots line up.
+    Panel { legend_width: u32 },
+}
+
+/// Render an [`XyChart`] into `area` in `style`.
+fn draw_xy(area: &Area, c: &XyChart, p: Prepared, style: Style, figure: &str) -> Result<Clamps, ReportError> {
+    let Prepared { line_runs, hl, mut xr, mut yr, clamps } = p;
     let entries = legend_entries(c);
-    let (inner, beside) = if c.legend.is_none() && entries.len() >= SIDE_LEGEND_MIN {
-        let w = inner.dim_in_pixel().0;
-        let (plot, legend) = inner.split_horizontally(w.saturating_sub(side_legend_width(&entries).min(w / 2)));
-        (plot, Some(legend))
-    } else {
-        (inner, None)
+    let (title_size, small, legend_width) = match style {
+        Style::Panel { legend_width } => (PANEL_TITLE_SIZE, true, Some(legend_width)),
+        Style::Plot if c.legend.is_none() && entries.len() >= SIDE_LEGEND_MIN => {
+            (TITLE_SIZE, false, Some(side_legend_width(&entries)))
+        }
+        Style::Plot => (TITLE_SIZE, false, None),
+    };
+    let inner = area.titled(&c.title, (FONT, title_size)).map_err(plot_err(figure))?;
+    let (inner, beside) = match legend_width {
+        Some(lw) if !entries.is_empty() => {
+            let w = inner.dim_in_pixel().0;
+            let (plot, legend) = inner.split_horizontally(w.saturating_sub(lw.min(w / 2)));
+            (plot, Some(legend))
+        }
+        _ => (inner, None),
     };
     let (w, h) = inner.dim_in_pixel();
     let px = (w.saturating_sub(2 * MARGIN + Y_LABEL_AREA), h.saturating_sub(2 * MARGIN + X_LABEL_AREA));
@@ -318,7 +351,7 @@ pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, 
     let (xs, ys) = (c.x.scale, c.y.scale);
     let xf = move |v: &f64| xs.label(*v);
     let yf = move |v: &f64| ys.label(*v);
-    house_mesh(&mut chart.configure_mesh(), &c.x.label, &c.y.label, false)
+    house_mesh(&mut chart.configure_mesh(), &c.x.label, &c.y.label, small)
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
         .draw()
@@ -348,10 +381,46 @@ pub(crate) fn draw_xy(area: &Area, c: &XyChart, figure: &str) -> Result<Clamps, 
 pub fn render_xy(c: &XyChart, size: (u32, u32), figure: &str) -> Result<(String, Clamps), ReportError> {
     let mut clamps = None;
     let svg = svg_document(figure, size, |root| {
-        clamps = Some(draw_xy(root, c, figure)?);
+        clamps = Some(draw_xy(root, c, prepare(c), Style::Plot, figure)?);
         Ok(())
     })?;
     let clamps = clamps.unwrap_or(Clamps { x: LogClamp::new(1.0), y: LogClamp::new(1.0) });
+    Ok((svg, clamps))
+}
+
+/// Small multiples: one [`XyChart`] per panel, row by row in a grid of `cols` columns of
+/// `panel` pixels each under one `title`, every panel on the same x and y ranges (the union
+/// of the panels' data, the first panel's scales) so that heights compare across panels;
+/// each panel keeps its own title, axis labels and legend, the legends in columns of one
+/// width beside the plots so that the plots line up. Returns the SVG and each panel's
+/// clamps.
+pub fn render_panels(
+    title: &str,
+    panels: &[XyChart],
+    cols: usize,
+    panel: (u32, u32),
+    figure: &str,
+) -> Result<(String, Vec<Clamps>), ReportError> {
+    let cols = cols.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(cols).max(1);
+    let mut prepared: Vec<Prepared> = panels.iter().map(prepare).collect();
+    let union = |a: (f64, f64), b: (f64, f64)| (a.0.min(b.0), a.1.max(b.1));
+    if let Some(first) = prepared.first() {
+        let (xr, yr) = prepared.iter().fold((first.xr, first.yr), |(x, y), p| (union(x, p.xr), union(y, p.yr)));
+        for p in &mut prepared {
+            (p.xr, p.yr) = (xr, yr);
+        }
+    }
+    let legend_width = panels.iter().map(|c| side_legend_width(&legend_entries(c))).max().unwrap_or(0);
+    let size = (cols as u32 * panel.0, rows as u32 * panel.1 + TITLE_SIZE + 2 * MARGIN);
+    let mut clamps = Vec::new();
+    let svg = svg_document(figure, size, |root| {
+        let inner = titled(root, title, figure)?;
+        for ((area, c), p) in inner.split_evenly((rows, cols)).iter().zip(panels).zip(prepared) {
+            clamps.push(draw_xy(area, c, p, Style::Panel { legend_width }, figure)?);
+        }
+        Ok(())
+    })?;
     Ok((svg, clamps))
 }
 
