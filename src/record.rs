@@ -63,7 +63,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use handforce_problems::hand::{Hand, HandState, PAPER_TOML};
+use handforce_problems::hand::{Finger, Hand, HandState, PAPER_TOML};
 use handforce_problems::mechanics::surface::Surface;
 use handforce_problems::problem::instance::to_json;
 use handforce_problems::sim::{
@@ -75,9 +75,7 @@ use handforce_solvers::registry::Registry;
 use serde_json::{json, Value};
 
 use crate::progress::Progress;
-use crate::report::{
-    NamedSeries, Plane, Segment, SegmentKind, Snapshot, Sphere, SphereKind, TendonSeries, TrajectoryData,
-};
+use crate::report::{NamedSeries, Plane, Segment, SegmentKind, Snapshot, Sphere, SphereKind, TrajectoryData};
 use crate::Error;
 use handforce_problems::io::ensure_dir;
 
@@ -534,33 +532,22 @@ pub fn load_recording(dir: &Path) -> Result<(Hand, Recording), Error> {
 }
 
 /// The report's trajectory figures from a recording: the barycenter in the ellipse plane,
-/// the tensions of `finger3` (or the last finger), the contact margins, and `frames`
-/// snapshots of the hand evenly spread over the motion (the paper's Fig. 3 shows four).
+/// the tensions and the contact margins of every finger, the flexor ratio of `finger3` (or
+/// the last finger), and `frames` snapshots of the hand evenly spread over the motion (the
+/// paper's Fig. 3 shows four).
 pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> TrajectoryData {
     let o = hand.object - 1;
     let arr = |v: &nalgebra::Vector3<f64>| [v.x, v.y, v.z];
     let finger = hand.finger("finger3").or(hand.fingers.last());
-    let tensions = finger
-        .map(|f| {
-            f.tendons
-                .iter()
-                .enumerate()
-                .map(|(j, &ti)| TendonSeries {
-                    tendon: hand.tendons[ti].name.rsplit_once("/t").and_then(|(_, n)| n.parse().ok()).unwrap_or(j + 1),
-                    tension_n: rec.ticks.iter().map(|t| t.tensions[ti]).collect(),
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    let contact_margins_n = hand
-        .connections
-        .iter()
-        .enumerate()
-        .map(|(c, conn)| NamedSeries {
-            name: conn.name.clone(),
-            values: rec.ticks.iter().map(|t| t.connection_margins[c]).collect(),
-        })
-        .collect();
+    let tendons: Vec<&str> = hand.tendons.iter().map(|t| t.name.as_str()).collect();
+    let tensions = by_finger(hand, &tendons, |f| &f.tendons, |ti| rec.ticks.iter().map(|t| t.tensions[ti]).collect());
+    let connections: Vec<&str> = hand.connections.iter().map(|c| c.name.as_str()).collect();
+    let contact_margins_n = by_finger(
+        hand,
+        &connections,
+        |f| &f.connections,
+        |c| rec.ticks.iter().map(|t| t.connection_margins[c]).collect(),
+    );
     // what any controller could do at best: the distribution along the reference motion
     let (reference_margin_n, reference_limit) = if rec.reference.len() == rec.ticks.len() {
         rec.reference
@@ -591,16 +578,43 @@ pub fn trajectory_data(hand: &Hand, rec: &Recording, frames: usize) -> Trajector
             u_label: axis_label(&e.axis_a),
             v_label: axis_label(&e.axis_b),
         }),
-        tension_finger: finger.map(|f| f.name.clone()).unwrap_or_default(),
         tensions,
         tension_min_n: hand.tendons.iter().map(|t| t.bounds.t_min).reduce(f64::min),
         contact_margins_n,
         reference_margin_n,
         reference_limit,
         flexor_ratio: finger.and_then(|f| rec.flexor_ratio(hand, &f.name)),
+        flexor_finger: finger.map(|f| f.name.clone()).unwrap_or_default(),
         snapshots,
         ..Default::default()
     }
+}
+
+/// One series per entry of `names` (the hand's tendons or connections), in their order, grouped
+/// by the finger whose `members` hold it: `group` the finger's name and `name` the hand
+/// file's name within it (the full name less `finger/`); an entry of no finger keeps its
+/// full name and no group.
+fn by_finger(
+    hand: &Hand,
+    names: &[&str],
+    members: fn(&Finger) -> &[usize],
+    values: impl Fn(usize) -> Vec<f64>,
+) -> Vec<NamedSeries> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(k, full)| {
+            let finger = hand.fingers.iter().find(|f| members(f).contains(&k));
+            let (group, name) = match finger {
+                Some(f) => {
+                    let short = full.strip_prefix(&format!("{}/", f.name)).unwrap_or(full);
+                    (f.name.clone(), short.to_string())
+                }
+                None => (String::new(), full.to_string()),
+            };
+            NamedSeries { group, name, values: values(k) }
+        })
+        .collect()
 }
 
 fn axis_label(a: &nalgebra::Vector3<f64>) -> String {

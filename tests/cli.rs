@@ -233,7 +233,7 @@ fn report_on_a_small_configuration_writes_every_plot_the_index_references() {
         assert!(text.starts_with("<svg") || text.starts_with("<?xml"), "{s}");
     }
     // the paper's trajectory figures are there
-    for f in ["fig_trajectory_plane.svg", "fig_tensions_1_3.svg", "fig_tensions_2_4_8.svg", "fig_snapshots.svg"] {
+    for f in ["fig_trajectory_plane.svg", "fig_tensions.svg", "fig_contact_margins.svg", "fig_snapshots.svg"] {
         assert!(svgs.iter().any(|s| s == f), "{f} missing from {svgs:?}");
     }
 }

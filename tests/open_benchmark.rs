@@ -107,7 +107,7 @@ fn a_recording_is_a_problem_set_for_every_verb() {
         .filter(|p| std::fs::read_to_string(p).unwrap().contains("mine (outside)"))
         .count();
     assert!(plotted >= 3, "{plotted} plots name the outside solver");
-    for fig in ["fig_snapshots.svg", "fig_tracking_error.svg", "fig_tensions_1_3.svg", "fig_contact_margins.svg"] {
+    for fig in ["fig_snapshots.svg", "fig_tracking_error.svg", "fig_tensions.svg", "fig_contact_margins.svg"] {
         assert!(report.join(fig).is_file(), "motion figure {fig} of the recording");
     }
     assert!(index.contains("recording"), "the title names the recording");

@@ -10,8 +10,8 @@ use std::path::Path;
 use handforce::bench::{summarise, BenchRecord};
 use handforce::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, Line, XyChart};
 use handforce::report::{
-    solver_margins_from_records, write_report, NamedSeries, PerformanceProfile, ReportError, ReportInputs, Segment,
-    SegmentKind, Snapshot, Sphere, SphereKind, TendonSeries, TickAxis, TrajectoryData,
+    solver_margins_from_records, write_report, NamedSeries, PerformanceProfile, ReportError, ReportFiles, ReportInputs,
+    Segment, SegmentKind, Snapshot, Sphere, SphereKind, TickAxis, TrajectoryData,
 };
 use plotters::style::RGBColor;
 
@@ -102,6 +102,13 @@ fn warm_records() -> Vec<BenchRecord> {
     r
 }
 
+/// The tendons of the synthetic motion, (finger, name): two fingers that differ.
+const TENDONS: [(&str, &str); 5] =
+    [("left", "close"), ("left", "open"), ("right", "close"), ("right", "open"), ("right", "twist")];
+
+/// The connections of the synthetic motion, (finger, name).
+const CONNECTIONS: [(&str, &str); 4] = [("left", "base"), ("left", "pad"), ("right", "base"), ("right", "pad")];
+
 fn trajectory() -> TrajectoryData {
     let n = 40;
     let time_s: Vec<f64> = (0..n).map(|k| 3.0 * k as f64 / (n - 1) as f64).collect();
@@ -111,19 +118,23 @@ fn trajectory() -> TrajectoryData {
         .map(|t| [c[0] + 0.02 * (TAU * t / 3.0).cos(), c[1], c[2] + 0.01 * (TAU * t / 3.0).sin()])
         .collect();
     let actual_m: Vec<[f64; 3]> = reference_m.iter().map(|p| [p[0] + 2e-4, p[1], p[2] - 1e-4]).collect();
-    let tensions = (1..=8)
-        .map(|k| TendonSeries {
-            tendon: k,
-            tension_n: time_s.iter().map(|t| 0.5 + k as f64 * 0.1 + 0.2 * t.sin()).collect(),
-        })
-        .collect();
-    let contact_margins_n = ["finger1/pad", "finger2/pad", "finger3/pad"]
+    // a gripper of two fingers that differ: two tendons on the left, three on the right
+    let series = |group: &str, name: &str, values: Vec<f64>| NamedSeries {
+        group: group.to_string(),
+        name: name.to_string(),
+        values,
+    };
+    let tensions = TENDONS
         .iter()
         .enumerate()
-        .map(|(k, name)| NamedSeries {
-            name: name.to_string(),
-            values: time_s.iter().map(|t| 1.0 + k as f64 - 0.1 * t).collect(),
+        .map(|(k, (group, name))| {
+            series(group, name, time_s.iter().map(|t| 0.5 + k as f64 * 0.1 + 0.2 * t.sin()).collect())
         })
+        .collect();
+    let contact_margins_n = CONNECTIONS
+        .iter()
+        .enumerate()
+        .map(|(k, (group, name))| series(group, name, time_s.iter().map(|t| 1.0 + k as f64 - 0.1 * t).collect()))
         .collect();
     let snapshots = [0.0, 1.0, 2.0, 3.0]
         .iter()
@@ -155,10 +166,10 @@ fn trajectory() -> TrajectoryData {
         reference_m,
         actual_m,
         plane: None,
-        tension_finger: "third finger".into(),
         tensions,
         tension_min_n: Some(0.1),
         flexor_ratio: Some(9.5),
+        flexor_finger: "third finger".into(),
         contact_margins_n,
         snapshots,
         view: Default::default(),
@@ -278,8 +289,7 @@ fn writes_every_figure_referenced_by_both_indexes() {
         "fig_snapshots.svg",
         "fig_trajectory_plane.svg",
         "fig_tracking_error.svg",
-        "fig_tensions_1_3.svg",
-        "fig_tensions_2_4_8.svg",
+        "fig_tensions.svg",
         "fig_performance_profile.svg",
         "fig_solve_time_sphere3.svg",
         "fig_solve_time_paper-ellipse.svg",
@@ -297,19 +307,15 @@ fn writes_every_figure_referenced_by_both_indexes() {
         assert!(svgs.contains(&name.to_string()), "missing {name}: {svgs:?}");
     }
     // the dynamic-optimisation figures state the settled gap and every run's facts
-    let gap = files.figures.iter().find(|f| f.file == "fig_flow_gap.svg").unwrap();
-    assert!(gap.caption.contains("flow, zeta = 400 1/s"), "{}", gap.caption);
-    let ten = files.figures.iter().find(|f| f.file == "fig_flow_tensions.svg").unwrap();
-    assert!(ten.caption.contains("10 of 10 ticks within every limit"), "{}", ten.caption);
+    let gap = caption(&files, "fig_flow_gap.svg");
+    assert!(gap.contains("flow, zeta = 400 1/s"), "{}", gap);
+    let ten = caption(&files, "fig_flow_tensions.svg");
+    assert!(ten.contains("10 of 10 ticks within every limit"), "{}", ten);
     // the work-precision gap figure draws the minimiser of V and says why the other is left out
-    let wp = files.figures.iter().find(|f| f.file == "fig_work_precision_gap_sphere3.svg").unwrap();
-    assert!(
-        wp.caption.contains("newton-ls: gap 1e-5 at 40 us (tolerance 1e-4) to 1e-9 at 60 us (1e-8)"),
-        "{}",
-        wp.caption
-    );
-    assert!(wp.caption.contains("minimise another objective") && wp.caption.contains("clarabel-margin"));
-    assert!(wp.caption.contains("first 3 instances of sphere3"), "{}", wp.caption);
+    let wp = caption(&files, "fig_work_precision_gap_sphere3.svg");
+    assert!(wp.contains("newton-ls: gap 1e-5 at 40 us (tolerance 1e-4) to 1e-9 at 60 us (1e-8)"), "{}", wp);
+    assert!(wp.contains("minimise another objective") && wp.contains("clarabel-margin"));
+    assert!(wp.contains("first 3 instances of sphere3"), "{}", wp);
     // the title is escaped, configuration/versions/machine are shown
     assert!(html.contains("synthetic &lt;report&gt; &amp; test"));
     assert!(html.contains("paper.json") && html.contains("0.1.0") && html.contains("2 cores, test machine"));
@@ -372,7 +378,7 @@ fn missing_trajectory_is_skipped_and_said() {
         assert!(html.contains(&s.title.replace('\'', "&#39;")), "{} not listed", s.title);
     }
     let titles: Vec<&str> = files.skipped.iter().map(|s| s.title.as_str()).collect();
-    assert!(titles.iter().any(|t| t.contains("Fig. 3")) && titles.iter().any(|t| t.contains("Fig. 5")));
+    assert!(titles.iter().any(|t| t.contains("Fig. 3")) && titles.iter().any(|t| t.contains("Figs. 5-6")));
     assert!(titles.iter().any(|t| t.contains("margin per solver")));
 }
 
@@ -505,18 +511,18 @@ fn report_with_zero_times_and_gaps_says_so() {
     }
     inp.summary.clear(); // recomputed from the records
     let files = write_report(&dir, &inp).unwrap();
-    let gap = files.figures.iter().find(|f| f.file == "fig_gap.svg").unwrap();
-    assert!(gap.caption.contains("drawn at 1e-16"), "{}", gap.caption);
-    let t = files.figures.iter().find(|f| f.file == "fig_solve_time_sphere3.svg").unwrap();
-    assert!(t.caption.contains("drawn at"), "{}", t.caption);
+    let gap = caption(&files, "fig_gap.svg");
+    assert!(gap.contains("drawn at 1e-16"), "{}", gap);
+    let t = caption(&files, "fig_solve_time_sphere3.svg");
+    assert!(t.contains("drawn at"), "{}", t);
 }
 
 #[test]
 fn inconsistent_trajectory_is_a_typed_error() {
     let mut inp = inputs(true);
-    inp.trajectory.as_mut().unwrap().tensions[2].tension_n.pop();
+    inp.trajectory.as_mut().unwrap().tensions[2].values.pop();
     match write_report(&tmpdir("report-bad"), &inp) {
-        Err(ReportError::Input { field, .. }) => assert!(field.contains("tensions[2]"), "{field}"),
+        Err(ReportError::Input { field, .. }) => assert_eq!(field, "trajectory.tensions[2] (right/close)"),
         other => panic!("expected an input error, got {other:?}"),
     }
     let mut inp = inputs(true);
@@ -547,11 +553,11 @@ fn contact_margin_caption_names_the_tightest_reference_limit() {
     t.reference_limit[k] = "finger2/pad friction".into();
     let at = t.time_s[k];
     let files = write_report(&dir, &inp).unwrap();
-    let f = files.figures.iter().find(|f| f.file == "fig_contact_margins.svg").unwrap();
+    let f = caption(&files, "fig_contact_margins.svg");
     let expect =
         format!("lowest 0.125 N at t = {} s (finger2/pad friction)", handforce_problems::number::fmt_num(at, Some(3)));
-    assert!(f.caption.contains("stays positive"), "{}", f.caption);
-    assert!(f.caption.contains(&expect), "{} / {expect}", f.caption);
+    assert!(f.contains("stays positive"), "{}", f);
+    assert!(f.contains(&expect), "{} / {expect}", f);
 }
 
 /// The contact-margin caption says where the reference motion itself becomes infeasible.
@@ -559,10 +565,10 @@ fn contact_margin_caption_names_the_tightest_reference_limit() {
 fn contact_margin_caption_names_where_the_reference_fails() {
     let dir = tmpdir("report-reference-caption");
     let files = write_report(&dir, &inputs(true)).unwrap();
-    let f = files.figures.iter().find(|f| f.file == "fig_contact_margins.svg").unwrap();
+    let f = caption(&files, "fig_contact_margins.svg");
     // 0.5 - 0.3 t < 0 from t = 5/3 s; the first tick past it is 66/39 = 1.692 s
-    assert!(f.caption.contains("no controller"), "{}", f.caption);
-    assert!(f.caption.contains("t = 1.69 s (t7 min tension)"), "{}", f.caption);
+    assert!(f.contains("no controller"), "{}", f);
+    assert!(f.contains("t = 1.69 s (t7 min tension)"), "{}", f);
 }
 
 /// The controller's view: cold against warm medians on the warm pass's ticks, and which
@@ -571,14 +577,14 @@ fn contact_margin_caption_names_where_the_reference_fails() {
 fn warm_start_figure_compares_with_the_cold_run_and_the_budget() {
     let dir = tmpdir("report-warm");
     let files = write_report(&dir, &inputs(true)).unwrap();
-    let f = files.figures.iter().find(|f| f.file == "fig_warm_start.svg").expect("warm figure");
+    let f = caption(&files, "fig_warm_start.svg");
     let svg = std::fs::read_to_string(dir.join("fig_warm_start.svg")).unwrap();
     assert!(svg.contains("1 kHz period (1000 us)"), "the budget line is in the legend");
     // 9 ticks: cold newton-ls 30..38 us (median 34, 7 iterations), warm 3.0..3.8 (median 3.4, 2)
-    assert!(f.caption.contains("first 9 consecutive ticks of paper-ellipse"), "{}", f.caption);
-    assert!(f.caption.contains("newton-ls 34 -> 3.4 us (7 -> 2 iterations)"), "{}", f.caption);
-    assert!(f.caption.contains("optimal on every tick: newton-ls ("), "{}", f.caption);
-    assert!(!f.caption.contains("every tick: newton-ls (3.8 us), newton-tr"), "{}", f.caption);
+    assert!(f.contains("first 9 consecutive ticks of paper-ellipse"), "{}", f);
+    assert!(f.contains("newton-ls 34 -> 3.4 us (7 -> 2 iterations)"), "{}", f);
+    assert!(f.contains("optimal on every tick: newton-ls ("), "{}", f);
+    assert!(!f.contains("every tick: newton-ls (3.8 us), newton-tr"), "{}", f);
     let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
     assert!(md.contains("newton-ls is fastest among the solvers optimal on every tick: median 3.4 us"), "{md}");
     assert!(md.contains("at the 95th percentile: newton-ls."), "{md}");
@@ -635,4 +641,47 @@ fn a_reused_folder_keeps_only_this_reports_figures() {
         assert!(skipped.iter().any(|t| t.contains(title)), "{title} not listed: {skipped:?}");
     }
     assert!(files.skipped.iter().any(|s| s.reason.contains("only one problem size")));
+}
+
+/// The caption of the figure `file` of a written report.
+fn caption<'a>(files: &'a ReportFiles, file: &str) -> &'a str {
+    &files.figures.iter().find(|f| f.file == file).unwrap_or_else(|| panic!("no {file}: {:?}", files.skipped)).caption
+}
+
+/// The text of every `<text>` element of an SVG, unescaped as far as these labels need.
+fn svg_texts(svg: &str) -> Vec<String> {
+    svg.split("</text>")
+        .filter_map(|chunk| chunk.rfind("<text").map(|at| &chunk[at..]))
+        .filter_map(|tag| tag.split_once('>').map(|(_, text)| text.trim().replace("&amp;", "&")))
+        .collect()
+}
+
+/// Small multiples for any hand: one panel per finger of the hand (here two that differ), the
+/// tendons and connections labelled by their names, never by number.
+#[test]
+fn tensions_and_contact_margins_are_drawn_one_panel_per_finger() {
+    let dir = tmpdir("report-panels");
+    let files = write_report(&dir, &inputs(true)).unwrap();
+    for (file, series) in [("fig_tensions.svg", &TENDONS[..]), ("fig_contact_margins.svg", &CONNECTIONS[..])] {
+        let texts = svg_texts(&std::fs::read_to_string(dir.join(file)).unwrap());
+        // a panel per finger, titled by the finger, with its own time axis
+        assert_eq!(texts.iter().filter(|t| *t == "time [s]").count(), 2, "{file}: {texts:?}");
+        for finger in ["left", "right"] {
+            assert_eq!(texts.iter().filter(|t| *t == finger).count(), 1, "{file}: panel {finger}: {texts:?}");
+        }
+        // each series in the legend of its finger's panel, by name: a name as often as fingers have it
+        for (_, name) in series {
+            let fingers = series.iter().filter(|(_, n)| n == name).count();
+            assert_eq!(texts.iter().filter(|t| t == name).count(), fingers, "{file}: {name}: {texts:?}");
+        }
+        assert!(!texts.iter().any(|t| t.starts_with("tendon ")), "{file}: tendons by number: {texts:?}");
+        let f = caption(&files, file);
+        assert!(f.contains("one panel per finger of the hand file (left, right)"), "{}", f);
+    }
+    // tension k of TENDONS is 0.5 + 0.1 k + 0.2 sin t, t in [0, 3]: smallest at t = 0, the
+    // first tendon of each finger
+    let f = caption(&files, "fig_tensions.svg");
+    assert!(f.contains("Smallest per finger: left/close 0.5 N at t = 0 s; right/close 0.7 N at t = 0 s."), "{}", f);
+    // the paper's split by tendon number is gone
+    assert!(files.figures.iter().all(|f| !f.file.starts_with("fig_tensions_")), "{:?}", files.figures);
 }

@@ -199,17 +199,21 @@ pub struct TrajectoryData {
     pub actual_m: Vec<[f64; 3]>,
     /// The plane of the ellipse; `None`: the best-fit plane of `reference_m` (principal axes).
     pub plane: Option<Plane>,
-    /// Which finger the tensions belong to, for titles (e.g. "third finger").
-    pub tension_finger: String,
-    /// Tendon tensions of that finger, one series per tendon (Figs. 5-6 of the paper).
-    pub tensions: Vec<TendonSeries>,
-    /// Median over ticks of mean(t1, t3) / mean(t2, t4..t8) of that finger (the paper's
-    /// flexor claim; `Recording::flexor_ratio` of the run), stated in the opening paragraph;
-    /// `None`: not stated (the finger has no tendons t1..t8).
+    /// Tendon tensions per tick, newtons: one series per tendon, `group` the finger that
+    /// holds it and `name` its name in the hand file (`t1`), drawn as one panel per finger
+    /// (the paper's Figs. 5-6 show one finger of its hand).
+    pub tensions: Vec<NamedSeries>,
+    /// Median over ticks of mean(t1, t3) / mean(t2, t4..t8) of the finger `flexor_finger`
+    /// (the paper's flexor claim; `Recording::flexor_ratio` of the run), stated in the opening
+    /// paragraph; `None`: not stated (no finger has tendons t1..t8).
     pub flexor_ratio: Option<f64>,
+    /// The finger of `flexor_ratio`, by its name in the hand file.
+    pub flexor_finger: String,
     /// Lower tension limit t_min, newtons, drawn as a dashed line (the paper: 0.1 N).
     pub tension_min_n: Option<f64>,
-    /// Contact margins over time (smallest margin -sigma of each contact or joint), newtons.
+    /// Contact margins over time (smallest margin -sigma of each contact or joint), newtons:
+    /// `group` the finger that holds the connection, `name` its name in the hand file (`pad`),
+    /// drawn as one panel per finger.
     pub contact_margins_n: Vec<NamedSeries>,
     /// Smallest margin over every limit of the best distribution along the *reference*
     /// motion, per tick, newtons (what any controller could do at best); empty: not drawn.
@@ -238,23 +242,28 @@ pub struct Plane {
     pub v_label: String,
 }
 
-/// Tension of one tendon per tick.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TendonSeries {
-    /// Tendon number in the paper's numbering (Fig. 2), 1-based: tendons 1 and 3 go into the
-    /// first tension plot (Fig. 5), all others into the second (Fig. 6).
-    pub tendon: usize,
-    /// Tension per tick, newtons.
-    pub tension_n: Vec<f64>,
-}
-
-/// A named series with one value per tick.
+/// A named series with one value per tick, in a group: the finger (or other part of the
+/// hand) it belongs to, one panel of a figure per group.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NamedSeries {
-    /// Legend entry, e.g. `finger3/pad` or `finger1/joint2`.
+    /// The group, e.g. `finger3`; empty: drawn in a panel of the series of no group.
+    pub group: String,
+    /// Legend entry within its group, e.g. `t1` or `pad` (the hand file's names).
     pub name: String,
     /// One value per tick.
     pub values: Vec<f64>,
+}
+
+impl NamedSeries {
+    /// `group/name`, or the name alone without a group (`finger3/pad`, as the hand's
+    /// connections and tendons are named).
+    pub fn full_name(&self) -> String {
+        if self.group.is_empty() {
+            self.name.clone()
+        } else {
+            format!("{}/{}", self.group, self.name)
+        }
+    }
 }
 
 /// One frame of the hand: line segments and spheres in world coordinates.

@@ -5,13 +5,15 @@
 //!
 //! 1. the object barycenter, reference vs actual, in the ellipse plane and the tracking error
 //!    over time (the paper's Fig. 4);
-//! 2. the tendon tensions of one finger: tendons 1 and 3, and tendons 2, 4-8 (Figs. 5-6);
+//! 2. the tendon tensions, one panel per finger, tendons by their names in the hand file
+//!    (the paper's Figs. 5-6 show one finger);
 //! 3. the hand and the object at a few instants, in an oblique projection (Fig. 3);
 //! 4. Dolan-More performance profiles of solve time ([`profile`]);
 //! 5. the solve-time distribution of each solver on each set but the scale sets (empirical
 //!    CDF, log axis);
 //! 6. iterations and optimality gap per solver and set (box plots, the gap on a log axis);
-//! 7. feasibility: the smallest margin per solver along the trajectory, contact margins;
+//! 7. feasibility: the smallest margin per solver along the trajectory, the contact margins
+//!    (one panel per finger);
 //! 8. the cost of growth: median solve time and iterations vs problem size (e, and the number
 //!    of barrier terms), log-log, cold and warm, with each solver's fitted exponent: over the
 //!    scale sets (`scale-f2` ... `scale-f10`, one family of hands) when the run has them,
@@ -41,8 +43,8 @@ use std::path::{Path, PathBuf};
 
 pub use data::{
     solver_margins_from_records, DynamicData, DynamicRun, NamedSeries, Plane, ReportInputs, ReportOptions, Segment,
-    SegmentKind, SizeAxis, Snapshot, SolverMarginSeries, SolverMargins, Sphere, SphereKind, TendonSeries, TickAxis,
-    TrajectoryData, ViewAngles,
+    SegmentKind, SizeAxis, Snapshot, SolverMarginSeries, SolverMargins, Sphere, SphereKind, TickAxis, TrajectoryData,
+    ViewAngles,
 };
 pub use profile::{is_success, PerformanceProfile};
 

@@ -1,11 +1,14 @@
 //! The motion (the paper's Figs. 3-6): the hand at a few instants, the barycenter in the
-//! ellipse plane and its tracking error, the tensions of one finger, the contact margins.
+//! ellipse plane and its tracking error, the tensions and the contact margins of every
+//! finger (small multiples, one panel per finger).
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use super::{figure, skip, FigureSet};
-use crate::report::data::{Plane, TrajectoryData};
-use crate::report::plots::{render_xy, series_colour, Axis, HLine, Line, XyChart};
+use indexmap::{IndexMap, IndexSet};
+
+use crate::report::data::{NamedSeries, Plane, TrajectoryData};
+use crate::report::plots::{render_panels, render_xy, series_colour, Axis, HLine, Line, XyChart};
 use crate::report::scene::render_snapshots;
 use crate::report::stats::first_min;
 use crate::report::{ReportError, Section};
@@ -26,20 +29,9 @@ pub(crate) fn validate(t: &TrajectoryData) -> Result<(), ReportError> {
             return Err(bad(format!("trajectory.{name}"), v.len()));
         }
     }
-    for (k, s) in t.tensions.iter().enumerate() {
-        if s.tension_n.len() != n {
-            return Err(bad(format!("trajectory.tensions[{k}] (tendon {})", s.tendon), s.tension_n.len()));
-        }
-        if s.tendon == 0 {
-            return Err(ReportError::Input {
-                field: format!("trajectory.tensions[{k}].tendon"),
-                reason: "tendon numbers are 1-based".into(),
-            });
-        }
-    }
-    for (k, s) in t.contact_margins_n.iter().enumerate() {
-        if s.values.len() != n {
-            return Err(bad(format!("trajectory.contact_margins_n[{k}] ({})", s.name), s.values.len()));
+    for (field, series) in [("tensions", &t.tensions), ("contact_margins_n", &t.contact_margins_n)] {
+        if let Some((k, s)) = series.iter().enumerate().find(|(_, s)| s.values.len() != n) {
+            return Err(bad(format!("trajectory.{field}[{k}] ({})", s.full_name()), s.values.len()));
         }
     }
     if !t.reference_margin_n.is_empty() && t.reference_margin_n.len() != n {
@@ -101,11 +93,68 @@ pub(super) const T_PLANE: &str = "Object barycenter in the ellipse plane (paper 
 
 pub(super) const T_ERR: &str = "Tracking error of the object barycenter";
 
-pub(super) const T_TEN13: &str = "Tendon tensions: tendons 1 and 3 (paper Fig. 5)";
+pub(super) const T_TENSIONS: &str = "Tendon tensions, one panel per finger (paper Figs. 5-6)";
 
-pub(super) const T_TEN_REST: &str = "Tendon tensions: tendons 2, 4-8 (paper Fig. 6)";
+pub(super) const T_CONTACT: &str = "Contact margins along the motion, one panel per finger";
 
-pub(super) const T_CONTACT: &str = "Contact margins along the motion";
+/// The panels of a figure of `series` over `time`: one chart per group in the order the
+/// groups first appear (titled by the group, `no_group` for the series without one), each
+/// series a line labelled by its name and coloured by it (the same name has the same colour
+/// in every panel), every panel with the `common` lines and the reference lines `hlines`.
+fn group_panels(
+    series: &[NamedSeries],
+    time: &[f64],
+    no_group: &str,
+    y: &Axis,
+    common: &[Line],
+    hlines: &[HLine],
+) -> Vec<XyChart> {
+    let names: IndexSet<&str> = series.iter().map(|s| s.name.as_str()).collect();
+    by_group(series)
+        .into_iter()
+        .map(|(group, members)| {
+            let title = if group.is_empty() { no_group } else { group };
+            let mut c = XyChart::new(title, Axis::linear("time [s]"), y.clone());
+            for s in members {
+                let colour = series_colour(names.get_index_of(s.name.as_str()).unwrap_or(0));
+                c.lines.push(Line::new(
+                    s.name.clone(),
+                    colour,
+                    time.iter().copied().zip(s.values.iter().copied()).collect(),
+                ));
+            }
+            c.lines.extend(common.iter().cloned());
+            c.hlines.extend(hlines.iter().cloned());
+            c
+        })
+        .collect()
+}
+
+/// Draw `panels` as small multiples: one column of plots as wide as `size` for up to three
+/// panels, two columns beyond, each panel three fifths as tall as a single plot.
+fn render_small_multiples(
+    title: &str,
+    panels: &[XyChart],
+    size: (u32, u32),
+    figure: &str,
+) -> Result<String, ReportError> {
+    let (cols, width) = if panels.len() <= 3 { (1, size.0) } else { (2, size.0 * 3 / 4) };
+    Ok(render_panels(title, panels, cols, (width, size.1 * 3 / 5), figure)?.0)
+}
+
+/// `series` by group, the groups in order of appearance.
+fn by_group(series: &[NamedSeries]) -> IndexMap<&str, Vec<&NamedSeries>> {
+    let mut groups: IndexMap<&str, Vec<&NamedSeries>> = IndexMap::new();
+    for s in series {
+        groups.entry(s.group.as_str()).or_default().push(s);
+    }
+    groups
+}
+
+/// The groups of `series` in order of appearance, as text: `finger1, finger2`.
+fn group_list(series: &[NamedSeries]) -> String {
+    by_group(series).keys().filter(|g| !g.is_empty()).copied().collect::<Vec<_>>().join(", ")
+}
 
 pub(super) fn trajectory_figures(
     t: Option<&TrajectoryData>,
@@ -114,7 +163,7 @@ pub(super) fn trajectory_figures(
 ) -> Result<(), ReportError> {
     let S = Section::Trajectory;
     let Some(t) = t else {
-        for title in [T_SNAP, T_PLANE, T_ERR, T_TEN13, T_TEN_REST] {
+        for title in [T_SNAP, T_PLANE, T_ERR, T_TENSIONS] {
             out.skipped.push(skip(S, title, "no trajectory was simulated for this report"));
         }
         out.skipped.push(skip(Section::Feasibility, T_CONTACT, "no trajectory was simulated for this report"));
@@ -214,66 +263,34 @@ pub(super) fn trajectory_figures(
         out.figures.push(figure("fig_tracking_error.svg", S, T_ERR, caption, svg));
     }
 
-    // Figs. 5-6: tensions
-    let finger = if t.tension_finger.is_empty() { "the plotted finger".to_string() } else { t.tension_finger.clone() };
-    for (title, file, pick, paper) in
-        [(T_TEN13, "fig_tensions_1_3.svg", true, "Fig. 5"), (T_TEN_REST, "fig_tensions_2_4_8.svg", false, "Fig. 6")]
-    {
-        let series: Vec<_> = t.tensions.iter().filter(|s| (s.tendon == 1 || s.tendon == 3) == pick).collect();
-        if series.is_empty() {
-            out.skipped.push(skip(S, title, "the trajectory has no tension series for these tendons"));
-            continue;
-        }
-        // name what is shown: the paper's split (1, 3 | 2, 4-8) holds only for its numbering
-        let numbers: Vec<usize> = series.iter().map(|s| s.tendon).collect();
-        let title = if pick || numbers == [2, 4, 5, 6, 7, 8] {
-            title.to_string()
-        } else {
-            let list: Vec<String> = numbers.iter().map(|n| n.to_string()).collect();
-            format!("Tendon tensions: tendons {}", list.join(", "))
-        };
-        let like = if title.contains("paper") {
-            format!("as in the paper's {paper}")
-        } else {
-            "numbered as in the hand file (the paper's split of Figs. 5-6 assumes its own numbering)".to_string()
-        };
-        let full_title = format!("{title}, {finger}");
-        let mut c = XyChart::new(full_title, Axis::linear("time [s]"), Axis::linear("tension [N]").including(0.0));
-        for s in &series {
-            c.lines.push(Line::new(
-                format!("tendon {}", s.tendon),
-                series_colour(s.tendon - 1),
-                time.iter().copied().zip(s.tension_n.iter().copied()).collect(),
-            ));
-        }
-        if let Some(tmin) = t.tension_min_n {
-            c.hlines.push(HLine {
+    // Figs. 5-6: tensions, every finger
+    if t.tensions.is_empty() {
+        out.skipped.push(skip(S, T_TENSIONS, "the trajectory has no tension series"));
+    } else {
+        let tmin_line: Vec<HLine> = t
+            .tension_min_n
+            .iter()
+            .map(|&tmin| HLine {
                 y: tmin,
                 label: format!("t_min = {} N", fmt_num(tmin, Some(3))),
                 color: plotters::style::BLACK,
-            });
-        }
-        let (svg, _) = render_xy(&c, size, &title)?;
-        let mut parts = Vec::new();
-        for s in &series {
-            let (k, v) = s
-                .tension_n
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| v.is_finite())
-                .fold((0, f64::INFINITY), |a, (k, &v)| if v < a.1 { (k, v) } else { a });
-            if v.is_finite() {
-                parts.push(format!(
-                    "tendon {} {} N at t = {} s",
-                    s.tendon,
-                    fmt_num(v, Some(3)),
-                    fmt_num(time[k], Some(3))
-                ));
-            }
-        }
+            })
+            .collect();
+        let y = Axis::linear("tension [N]").including(0.0);
+        let panels = group_panels(&t.tensions, time, "tendons of no finger", &y, &[], &tmin_line);
+        let svg = render_small_multiples(T_TENSIONS, &panels, size, "tensions")?;
+        let smallest: Vec<String> = by_group(&t.tensions)
+            .values()
+            .filter_map(|members| {
+                let at = members.iter().flat_map(|s| s.values.iter().enumerate().map(move |(k, &v)| (v, (k, *s))));
+                first_min(at).map(|(v, (k, s))| {
+                    format!("{} {} N at t = {} s", s.full_name(), fmt_num(v, Some(3)), fmt_num(time[k], Some(3)))
+                })
+            })
+            .collect();
         let limit = match t.tension_min_n {
             Some(tmin) => {
-                let below = series.iter().any(|s| s.tension_n.iter().any(|&v| v < tmin));
+                let below = t.tensions.iter().any(|s| s.values.iter().any(|&v| v < tmin));
                 format!(
                     " The dashed line is t_min = {} N; {}.",
                     fmt_num(tmin, Some(3)),
@@ -283,43 +300,37 @@ pub(super) fn trajectory_figures(
             None => String::new(),
         };
         let caption = format!(
-            "Tendon tensions over the motion ({finger}), newtons, {like}. Smallest: {}.{limit}",
-            parts.join("; ")
+            "Tendon tensions over the motion, newtons, one panel per finger of the hand file ({}) on common \
+             axes, each tendon by its name in the hand file and in the same colour wherever the name recurs \
+             (the paper's Figs. 5 and 6 show one finger of its hand). Smallest per finger: {}.{limit}",
+            group_list(&t.tensions),
+            smallest.join("; ")
         );
-        out.figures.push(figure(file, S, &title, caption, svg));
+        out.figures.push(figure("fig_tensions.svg", S, T_TENSIONS, caption, svg));
     }
 
-    // contact margins
+    // contact margins, every finger
     if t.contact_margins_n.is_empty() {
         out.skipped.push(skip(Section::Feasibility, T_CONTACT, "the trajectory has no contact margin series"));
     } else {
-        let mut c = XyChart::new(T_CONTACT, Axis::linear("time [s]"), Axis::linear("margin -sigma [N]").including(0.0));
-        for (k, s) in t.contact_margins_n.iter().enumerate() {
-            c.lines.push(
-                Line::new(
-                    s.name.clone(),
-                    series_colour(k),
-                    time.iter().copied().zip(s.values.iter().copied()).collect(),
-                )
-                .width(1),
-            );
-        }
-        if !t.reference_margin_n.is_empty() {
-            c.lines.push(
-                Line::new(
-                    "reference motion (best possible)",
-                    plotters::style::BLACK,
-                    time.iter().copied().zip(t.reference_margin_n.iter().copied()).collect(),
-                )
-                .width(3),
-            );
-        }
-        c.hlines.push(HLine { y: 0.0, label: "limit (margin 0)".into(), color: plotters::style::BLACK });
-        let (svg, _) = render_xy(&c, size, "contact margins")?;
+        let reference: Vec<Line> = if t.reference_margin_n.is_empty() {
+            Vec::new()
+        } else {
+            vec![Line::new(
+                "reference (best possible)",
+                plotters::style::BLACK,
+                time.iter().copied().zip(t.reference_margin_n.iter().copied()).collect(),
+            )
+            .width(3)]
+        };
+        let zero = [HLine { y: 0.0, label: "limit (margin 0)".into(), color: plotters::style::BLACK }];
+        let y = Axis::linear("margin -sigma [N]").including(0.0);
+        let panels = group_panels(&t.contact_margins_n, time, "connections of no finger", &y, &reference, &zero);
+        let svg = render_small_multiples(T_CONTACT, &panels, size, "contact margins")?;
         let worst = first_min(
             t.contact_margins_n
                 .iter()
-                .flat_map(|s| s.values.iter().enumerate().map(move |(k, &v)| (v, (k, s.name.as_str())))),
+                .flat_map(|s| s.values.iter().enumerate().map(move |(k, &v)| (v, (k, s.full_name())))),
         );
         let worst = match worst {
             Some((v, (k, name))) => {
@@ -335,15 +346,16 @@ pub(super) fn trajectory_figures(
         let reference = match (t.reference_margin_n.iter().position(|&m| m < 0.0), lowest) {
             _ if t.reference_margin_n.is_empty() => String::new(),
             (Some(k), _) => format!(
-                " Thick black: the best distribution along the reference motion itself (any controller's \
-                 best), over every limit; it first falls below zero at t = {} s{}, so from there no \
-                 controller can keep every limit on this task.",
+                " Thick black, the same in every panel: the best distribution along the reference motion \
+                 itself (any controller's best), over every limit of the hand; it first falls below zero at \
+                 t = {} s{}, so from there no controller can keep every limit on this task.",
                 fmt_num(time[k], Some(3)),
                 limit_at(k)
             ),
             (None, Some((v, k))) => format!(
-                " Thick black: the best distribution along the reference motion itself (any controller's \
-                 best), over every limit; it stays positive, lowest {} N at t = {} s{}.",
+                " Thick black, the same in every panel: the best distribution along the reference motion \
+                 itself (any controller's best), over every limit of the hand; it stays positive, lowest {} N \
+                 at t = {} s{}.",
                 fmt_num(v, Some(3)),
                 fmt_num(time[k], Some(3)),
                 limit_at(k)
@@ -351,8 +363,10 @@ pub(super) fn trajectory_figures(
             (None, None) => String::new(),
         };
         let caption = format!(
-            "Smallest margin -sigma of each contact and joint along the motion, newtons: positive means \
-             every friction, force and torsion limit of that contact holds.{worst}{reference}"
+            "Smallest margin -sigma of each contact and joint along the motion, newtons, one panel per \
+             finger of the hand file ({}) on common axes, each connection by its name in the hand file: \
+             positive means every friction, force and torsion limit of that connection holds.{worst}{reference}",
+            group_list(&t.contact_margins_n)
         );
         out.figures.push(figure("fig_contact_margins.svg", Section::Feasibility, T_CONTACT, caption, svg));
     }

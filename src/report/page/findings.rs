@@ -277,7 +277,7 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
         let tmin = t
             .tensions
             .iter()
-            .flat_map(|x| x.tension_n.iter().copied())
+            .flat_map(|x| x.values.iter().copied())
             .filter(|v| v.is_finite())
             .fold(f64::INFINITY, f64::min);
         if tmin.is_finite() {
@@ -304,7 +304,7 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
                 "; tendons 1 and 3 carry a median {} times the mean of tendons 2 and 4-8 ({}; the \
                  paper: about an order of magnitude)",
                 fmt_num(r, Some(3)),
-                t.tension_finger
+                t.flexor_finger
             ));
         }
         s.push('.');
