@@ -327,8 +327,10 @@ fn writes_every_figure_referenced_by_both_indexes() {
     // the faster solvers that did not answer every instance
     assert!(!found.contains("is fastest by median"), "{found}");
     assert!(md.contains("| sphere3 | newton-tr | 6.25 us | 0.5x the median of newton-ls (12.5 us) | - |"), "{md}");
-    assert!(found.contains("newton-tr: 1 violated, worst violation 0.25 N"), "{found}");
-    assert!(found.contains("clarabel-socp: 1 numerical_error"), "{found}");
+    // answers other than optimal: counted in the opening, per solver in a table
+    assert!(found.contains("2 of 3 solvers returned answers other than optimal, 2 in all"), "{found}");
+    assert!(md.contains("| newton-tr | 1 violated | 0.25 |"), "{md}");
+    assert!(md.contains("| clarabel-socp | 1 numerical_error | - |"), "{md}");
     // on paper-ellipse only newton-ls answered every instance; newton-tr (0.8x) is faster
     // but has a violated answer
     assert!(md.contains("| paper-ellipse | newton-ls | "), "{md}");
@@ -337,8 +339,7 @@ fn writes_every_figure_referenced_by_both_indexes() {
     assert!(found.contains("agree on all"), "{found}");
     // at matched accuracy only newton-ls's 1e-8 rows qualify (gap 1e-9; 1e-5 at 1e-4 does
     // not, clarabel-margin's 0.3 never does)
-    assert!(found.contains("At matched accuracy on sphere3"), "{found}");
-    assert!(found.contains("newton-ls is fastest at tolerance 1e-8 (median 60 us)."), "{found}");
+    assert!(md.contains("| sphere3 | 3 | newton-ls | 1e-8 | 60 us | - |"), "{md}");
     assert!(html.contains(&files.findings[0]), "{}", files.findings[0]);
     assert!(files.findings[0].contains("48 (solver, instance) results"), "{}", files.findings[0]);
 }
@@ -656,6 +657,13 @@ fn svg_texts(svg: &str) -> Vec<String> {
         .collect()
 }
 
+/// The section of a Markdown page under `heading`, up to the next heading of its level.
+fn md_section<'a>(md: &'a str, heading: &str) -> &'a str {
+    let start = md.find(heading).unwrap_or_else(|| panic!("no {heading:?} in {md}"));
+    let body = &md[start + heading.len()..];
+    &body[..body.find("\n## ").unwrap_or(body.len())]
+}
+
 /// Small multiples for any hand: one panel per finger of the hand (here two that differ), the
 /// tendons and connections labelled by their names, never by number.
 #[test]
@@ -684,4 +692,54 @@ fn tensions_and_contact_margins_are_drawn_one_panel_per_finger() {
     assert!(f.contains("Smallest per finger: left/close 0.5 N at t = 0 s; right/close 0.7 N at t = 0 s."), "{}", f);
     // the paper's split by tendon number is gone
     assert!(files.figures.iter().all(|f| !f.file.starts_with("fig_tensions_")), "{:?}", files.figures);
+}
+
+/// What holds per set is said once: the opening's bullets name at most one set each and no
+/// two begin alike; the matched-accuracy comparison is one table with a row per set, the
+/// passes of the solvers that solve in passes a table among the details.
+#[test]
+fn the_opening_has_no_sentence_repeated_per_set() {
+    let dir = tmpdir("report-opening");
+    let mut inp = inputs(true);
+    // clarabel-socp solves in 2 or 3 passes, alternately, on both sets
+    for r in inp.records.iter_mut().filter(|r| r.solver == "clarabel-socp") {
+        r.passes = Some(2 + r.index % 2);
+    }
+    // the same sweep on a second set
+    let second: Vec<BenchRecord> = precision_records()
+        .into_iter()
+        .map(|mut r| {
+            r.set = "paper-ellipse".into();
+            r.instance = format!("paper-ellipse/{:03}", r.index);
+            r
+        })
+        .collect();
+    inp.precision_records.extend(second);
+    write_report(&dir, &inp).unwrap();
+    let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    let opening = md_section(&md, "## What was run and what it found");
+    let bullets: Vec<&str> = opening.lines().filter(|l| l.starts_with("- ")).collect();
+    assert!(bullets.len() >= 3, "{opening}");
+    for b in &bullets {
+        let named = ["sphere3", "paper-ellipse"].iter().filter(|s| b.contains(*s)).count();
+        assert!(named <= 1, "a bullet names {named} sets: {b}");
+    }
+    let start = |b: &str| b.split_whitespace().take(4).collect::<Vec<_>>().join(" ");
+    for (k, a) in bullets.iter().enumerate() {
+        for b in &bullets[k + 1..] {
+            assert_ne!(start(a), start(b), "two bullets begin alike:\n{a}\n{b}");
+        }
+    }
+    // matched accuracy: one sentence, a row per set (newton-ls qualifies at 1e-8 only, 60 us;
+    // clarabel-margin's gap 0.3 never does)
+    assert_eq!(opening.matches("At matched accuracy").count(), 1, "{opening}");
+    for set in ["sphere3", "paper-ellipse"] {
+        assert!(opening.contains(&format!("| {set} | 3 | newton-ls | 1e-8 | 60 us | - |")), "{opening}");
+    }
+    // passes: not in the opening; among the details, per set: median of 2, 3, 2, 3, ... = 2.5,
+    // at most 3, 14 iterations on sphere3 and 16 on paper-ellipse (the records' counts)
+    assert!(!opening.contains("passes"), "{opening}");
+    let details = md_section(&md, "## Summary");
+    assert!(details.contains("| clarabel-socp | sphere3 | 2.5 | 3 | 14 |"), "{details}");
+    assert!(details.contains("| clarabel-socp | paper-ellipse | 2.5 | 3 | 16 |"), "{details}");
 }

@@ -47,6 +47,13 @@ pub(crate) enum Block {
     List { intro: String, items: Vec<String> },
 }
 
+impl Block {
+    /// A table under the header `head`.
+    pub(crate) fn table(head: &[&str], rows: Vec<Vec<Cell>>, align: Align) -> Self {
+        Block::Table { head: head.iter().map(|s| s.to_string()).collect(), rows, align }
+    }
+}
+
 /// The index page: a title and blocks.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Document {

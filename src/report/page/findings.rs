@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use handforce_problems::Status;
 
-use crate::bench::SummaryRow;
+use crate::bench::{BenchRecord, SummaryRow};
 use crate::report::data::ReportInputs;
 use crate::report::figures::order;
 use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
@@ -104,7 +104,10 @@ pub fn fastest_per_set(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<Fas
 }
 
 /// The opening paragraph: one sentence per finding, generated from the records and the
-/// trajectory (the fastest solver per set is the table of [`fastest_per_set`]).
+/// trajectory. What holds per set is a table, not a sentence per set: the fastest solver
+/// ([`fastest_per_set`]) and the comparison at matched accuracy ([`matched_accuracy`]) in
+/// the opening, the passes of the solvers that solve in passes ([`passes_spent`]) among the
+/// details.
 pub fn findings(inputs: &ReportInputs) -> Vec<String> {
     let mut out = Vec::new();
     let records = &inputs.records;
@@ -198,36 +201,30 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
         }
     }
 
-    // statuses other than optimal
+    // statuses other than optimal: how many, where nobody found a feasible y; the table is
+    // among the details
     if !records.is_empty() {
-        let mut parts = Vec::new();
-        for s in &solvers {
-            let mine: Vec<_> = records.iter().filter(|r| &r.solver == s).collect();
-            let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-            for r in mine.iter().filter(|r| r.status != Status::Optimal) {
-                *counts.entry(r.status.as_str()).or_default() += 1;
-            }
-            if counts.is_empty() {
-                continue;
-            }
-            let worst_v = mine
-                .iter()
-                .filter(|r| r.status == Status::Violated)
-                .map(|r| r.max_violation)
-                .filter(|v| v.is_finite())
-                .fold(f64::NAN, f64::max);
-            let list: Vec<String> = counts.iter().map(|(st, n)| format!("{n} {st}")).collect();
-            let wv = if worst_v.is_finite() {
-                format!(", worst violation {} N", fmt_num(worst_v, Some(3)))
-            } else {
-                String::new()
-            };
-            parts.push(format!("{s}: {}{wv}", list.join(", ")));
-        }
-        if parts.is_empty() {
+        let rows = non_optimal(records);
+        if rows.is_empty() {
             out.push("Every solve returned optimal: no violated limit, no failure.".to_string());
         } else {
-            out.push(format!("Answers other than optimal: {}.", parts.join("; ")));
+            let answers: usize = rows.iter().map(|r| r.counts.iter().map(|c| c.1).sum::<usize>()).sum();
+            let mut instances: IndexMap<(&str, &str, usize), bool> = IndexMap::new();
+            for r in records {
+                *instances.entry((&r.set, &r.instance, r.index)).or_default() |= r.status == Status::Optimal;
+            }
+            let unsolved = instances.values().filter(|solved| !**solved).count();
+            let nobody = if unsolved == 0 {
+                String::new()
+            } else {
+                format!("; on {unsolved} instance{} no solver returned optimal", if unsolved == 1 { "" } else { "s" })
+            };
+            out.push(format!(
+                "{} of {} solvers returned answers other than optimal, {answers} in all (per solver in the table \
+                 \"Answers other than optimal\" after the summary tables){nobody}.",
+                rows.len(),
+                solvers.len()
+            ));
         }
     }
 
@@ -252,8 +249,6 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
         }
     }
 
-    out.extend(passes_spent(records));
-    out.extend(matched_accuracy(inputs));
     out.extend(flop_rate(records));
 
     // the motion
@@ -340,51 +335,122 @@ fn flop_rate(records: &[crate::bench::BenchRecord]) -> Option<String> {
     ))
 }
 
-/// One sentence on the solvers that solve in passes (a record with `passes` > 1, e.g.
-/// `clarabel-socp`'s estimate and rescaled passes): per set, the median and largest number of
-/// passes per instance and the median of the interior-point iterations summed over them.
-fn passes_spent(records: &[crate::bench::BenchRecord]) -> Option<String> {
-    let (solvers, sets) = order(records);
-    let mut parts = Vec::new();
-    for s in &solvers {
-        let mine: Vec<_> = records.iter().filter(|r| &r.solver == s).collect();
+/// The records of each solver, the solvers in the order of their first record.
+fn by_solver(records: &[BenchRecord]) -> IndexMap<&str, Vec<&BenchRecord>> {
+    let mut out: IndexMap<&str, Vec<&BenchRecord>> = IndexMap::new();
+    for r in records {
+        out.entry(r.solver.as_str()).or_default().push(r);
+    }
+    out
+}
+
+/// One row of the table of answers other than optimal: a solver with at least one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NonOptimal {
+    /// The solver.
+    pub solver: String,
+    /// Answers per status other than optimal, by status name.
+    pub counts: Vec<(String, usize)>,
+    /// The largest violation of its `violated` answers, newtons (NaN without any).
+    pub worst_violation_n: f64,
+}
+
+/// The table of answers other than optimal over every set, one row per solver with any, in
+/// the order of their first record.
+pub fn non_optimal(records: &[BenchRecord]) -> Vec<NonOptimal> {
+    let mut out = Vec::new();
+    for (s, mine) in by_solver(records) {
+        let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+        for r in mine.iter().filter(|r| r.status != Status::Optimal) {
+            *counts.entry(r.status.as_str()).or_default() += 1;
+        }
+        if counts.is_empty() {
+            continue;
+        }
+        let worst_violation_n = mine
+            .iter()
+            .filter(|r| r.status == Status::Violated)
+            .map(|r| r.max_violation)
+            .filter(|v| v.is_finite())
+            .fold(f64::NAN, f64::max);
+        out.push(NonOptimal {
+            solver: s.to_string(),
+            counts: counts.into_iter().map(|(st, n)| (st.to_string(), n)).collect(),
+            worst_violation_n,
+        });
+    }
+    out
+}
+
+/// One row of the passes table: a solver that solves in passes (a record with `passes` > 1,
+/// e.g. `clarabel-socp`'s estimate and rescaled passes) on one set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Passes {
+    /// The solver.
+    pub solver: String,
+    /// The set.
+    pub set: String,
+    /// Median passes per instance.
+    pub median_passes: f64,
+    /// Most passes on an instance.
+    pub most_passes: usize,
+    /// Median per instance of the interior-point iterations summed over its passes.
+    pub median_iterations: f64,
+}
+
+/// The passes table, one row per (solver that solves in passes, set), solvers and sets in
+/// the order of their first record.
+pub fn passes_spent(records: &[BenchRecord]) -> Vec<Passes> {
+    let (_, sets) = order(records);
+    let mut out = Vec::new();
+    for (s, mine) in by_solver(records) {
         if !mine.iter().any(|r| r.passes.is_some_and(|p| p > 1)) {
             continue;
         }
-        let per_set: Vec<String> = sets
-            .iter()
-            .filter_map(|set| {
-                let rows: Vec<_> = mine.iter().filter(|r| &r.set == set && r.passes.is_some()).collect();
-                if rows.is_empty() {
-                    return None;
-                }
-                let passes: Vec<f64> = rows.iter().filter_map(|r| r.passes).map(|p| p as f64).collect();
-                let iterations: Vec<f64> = rows.iter().map(|r| r.iterations as f64).collect();
-                let most = rows.iter().filter_map(|r| r.passes).max().unwrap_or(0);
-                Some(format!(
-                    "on {set} a median of {} passes (at most {most}) and {} interior-point iterations in all",
-                    fmt_num(crate::bench::median(&passes), Some(3)),
-                    fmt_num(crate::bench::median(&iterations), Some(3))
-                ))
-            })
-            .collect();
-        parts.push(format!("{s} {}", per_set.join(", ")));
+        for set in &sets {
+            let rows: Vec<_> = mine.iter().filter(|r| &r.set == set && r.passes.is_some()).collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let passes: Vec<f64> = rows.iter().filter_map(|r| r.passes).map(|p| p as f64).collect();
+            let iterations: Vec<f64> = rows.iter().map(|r| r.iterations as f64).collect();
+            out.push(Passes {
+                solver: s.to_string(),
+                set: set.clone(),
+                median_passes: crate::bench::median(&passes),
+                most_passes: rows.iter().filter_map(|r| r.passes).max().unwrap_or(0),
+                median_iterations: crate::bench::median(&iterations),
+            });
+        }
     }
-    if parts.is_empty() {
-        None
-    } else {
-        Some(format!("Solvers that run in passes spent, per instance: {}.", parts.join("; ")))
-    }
+    out
 }
 
 /// Every answer of a sweep row must be optimal and within this relative gap of the best V
 /// for the row to count as accurate.
 pub const MATCHED_GAP: f64 = 1e-6;
 
-/// One sentence per set of the work-precision sweep: the solvers whose every answer was
-/// optimal and within [`MATCHED_GAP`] of the best V at some tolerance, each at its fastest
-/// such tolerance, fastest first (the comparison at matched accuracy).
-fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
+/// One row of the matched-accuracy table: on one set of the work-precision sweep, the
+/// solvers whose every answer was optimal and within [`MATCHED_GAP`] of the best V at some
+/// tolerance, each at its fastest such tolerance, fastest first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Matched {
+    /// The set.
+    pub set: String,
+    /// Instances of the sweep on it.
+    pub instances: usize,
+    /// The fastest solver.
+    pub solver: String,
+    /// Its tolerance (`1e-6`, or `default`).
+    pub tolerance: String,
+    /// Its median solve time, e.g. `13.7 us`.
+    pub median: String,
+    /// The others, e.g. `newton-tr 1.89x (1e-6)`.
+    pub others: Vec<String>,
+}
+
+/// The matched-accuracy table ([`Matched`]), one row per set of the sweep.
+pub fn matched_accuracy(inputs: &ReportInputs) -> Vec<Matched> {
     let rows = crate::bench::summarise(&inputs.precision_records);
     let sets: IndexSet<&str> = rows.iter().map(|r| r.set.as_str()).collect();
     let mut out = Vec::new();
@@ -401,27 +467,25 @@ fn matched_accuracy(inputs: &ReportInputs) -> Vec<String> {
         best.sort_by(|a, b| a.median_solve_seconds.total_cmp(&b.median_solve_seconds));
         let Some(first) = best.first() else { continue };
         let tol = |r: &SummaryRow| r.tolerance.map_or("default".to_string(), |t| format!("{t:e}"));
-        let others: Vec<String> = best[1..]
+        let others = best[1..]
             .iter()
             .map(|r| {
                 format!(
-                    "{} {}x (tolerance {})",
+                    "{} {}x ({})",
                     r.solver,
                     fmt_num(r.median_solve_seconds / first.median_solve_seconds, Some(3)),
                     tol(r)
                 )
             })
             .collect();
-        out.push(format!(
-            "At matched accuracy on {set} (the work-precision sweep, first {} instances: every answer optimal and \
-             within {} of the best V), {} is fastest at tolerance {} (median {} us){}.",
-            first.instances,
-            fmt_num(MATCHED_GAP, Some(3)),
-            first.solver,
-            tol(first),
-            fmt_num(first.median_solve_seconds * 1e6, Some(3)),
-            if others.is_empty() { String::new() } else { format!("; then {}", others.join(", ")) }
-        ));
+        out.push(Matched {
+            set: set.to_string(),
+            instances: first.instances,
+            solver: first.solver.clone(),
+            tolerance: tol(first),
+            median: format!("{} us", fmt_num(first.median_solve_seconds * 1e6, Some(3))),
+            others,
+        });
     }
     out
 }

@@ -89,11 +89,7 @@ pub(crate) struct PageContent<'a> {
 
 /// A two-column text table of `(key, value)` pairs under the header `head`.
 fn key_values(head: [&str; 2], kv: &[(String, String)]) -> Block {
-    Block::Table {
-        head: head.iter().map(|s| s.to_string()).collect(),
-        rows: kv.iter().map(|(k, v)| vec![k.as_str().into(), v.as_str().into()]).collect(),
-        align: Align::Text,
-    }
+    Block::table(&head, kv.iter().map(|(k, v)| vec![k.as_str().into(), v.as_str().into()]).collect(), Align::Text)
 }
 
 /// The page's content, in reading order.
@@ -133,14 +129,32 @@ pub(crate) fn document(p: &PageContent) -> Document {
                 ]
             })
             .collect();
-        blocks.push(Block::Table {
-            head: ["set", "fastest", "median", "compared", "faster, without an answer on every instance"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-            rows,
-            align: Align::Text,
-        });
+        let head = ["set", "fastest", "median", "compared", "faster, without an answer on every instance"];
+        blocks.push(Block::table(&head, rows, Align::Text));
+    }
+    let matched = findings::matched_accuracy(inputs);
+    if !matched.is_empty() {
+        blocks.push(Block::Paragraph(format!(
+            "At matched accuracy (the work-precision sweep on its first instances of each set: every answer \
+             optimal and within {} of the best V), each solver at its fastest such tolerance, fastest first:",
+            fmt_num(findings::MATCHED_GAP, Some(3))
+        )));
+        let rows = matched
+            .into_iter()
+            .map(|m| {
+                let swatch = Some(p.palette.hex(&m.solver));
+                vec![
+                    m.set.into(),
+                    m.instances.to_string().into(),
+                    Cell { text: m.solver, swatch },
+                    m.tolerance.into(),
+                    m.median.into(),
+                    if m.others.is_empty() { "-".into() } else { m.others.join(", ").into() },
+                ]
+            })
+            .collect();
+        let head = ["set", "instances", "fastest", "tolerance", "median", "then (x its median, tolerance)"];
+        blocks.push(Block::table(&head, rows, Align::Text));
     }
 
     blocks.push(Block::Heading(2, "Summary".into()));
@@ -150,11 +164,7 @@ pub(crate) fn document(p: &PageContent) -> Document {
     let reference = &inputs.options.reference_solver;
     for (set, rows) in summary_rows(p.summary, reference, p.palette, &inputs.solvers) {
         blocks.push(Block::Heading(3, format!("Set {set}")));
-        blocks.push(Block::Table {
-            head: SUMMARY_HEAD.iter().map(|s| s.to_string()).collect(),
-            rows,
-            align: Align::Numbers,
-        });
+        blocks.push(Block::table(&SUMMARY_HEAD, rows, Align::Numbers));
     }
     blocks.push(Block::Paragraph(format!(
         "Times are solve times (setup excluded), each the median of the bench's repeats; \"median vs ref\" \
@@ -162,6 +172,49 @@ pub(crate) fn document(p: &PageContent) -> Document {
          that minimises V its distance from min V, for the others (a QP, the max-margin problem) how much more V their \
          forces cost, not an error; failed = max_iterations or numerical_error."
     )));
+
+    let non_optimal = findings::non_optimal(&inputs.records);
+    if !non_optimal.is_empty() {
+        blocks.push(Block::Heading(3, "Answers other than optimal".into()));
+        blocks.push(Block::Paragraph(
+            "Over every set, per solver with any: the answers by status, and the largest violation of its \
+             violated ones."
+                .into(),
+        ));
+        let rows = non_optimal
+            .into_iter()
+            .map(|r| {
+                let swatch = Some(p.palette.hex(&r.solver));
+                let counts: Vec<String> = r.counts.iter().map(|(st, n)| format!("{n} {st}")).collect();
+                let worst =
+                    if r.worst_violation_n.is_finite() { fmt_num(r.worst_violation_n, Some(3)) } else { "-".into() };
+                vec![Cell { text: r.solver, swatch }, counts.join(", ").into(), worst.into()]
+            })
+            .collect();
+        blocks.push(Block::table(&["solver", "answers other than optimal", "worst violation [N]"], rows, Align::Text));
+    }
+    let passes = findings::passes_spent(&inputs.records);
+    if !passes.is_empty() {
+        blocks.push(Block::Heading(3, "Solvers that run in passes".into()));
+        blocks.push(Block::Paragraph(
+            "Per instance: how many passes the solver ran and the interior-point iterations summed over them.".into(),
+        ));
+        let rows = passes
+            .into_iter()
+            .map(|r| {
+                let swatch = Some(p.palette.hex(&r.solver));
+                vec![
+                    Cell { text: r.solver, swatch },
+                    r.set.into(),
+                    fmt_num(r.median_passes, Some(3)).into(),
+                    r.most_passes.to_string().into(),
+                    fmt_num(r.median_iterations, Some(3)).into(),
+                ]
+            })
+            .collect();
+        let head = ["solver", "set", "median passes", "most passes", "median iterations, all passes"];
+        blocks.push(Block::table(&head, rows, Align::Text));
+    }
 
     let mut number = 0;
     for section in Section::ALL {
@@ -210,11 +263,7 @@ pub(crate) fn document(p: &PageContent) -> Document {
              its stopping test on the Newton decrement, Clarabel's are its own."
                 .into(),
         ));
-        blocks.push(Block::Table {
-            head: vec!["solver".into(), "setting".into(), "value".into()],
-            rows,
-            align: Align::Text,
-        });
+        blocks.push(Block::table(&["solver", "setting", "value"], rows, Align::Text));
     }
 
     for (name, head, kv) in [

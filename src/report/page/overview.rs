@@ -91,6 +91,6 @@ pub(crate) fn outside_blocks(solvers: &[OutsideSolver]) -> Vec<Block> {
              call)."
                 .into(),
         ),
-        Block::Table { head: head.iter().map(|s| s.to_string()).collect(), rows, align: Align::Text },
+        Block::table(&head, rows, Align::Text),
     ]
 }
