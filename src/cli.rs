@@ -24,6 +24,10 @@ use crate::progress::Bar;
 use crate::select::{self, load_targets};
 use crate::{score, sets};
 
+/// Where `report` writes without `--out`: not the committed `reports/`, which only a run that
+/// names it refreshes (`report --out reports`, as `benches/outside/run.sh` does).
+pub const DEFAULT_REPORT_DIR: &str = "target/report";
+
 #[derive(Debug, Parser)]
 #[command(name = "handforce", version, about = "Force distribution of tendon-driven hands with rolling joints")]
 struct Cli {
@@ -147,8 +151,9 @@ enum Command {
     },
     /// The main job: benchmark every solver on every set and write the report (SVG + index.html).
     Report {
-        /// Output folder.
-        #[arg(long, default_value = "reports")]
+        /// Output folder (created if missing). The default sits beside cargo's build output,
+        /// so that no run overwrites the committed `reports/` unless it names it.
+        #[arg(long, default_value = DEFAULT_REPORT_DIR)]
         out: PathBuf,
         /// Targets, comma separated: set names, recording folders, instance folders or files
         /// (default: every built-in set).

@@ -238,6 +238,38 @@ fn report_on_a_small_configuration_writes_every_plot_the_index_references() {
     }
 }
 
+/// Run from a folder that holds a committed report (`reports/`), neither `report` nor
+/// `bench` without `--out` writes into it: `report` writes under `target/`, `bench` no file.
+#[test]
+fn report_and_bench_by_default_leave_the_committed_report_alone() {
+    let root = tmpdir("defaults");
+    let committed = root.join("reports");
+    std::fs::create_dir_all(&committed).unwrap();
+    for name in ["index.md", "fig_tensions_1_3.svg"] {
+        std::fs::write(committed.join(name), "committed").unwrap();
+    }
+    let listing = |dir: &Path| -> Vec<String> {
+        let mut v: Vec<String> =
+            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+        v.sort();
+        v
+    };
+    let o = bench("finger", 2, "newton-ls").current_dir(&root).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(listing(&root), ["reports"], "bench wrote files without --out");
+    let o = bin()
+        .args(["report", "--sets", "finger", "--limit", "2", "--repeat", "1", "--solvers", "newton-ls"])
+        .current_dir(&root)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(root.join("target/report/index.html").is_file(), "{:?}", listing(&root));
+    assert_eq!(listing(&committed), ["fig_tensions_1_3.svg", "index.md"]);
+    for name in ["index.md", "fig_tensions_1_3.svg"] {
+        assert_eq!(std::fs::read_to_string(committed.join(name)).unwrap(), "committed", "{name}");
+    }
+}
+
 #[test]
 fn report_bad_arguments_exit_with_code_2() {
     let dir = tmpdir("report-bad");

@@ -76,5 +76,5 @@ if [[ -n $SMOKE ]]; then
 fi
 "$VENV/bin/python" "$HERE/harness.py" --instances "$DIR/instances" --out reports/outside-answers.jsonl --repeat 3
 echo "outside: harness done after $((SECONDS - t0)) s"
-cargo run --release --quiet --features osqp -- report --external reports/outside-answers.jsonl
+cargo run --release --quiet --features osqp -- report --external reports/outside-answers.jsonl --out reports
 echo "outside: report written to reports/ in $((SECONDS - t0)) s"
