@@ -207,7 +207,7 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         solvers: handforce_solvers::registry::BUILTIN.to_vec(),
         options: Default::default(),
         dynamic: Some(dynamic()),
-        budget: None,
+        budget: Some(budget()),
         overview: None,
         outside_solvers: Vec::new(),
     }
@@ -230,6 +230,47 @@ fn dynamic() -> handforce::report::DynamicData {
         runs: vec![
             run("converged newton-ls", Vec::new(), 6.0),
             run("flow, zeta = 400 1/s", (0..10).map(|k| 1e-3 / (1 + k) as f64).collect(), 6.5),
+        ],
+    }
+}
+
+/// Two solvers on 10 ticks at two budgets: newton-ls within every limit at both (gap 1e-4,
+/// then 1e-8), clarabel-socp outside the barrier's domain on 4 ticks at 1 iteration (V
+/// infinite, violation 2 N) and within limits at the converged run.
+fn budget() -> handforce::report::BudgetData {
+    use handforce::report::{BudgetData, BudgetRuns, BudgetSeries};
+    let series = |solver: &str, gap: Vec<f64>, violation: Vec<f64>| BudgetSeries {
+        solver: solver.into(),
+        margin_n: violation.iter().map(|v| if *v > 0.0 { -v } else { 0.3 }).collect(),
+        solve_s: vec![1e-5; gap.len()],
+        iterations: vec![1; gap.len()],
+        gap,
+        violation_n: violation,
+    };
+    let socp_gap: Vec<f64> = (0..10).map(|k| if k < 4 { f64::NAN } else { 0.5 }).collect();
+    let socp_viol: Vec<f64> = (0..10).map(|k| if k < 4 { 2.0 } else { 0.0 }).collect();
+    BudgetData {
+        set: "paper-ellipse".into(),
+        time_s: (0..10).map(|k| 0.002 * k as f64).collect(),
+        budgets: vec![
+            BudgetRuns {
+                label: "converged".into(),
+                series: vec![
+                    series("newton-ls", vec![0.0; 10], vec![0.0; 10]),
+                    series("clarabel-socp", vec![1e-13; 10], vec![0.0; 10]),
+                ],
+            },
+            BudgetRuns {
+                label: "1 iteration".into(),
+                series: vec![
+                    series("newton-ls", vec![1e-4; 10], vec![0.0; 10]),
+                    series("clarabel-socp", socp_gap, socp_viol),
+                ],
+            },
+            BudgetRuns {
+                label: "2 iterations".into(),
+                series: vec![series("newton-ls", vec![1e-8; 10], vec![0.0; 10])],
+            },
         ],
     }
 }
@@ -304,9 +345,20 @@ fn writes_every_figure_referenced_by_both_indexes() {
         "fig_work_precision_margin_sphere3.svg",
         "fig_flow_gap.svg",
         "fig_flow_tensions.svg",
+        "fig_budget_gap.svg",
     ] {
         assert!(svgs.contains(&name.to_string()), "missing {name}: {svgs:?}");
     }
+    // the budgets: one panel per budget but the converged run, a row per solver with the
+    // ticks within every limit and the median of the finite gaps, the off-domain ticks counted
+    let svg = std::fs::read_to_string(dir.join("fig_budget_gap.svg")).unwrap();
+    assert!(svg.contains("budget: 1 iteration") && svg.contains("budget: 2 iterations"));
+    assert!(!svg.contains("budget: converged"));
+    assert!(caption(&files, "fig_budget_gap.svg").contains("first 10 consecutive ticks of paper-ellipse"));
+    assert!(md.contains("Every solver on a per-tick budget"), "{md}");
+    assert!(md.contains("| converged: within limits | converged: median gap | 1 iteration: within limits |"), "{md}");
+    assert!(md.contains("newton-ls | 10/10 | 0 | 10/10 | 0.0001 | 10/10 | 1e-8 |"), "{md}");
+    assert!(md.contains("clarabel-socp | 10/10 | 1e-13 | 6/10 | 0.5 (4 off) | - | - |"), "{md}");
     // the dynamic-optimisation figures state the settled gap and every run's facts
     let gap = caption(&files, "fig_flow_gap.svg");
     assert!(gap.contains("flow, zeta = 400 1/s"), "{}", gap);

@@ -2,6 +2,7 @@
 //! solver comparison ([`solvers`]) and feasibility ([`feasibility`]); what each one shows,
 //! its caption, and when it is skipped.
 
+mod budget;
 mod dynamic;
 mod feasibility;
 mod precision;
@@ -9,6 +10,7 @@ mod solvers;
 mod throughput;
 mod trajectory;
 
+use budget::budget_figure;
 use dynamic::dynamic_figures;
 use feasibility::feasibility_figures;
 use precision::precision_figures;
@@ -89,6 +91,9 @@ pub(crate) fn build(inputs: &ReportInputs) -> Result<FigureSet, ReportError> {
     feasibility_figures(inputs, &palette, size, &mut out)?;
     if let Some(d) = &inputs.dynamic {
         dynamic_figures(d, size, &mut out)?;
+    }
+    if let Some(d) = &inputs.budget {
+        budget_figure(d, &palette, size, &mut out)?;
     }
     Ok(out)
 }

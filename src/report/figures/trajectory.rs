@@ -132,7 +132,7 @@ fn group_panels(
 
 /// Draw `panels` as small multiples: one column of plots as wide as `size` for up to three
 /// panels, two columns beyond, each panel three fifths as tall as a single plot.
-fn render_small_multiples(
+pub(super) fn render_small_multiples(
     title: &str,
     panels: &[XyChart],
     size: (u32, u32),
