@@ -98,7 +98,7 @@ fn trajectory_of(target: &TargetSet) -> Result<Option<(String, TrajectoryData)>,
             let (hand, rec) = crate::record::load_recording(dir)?;
             Some((
                 format!("hand {:?} (recording {})", hand.name, dir.display()),
-                crate::record::trajectory_data(&hand, &rec, 4),
+                crate::report::trajectory_data(&hand, &rec, 4),
             ))
         }
     })
@@ -352,7 +352,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
 /// set, simulated once per process), with four snapshots as in the paper's Fig. 3.
 pub fn default_trajectory() -> Result<TrajectoryData, Error> {
     let (hand, rec) = sets::paper_ellipse::recording()?;
-    Ok(crate::record::trajectory_data(hand, rec, 4))
+    Ok(crate::report::trajectory_data(hand, rec, 4))
 }
 
 /// Whether `dir` can be written (created if missing).

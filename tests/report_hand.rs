@@ -1,11 +1,11 @@
 //! The report's motion figures for a hand that is not the paper's: a two-finger hand of the
 //! generated family whose hand file names its tendons in words, simulated for a few ticks
-//! and drawn through the same path as a recording (`record::trajectory_data`).
+//! and drawn through the same path as a recording (`report::trajectory_data`).
 
 mod common;
 use common::tmpdir;
 
-use handforce::record::trajectory_data;
+use handforce::report::trajectory_data;
 use handforce::report::{write_report, ReportInputs};
 use handforce_problems::hand::{generate::generate_toml, Hand};
 use handforce_problems::sim::{simulate, SimulationOptions};

@@ -91,11 +91,11 @@ pub struct BenchRecord {
     pub min_margin: f64,
     /// Iterations.
     pub iterations: usize,
-    /// Setup seconds (median over repeats); with `--warm` they include the projection of the
-    /// previous answer onto this instance's basis
-    /// ([`InternalForceProblem::warm_start_into`], timed by the bench).
+    /// Setup seconds (median over repeats, [`Solution::setup_seconds`]); with `--warm` they
+    /// include the projection of the previous answer onto this instance's basis
+    /// ([`InternalForceProblem::warm_start_into`]), both timed by [`Harness::solve`].
     pub setup_seconds: f64,
-    /// Solve seconds (median over repeats).
+    /// Solve seconds (median over repeats, [`Solution::solve_seconds`]).
     pub solve_seconds: f64,
     /// Heap allocations inside the timed solve (the largest over repeats), for the solvers
     /// that count them (the Newton family); `null` otherwise.

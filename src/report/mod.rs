@@ -32,6 +32,7 @@
 
 pub mod data;
 mod figures;
+mod motion;
 pub mod page;
 pub mod plots;
 pub mod profile;
@@ -46,6 +47,7 @@ pub use data::{
     ReportInputs, ReportOptions, Segment, SegmentKind, SizeAxis, Snapshot, SolverMarginSeries, SolverMargins, Sphere,
     SphereKind, TickAxis, TrajectoryData, ViewAngles,
 };
+pub use motion::trajectory_data;
 pub use profile::{is_success, PerformanceProfile};
 
 use crate::bench::summarise;
