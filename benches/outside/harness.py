@@ -105,6 +105,16 @@ class Qp:
         self.P, self.q, self.G, self.h = self.problem.P, self.problem.q, self.problem.G, self.problem.h
 
 
+def count_or_none(n):
+    """An iteration count as the answers file takes it: a nonnegative integer, else None
+    (HiGHS reports -1 when its solve failed)."""
+    try:
+        n = int(n)
+    except (TypeError, ValueError):
+        return None
+    return n if n >= 0 else None
+
+
 def finite_y(x):
     return [float(v) if math.isfinite(v) else None for v in np.asarray(x, float)]
 
@@ -320,6 +330,10 @@ def run_highs(q, tol):
     if tol is not None:
         h.setOptionValue("primal_feasibility_tolerance", max(tol, 1e-10))
         h.setOptionValue("dual_feasibility_tolerance", max(tol, 1e-10))
+        # HiGHS's QP solver adds qp_regularization_value (default 1e-7) to the Hessian, which
+        # moves J by ~1e-8 (measured on finger/000: -4.0136793023 against -4.0136793229 with
+        # it at 1e-10, quadprog's value): keep it well below the asked accuracy
+        h.setOptionValue("qp_regularization_value", min(1e-7, tol / 100))
     inf = highspy.kHighsInf
     G = sp.csc_matrix(q.G)
     lp = highspy.HighsLp()
@@ -375,8 +389,9 @@ SOLVERS = [
     ("osqp", "qp", "osqp", run_osqp, "qp", "solver",
      "OSQP 1.x defaults (eps_abs = eps_rel = 1e-3, max_iter 4000, no polishing)",
      "eps_abs = eps_rel = {t}, polishing on, max_iter 1e5"),
-    ("highs", "qp", "highspy", run_highs, "qp", "solver", "HiGHS QP defaults (feasibility tolerances 1e-7)",
-     "primal/dual_feasibility_tolerance = {t} (1e-10 floor)"),
+    ("highs", "qp", "highspy", run_highs, "qp", "solver",
+     "HiGHS QP defaults (feasibility tolerances 1e-7, Hessian regularisation 1e-7)",
+     "primal/dual_feasibility_tolerance = {t} (1e-10 floor), qp_regularization_value = {t} / 100"),
     ("clarabel-qp", "qp", "clarabel", run_clarabel_qp, "qp", "solver",
      "Clarabel defaults on the polyhedral QP (one nonnegative cone)", "tol_gap_abs = tol_gap_rel = tol_feas = {t}"),
 ]
@@ -510,7 +525,7 @@ def main(argv=None):
                                  status="numerical_error", raw=f"exception: {e}")
                     answer = dict(instance=conic.instance, instance_digest=conic.digest,
                                   solver=name, problem=problem, tolerance=tol,
-                                  y=r["y"], solve_seconds=r["seconds"], iterations=r["iterations"],
+                                  y=r["y"], solve_seconds=r["seconds"], iterations=count_or_none(r["iterations"]),
                                   status=r["status"], solver_status=r["raw"], time_source=time_source)
                     out.write(json.dumps(answer) + "\n")
                     lines += 1
