@@ -97,7 +97,9 @@ pub struct Ticks<'a> {
 
 /// Run `solvers` (of `registry`) along `ticks` at every budget of `budgets`, warm-started
 /// from tick to tick, once per tick, within `base`. V* per tick is [`REFEREE`]'s converged
-/// answer (cold on the first tick, warm after).
+/// answer (cold on the first tick, warm after). As a controller that starts at the optimum
+/// (and as `record --iterations K` does), every budgeted run starts from the referee's
+/// converged forces of the first tick: the runs, and the data, cover the ticks after it.
 pub fn budget_data(
     ticks: Ticks,
     solvers: &[String],
@@ -120,11 +122,20 @@ pub fn budget_data(
     let referee = run_set(set, problems, &config(vec![REFEREE.into()], *base), registry, progress)?;
     let v_star: Vec<f64> = referee
         .iter()
+        .skip(1)
         .map(|r| if r.status == handforce_problems::Status::Optimal { r.objective } else { f64::NAN })
         .collect();
-    let mut out = BudgetData { set: set.into(), time_s: time_s.to_vec(), budgets: Vec::new() };
+    let seed = match (referee.first(), problems.first()) {
+        (Some(r), Some(p)) if r.status == handforce_problems::Status::Optimal => {
+            Some(p.fbar(&nalgebra::DVector::from_column_slice(&r.y)))
+        }
+        _ => None,
+    };
+    let rest = problems.get(1..).unwrap_or_default();
+    let mut out = BudgetData { set: set.into(), time_s: time_s.iter().skip(1).copied().collect(), budgets: Vec::new() };
     for budget in budgets {
-        let records = run_set(set, problems, &config(solvers.to_vec(), budget.limits(base)?), registry, progress)?;
+        let c = BenchConfig { warm_seed: seed.clone(), ..config(solvers.to_vec(), budget.limits(base)?) };
+        let records = run_set(set, rest, &c, registry, progress)?;
         out.budgets.push(BudgetRuns { label: budget.label(), series: series(solvers, &records, &v_star) });
     }
     Ok(out)

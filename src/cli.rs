@@ -547,7 +547,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 handforce_problems::io::ensure_dir(dir)?;
             }
             let solvers: Vec<String> = solvers.iter().map(|s| s.to_string()).collect();
-            let config = BenchConfig { solvers, repeat, warm, threads, tolerance: None, limits: limits.into() };
+            let config = BenchConfig { solvers, repeat, warm, threads, limits: limits.into(), ..Default::default() };
             let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();
             let mut records = match &tolerances {
                 None => run_bench(&loaded, &config, registry, &mut Bar::default())?,

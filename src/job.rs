@@ -303,7 +303,8 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                 "per-tick budgets".into(),
                 match &budget {
                     Some(b) => format!(
-                        "first {} ticks of {}, warm-started, once each, every solver at {}; V* from a converged {}",
+                        "{} ticks of {} after its first, warm-started (from the converged first tick), once each, every \
+                         solver at {}; V* from a converged {}",
                         b.time_s.len(),
                         b.set,
                         b.budgets.iter().map(|r| r.label.as_str()).collect::<Vec<_>>().join(", "),

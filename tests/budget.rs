@@ -23,15 +23,16 @@ fn budgets_bound_iterations_and_converged_runs_meet_v_star() {
     let registry = Registry::builtin();
     let ticks = Ticks { set: "paper-ellipse", problems: &problems, time_s: &time_s };
     let d = budget_data(ticks, &solvers, &budgets, &SolveLimits::default(), &registry, &mut Silent).unwrap();
-    assert_eq!(d.time_s, time_s);
+    // the runs start from the referee's converged first tick and cover the ticks after it
+    assert_eq!(d.time_s, time_s[1..]);
     assert_eq!(d.budgets.len(), 3);
     let labels: Vec<&str> = d.budgets.iter().map(|b| b.label.as_str()).collect();
     assert_eq!(labels, ["converged", "1 iteration", "3 iterations"]);
     for b in &d.budgets {
         assert_eq!(b.series.len(), solvers.len());
         for s in &b.series {
-            assert_eq!(s.gap.len(), 20, "{} {}", b.label, s.solver);
-            assert_eq!(s.iterations.len(), 20);
+            assert_eq!(s.gap.len(), 19, "{} {}", b.label, s.solver);
+            assert_eq!(s.iterations.len(), 19);
         }
     }
     let series = |b: usize, name: &str| d.budgets[b].series.iter().find(|s| s.solver == name).unwrap();
@@ -58,6 +59,8 @@ fn budgets_bound_iterations_and_converged_runs_meet_v_star() {
     assert!(one.gap.iter().all(|g| g.is_finite() && *g >= -1e-12), "{:?}", one.gap);
     assert!(median(&three.gap) <= median(&one.gap), "{:?} vs {:?}", three.gap, one.gap);
     assert!(median(&one.gap) < 1e-3, "{:?}", one.gap);
+    // started at the optimum, one Newton step per tick keeps every limit on every tick
+    assert!(one.violation_n.iter().all(|v| *v == 0.0), "{:?}", one.violation_n);
 }
 
 #[test]

@@ -354,7 +354,7 @@ fn writes_every_figure_referenced_by_both_indexes() {
     let svg = std::fs::read_to_string(dir.join("fig_budget_gap.svg")).unwrap();
     assert!(svg.contains("budget: 1 iteration") && svg.contains("budget: 2 iterations"));
     assert!(!svg.contains("budget: converged"));
-    assert!(caption(&files, "fig_budget_gap.svg").contains("first 10 consecutive ticks of paper-ellipse"));
+    assert!(caption(&files, "fig_budget_gap.svg").contains("10 consecutive ticks of paper-ellipse after its first"));
     assert!(md.contains("Every solver on a per-tick budget"), "{md}");
     assert!(md.contains("| converged: within limits | converged: median gap | 1 iteration: within limits |"), "{md}");
     assert!(md.contains("newton-ls | 10/10 | 0 | 10/10 | 0.0001 | 10/10 | 1e-8 |"), "{md}");

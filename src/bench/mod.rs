@@ -30,8 +30,12 @@ pub struct BenchConfig {
     /// [`REPEAT_BELOW_SECONDS`] is done once.
     pub repeat: usize,
     /// Warm start every solve from the same solver's answer on the previous instance of the
-    /// set (a trajectory); the first instance is solved cold.
+    /// set (a trajectory); the first instance is solved cold, or from [`Self::warm_seed`].
     pub warm: bool,
+    /// With `warm`: the forces fbar every solver's first solve starts from (the answer of
+    /// the tick before the set's first, as a controller that starts at the optimum has it);
+    /// `None`: the first solve is cold. Only the chunk that holds the first instance uses it.
+    pub warm_seed: Option<nalgebra::DVector<f64>>,
     /// Worker threads, 1..=256 (see [`run_set`]).
     pub threads: usize,
     /// Run every solver at this tolerance ([`SolverEntry::with_tolerance`]); `None`: each
@@ -56,6 +60,7 @@ impl Default for BenchConfig {
             threads: 1,
             tolerance: None,
             limits: SolveLimits::default(),
+            warm_seed: None,
         }
     }
 }
@@ -194,7 +199,8 @@ fn run_chunk(
         .collect::<Result<Vec<_>, _>>()?;
     let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
-    let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
+    let seed = if offset == 0 { config.warm_seed.clone() } else { None };
+    let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![seed; solvers.len()];
     // one harness per solver: it times every solve, the warm start's projection included
     let mut harnesses = vec![Harness::new(config.limits); solvers.len()];
     for (k, p) in problems.iter().enumerate() {

@@ -43,8 +43,8 @@ pub(super) fn budget_figure(
     }
     let svg = render_small_multiples(T_BUDGET, &panels, size, "budget gap")?;
     let caption = format!(
-        "The first {} consecutive ticks of {}: each solve starts from the forces the same solver returned at the \
-         previous tick and stops at the panel's budget (iterations of the solver's own loop, or wall clock from \
+        "{} consecutive ticks of {} after its first (every solver starts from its converged forces): each solve \
+         starts from the forces the same solver returned at the previous tick and stops at the panel's budget (iterations of the solver's own loop, or wall clock from \
          the start of its setup); the gap is that of the answer it returned, against V* of a converged newton-ls \
          on the same tick. Gaps at or below {GAP_FLOOR:e} (V* met) are drawn at {GAP_FLOOR:e}; ticks whose y left \
          the barrier's domain (V infinite) are not drawn and are counted in the table below.",

@@ -68,9 +68,11 @@ pub(crate) fn blocks(d: &BudgetData, palette: &Palette) -> Vec<Block> {
     vec![
         Block::Heading(3, "Every solver on a per-tick budget".into()),
         Block::Paragraph(format!(
-            "The first {} consecutive ticks of {}, each solve started from the forces the same solver returned \
-             at the previous tick and stopped at the budget, whatever it had reached; the next tick carries on \
-             from that answer (a real-time iteration scheme, open loop on the recorded motion). Per solver and \
+            "{} consecutive ticks of {} after its first, each solve started from the forces the same solver \
+             returned at the previous tick and stopped at the budget, whatever it had reached; the next tick \
+             carries on from that answer (a real-time iteration scheme, open loop on the recorded motion), and \
+             every solver starts from the converged forces of the first tick, as a controller that starts at \
+             the optimum would. Per solver and \
              budget: the ticks whose forces hold every limit of Tables I-II, and the median gap \
              (V(y) - V*) / max(1, |V*|) over the ticks where V(y) is finite, V* from a converged newton-ls on the \
              same tick; \"k off\" counts ticks whose y left the barrier's domain (V infinite). Iterations are each \
