@@ -46,8 +46,12 @@ pub struct ReportJob {
     pub limits: SolveLimits,
 }
 
-/// How many instances the throughput pass solves (with 1 and 2 threads, twice each).
+/// How many instances the throughput pass solves (with 1 and 2 threads).
 pub const THROUGHPUT_INSTANCES: usize = 100;
+
+/// The most runs per (solver, thread count) of the throughput pass, the fastest kept
+/// ([`bench::throughput`]: at least 2, fewer for slow solvers).
+pub const THROUGHPUT_REPEATS: usize = 9;
 
 /// The default [`ReportJob::max_per_set`]: `paper-ellipse` (1500 ticks) is benchmarked on
 /// every third tick, which keeps the main job short (the README says how long it runs).
@@ -203,7 +207,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                 &t.problems[..n],
                 std::slice::from_ref(s),
                 &[1, 2],
-                2,
+                THROUGHPUT_REPEATS,
                 registry,
             )?);
             progress.advance(k as u64 + 1);

@@ -294,8 +294,17 @@ impl Throughput {
     }
 }
 
+/// How long the repeats of one (solver, thread count) throughput measurement may take in
+/// all (s): fast solvers are measured more often (up to the `repeat` asked for), slow ones
+/// at least twice.
+pub const THROUGHPUT_BUDGET_SECONDS: f64 = 0.5;
+
 /// [`Throughput`] of every solver of `solvers` on `problems` with every thread count of
-/// `threads`, each measured `repeat` times (the fastest run kept: noise only slows down).
+/// `threads`, the fastest of its runs kept (noise only slows a run down; on a shared 2-core
+/// machine the second core is sometimes much slower for a while). The thread counts are
+/// interleaved round by round, so that a slow period hits each alike; rounds continue up
+/// to `repeat` (at least 2) while the solver's runs so far took less than
+/// [`THROUGHPUT_BUDGET_SECONDS`].
 pub fn throughput(
     set: &str,
     problems: &[InternalForceProblem],
@@ -306,22 +315,28 @@ pub fn throughput(
 ) -> Result<Vec<Throughput>, Error> {
     let mut out = Vec::new();
     for s in solvers {
-        for &t in threads {
-            let config = BenchConfig { solvers: vec![s.clone()], threads: t, ..Default::default() };
-            let mut best = f64::INFINITY;
-            for _ in 0..repeat.max(1) {
+        let mut best = vec![f64::INFINITY; threads.len()];
+        let mut spent = 0.0;
+        for round in 0..repeat.max(2) {
+            if round >= 2 && spent >= THROUGHPUT_BUDGET_SECONDS {
+                break;
+            }
+            for (k, &t) in threads.iter().enumerate() {
+                let config = BenchConfig { solvers: vec![s.clone()], threads: t, ..Default::default() };
                 let t0 = std::time::Instant::now();
                 run_set(set, problems, &config, registry, &mut crate::progress::Silent)?;
-                best = best.min(t0.elapsed().as_secs_f64());
+                let wall = t0.elapsed().as_secs_f64();
+                spent += wall;
+                best[k] = best[k].min(wall);
             }
-            out.push(Throughput {
-                set: set.into(),
-                solver: s.clone(),
-                threads: t,
-                instances: problems.len(),
-                wall_seconds: best,
-            });
         }
+        out.extend(threads.iter().zip(best).map(|(&t, wall_seconds)| Throughput {
+            set: set.into(),
+            solver: s.clone(),
+            threads: t,
+            instances: problems.len(),
+            wall_seconds,
+        }));
     }
     Ok(out)
 }
