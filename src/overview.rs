@@ -23,6 +23,8 @@
 
 use std::collections::HashMap;
 
+use indexmap::{IndexMap, IndexSet};
+
 use handforce_problems::{InternalForceProblem, Outcome, Status};
 use handforce_solvers::registry::Registry;
 use nalgebra::DVector;
@@ -163,16 +165,13 @@ fn cell(runs: &[&Run]) -> Option<OverviewCell> {
 }
 
 /// The overview instances of each group (module docs).
-fn overview_instances(runs: &[Run], precision: &[Run]) -> HashMap<String, Vec<String>> {
-    let mut out: HashMap<String, Vec<String>> = HashMap::new();
+fn overview_instances(runs: &[Run], precision: &[Run]) -> HashMap<String, IndexSet<String>> {
+    let mut out: HashMap<String, IndexSet<String>> = HashMap::new();
     let outside = runs.iter().filter(|r| r.solver.ends_with(OUTSIDE));
     let chosen: Vec<&Run> =
         if runs.iter().any(|r| r.solver.ends_with(OUTSIDE)) { outside.collect() } else { precision.iter().collect() };
     for r in chosen {
-        let list = out.entry(r.group.clone()).or_default();
-        if !list.contains(&r.instance) {
-            list.push(r.instance.clone());
-        }
+        out.entry(r.group.clone()).or_default().insert(r.instance.clone());
     }
     out
 }
@@ -210,15 +209,11 @@ pub fn build(
     let instances = overview_instances(&runs, &sweep_runs);
     runs.extend(sweep_runs);
     runs.retain(|r| instances.get(&r.group).is_some_and(|l| l.contains(&r.instance)));
-    let mut groups: Vec<String> = Vec::new();
-    let mut solvers: Vec<(String, Option<ProblemKind>)> = Vec::new();
+    // groups and solvers in order of first appearance, each solver with its first problem
+    let groups: Vec<String> = runs.iter().map(|r| r.group.clone()).collect::<IndexSet<_>>().into_iter().collect();
+    let mut solvers: IndexMap<String, Option<ProblemKind>> = IndexMap::new();
     for r in &runs {
-        if !groups.contains(&r.group) {
-            groups.push(r.group.clone());
-        }
-        if !solvers.iter().any(|(s, _)| *s == r.solver) {
-            solvers.push((r.solver.clone(), r.problem));
-        }
+        solvers.entry(r.solver.clone()).or_insert(r.problem);
     }
     let rows = solvers
         .into_iter()
@@ -241,7 +236,8 @@ pub fn build(
             }
         })
         .collect();
-    let counts = groups.iter().map(|g| format!("{g} {}", instances.get(g).map_or(0, Vec::len))).collect::<Vec<_>>();
+    let counts =
+        groups.iter().map(|g| format!("{g} {}", instances.get(g).map_or(0, IndexSet::len))).collect::<Vec<_>>();
     Overview { groups, rows, instances: counts.join(", ") }
 }
 

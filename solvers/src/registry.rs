@@ -235,17 +235,17 @@ impl Registry {
         if spec.trim() == "all" {
             return Ok(self.names());
         }
-        let mut out: Vec<&'static str> = Vec::new();
-        for s in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let name = self.get(s)?.name;
-            if !out.contains(&name) {
-                out.push(name);
-            }
-        }
+        // each name once, in order of first appearance
+        let out = spec
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|s| self.get(s).map(|e| e.name))
+            .collect::<Result<indexmap::IndexSet<&'static str>, _>>()?;
         if out.is_empty() {
             return Err(SolverLookupError::Empty { spec: spec.to_string(), known: self.names().join(", ") });
         }
-        Ok(out)
+        Ok(out.into_iter().collect())
     }
 }
 

@@ -35,12 +35,7 @@ pub struct Fastest {
 pub fn fastest_per_set(inputs: &ReportInputs, summary: &[SummaryRow]) -> Vec<Fastest> {
     let opt = &inputs.options;
     let mut out = Vec::new();
-    let mut set_order: Vec<&str> = Vec::new();
-    for r in summary {
-        if !set_order.contains(&r.set.as_str()) {
-            set_order.push(&r.set);
-        }
-    }
+    let set_order: indexmap::IndexSet<&str> = summary.iter().map(|r| r.set.as_str()).collect();
     for set in set_order {
         let rows: Vec<&SummaryRow> =
             summary.iter().filter(|r| r.set == set && r.median_solve_seconds.is_finite()).collect();
