@@ -370,10 +370,10 @@ impl ForceSolver for ClarabelSocp {
             };
         }
         let outcome = match best {
-            Some((outcome, y, mut report, _)) => {
-                report.passes = passes;
-                report.reused = reused;
-                self.last_info = Some(report);
+            Some((outcome, y, mut info, _)) => {
+                info.passes = passes;
+                info.reused = reused;
+                self.last_info = Some(info);
                 self.y = y;
                 match (outcome, stopped) {
                     (Outcome::Converged, _) => Outcome::Converged,

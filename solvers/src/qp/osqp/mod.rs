@@ -474,7 +474,7 @@ impl OsqpQp {
     /// iteration limits); the answer and its info.
     fn run_inner(&mut self, prepared: Prepared, limits: &RunLimits) -> (DVector<f64>, QpInfo) {
         let (qp, white, fallback, reuse, warm_duals) = match prepared {
-            Prepared::Done(y, report) => return (y, *report),
+            Prepared::Done(y, info) => return (y, *info),
             Prepared::Ready { qp, white, fallback, reuse, warm_duals } => (qp, white, fallback, reuse, warm_duals),
         };
         let m = qp.num_rows();
@@ -501,7 +501,7 @@ impl OsqpQp {
             ::osqp::Status::NonConvex(_) => (QpStatus::NonConvex, None),
             _ => (QpStatus::Failed(OsqpQpError::Setup("unknown OSQP status".into())), None),
         };
-        let mut report = QpInfo {
+        let mut info = QpInfo {
             status: qp_status,
             objective: None,
             duals: None,
@@ -517,11 +517,11 @@ impl OsqpQp {
             Some(s) => {
                 let x = DVector::from_column_slice(s.x());
                 let y = white.as_ref().map_or(x.clone(), |w| w.to_y(&x));
-                report.objective = Some(qp.objective(&y));
-                report.duals = Some(DVector::from_column_slice(s.y()));
-                report.primal_residual = Some(s.pri_res());
-                report.dual_residual = Some(s.dua_res());
-                report.polished = matches!(s.polish_status(), ::osqp::PolishStatus::Successful);
+                info.objective = Some(qp.objective(&y));
+                info.duals = Some(DVector::from_column_slice(s.y()));
+                info.primal_residual = Some(s.pri_res());
+                info.dual_residual = Some(s.dua_res());
+                info.polished = matches!(s.polish_status(), ::osqp::PolishStatus::Successful);
                 self.previous = Some(Previous { rows: qp.rows.clone(), duals: s.y().to_vec() });
                 y
             }
@@ -530,7 +530,7 @@ impl OsqpQp {
                 fallback
             }
         };
-        (y, report)
+        (y, info)
     }
 }
 
@@ -566,10 +566,10 @@ impl ForceSolver for OsqpQp {
                 Box::new(Self::failed(OsqpQpError::Setup("OsqpQp::run before prepare".into()), 0)),
             )
         });
-        let (y, report) = self.run_inner(prepared, limits);
-        let run = Run::new(report.status.outcome(), report.iterations);
+        let (y, info) = self.run_inner(prepared, limits);
+        let run = Run::new(info.status.outcome(), info.iterations);
         self.y = y;
-        self.last = Some(report);
+        self.last = Some(info);
         run
     }
 
