@@ -10,7 +10,7 @@
 //! a poor answer does not move the object. The closed loop on a budget (the forces a
 //! budgeted solver returns drive the plant) is `record --iterations K` ([`crate::dynamic`]).
 
-use handforce_problems::{InternalForceProblem, SolveLimits};
+use handforce_problems::{InternalForceProblem, ProblemError, SolveLimits};
 use handforce_solvers::registry::Registry;
 
 use crate::bench::{run_set, BenchConfig, BenchRecord};
@@ -66,13 +66,9 @@ impl Budget {
             }
             Budget::Seconds(s) => SolveLimits { time_limit: base.time_limit.min(s), ..*base },
         };
-        limits.validate().map_err(|e| invalid("budget", &e.to_string()))?;
+        limits.validate().map_err(|e| ProblemError::invalid("budget", e.to_string()))?;
         Ok(limits)
     }
-}
-
-fn invalid(field: &str, reason: &str) -> Error {
-    Error::Problem(handforce_problems::ProblemError::invalid(field, reason))
 }
 
 /// `(V - V*) / max(1, |V*|)`, NaN when either is not finite.
@@ -110,7 +106,9 @@ pub fn budget_data(
 ) -> Result<BudgetData, Error> {
     let Ticks { set, problems, time_s } = ticks;
     if time_s.len() != problems.len() {
-        return Err(invalid("time_s", &format!("{} times for {} ticks", time_s.len(), problems.len())));
+        return Err(
+            ProblemError::invalid("time_s", format!("{} times for {} ticks", time_s.len(), problems.len())).into()
+        );
     }
     let config = |solvers: Vec<String>, limits: SolveLimits| BenchConfig {
         solvers,

@@ -36,7 +36,7 @@ use nalgebra::{DMatrix, DVector};
 use handforce_problems::problem::CostWorkspace;
 use handforce_problems::{take_start, ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
-use crate::newton::{Armijo, FLOOR_TOLERANCE};
+use crate::newton::{decrement_small, Armijo, FLOOR_TOLERANCE};
 use crate::registry::Registered;
 use crate::settings::{at_least_one, positive, SettingsError};
 
@@ -196,9 +196,9 @@ impl ForceSolver for Bfgs {
             if !v.is_finite() || !decrement.is_finite() {
                 return Run::new(Outcome::NumericalError, k);
             }
+            // the family's decrement test, on the quasi-Newton decrement and on g^T g
             let small = |tolerance: f64| {
-                let stop = tolerance * v.abs().max(1.0);
-                0.5 * decrement <= stop && 0.5 * ws.g.norm_squared() <= stop
+                decrement_small(decrement, v, tolerance) && decrement_small(ws.g.norm_squared(), v, tolerance)
             };
             if small(self.settings.tolerance) {
                 return Run::new(Outcome::Converged, k);
