@@ -224,10 +224,10 @@ fn claimed(status: Option<&str>) -> Result<Outcome, String> {
 /// How the reason of an answer to another version of its instance begins.
 const STALE: &str = "the answer is for another version of instance";
 
-fn judge(a: &Answer, p: &InternalForceProblem) -> Result<(Solution, ProblemKind, Verdict), String> {
-    if let Some(d) = &a.instance_digest {
-        let here = handforce_problems::problem::instance::digest(p);
-        if *d != here {
+/// Judge `a` on `p`; `here` is `p`'s digest, given when `a` carries one.
+fn judge(a: &Answer, p: &InternalForceProblem, here: Option<&str>) -> Result<(Solution, ProblemKind, Verdict), String> {
+    if let (Some(d), Some(here)) = (&a.instance_digest, here) {
+        if d != here {
             return Err(format!(
                 "{STALE} {:?} (its digest {d}, this instance's {here}): export the instance again and re-run \
                  the solver",
@@ -262,6 +262,8 @@ pub fn score(answers: &[Answer], targets: &[TargetSet], registry: &Registry) -> 
     }
     let references = judge::Reference::new(registry);
     let mut best: HashMap<(String, ProblemKind), f64> = HashMap::new();
+    // one digest per instance (it serialises the whole instance), not one per answer
+    let mut digests: HashMap<&str, String> = HashMap::new();
     let mut out = Vec::with_capacity(answers.len());
     for a in answers {
         let Some(&(set, p)) = by_name.get(a.instance.as_str()) else {
@@ -274,7 +276,10 @@ pub fn score(answers: &[Answer], targets: &[TargetSet], registry: &Registry) -> 
             });
             continue;
         };
-        let judged = judge(a, p);
+        let here = a.instance_digest.as_ref().map(|_| {
+            digests.entry(p.name()).or_insert_with(|| handforce_problems::problem::instance::digest(p)).as_str()
+        });
+        let judged = judge(a, p, here);
         let gap = match &judged {
             Ok((_, kind, v)) => {
                 let best = *best.entry((a.instance.clone(), *kind)).or_insert_with(|| references.objective(*kind, p));
