@@ -230,6 +230,53 @@ fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
     assert_eq!((feasible, infeasible), (150, 0), "{feasible} feasible, {infeasible} infeasible");
 }
 
+/// The cold start's continuation (`NewtonSettings::cold_continuation`, on by default for
+/// newton-ls and newton-tr) changes the path, never the answer: on every 10th tick of
+/// `paper-ellipse`, every `scale-f4` instance and every `sphere3` instance (the infeasible
+/// ones included), each of the two ends with the same status and V as without it (relative
+/// 1e-12), and it takes fewer cold iterations: on paper-ellipse a median of at most 12 for
+/// newton-ls (17 without) and fewer than without for both, summed over every set.
+#[test]
+fn cold_continuation_changes_the_path_not_the_answer() {
+    use handforce_solvers::newton::{LineSearchSettings, Newton, NewtonSettings, StepRule, TrustRegionSettings};
+    fn cold<R: StepRule>(settings: NewtonSettings<R>, p: &InternalForceProblem) -> Solution
+    where
+        Newton<R>: ForceSolver,
+    {
+        Newton::new(settings).unwrap().solve(p, None)
+    }
+    fn compare<R: StepRule>(on: NewtonSettings<R>, problems: &[InternalForceProblem]) -> (Vec<usize>, usize, usize)
+    where
+        Newton<R>: ForceSolver,
+    {
+        assert!(on.cold_continuation);
+        let off = NewtonSettings { cold_continuation: false, ..on };
+        let (mut with, mut total_with, mut total_without) = (Vec::new(), 0, 0);
+        for p in problems {
+            let (a, b) = (cold(on, p), cold(off, p));
+            assert_eq!(a.status, b.status, "{}", p.name());
+            assert!(rel(a.objective, b.objective) <= 1e-12, "{}: V {} vs {}", p.name(), a.objective, b.objective);
+            with.push(a.iterations);
+            (total_with, total_without) = (total_with + a.iterations, total_without + b.iterations);
+        }
+        with.sort_unstable();
+        (with, total_with, total_without)
+    }
+    let paper: Vec<InternalForceProblem> = sets::load("paper-ellipse").unwrap().into_iter().step_by(10).collect();
+    let mut others = sets::load("scale-f4").unwrap();
+    others.extend(sets::load("sphere3").unwrap());
+    let (with, on, off) = compare(LineSearchSettings::default(), &paper);
+    assert!(with[with.len() / 2] <= 12, "newton-ls cold median {} on paper-ellipse", with[with.len() / 2]);
+    assert!(on < off, "newton-ls on paper-ellipse: {on} iterations with the continuation, {off} without");
+    for (name, (_, on, off)) in [
+        ("newton-ls", compare(LineSearchSettings::default(), &others)),
+        ("newton-tr", compare(TrustRegionSettings::default(), &paper)),
+        ("newton-tr", compare(TrustRegionSettings::default(), &others)),
+    ] {
+        assert!(on < off, "{name}: {on} iterations with the continuation, {off} without");
+    }
+}
+
 /// The size of the exact conic form of min V on the paper's hand (rustdoc of `ConicForm`):
 /// the all-cone form the exporters write, and the form with the squares in P that
 /// clarabel-socp solves, which has the size CVXPY 1.9.3 builds for the same model

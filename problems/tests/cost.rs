@@ -14,7 +14,11 @@ fn data(name: &str) -> std::path::PathBuf {
 /// V written again from Table I/II and eq. (28)-(30) with phi = 1/(2 s^2): a second,
 /// deliberately naive implementation.
 fn naive_v(p: &InternalForceProblem, y: &DVector<f64>) -> f64 {
-    let k = p.kappa();
+    naive_v_at(p, y, p.kappa())
+}
+
+/// [`naive_v`] with the barrier of margin `k` in place of the problem's kappa.
+fn naive_v_at(p: &InternalForceProblem, y: &DVector<f64>, k: f64) -> f64 {
     let eps = p.norm_smoothing();
     let phi = |s: f64| {
         if s < -k {
@@ -106,6 +110,52 @@ proptest! {
         // points both inside Omega and in the quadratic extension
         let y = DVector::from_fn(p.dim(), |i, _| scale * ((i as f64 * 1.7 + seed as f64).sin()));
         check_derivatives(&p, &y);
+    }
+}
+
+/// The continuation barrier of `CostWorkspace::set_continuation`: V through it is V with
+/// that kappa (the naive evaluation), never above the problem's V (the softer barrier lies
+/// below), and exactly the problem's V, g and H where every margin exceeds it;
+/// `last_min_margin` is the judge's smallest margin; a kappa that is not finite and
+/// positive leaves the problem's barrier in place.
+#[test]
+fn continuation_barrier_is_softer_and_exact_inside() {
+    for f in ["reference-sphere3.json", "reference-sphere3-twisted.json"] {
+        let p = read_instance(&data(f)).unwrap().problem;
+        let r = read_instance(&data(f)).unwrap().reference.unwrap();
+        let y_star = DVector::from_column_slice(&r.y);
+        let e = p.dim();
+        let mut ws = p.workspace();
+        for bad in [f64::NAN, f64::INFINITY, 0.0, -1.0] {
+            ws.set_continuation(Some(bad));
+            assert_eq!(ws.continuation(), None, "{f}: kappa {bad}");
+        }
+        let margin_star = p.assess(&y_star).min_margin;
+        assert!(margin_star > 2.0 * p.kappa(), "{f}: the optimum is inside ({margin_star})");
+        for k in [0.5 * margin_star, 2.0 * p.kappa(), 10.0 * margin_star] {
+            for (i, y) in [y_star.clone(), DVector::zeros(e), y_star.map(|v| 3.0 * v + 1.0)].iter().enumerate() {
+                let mut plain = p.workspace();
+                let (mut g0, mut h0) = (DVector::zeros(e), DMatrix::zeros(e, e));
+                let v0 = p.value_grad_hess(y, &mut plain, &mut g0, &mut h0);
+                let margin = p.assess(y).min_margin;
+                assert_eq!(plain.last_min_margin(), margin, "{f} point {i}");
+                ws.set_continuation(Some(k));
+                assert_eq!(ws.continuation(), Some(k));
+                let (mut g, mut h) = (DVector::zeros(e), DMatrix::zeros(e, e));
+                let v = p.value_grad_hess(y, &mut ws, &mut g, &mut h);
+                let naive = naive_v_at(&p, y, k);
+                assert!((v - naive).abs() <= 1e-12 * naive.abs().max(1.0), "{f} point {i} k {k}: {v} vs {naive}");
+                assert!(v <= v0 * (1.0 + 1e-15), "{f} point {i} k {k}: softer V {v} above V {v0}");
+                assert_eq!(p.value(y, &mut ws), v, "{f} point {i}: value agrees with value_grad_hess");
+                if margin > k {
+                    assert_eq!((v, &g, &h), (v0, &g0, &h0), "{f} point {i} k {k}: inside, the problem's own");
+                } else {
+                    assert!(v < v0, "{f} point {i} k {k}: a margin below k ({margin}) makes V softer");
+                }
+                ws.set_continuation(None);
+                assert_eq!(p.value(y, &mut ws), p.value(y, &mut plain), "{f} point {i}: off again");
+            }
+        }
     }
 }
 

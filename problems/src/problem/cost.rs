@@ -5,6 +5,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::barrier::Barrier;
 use super::{ConstraintKind, ContactBlock, InternalForceProblem, TightLimit};
 
 /// Most rows of one contact block: 3 force and 3 moment components
@@ -25,6 +26,12 @@ pub struct CostWorkspace {
     B: DMatrix<f64>,
     /// Rows of every contact block, to check that a problem fits.
     layout: Vec<usize>,
+    /// The barrier that [`InternalForceProblem::value`], `value_grad` and `value_grad_hess`
+    /// use through this workspace in place of the problem's, when set
+    /// ([`Self::set_continuation`]).
+    continuation: Option<Barrier>,
+    /// The largest sigma or nu (minus the smallest margin) of the last of those passes.
+    worst: f64,
 }
 
 impl CostWorkspace {
@@ -35,6 +42,29 @@ impl CostWorkspace {
             && self.B.ncols() == problem.dim()
             && self.layout.len() == problem.blocks.len()
             && self.layout.iter().zip(problem.blocks.iter()).all(|(&l, b)| l == b.len())
+    }
+
+    /// Evaluate through this workspace with the barrier of margin `kappa` (eqs. 28-29) in
+    /// place of the problem's own, or with the problem's again (`None`, or a `kappa` that is
+    /// not finite and positive). A continuation for a solver's path, not another problem:
+    /// with `kappa` above the problem's, V is unchanged wherever every margin exceeds
+    /// `kappa` (both barriers are `1/(2 s^2)` there) and softer where it does not. The
+    /// judge ([`InternalForceProblem::assess`]) never uses it.
+    pub fn set_continuation(&mut self, kappa: Option<f64>) {
+        self.continuation = kappa.filter(|k| k.is_finite() && *k > 0.0).map(Barrier::new);
+    }
+
+    /// The margin of the barrier set by [`Self::set_continuation`], if any.
+    pub fn continuation(&self) -> Option<f64> {
+        self.continuation.as_ref().map(Barrier::kappa)
+    }
+
+    /// The smallest margin (`-max(sigma, nu)`, eqs. 25-26; negative when a limit is
+    /// violated) at the `y` of the last [`InternalForceProblem::value`], `value_grad` or
+    /// `value_grad_hess` through this workspace; infinite before the first, or for a problem
+    /// without constraints.
+    pub fn last_min_margin(&self) -> f64 {
+        -self.worst
     }
 }
 
@@ -60,6 +90,8 @@ impl InternalForceProblem {
             hl: vec![0.0; lmax * lmax],
             B: DMatrix::zeros(n, self.dim()),
             layout: self.blocks.iter().map(ContactBlock::len).collect(),
+            continuation: None,
+            worst: f64::NEG_INFINITY,
         }
     }
 
@@ -123,24 +155,30 @@ impl InternalForceProblem {
             .collect()
     }
 
-    /// V(y), eq. (30).
+    /// V(y), eq. (30) (with the barrier of [`CostWorkspace::set_continuation`] when set).
     pub fn value(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
         self.gather(y, ws);
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
-        let phi = &self.barrier;
+        let phi = ws.continuation.unwrap_or(self.barrier);
         let mut v = 0.0;
+        let mut worst = f64::NEG_INFINITY;
         for b in &self.blocks {
             let x = Self::local(b, ws);
             let (nf, nm) = block_norms(b, x, eps2);
             for (row, w) in b.table.iter().zip(b.weights.iter()) {
-                v += w * phi.value(row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta);
+                let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
+                worst = worst.max(s);
+                v += w * phi.value(s);
             }
         }
         for (t, lim) in self.tensions(ws).iter().zip(self.data.tendons.iter()) {
             for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
-                v += w * phi.value(row.rho * t + row.eta);
+                let s = row.rho * t + row.eta;
+                worst = worst.max(s);
+                v += w * phi.value(s);
             }
         }
+        ws.worst = worst;
         v
     }
 
@@ -153,7 +191,8 @@ impl InternalForceProblem {
         v
     }
 
-    /// V(y) with its gradient `g` (length e) and Hessian `H` (e x e), written in place.
+    /// V(y) with its gradient `g` (length e) and Hessian `H` (e x e), written in place (with
+    /// the barrier of [`CostWorkspace::set_continuation`] when set, as every evaluation).
     ///
     /// With `x_c = f_p,c + E_c y` the rows of one contact, `grad V = sum_c E_c^T grad_x V_c`
     /// and `hess V = sum_c E_c^T hess_x V_c E_c`, where for each row of Table I
@@ -190,10 +229,11 @@ impl InternalForceProblem {
     fn local_derivatives<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
         self.gather(y, ws);
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
-        let phi = &self.barrier;
+        let phi = ws.continuation.unwrap_or(self.barrier);
         let e = self.dim();
         let n = self.stacked_len();
         let mut v = 0.0;
+        let mut worst = f64::NEG_INFINITY;
         for b in &self.blocks {
             let (off, l) = (b.offset, b.len());
             let x = &ws.x.as_slice()[off..off + l];
@@ -214,6 +254,7 @@ impl InternalForceProblem {
             let mut grad = [0.0f64; MAX_BLOCK];
             for (row, w) in b.table.iter().zip(b.weights.iter()) {
                 let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
+                worst = worst.max(s);
                 let p = phi.eval(s);
                 v += w * p.value;
                 // grad sigma = alpha f/nf (force part) + beta m/nm (moment part) + gamma e_normal
@@ -266,7 +307,9 @@ impl InternalForceProblem {
             let mut d1 = 0.0;
             let mut d2 = 0.0;
             for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
-                let p = phi.eval(row.rho * t + row.eta);
+                let s = row.rho * t + row.eta;
+                worst = worst.max(s);
+                let p = phi.eval(s);
                 v += w * p.value;
                 d1 += w * p.slope * row.rho;
                 d2 += w * p.curvature * row.rho * row.rho;
@@ -280,6 +323,7 @@ impl InternalForceProblem {
                 }
             }
         }
+        ws.worst = worst;
         v
     }
 

@@ -26,6 +26,18 @@
 //! tick then costs one evaluation of V, g and H plus one of V and g instead of two or three
 //! of each.
 //!
+//! **The cold continuation** ([`NewtonSettings::cold_continuation`], on by default for
+//! newton-ls and newton-tr). A cold start that violates a limit by `w` newtons sits in the
+//! barrier's quadratic extension, whose curvature `3 / kappa^4` is 3e8 per violated limit at
+//! the paper's kappa = 0.01 N: each Newton step there fixes the limits it sees and overshoots
+//! the others. The solve therefore begins on V with the softer barrier of margin `kappa' =`
+//! [`CONTINUATION_FRACTION`]` w` and switches to the problem's own for good once every margin
+//! exceeds kappa' (where the two barriers are the same `1/(2 s^2)`, so V, g and H are the
+//! problem's and nothing is evaluated again), or once the softer V is minimised with a
+//! margin still below kappa' (then y is evaluated again). Only the path changes: the stopping
+//! test, the full-step stop and the reported V are always the problem's.
+//! `tests/agreement.rs` checks the same status and V with and without it on the built-in sets.
+//!
 //! Settings are checked when a solver is built ([`Newton::new`]): a NaN or non-positive
 //! tolerance, zero iterations, a backtracking factor outside (0, 1), ... are a
 //! [`SettingsError`], not a loop that never ends.
@@ -50,7 +62,7 @@ use nalgebra::DVector;
 use handforce_problems::{take_start, ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 pub use rules::{Armijo, Dogleg, FixedStep};
-pub use workspace::NewtonWorkspace;
+pub use workspace::{NewtonWorkspace, CONTINUATION_FRACTION};
 
 use crate::registry::Registered;
 use crate::settings::{at_least_one, positive, SettingsError};
@@ -121,6 +133,11 @@ pub struct NewtonSettings<R> {
     /// tolerance (see the module docs). Applies only when the rule
     /// [takes full steps](StepRule::takes_full_steps). Default `true`.
     pub full_step_stop: bool,
+    /// A cold solve from a start that violates a limit begins with the softer barrier of
+    /// margin `CONTINUATION_FRACTION x` the worst violation and switches to the problem's
+    /// once every margin exceeds it (see the module docs). Default `true` for newton-ls and
+    /// newton-tr, `false` for newton-flow (the paper's path as published).
+    pub cold_continuation: bool,
     /// The step rule.
     pub rule: R,
 }
@@ -128,14 +145,26 @@ pub struct NewtonSettings<R> {
 impl Default for FlowSettings {
     /// Decrement tolerance 1e-9, 500 iterations, zeta 0.1 ([`FixedStep`]).
     fn default() -> Self {
-        Self { tolerance: 1e-9, max_iterations: 500, full_step_stop: true, rule: FixedStep::default() }
+        Self {
+            tolerance: 1e-9,
+            max_iterations: 500,
+            full_step_stop: true,
+            cold_continuation: false,
+            rule: FixedStep::default(),
+        }
     }
 }
 
 impl Default for LineSearchSettings {
     /// Decrement tolerance 1e-12, 100 iterations, the full-step stop ([`Armijo`]).
     fn default() -> Self {
-        Self { tolerance: 1e-12, max_iterations: 100, full_step_stop: true, rule: Armijo::default() }
+        Self {
+            tolerance: 1e-12,
+            max_iterations: 100,
+            full_step_stop: true,
+            cold_continuation: true,
+            rule: Armijo::default(),
+        }
     }
 }
 
@@ -143,7 +172,13 @@ impl Default for TrustRegionSettings {
     /// Decrement tolerance 1e-12, 200 iterations, accepted and rejected steps, the full-step
     /// stop ([`Dogleg`]).
     fn default() -> Self {
-        Self { tolerance: 1e-12, max_iterations: 200, full_step_stop: true, rule: Dogleg::default() }
+        Self {
+            tolerance: 1e-12,
+            max_iterations: 200,
+            full_step_stop: true,
+            cold_continuation: true,
+            rule: Dogleg::default(),
+        }
     }
 }
 
@@ -163,6 +198,12 @@ impl<R: StepRule> NewtonSettings<R> {
         ];
         if self.full_step_stop && self.rule.takes_full_steps() {
             out.push(("full_step_stop", "certified V(y + d) - V* after a full step".to_string()));
+        }
+        if self.cold_continuation {
+            let text = format!(
+                "cold: kappa' = {CONTINUATION_FRACTION} x the start's worst violation until every margin > kappa'"
+            );
+            out.push(("cold_continuation", text));
         }
         out.extend(self.rule.describe());
         out
@@ -259,6 +300,11 @@ pub(crate) fn decrement_small(lambda2: f64, value: f64, tolerance: f64) -> bool 
 /// ([`NewtonSettings::full_step_stop`]) before the step rule: small enough that the full step
 /// is almost always certified (a failed try costs one evaluation of V and g).
 pub const FULL_STEP_WINDOW: f64 = 1e-6;
+
+/// The relative decrement at which the cold start's continuation, with a margin still
+/// below its kappa, has served: the solve goes on with the problem's barrier from there
+/// (its own tolerance is not needed on a V that is not the problem's).
+pub(crate) const CONTINUATION_TOLERANCE: f64 = 1e-6;
 
 /// The relative decrement at which a step rule that can no longer make progress (the
 /// floating-point floor of V) still counts the solve as converged.
@@ -360,16 +406,48 @@ impl<R: StepRule> Newton<R> {
         y: &mut DVector<f64>,
         limits: &RunLimits,
     ) -> NewtonInfo {
+        let mut info = Self::iterate(settings, ws, problem, y, limits);
+        if ws.cost.continuation().is_some() {
+            // stopped inside the cold start's continuation (a limit or a failure): V is
+            // reported for the problem's own barrier
+            ws.cost.set_continuation(None);
+            if info.outcome != Outcome::NumericalError {
+                info.value = problem.value(y, &mut ws.cost);
+            }
+        }
+        info
+    }
+
+    /// The loop of [`Self::solve_in_place`], which may stop inside the continuation.
+    fn iterate(
+        settings: &NewtonSettings<R>,
+        ws: &mut NewtonWorkspace,
+        problem: &InternalForceProblem,
+        y: &mut DVector<f64>,
+        limits: &RunLimits,
+    ) -> NewtonInfo {
         let rule = &settings.rule;
         let max_iterations = limits.iterations(settings.max_iterations);
         let mut state = rule.start();
         let Some(mut point) = ws.newton_point(problem, y) else {
             return NewtonInfo::failed(0);
         };
+        let mut margin = ws.cost.last_min_margin();
         let full_steps = settings.full_step_stop && rule.takes_full_steps();
         let mut k = 0;
         let mut evaluations = 1;
         loop {
+            let mut converged = decrement_small(point.lambda2, point.value, settings.tolerance);
+            if ws.cost.continuation().is_some() {
+                let near = decrement_small(point.lambda2, point.value, CONTINUATION_TOLERANCE);
+                let Some((p, again)) = ws.end_continuation(problem, y, point, margin, near) else {
+                    return NewtonInfo::failed(k);
+                };
+                if again > 0 {
+                    (point, evaluations) = (p, evaluations + again);
+                    converged = decrement_small(point.lambda2, point.value, settings.tolerance);
+                }
+            }
             let info = |outcome, k, p: NewtonPoint| NewtonInfo {
                 outcome,
                 iterations: k,
@@ -377,7 +455,7 @@ impl<R: StepRule> Newton<R> {
                 lambda2: p.lambda2,
                 evaluations,
             };
-            if decrement_small(point.lambda2, point.value, settings.tolerance) {
+            if converged {
                 return info(Outcome::Converged, k, point);
             }
             if k == max_iterations {
@@ -387,7 +465,9 @@ impl<R: StepRule> Newton<R> {
                 return info(Outcome::TimeLimit, k, point);
             }
             k += 1;
-            if full_steps && decrement_small(point.lambda2, point.value, FULL_STEP_WINDOW) {
+            // (never on the continuation's V: its certificate is not the problem's)
+            let continuing = ws.cost.continuation().is_some();
+            if full_steps && !continuing && decrement_small(point.lambda2, point.value, FULL_STEP_WINDOW) {
                 if let Some(p) = ws.full_step(problem, y, point, settings.tolerance) {
                     return info(Outcome::Converged, k, p);
                 }
@@ -395,12 +475,20 @@ impl<R: StepRule> Newton<R> {
             match rule.step(&mut state, ws, problem, y, point) {
                 Step::Taken => match ws.newton_point(problem, y) {
                     Some(p) => {
-                        point = p;
+                        (point, margin) = (p, ws.cost.last_min_margin());
                         evaluations += 1;
                     }
                     None => return NewtonInfo::failed(k),
                 },
                 Step::Rejected => {}
+                Step::Stop(Outcome::Converged) if continuing => {
+                    // the floating-point floor of the continuation's V: on with the problem's
+                    ws.cost.set_continuation(None);
+                    match ws.newton_point(problem, y) {
+                        Some(p) => (point, evaluations) = (p, evaluations + 1),
+                        None => return NewtonInfo::failed(k),
+                    }
+                }
                 Step::Stop(outcome) => return info(outcome, k, point),
             }
         }
@@ -436,7 +524,7 @@ where
         let ws = self.workspace.as_mut().expect("Newton::run before Newton::prepare");
         assert!(ws.fits(problem), "Newton::run: the problem's structure differs from the prepared one");
         if self.cold {
-            ws.cold_start(problem, &mut self.y);
+            ws.cold_start(problem, &mut self.y, self.settings.cold_continuation);
         }
         let info = Self::solve_in_place(&self.settings, ws, problem, &mut self.y, limits);
         Run::new(info.outcome, info.iterations)
@@ -483,6 +571,46 @@ mod tests {
         assert_eq!(NewtonTrustRegion::new(r).unwrap_err().field, "max_radius");
         assert!(NewtonTrustRegion::new(TrustRegionSettings::default()).is_ok());
         assert!(NewtonFlow::new(FlowSettings::default()).is_ok());
+    }
+
+    /// The cold continuation on sphere3 (its cold starts violate limits): it is set by the
+    /// cold start only when asked for and only above the problem's kappa; a solve stopped
+    /// inside it by the iteration budget reports the problem's own V at the returned y and
+    /// leaves the workspace on the problem's barrier; run to the end, it converges on the
+    /// problem's V.
+    #[test]
+    fn cold_continuation_is_set_ended_and_never_reported() {
+        use handforce_problems::{Deadline, RunLimits};
+        let problems = (handforce_problems::sets::SPHERE3.load)().unwrap();
+        let settings = LineSearchSettings::default();
+        let (mut started, mut stopped_inside) = (0, 0);
+        for p in problems.iter().filter(|p| !p.name().contains("infeasible")) {
+            let mut ws = NewtonWorkspace::new(p);
+            let mut y = DVector::zeros(p.dim());
+            ws.cold_start(p, &mut y, false);
+            assert_eq!(ws.cost.continuation(), None, "{}: not asked for", p.name());
+            ws.cold_start(p, &mut y, true);
+            let Some(kappa) = ws.cost.continuation() else { continue };
+            started += 1;
+            assert!(kappa > p.kappa() && p.assess(&y).min_margin <= kappa, "{}: kappa' {kappa}", p.name());
+            let one = RunLimits { deadline: Deadline::after(60.0), max_iterations: Some(1) };
+            let info = NewtonLineSearch::solve_in_place(&settings, &mut ws, p, &mut y, &one);
+            assert_eq!(ws.cost.continuation(), None, "{}: the workspace is left on the problem's barrier", p.name());
+            if info.outcome == Outcome::MaxIterations {
+                stopped_inside += usize::from(p.assess(&y).min_margin <= kappa);
+            }
+            // (V from the Hessian pass, when the continuation had ended: the same sums, rounded
+            // apart by an ulp or two)
+            let reported = |v: f64, y: &DVector<f64>| (v - p.assess(y).objective).abs() <= 1e-14 * v.abs();
+            assert!(reported(info.value, &y), "{}: the problem's V is reported", p.name());
+            let all = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
+            ws.cold_start(p, &mut y, true);
+            let info = NewtonLineSearch::solve_in_place(&settings, &mut ws, p, &mut y, &all);
+            assert_eq!(info.outcome, Outcome::Converged, "{}", p.name());
+            assert!(decrement_small(info.lambda2, info.value, settings.tolerance), "{}", p.name());
+            assert!(reported(info.value, &y), "{}: {}", p.name(), info.value);
+        }
+        assert!(started >= 50 && stopped_inside >= 50, "{started} continuations, {stopped_inside} stopped inside");
     }
 
     #[test]

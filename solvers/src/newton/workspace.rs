@@ -17,6 +17,12 @@ use super::NewtonPoint;
 /// the quadratic region and the estimate of the self-concordance radius is unreliable.
 pub(crate) const MAX_CONTRACTION: f64 = 0.25;
 
+/// The cold start's continuation margin as a fraction of the start's worst violation
+/// ([`NewtonWorkspace::cold_start`]). Measured on every built-in set (cold newton-ls, median
+/// iterations at 0.2 / 0.3 / 0.5 / 0.7 / 1.0): 0.5 is the best or within one iteration of
+/// it on each, and paper-ellipse goes from 17 to 11.
+pub const CONTINUATION_FRACTION: f64 = 0.5;
+
 /// Scratch for one problem structure (dimension e and contact/tendon layout).
 #[derive(Debug, Clone)]
 pub struct NewtonWorkspace {
@@ -65,12 +71,38 @@ impl NewtonWorkspace {
     /// with the smallest V, where `y_c` is the projection of the forces at the middle of every
     /// limit ([`InternalForceProblem::centre_start_into`]); `y = 0` when that projection
     /// fails. Five evaluations of V: a few percent of one Newton iteration.
-    pub(crate) fn cold_start(&mut self, problem: &InternalForceProblem, y: &mut DVector<f64>) {
+    ///
+    /// With `continuation` and a start that violates a limit by `w` newtons, the solve then
+    /// begins on V with the softer barrier of margin `kappa' = CONTINUATION_FRACTION w`
+    /// ([`CostWorkspace::set_continuation`](handforce_problems::problem::CostWorkspace::set_continuation);
+    /// only when kappa' exceeds the problem's kappa), the start chosen again by that V (five
+    /// more values). With the paper's kappa (0.01 N) the barrier's quadratic extension has
+    /// curvature `3 / kappa^4`, 3e8 per violated limit: far outside, each Newton step fixes
+    /// the limits it sees and overshoots the others, and most of a cold solve went there.
+    /// The loop ends the continuation for good once every margin exceeds kappa' (there both
+    /// barriers are `1/(2 s^2)`: V, g and H are the problem's own, so nothing is evaluated
+    /// again) or when it converges first ([`Self::end_continuation`]).
+    pub(crate) fn cold_start(&mut self, problem: &InternalForceProblem, y: &mut DVector<f64>, continuation: bool) {
+        self.cost.set_continuation(None);
         y.fill(0.0);
         if !problem.centre_start_into(&mut self.fbar, &mut self.p) {
             return;
         }
+        let violation = self.best_scaled_centre(problem, y);
+        let kappa = CONTINUATION_FRACTION * violation;
+        if continuation && kappa > problem.kappa() {
+            self.cost.set_continuation(Some(kappa));
+            self.best_scaled_centre(problem, y);
+        }
+    }
+
+    /// Of `t p` (the centre start in `p`) for t in 1, 1/2, 1/4, 1/8 and 0, the one with the
+    /// smallest V through `cost`, written into `y`; returns the worst violation there,
+    /// `max(0, -margin)` in newtons.
+    fn best_scaled_centre(&mut self, problem: &InternalForceProblem, y: &mut DVector<f64>) -> f64 {
+        y.fill(0.0);
         let mut best = problem.value(y, &mut self.cost);
+        let mut worst = -self.cost.last_min_margin();
         let mut t = 1.0;
         for _ in 0..4 {
             self.trial.copy_from(&self.p);
@@ -78,10 +110,40 @@ impl NewtonWorkspace {
             let v = problem.value(&self.trial, &mut self.cost);
             if v < best {
                 best = v;
+                worst = -self.cost.last_min_margin();
                 y.copy_from(&self.trial);
             }
             t *= 0.5;
         }
+        worst.max(0.0)
+    }
+
+    /// The end of the cold start's continuation, checked after the evaluation `point` at `y`
+    /// whose smallest margin was `margin`: the continuation ends for good when every margin
+    /// exceeds its kappa (V, g and H at y are then the problem's own: `point` stands) or
+    /// when `converged` (its V is near its minimum, with a margin still below its kappa: y
+    /// is then evaluated again with the problem's barrier). Returns the point to go
+    /// on from and the evaluations that took (0 or 1), or `None` on a numerical failure.
+    pub(crate) fn end_continuation(
+        &mut self,
+        problem: &InternalForceProblem,
+        y: &DVector<f64>,
+        point: NewtonPoint,
+        margin: f64,
+        converged: bool,
+    ) -> Option<(NewtonPoint, usize)> {
+        let Some(kappa) = self.cost.continuation() else {
+            return Some((point, 0));
+        };
+        if margin > kappa {
+            self.cost.set_continuation(None);
+            return Some((point, 0));
+        }
+        if !converged {
+            return Some((point, 0));
+        }
+        self.cost.set_continuation(None);
+        self.newton_point(problem, y).map(|p| (p, 1))
     }
 
     /// Evaluate V, g, H at `y`, factor H (with a growing diagonal shift if it is not
