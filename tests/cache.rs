@@ -65,8 +65,10 @@ fn recorded_sets_are_cached_checked_and_rebuilt() {
         serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap()
     };
     let truth = solve(true);
+    // (twice the weights of a contact's limits: V* changes; a kappa changed within the
+    // optimum's margins would not, V being 1/(2 s^2) there for any kappa)
     let mut changed: Value = serde_json::from_str(&lines[42]).unwrap();
-    changed["kappa"] = Value::from(2.0 * changed["kappa"].as_f64().unwrap());
+    changed["contacts"][0]["weights"] = serde_json::json!([2.0, 2.0, 2.0]);
     lines[42] = format!("{changed}\n");
     std::fs::write(&path, file_text(&key, &lines)).unwrap();
     assert_ne!(solve(false)["objective"], truth["objective"], "the cached instance was used");
