@@ -201,6 +201,11 @@ enum Command {
         /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
         #[arg(long)]
         warm: bool,
+        /// With --warm: from the third instance on, start from the linear extrapolation of the
+        /// two previous answers' forces (2 f[k-1] - f[k-2], projected: the secant predictor of
+        /// path following) instead of the previous answer's alone.
+        #[arg(long, requires = "warm")]
+        predict: bool,
         /// One JSON object per (solver, instance), the keys of `solve --json` plus `gap`.
         #[arg(long)]
         json: bool,
@@ -534,6 +539,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
             limit,
             threads,
             warm,
+            predict,
             json,
             out: dir,
             external,
@@ -547,7 +553,8 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 handforce_problems::io::ensure_dir(dir)?;
             }
             let solvers: Vec<String> = solvers.iter().map(|s| s.to_string()).collect();
-            let config = BenchConfig { solvers, repeat, warm, threads, limits: limits.into(), ..Default::default() };
+            let config =
+                BenchConfig { solvers, repeat, warm, predict, threads, limits: limits.into(), ..Default::default() };
             let loaded: Vec<(String, Vec<_>)> = targets.iter().map(|t| (t.name.clone(), t.problems.clone())).collect();
             let mut records = match &tolerances {
                 None => run_bench(&loaded, &config, registry, &mut Bar::default())?,

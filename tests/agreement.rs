@@ -277,6 +277,37 @@ fn cold_continuation_changes_the_path_not_the_answer() {
     }
 }
 
+/// The predictor (`Start::Predicted`, `bench --warm --predict`) on the first 300 ticks of
+/// `paper-ellipse`: newton-ls started from `2 f[k-1] - f[k-2]` (the two previous answers'
+/// forces, projected) ends optimal with the V of a cold solve (relative 1e-12) and stops
+/// after one iteration, one evaluation of V, g and H and the full-step certificate, on at
+/// least 95% of the ticks, where the previous answer alone needs two on most; a `before` of
+/// another length falls back to the previous answer exactly.
+#[test]
+fn the_predictor_makes_a_warm_tick_one_newton_iteration() {
+    use handforce_problems::{Harness, SolveLimits, Start};
+    let ticks: Vec<InternalForceProblem> = sets::load("paper-ellipse").unwrap().into_iter().take(300).collect();
+    let mut solver = NewtonLineSearch::default();
+    let mut harness = Harness::new(SolveLimits::default());
+    let cold: Vec<Solution> = ticks.iter().map(|p| harness.solve(&mut solver, p, Start::Cold)).collect();
+    let (mut one_predicted, mut one_previous) = (0, 0);
+    for k in 2..ticks.len() {
+        let (last, before, p) = (&cold[k - 1].fbar, &cold[k - 2].fbar, &ticks[k]);
+        let predicted = harness.solve(&mut solver, p, Start::Predicted { last, before });
+        let previous = harness.solve(&mut solver, p, Start::Forces(last));
+        assert_eq!(predicted.status, Status::Optimal, "{}", p.name());
+        assert!(rel(predicted.objective, cold[k].objective) <= 1e-12, "{}", p.name());
+        one_predicted += usize::from(predicted.iterations <= 1);
+        one_previous += usize::from(previous.iterations <= 1);
+        let short = nalgebra::DVector::zeros(before.len() - 1);
+        let fallback = harness.solve(&mut solver, p, Start::Predicted { last, before: &short });
+        assert_eq!((fallback.iterations, &fallback.y), (previous.iterations, &previous.y), "{}", p.name());
+    }
+    let n = ticks.len() - 2;
+    assert!(one_predicted * 100 >= 95 * n, "one iteration on {one_predicted} of {n} predicted ticks");
+    assert!(one_previous * 2 < n, "one iteration on {one_previous} of {n} ticks from the previous answer");
+}
+
 /// The size of the exact conic form of min V on the paper's hand (rustdoc of `ConicForm`):
 /// the all-cone form the exporters write, and the form with the squares in P that
 /// clarabel-socp solves, which has the size CVXPY 1.9.3 builds for the same model

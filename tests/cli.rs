@@ -364,6 +364,9 @@ fn argument_errors_say_what_to_do() {
     common::assert_usage_error(&o, &["--duration", "-1", "(0, 3600]"]);
     let o = bin().args(["bench", "--sets", "finger", "--limit", "-3"]).output().unwrap();
     common::assert_usage_error(&o, &["--limit", "-3"]);
+    // the predictor extrapolates warm starts: without --warm there is nothing to extrapolate
+    let o = bin().args(["bench", "--sets", "finger", "--limit", "3", "--predict"]).output().unwrap();
+    common::assert_usage_error(&o, &["required", "--warm"]);
     // --solver and --solvers are one option everywhere
     for (verb, spelling) in [("solve", "--solvers"), ("bench", "--solver")] {
         let mut c = bin();

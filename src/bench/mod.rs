@@ -36,6 +36,10 @@ pub struct BenchConfig {
     /// the tick before the set's first, as a controller that starts at the optimum has it);
     /// `None`: the first solve is cold. Only the chunk that holds the first instance uses it.
     pub warm_seed: Option<nalgebra::DVector<f64>>,
+    /// With `warm`: from the third instance of a chunk on, start from the linear
+    /// extrapolation of the same solver's two previous answers' forces
+    /// ([`Start::Predicted`], `2 f_k-1 - f_k-2` projected), not from the last one's alone.
+    pub predict: bool,
     /// Worker threads, 1..=256 (see [`run_set`]).
     pub threads: usize,
     /// Run every solver at this tolerance ([`SolverEntry::with_tolerance`]); `None`: each
@@ -61,6 +65,7 @@ impl Default for BenchConfig {
             tolerance: None,
             limits: SolveLimits::default(),
             warm_seed: None,
+            predict: false,
         }
     }
 }
@@ -201,6 +206,8 @@ fn run_chunk(
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let seed = if offset == 0 { config.warm_seed.clone() } else { None };
     let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![seed; solvers.len()];
+    // the answer before `previous`, for the predictor
+    let mut before: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
     // one harness per solver: it times every solve, the warm start's projection included
     let mut harnesses = vec![Harness::new(config.limits); solvers.len()];
     for (k, p) in problems.iter().enumerate() {
@@ -216,8 +223,9 @@ fn run_chunk(
                     continue;
                 }
                 // the projection of the previous answer is in the harness's setup_seconds
-                let start = match &previous[k] {
-                    Some(f) if config.warm => Start::Forces(f),
+                let start = match (&previous[k], &before[k]) {
+                    (Some(last), Some(before)) if config.warm && config.predict => Start::Predicted { last, before },
+                    (Some(f), _) if config.warm => Start::Forces(f),
                     _ => Start::Cold,
                 };
                 let sol = harnesses[k].solve(s.as_mut(), p, start);
@@ -263,7 +271,8 @@ fn run_chunk(
                 passes: sol.passes,
                 y: sol.y.iter().cloned().collect(),
             });
-            previous[k] = if sol.fbar.iter().all(|v| v.is_finite()) { Some(sol.fbar.clone()) } else { None };
+            let fbar = sol.fbar.iter().all(|v| v.is_finite()).then(|| sol.fbar.clone());
+            before[k] = std::mem::replace(&mut previous[k], fbar);
         }
         recompute_gaps(&mut out[first..]);
         done(k + 1);

@@ -191,6 +191,18 @@ pub enum Start<'a> {
     /// ([`InternalForceProblem::warm_start_into`]) inside the timed setup; cold when the
     /// projection fails.
     Forces(&'a DVector<f64>),
+    /// The forces of the two previous ticks, `last` and `before` (length N), extrapolated to
+    /// this tick, `2 last - before`, and projected like [`Start::Forces`], inside the timed
+    /// setup: the secant predictor of path following. Along a smooth trajectory the optimum's
+    /// forces move by nearly the same step from tick to tick, so the prediction's error is
+    /// second order in the tick where the previous tick's is first order. Falls back to
+    /// [`Start::Forces`]`(last)` when `before` has another length or a non-finite entry.
+    Predicted {
+        /// The previous tick's forces.
+        last: &'a DVector<f64>,
+        /// The forces of the tick before it.
+        before: &'a DVector<f64>,
+    },
 }
 
 impl<'a> From<Option<&'a DVector<f64>>> for Start<'a> {
@@ -369,12 +381,14 @@ pub trait ForceSolver {
 pub struct Harness {
     limits: SolveLimits,
     y0: DVector<f64>,
+    /// The predicted forces of [`Start::Predicted`].
+    predicted: DVector<f64>,
 }
 
 impl Harness {
     /// A harness that runs every solve under `limits`.
     pub fn new(limits: SolveLimits) -> Self {
-        Self { limits, y0: DVector::zeros(0) }
+        Self { limits, y0: DVector::zeros(0), predicted: DVector::zeros(0) }
     }
 
     /// The limits of every solve.
@@ -383,7 +397,8 @@ impl Harness {
     }
 
     /// Run `solver` on `problem` from `start`: the deadline starts, then
-    /// [`ForceSolver::prepare`] (with the projection of [`Start::Forces`]) is timed as
+    /// [`ForceSolver::prepare`] (with the projection of [`Start::Forces`], or the prediction
+    /// and projection of [`Start::Predicted`]) is timed as
     /// `setup_seconds`, [`ForceSolver::run`] as `solve_seconds` with its allocations counted,
     /// and the answer is judged by [`Solution::assess`].
     pub fn solve<S: ForceSolver + ?Sized>(
@@ -394,15 +409,28 @@ impl Harness {
     ) -> Solution {
         let deadline = Deadline::after(self.limits.time_limit);
         let t0 = Instant::now();
-        let y0 = match start {
-            Start::Cold => None,
-            Start::Y(y) => Some(y),
-            Start::Forces(fbar) => {
+        let forces = match start {
+            Start::Predicted { last, before } if before.len() == last.len() && before.iter().all(|v| v.is_finite()) => {
+                if self.predicted.len() != last.len() {
+                    self.predicted = DVector::zeros(last.len());
+                }
+                // 2 last - before, in place
+                self.predicted.copy_from(last);
+                self.predicted.axpy(-1.0, before, 2.0);
+                Some(&self.predicted)
+            }
+            Start::Predicted { last, .. } | Start::Forces(last) => Some(last),
+            Start::Cold | Start::Y(_) => None,
+        };
+        let y0 = match (start, forces) {
+            (Start::Y(y), _) => Some(y),
+            (_, Some(fbar)) => {
                 if self.y0.len() != problem.dim() {
                     self.y0 = DVector::zeros(problem.dim());
                 }
                 problem.warm_start_into(fbar, &mut self.y0).then_some(&self.y0)
             }
+            (_, None) => None,
         };
         let y0 = y0.filter(|y| y.len() == problem.dim() && y.iter().all(|v| v.is_finite()));
         solver.prepare(problem, y0);
