@@ -373,6 +373,21 @@ pub trait ForceSolver {
     }
 }
 
+/// The forces of [`Start::Predicted`]: `2 last - before`, written into `out` (resized only
+/// when its length differs), or `last` itself when `before` has another length or a
+/// non-finite entry.
+fn predict<'a>(out: &'a mut DVector<f64>, last: &'a DVector<f64>, before: &DVector<f64>) -> &'a DVector<f64> {
+    if before.len() != last.len() || !before.iter().all(|v| v.is_finite()) {
+        return last;
+    }
+    if out.len() != last.len() {
+        *out = DVector::zeros(last.len());
+    }
+    out.copy_from(last);
+    out.axpy(-1.0, before, 2.0);
+    out
+}
+
 /// The one place a solve is run and timed: prepare (with the warm-start projection, as
 /// setup), run (as solve, its allocations counted, under the limits), then the judging.
 /// Keeps the projection's scratch, so a control loop that reuses it allocates nothing but
@@ -410,16 +425,8 @@ impl Harness {
         let deadline = Deadline::after(self.limits.time_limit);
         let t0 = Instant::now();
         let forces = match start {
-            Start::Predicted { last, before } if before.len() == last.len() && before.iter().all(|v| v.is_finite()) => {
-                if self.predicted.len() != last.len() {
-                    self.predicted = DVector::zeros(last.len());
-                }
-                // 2 last - before, in place
-                self.predicted.copy_from(last);
-                self.predicted.axpy(-1.0, before, 2.0);
-                Some(&self.predicted)
-            }
-            Start::Predicted { last, .. } | Start::Forces(last) => Some(last),
+            Start::Forces(last) => Some(last),
+            Start::Predicted { last, before } => Some(predict(&mut self.predicted, last, before)),
             Start::Cold | Start::Y(_) => None,
         };
         let y0 = match (start, forces) {

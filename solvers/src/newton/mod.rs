@@ -483,9 +483,8 @@ impl<R: StepRule> Newton<R> {
                 Step::Rejected => {}
                 Step::Stop(Outcome::Converged) if continuing => {
                     // the floating-point floor of the continuation's V: on with the problem's
-                    ws.cost.set_continuation(None);
-                    match ws.newton_point(problem, y) {
-                        Some(p) => (point, evaluations) = (p, evaluations + 1),
+                    match ws.end_continuation(problem, y, point, margin, true) {
+                        Some((p, again)) => (point, evaluations) = (p, evaluations + again),
                         None => return NewtonInfo::failed(k),
                     }
                 }
