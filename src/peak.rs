@@ -22,17 +22,18 @@ pub fn peak_gflops() -> f64 {
 
 fn measure() -> f64 {
     let n = PEAK_SIZE;
-    let b = DMatrix::from_fn(n, n, |i, j| ((i * 13 + j * 7) % 17) as f64 / 17.0 - 0.45);
+    // row-major, n rows of stride n (a multiple of 4)
+    let b: Vec<f64> = (0..n * n).map(|k| ((k / n * 13 + k % n * 7) % 17) as f64 / 17.0 - 0.45).collect();
     let mut h = DMatrix::zeros(n, n);
     let flops = (n * n * (n + 1)) as f64;
     // calls per batch: about 1 ms at a few GFLOP/s
     let calls = 20;
-    syrk_lower(&b, &mut h);
+    syrk_lower(&b, n, &mut h);
     let rates: Vec<f64> = (0..21)
         .map(|_| {
             let t = Instant::now();
             for _ in 0..calls {
-                syrk_lower(std::hint::black_box(&b), &mut h);
+                syrk_lower(std::hint::black_box(&b), n, &mut h);
             }
             std::hint::black_box(&h);
             flops * calls as f64 / t.elapsed().as_secs_f64().max(1e-9) * 1e-9

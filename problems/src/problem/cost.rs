@@ -19,11 +19,9 @@ pub struct CostWorkspace {
     x: DVector<f64>,
     /// dV/dx per stacked row.
     gl: DVector<f64>,
-    /// One contact's local Hessian (column-major `l x l` in its first `l^2` entries, l at
-    /// most [`MAX_BLOCK`]), then its factor.
-    hl: Vec<f64>,
-    /// The stacked, scaled rows `B` (stacked length x e) with `hess V = B^T B`.
-    B: DMatrix<f64>,
+    /// The stacked, scaled rows `B` with `hess V = B^T B`: stacked length x e, row-major
+    /// with the problem's padded row stride ([`super::kernels::padded`]).
+    B: Vec<f64>,
     /// Rows of every contact block, to check that a problem fits.
     layout: Vec<usize>,
     /// The barrier that [`InternalForceProblem::value`], `value_grad` and `value_grad_hess`
@@ -39,7 +37,7 @@ impl CostWorkspace {
     /// same number of tendons), so that it can be reused from one control tick to the next.
     pub fn fits(&self, problem: &InternalForceProblem) -> bool {
         self.x.len() == problem.stacked_len()
-            && self.B.ncols() == problem.dim()
+            && self.B.len() == problem.stacked_rows.len()
             && self.layout.len() == problem.blocks.len()
             && self.layout.iter().zip(problem.blocks.iter()).all(|(&l, b)| l == b.len())
     }
@@ -83,12 +81,10 @@ impl InternalForceProblem {
     /// Preallocated scratch for this problem's evaluations.
     pub fn workspace(&self) -> CostWorkspace {
         let n = self.stacked_len();
-        let lmax = self.blocks.iter().map(ContactBlock::len).max().unwrap_or(0);
         CostWorkspace {
             x: DVector::zeros(n),
             gl: DVector::zeros(n),
-            hl: vec![0.0; lmax * lmax],
-            B: DMatrix::zeros(n, self.dim()),
+            B: vec![0.0; self.stacked_rows.len()],
             layout: self.blocks.iter().map(ContactBlock::len).collect(),
             continuation: None,
             worst: f64::NEG_INFINITY,
@@ -218,113 +214,79 @@ impl InternalForceProblem {
     ) -> f64 {
         let v = self.local_derivatives::<true>(y, ws);
         g.gemv_tr(1.0, &self.stacked_E, &ws.gl, 0.0);
-        super::kernels::syrk_lower(&ws.B, H);
+        super::kernels::syrk_lower(&ws.B, super::kernels::padded(self.dim()), H);
         super::kernels::mirror_lower(H);
         v
     }
 
     /// The local pass shared by [`Self::value_grad`] and [`Self::value_grad_hess`]: gathers
     /// `x = f_p + E y`, returns V and writes `grad_x V` of every stacked row into `ws.gl`;
-    /// with `HESS`, also the scaled rows `B` (`hess V = B^T B`).
+    /// with `HESS`, also the scaled rows `B` (`hess V = B^T B`). Each contact block goes
+    /// through [`contact_block`] compiled for its number of rows.
     fn local_derivatives<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
-        self.gather(y, ws);
-        let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
-        let phi = ws.continuation.unwrap_or(self.barrier);
-        let e = self.dim();
-        let n = self.stacked_len();
-        let mut v = 0.0;
-        let mut worst = f64::NEG_INFINITY;
-        for b in &self.blocks {
-            let (off, l) = (b.offset, b.len());
-            let x = &ws.x.as_slice()[off..off + l];
-            let gl = &mut ws.gl.as_mut_slice()[off..off + l];
-            let (nf, nm) = block_norms(b, x, eps2);
-            let nfo = b.n_force;
-            // the local Hessian (lower triangle, column-major l x l in the first l * l
-            // entries of the scratch), then its factor
-            let hl = &mut ws.hl.as_mut_slice()[..l * l];
-            gl.fill(0.0);
-            if HESS {
-                hl.fill(0.0);
-            }
-            let inf = if nf > 0.0 { 1.0 / nf } else { 0.0 };
-            let inm = if nm > 0.0 { 1.0 / nm } else { 0.0 };
-            let mut c_force = 0.0; // sum w phi' alpha: multiplies hess ||f||_eps
-            let mut c_moment = 0.0; // sum w phi' beta: multiplies hess ||m||_eps
-            let mut grad = [0.0f64; MAX_BLOCK];
-            for (row, w) in b.table.iter().zip(b.weights.iter()) {
-                let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
-                worst = worst.max(s);
-                let p = phi.eval(s);
-                v += w * p.value;
-                // grad sigma = alpha f/nf (force part) + beta m/nm (moment part) + gamma e_normal
-                let ds = w * p.slope;
-                let (ga, gb) = (row.alpha * inf, row.beta * inm);
-                for j in 0..l {
-                    grad[j] = if j < nfo { ga } else { gb } * x[j];
-                }
-                grad[b.normal] += row.gamma;
-                for j in 0..l {
-                    gl[j] += ds * grad[j];
-                }
-                if HESS {
-                    let dds = w * p.curvature;
-                    for j in 0..l {
-                        let dj = dds * grad[j];
-                        if dj != 0.0 {
-                            for k in j..l {
-                                hl[j * l + k] += dj * grad[k];
-                            }
-                        }
-                    }
-                }
-                c_force += ds * row.alpha;
-                c_moment += ds * row.beta;
-            }
-            if !HESS {
-                continue;
-            }
-            if nf > 0.0 && c_force != 0.0 {
-                add_norm_hessian(hl, l, x, 0, nfo, nf, c_force);
-            }
-            if nm > 0.0 && c_moment != 0.0 {
-                add_norm_hessian(hl, l, x, nfo, b.n_moment, nm, c_moment);
-            }
-            // B_c = L_c^T E_c, L_c the factor of the lower triangle of hl
-            super::kernels::factor_semidefinite(hl, l);
-            for j in 0..e {
-                let ec = &self.stacked_E.as_slice()[j * n + off..j * n + off + l];
-                let bc = &mut ws.B.as_mut_slice()[j * n + off..j * n + off + l];
-                for k in 0..l {
-                    let col = &hl[k * l..(k + 1) * l];
-                    bc[k] = (k..l).map(|i| col[i] * ec[i]).sum();
-                }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                return unsafe { self.local_derivatives_avx2::<HESS>(y, ws) };
             }
         }
-        let t0 = self.tendon_offset;
+        self.local_pass::<HESS>(y, ws)
+    }
+
+    /// [`Self::local_pass`] compiled with AVX2 (the same operations in the same order: no
+    /// multiply-add is fused, so the results are the same bits as without).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn local_derivatives_avx2<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
+        self.local_pass::<HESS>(y, ws)
+    }
+
+    /// The body of [`Self::local_derivatives`].
+    #[inline(always)]
+    fn local_pass<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
+        self.gather(y, ws);
+        let at = Local {
+            eps2: self.data.norm_smoothing * self.data.norm_smoothing,
+            phi: ws.continuation.unwrap_or(self.barrier),
+            stride: super::kernels::padded(self.dim()),
+        };
+        let mut sum = Sums { v: 0.0, worst: f64::NEG_INFINITY };
+        for b in &self.blocks {
+            match b.len() {
+                1 => contact_block::<1, HESS>(self, b, ws, &at, &mut sum),
+                2 => contact_block::<2, HESS>(self, b, ws, &at, &mut sum),
+                3 => contact_block::<3, HESS>(self, b, ws, &at, &mut sum),
+                4 => contact_block::<4, HESS>(self, b, ws, &at, &mut sum),
+                5 => contact_block::<5, HESS>(self, b, ws, &at, &mut sum),
+                _ => contact_block::<MAX_BLOCK, HESS>(self, b, ws, &at, &mut sum),
+            }
+        }
+        let (t0, stride) = (self.tendon_offset, at.stride);
         for (h, lim) in self.data.tendons.iter().enumerate() {
             let t = ws.x[t0 + h];
             let mut d1 = 0.0;
             let mut d2 = 0.0;
             for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
                 let s = row.rho * t + row.eta;
-                worst = worst.max(s);
-                let p = phi.eval(s);
-                v += w * p.value;
+                sum.worst = sum.worst.max(s);
+                let p = at.phi.eval(s);
+                sum.v += w * p.value;
                 d1 += w * p.slope * row.rho;
                 d2 += w * p.curvature * row.rho * row.rho;
             }
             ws.gl[t0 + h] = d1;
             if HESS {
                 let r = d2.max(0.0).sqrt();
-                let (bs, es) = (ws.B.as_mut_slice(), self.stacked_E.as_slice());
-                for j in 0..e {
-                    bs[j * n + t0 + h] = r * es[j * n + t0 + h];
+                let k = (t0 + h) * stride;
+                let (dst, src) = (&mut ws.B[k..k + stride], &self.stacked_rows[k..k + stride]);
+                for (d, s) in dst.iter_mut().zip(src) {
+                    *d = r * s;
                 }
             }
         }
-        ws.worst = worst;
-        v
+        ws.worst = sum.worst;
+        sum.v
     }
 
     /// Objective, worst violation and smallest margin at `y` (allocating convenience).
@@ -338,6 +300,111 @@ impl InternalForceProblem {
             objective,
             max_violation: worst.max(0.0),
             min_margin: if s.is_empty() { f64::INFINITY } else { -worst },
+        }
+    }
+}
+
+/// What every contact block of one local pass shares.
+struct Local {
+    /// `eps^2` of `||x||_eps`.
+    eps2: f64,
+    /// The barrier of the pass.
+    phi: Barrier,
+    /// The row stride of `B` and of the problem's row-major rows of E.
+    stride: usize,
+}
+
+/// The running sums of one local pass: V and the largest sigma or nu.
+struct Sums {
+    v: f64,
+    worst: f64,
+}
+
+/// One contact block of [`InternalForceProblem::local_derivatives`], for blocks of `L`
+/// rows (`L` = `b.len()`, at most [`MAX_BLOCK`]), so that its small loops are unrolled and
+/// its local Hessian lives in registers: adds the block's barrier terms to `sum`, writes
+/// `grad_x V` of its rows into `ws.gl` and, with `HESS`, its rows `L_c^T E_c` of `B`.
+///
+/// For each row of Table I, `grad sigma = alpha f / ||f||_eps + beta m / ||m||_eps + gamma
+/// e_normal`; the local Hessian is `sum w (phi'' grad sigma grad sigma^T + phi' hess sigma)`,
+/// with `hess ||x||_eps = (I - x x^T / ||x||_eps^2) / ||x||_eps` for the force and the moment
+/// part ([`InternalForceProblem::value_grad_hess`]).
+#[inline(always)]
+fn contact_block<const L: usize, const HESS: bool>(
+    p: &InternalForceProblem,
+    b: &ContactBlock,
+    ws: &mut CostWorkspace,
+    at: &Local,
+    sum: &mut Sums,
+) {
+    debug_assert_eq!(b.len(), L);
+    let off = b.offset;
+    let x: [f64; L] = ws.x.as_slice()[off..off + L].try_into().expect("block of L rows");
+    let (nf, nm) = block_norms(b, &x, at.eps2);
+    let nfo = b.n_force;
+    let inf = if nf > 0.0 { 1.0 / nf } else { 0.0 };
+    let inm = if nm > 0.0 { 1.0 / nm } else { 0.0 };
+    let mut gl = [0.0f64; L];
+    // the local Hessian, column-major L x L (lower triangle), then its factor
+    let mut hl = [0.0f64; MAX_BLOCK * MAX_BLOCK];
+    let mut c_force = 0.0; // sum w phi' alpha: multiplies hess ||f||_eps
+    let mut c_moment = 0.0; // sum w phi' beta: multiplies hess ||m||_eps
+    for (row, w) in b.table.iter().zip(b.weights.iter()) {
+        let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
+        sum.worst = sum.worst.max(s);
+        let ph = at.phi.eval(s);
+        sum.v += w * ph.value;
+        let ds = w * ph.slope;
+        let (ga, gb) = (row.alpha * inf, row.beta * inm);
+        let mut grad = [0.0f64; L];
+        for j in 0..L {
+            grad[j] = if j < nfo { ga } else { gb } * x[j];
+        }
+        grad[b.normal] += row.gamma;
+        for j in 0..L {
+            gl[j] += ds * grad[j];
+        }
+        if HESS {
+            let dds = w * ph.curvature;
+            for j in 0..L {
+                let dj = dds * grad[j];
+                for k in j..L {
+                    hl[j * L + k] += dj * grad[k];
+                }
+            }
+        }
+        c_force += ds * row.alpha;
+        c_moment += ds * row.beta;
+    }
+    ws.gl.as_mut_slice()[off..off + L].copy_from_slice(&gl);
+    if !HESS {
+        return;
+    }
+    if nf > 0.0 && c_force != 0.0 {
+        add_norm_hessian(&mut hl, L, &x, 0, nfo, nf, c_force);
+    }
+    if nm > 0.0 && c_moment != 0.0 {
+        add_norm_hessian(&mut hl, L, &x, nfo, b.n_moment, nm, c_moment);
+    }
+    super::kernels::factor_semidefinite(&mut hl[..L * L], L);
+    // B_c = L_c^T E_c, four columns at a time: row k is sum_{i >= k} L_c[i][k] E_c[i]
+    let stride = at.stride;
+    let ec = &p.stacked_rows[off * stride..(off + L) * stride];
+    let bc = &mut ws.B[off * stride..(off + L) * stride];
+    for c0 in (0..stride).step_by(4) {
+        let mut er = [[0.0f64; 4]; L];
+        for (i, r) in er.iter_mut().enumerate() {
+            r.copy_from_slice(&ec[i * stride + c0..i * stride + c0 + 4]);
+        }
+        for k in 0..L {
+            let mut s = [0.0f64; 4];
+            for i in k..L {
+                let f = hl[k * L + i];
+                for l in 0..4 {
+                    s[l] += f * er[i][l];
+                }
+            }
+            bc[k * stride + c0..k * stride + c0 + 4].copy_from_slice(&s);
         }
     }
 }

@@ -4,96 +4,166 @@
 //! allocate nothing.
 //!
 //! `syrk` is written here rather than taken from nalgebra or faer because neither fits the
-//! solve at these sizes (B is about 70 x 15 on `paper-ellipse`): nalgebra's `gemm_tr` is a
+//! solve at these sizes (B is 75 x 15 on `paper-ellipse`): nalgebra's `gemm_tr` is a
 //! column of scalar dot products and its `gemm` hands sizes over 5 to `matrixmultiply`, which
-//! allocates packing buffers on every call; faer's `matmul` is built for larger blocks. On
-//! x86-64 with AVX2 and FMA (detected at run time) the same loop is compiled with those
-//! instructions.
+//! allocates packing buffers on every call; faer's `matmul` is built for larger blocks.
+//!
+//! `B` is kept **row-major with padded rows** ([`padded`]: e rounded up to a multiple of 4,
+//! the zeros after column e never read into the result): one stacked row of forces is one
+//! contiguous run of whole 4-double vectors, so that the contact kernel writes a row of
+//! `L_c^T E_c` with vector stores, and `syrk` is an outer-product kernel: a 16 x 2 tile of
+//! `H` stays in 8 vector registers while every row of `B` streams past it once (4 vector
+//! loads and 2 broadcasts feed 8 multiply-adds, no horizontal sums). On x86-64 with AVX2 and
+//! FMA (detected at run time) the same loop is compiled with those instructions.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
+
+/// The row stride of the row-major kernels for `e` columns: `e` rounded up to a multiple
+/// of 4 (one AVX vector of doubles).
+///
+/// ```
+/// use handforce_problems::problem::kernels::padded;
+/// assert_eq!((padded(0), padded(1), padded(4), padded(15)), (0, 4, 4, 16));
+/// ```
+pub const fn padded(e: usize) -> usize {
+    e.div_ceil(4) * 4
+}
 
 /// Lower triangle of `h = B^T B` (the strict upper triangle is left untouched): for every
-/// `i >= j`, `h[(i, j)] = sum_k B[(k, i)] B[(k, j)]`. `B` is `n x e` column-major, `h` is
-/// `e x e`. Costs `n e (e + 1)` flops.
+/// `i >= j`, `h[(i, j)] = sum_k B[k][i] B[k][j]`, where `B` is `n x e` **row-major** with row
+/// stride `stride` (`rows[k * stride + j]` is `B[k][j]`; `stride` a multiple of 4 and at
+/// least e, `rows.len()` a multiple of it; the entries of a row after column e are not
+/// read into `h`) and `h` is `e x e`. Costs `n e (e + 1)` flops.
 ///
 /// ```
 /// use handforce_problems::problem::kernels::syrk_lower;
-/// let b = nalgebra::DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+/// // B = [1 2; 3 4; 5 6], rows padded to 4
+/// let rows = [1.0, 2.0, 0.0, 0.0, 3.0, 4.0, 0.0, 0.0, 5.0, 6.0, 0.0, 0.0];
 /// let mut h = nalgebra::DMatrix::zeros(2, 2);
-/// syrk_lower(&b, &mut h);
+/// syrk_lower(&rows, 4, &mut h);
 /// assert_eq!((h[(0, 0)], h[(1, 0)], h[(1, 1)]), (35.0, 44.0, 56.0));
 /// ```
-pub fn syrk_lower(b: &DMatrix<f64>, h: &mut DMatrix<f64>) {
-    let (n, e) = b.shape();
-    assert_eq!(h.shape(), (e, e), "syrk_lower: h must be e x e");
+pub fn syrk_lower(rows: &[f64], stride: usize, h: &mut DMatrix<f64>) {
+    let e = h.nrows();
+    assert_eq!(h.ncols(), e, "syrk_lower: h must be square");
+    assert!(stride.is_multiple_of(4) && stride >= e, "syrk_lower: the row stride must be a multiple of 4 and at least e");
+    assert!(stride > 0 || rows.is_empty(), "syrk_lower: rows without a stride");
+    if e == 0 {
+        return;
+    }
+    assert!(rows.len().is_multiple_of(stride), "syrk_lower: rows must be whole rows of the stride");
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports the features the function is compiled for.
-            unsafe { syrk_avx2(b.as_slice(), n, e, h) };
+            unsafe { syrk_avx2(rows, stride, h.as_mut_slice(), e) };
             return;
         }
     }
-    syrk_body::<false>(b.as_slice(), n, e, h);
+    syrk_body(rows, stride, h.as_mut_slice(), e, scalar_tile);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn syrk_avx2(b: &[f64], n: usize, e: usize, h: &mut DMatrix<f64>) {
-    syrk_body::<true>(b, n, e, h);
+unsafe fn syrk_avx2(rows: &[f64], stride: usize, h: &mut [f64], e: usize) {
+    syrk_body(rows, stride, h, e, |rows, stride, j, j1, r0, v| match v {
+        // SAFETY (each arm): the CPU has AVX2 and FMA (this function's features)
+        4 => unsafe { avx::tile::<4>(rows, stride, j, j1, r0) },
+        3 => unsafe { avx::tile::<3>(rows, stride, j, j1, r0) },
+        2 => unsafe { avx::tile::<2>(rows, stride, j, j1, r0) },
+        _ => unsafe { avx::tile::<1>(rows, stride, j, j1, r0) },
+    });
 }
 
-/// The loop of [`syrk_lower`]: for each column j, two columns i at a time against it, four
-/// partial sums each (so that the compiler vectorises the reduction).
+/// A 16 x 2 tile of [`syrk_lower`]: for columns `j` and `j1` of `h`, rows `r0 .. r0 + 4 v`
+/// (`v` vectors of 4; the rest of the 16 are 0).
+type Tile = [[[f64; 4]; 4]; 2];
+
+/// The loop of [`syrk_lower`]: columns of `h` two at a time (`j`, `j + 1`); for each pair,
+/// the rows from the 4-aligned one at or above `j` down to `e`, sixteen at a time, each
+/// sixteen one `tile` (`tile(rows, stride, j, j1, r0, v)`); writes the entries `i >= j`.
 #[inline(always)]
-fn syrk_body<const FMA: bool>(b: &[f64], n: usize, e: usize, h: &mut DMatrix<f64>) {
-    #[inline(always)]
-    fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
-        if FMA {
-            a.mul_add(b, c)
-        } else {
-            a * b + c
+fn syrk_body(
+    rows: &[f64],
+    stride: usize,
+    h: &mut [f64],
+    e: usize,
+    tile: impl Fn(&[f64], usize, usize, usize, usize, usize) -> Tile,
+) {
+    for j in (0..e).step_by(2) {
+        let j1 = (j + 1).min(e - 1);
+        let mut r0 = j / 4 * 4;
+        while r0 < e {
+            let t = tile(rows, stride, j, j1, r0, (e - r0).div_ceil(4).min(4));
+            for i in r0.max(j)..(r0 + 16).min(e) {
+                let (q, l) = ((i - r0) / 4, (i - r0) % 4);
+                h[j * e + i] = t[0][q][l];
+                if j1 > j && i >= j1 {
+                    h[j1 * e + i] = t[1][q][l];
+                }
+            }
+            r0 += 16;
         }
     }
-    let col = |j: usize| &b[j * n..(j + 1) * n];
-    for j in 0..e {
-        let cj = col(j);
-        let mut i = j;
-        while i + 1 < e {
-            let (c0, c1) = (col(i), col(i + 1));
-            let mut s0 = [0.0f64; 4];
-            let mut s1 = [0.0f64; 4];
-            let m = n / 4 * 4;
-            for k in (0..m).step_by(4) {
-                for l in 0..4 {
-                    s0[l] = madd::<FMA>(c0[k + l], cj[k + l], s0[l]);
-                    s1[l] = madd::<FMA>(c1[k + l], cj[k + l], s1[l]);
+}
+
+/// The tile of [`syrk_body`] in portable scalar code: each entry the sum over the rows of
+/// `B` in order (the AVX tile's sums, without fused multiply-adds).
+fn scalar_tile(rows: &[f64], stride: usize, j: usize, j1: usize, r0: usize, v: usize) -> Tile {
+    let mut t = [[[0.0f64; 4]; 4]; 2];
+    for row in rows.chunks_exact(stride) {
+        let (x0, x1) = (row[j], row[j1]);
+        for q in 0..v {
+            for l in 0..4 {
+                let b = row[r0 + 4 * q + l];
+                t[0][q][l] += b * x0;
+                t[1][q][l] += b * x1;
+            }
+        }
+    }
+    t
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use std::arch::x86_64::*;
+
+    /// [`super::scalar_tile`] with `V` AVX accumulators per column and fused multiply-adds.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn tile<const V: usize>(
+        rows: &[f64],
+        stride: usize,
+        j: usize,
+        j1: usize,
+        r0: usize,
+    ) -> super::Tile {
+        assert!(r0 + 4 * V <= stride && j < stride && j1 < stride, "syrk tile outside the row");
+        let mut a0 = [_mm256_setzero_pd(); V];
+        let mut a1 = [_mm256_setzero_pd(); V];
+        for row in rows.chunks_exact(stride) {
+            let p = row.as_ptr();
+            // SAFETY: every index read is below `stride` (asserted above), the length of `row`
+            unsafe {
+                let (x0, x1) = (_mm256_broadcast_sd(&*p.add(j)), _mm256_broadcast_sd(&*p.add(j1)));
+                for q in 0..V {
+                    let b = _mm256_loadu_pd(p.add(r0 + 4 * q));
+                    a0[q] = _mm256_fmadd_pd(b, x0, a0[q]);
+                    a1[q] = _mm256_fmadd_pd(b, x1, a1[q]);
                 }
             }
-            let (mut t0, mut t1) = ((s0[0] + s0[2]) + (s0[1] + s0[3]), (s1[0] + s1[2]) + (s1[1] + s1[3]));
-            for k in m..n {
-                t0 = madd::<FMA>(c0[k], cj[k], t0);
-                t1 = madd::<FMA>(c1[k], cj[k], t1);
-            }
-            h[(i, j)] = t0;
-            h[(i + 1, j)] = t1;
-            i += 2;
         }
-        if i < e {
-            let c0 = col(i);
-            let mut s0 = [0.0f64; 4];
-            let m = n / 4 * 4;
-            for k in (0..m).step_by(4) {
-                for l in 0..4 {
-                    s0[l] = madd::<FMA>(c0[k + l], cj[k + l], s0[l]);
-                }
+        let mut t = [[[0.0f64; 4]; 4]; 2];
+        for q in 0..V {
+            // SAFETY: each destination holds 4 doubles
+            unsafe {
+                _mm256_storeu_pd(t[0][q].as_mut_ptr(), a0[q]);
+                _mm256_storeu_pd(t[1][q].as_mut_ptr(), a1[q]);
             }
-            let mut t0 = (s0[0] + s0[2]) + (s0[1] + s0[3]);
-            for k in m..n {
-                t0 = madd::<FMA>(c0[k], cj[k], t0);
-            }
-            h[(i, j)] = t0;
         }
+        t
     }
 }
 
@@ -126,6 +196,7 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, floor: Option<f64>) -> b
 /// `(i, j)` at `a[j * lda + i]`): the one Cholesky loop of handforce. Row `j` of L up to
 /// its diagonal is read along a row (stride `lda`), each column below the diagonal is
 /// contiguous.
+#[inline(always)]
 pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, floor: Option<f64>) -> bool {
     let tol = floor.map_or(0.0, |r| r * (0..l).fold(0.0f64, |m, i| m.max(a[i * lda + i].abs())));
     for j in 0..l {
@@ -168,8 +239,36 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, floor: Option<f64>)
 /// factor_semidefinite(&mut a, 2);
 /// assert_eq!((a[0], a[1], a[3]), (1.0, 2.0, 0.0));
 /// ```
+#[inline(always)]
 pub fn factor_semidefinite(a: &mut [f64], l: usize) {
     cholesky_columns(a, l, l, Some(1e-13));
+}
+
+/// Solve `L z = b` in place (`x` holds b on entry), L the lower triangle of `l` (a factor
+/// from [`cholesky_columns`]; the strict upper triangle is not read): then `|z|^2 = b^T
+/// (L L^T)^-1 b`. Costs `e^2` flops.
+pub fn forward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    for i in 0..l.nrows() {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[(i, k)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+}
+
+/// Solve `L L^T x = b` in place (`x` holds b on entry), L as in [`forward_solve_in_place`].
+/// Costs `2 e^2` flops.
+pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    forward_solve_in_place(l, x);
+    let n = l.nrows();
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= l[(k, i)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
 }
 
 #[cfg(test)]
@@ -178,11 +277,18 @@ mod tests {
 
     #[test]
     fn syrk_matches_the_product_at_odd_and_even_sizes() {
-        for (n, e) in [(1, 1), (3, 2), (7, 5), (13, 6), (72, 15), (9, 16)] {
+        for (n, e) in [(1, 1), (3, 2), (7, 5), (13, 6), (72, 15), (75, 15), (9, 16), (10, 17), (40, 33), (5, 64)] {
             let b = DMatrix::from_fn(n, e, |i, j| ((i * 13 + j * 7) % 17) as f64 / 17.0 - 0.45);
             let full = b.transpose() * &b;
+            let stride = padded(e) + 4 * (n % 2);
+            let mut rows = vec![f64::NAN; n * stride];
+            for k in 0..n {
+                for i in 0..e {
+                    rows[k * stride + i] = b[(k, i)];
+                }
+            }
             let mut h = DMatrix::from_element(e, e, 7.0);
-            syrk_lower(&b, &mut h);
+            syrk_lower(&rows, stride, &mut h);
             for j in 0..e {
                 for i in 0..e {
                     if i >= j {

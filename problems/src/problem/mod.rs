@@ -31,7 +31,7 @@ pub use data::{ProblemData, Provenance, Stiffness};
 pub use limits::{ConstraintKind, ContactLimits, NuCoefficients, SigmaCoefficients, TendonLimits, TightLimit};
 pub use validate::{numerical_rank, RANK_TOLERANCE};
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{DMatrix, DVector};
 
 use crate::problem::barrier::Barrier;
 
@@ -67,11 +67,14 @@ pub struct InternalForceProblem {
     /// The same rows of `E` (column-major, `stacked_len x e`), so that the local forces of
     /// every block are one product `stacked_fp + stacked_E y`.
     stacked_E: DMatrix<f64>,
+    /// The same rows again, row-major, each padded with zeros to [`kernels::padded`]`(e)`
+    /// doubles: the layout of the Hessian's rows `B` ([`Self::value_grad_hess`]).
+    stacked_rows: Vec<f64>,
     /// First stacked row of the tendons.
     tendon_offset: usize,
-    /// Cholesky factor of `E^T E`, for the warm-start projection (`None` when it is
-    /// numerically singular).
-    gram: Option<Cholesky<f64, Dyn>>,
+    /// The Cholesky factor L of `E^T E` (lower triangle), for the warm-start projection
+    /// (`None` when it is numerically singular).
+    gram: Option<DMatrix<f64>>,
 }
 
 impl InternalForceProblem {
@@ -94,9 +97,26 @@ impl InternalForceProblem {
         rows.extend(data.tendons.iter().map(|t| t.index));
         let stacked_fp = DVector::from_iterator(rows.len(), rows.iter().map(|&r| data.particular[r]));
         let stacked_E = DMatrix::from_fn(rows.len(), e, |i, j| data.internal_basis[(rows[i], j)]);
+        let stride = kernels::padded(e);
+        let mut stacked_rows = vec![0.0; rows.len() * stride];
+        for (k, &r) in rows.iter().enumerate() {
+            for j in 0..e {
+                stacked_rows[k * stride + j] = data.internal_basis[(r, j)];
+            }
+        }
         let E = &data.internal_basis;
-        let gram = (E.transpose() * E).cholesky();
-        Self { barrier: Barrier::new(data.kappa), data, blocks, stacked_fp, stacked_E, tendon_offset, gram }
+        let mut gram = E.transpose() * E;
+        let gram = kernels::cholesky_leading(&mut gram, e, None).then_some(gram);
+        Self {
+            barrier: Barrier::new(data.kappa),
+            data,
+            blocks,
+            stacked_fp,
+            stacked_E,
+            stacked_rows,
+            tendon_offset,
+            gram,
+        }
     }
 
     /// Rows in the stacked layout: the force and moment components of every contact, then
@@ -210,11 +230,25 @@ impl InternalForceProblem {
         if fbar_prev.len() != E.nrows() || y0.len() != E.ncols() {
             return false;
         }
-        // y0 = E^T (fbar_prev - f_p), one column of E at a time
-        for (yj, col) in y0.iter_mut().zip(E.column_iter()) {
-            *yj = col.iter().zip(fbar_prev.iter().zip(fp.iter())).map(|(e, (f, p))| e * (f - p)).sum();
+        // y0 = E^T (fbar_prev - f_p), one column of E at a time, four partial sums each
+        let n = E.nrows();
+        let (f, p) = (fbar_prev.as_slice(), fp.as_slice());
+        for (j, yj) in y0.iter_mut().enumerate() {
+            let col = &E.as_slice()[j * n..(j + 1) * n];
+            let mut s = [0.0f64; 4];
+            let m = n / 4 * 4;
+            for k in (0..m).step_by(4) {
+                for l in 0..4 {
+                    s[l] += col[k + l] * (f[k + l] - p[k + l]);
+                }
+            }
+            let mut t = (s[0] + s[2]) + (s[1] + s[3]);
+            for k in m..n {
+                t += col[k] * (f[k] - p[k]);
+            }
+            *yj = t;
         }
-        gram.solve_mut(y0);
+        kernels::cholesky_solve_in_place(gram, y0);
         y0.iter().all(|v| v.is_finite())
     }
 

@@ -14,30 +14,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     kernels::cholesky_leading(a, a.nrows(), None)
 }
 
-/// Solve L L^T x = b in place (`x` holds b on entry), L from [`cholesky_in_place`].
-pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
-    forward_solve_in_place(l, x);
-    let n = l.nrows();
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
-    }
-}
-
-/// Solve L z = b in place (`x` holds b on entry), L lower triangular from
-/// [`cholesky_in_place`]: then `|z|^2 = b^T (L L^T)^-1 b`.
-pub fn forward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
-    for i in 0..l.nrows() {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[(i, k)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
-    }
-}
+pub use kernels::{cholesky_solve_in_place, forward_solve_in_place};
 
 /// `x^T A x` for symmetric `A` stored in full.
 pub fn quadratic_form(a: &DMatrix<f64>, x: &DVector<f64>) -> f64 {
