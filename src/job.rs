@@ -163,11 +163,13 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         _ => (None, "none (the paper-ellipse motion is not among the targets)".to_string()),
     };
     // the controller's view: the same solvers on the same ticks, warm-started from tick to tick
+    // (the scale sets below are not trajectories: they start from the previous tick alone)
     let warm_ticks = job.limit.unwrap_or(usize::MAX).min(WARM_TICKS);
     let mut warm_records = Vec::new();
     if let Some(t) = motion {
         let ticks = &t.problems[..t.problems.len().min(warm_ticks)];
-        let warm = BenchConfig { warm: true, ..config.clone() };
+        // along a trajectory: from the secant prediction of the two previous answers
+        let warm = BenchConfig { warm: true, predict: true, ..config.clone() };
         warm_records = run_set(&format!("{} (warm)", t.name), ticks, &warm, registry, progress)?;
         for r in &mut warm_records {
             r.set = t.name.clone();

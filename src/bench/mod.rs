@@ -223,11 +223,8 @@ fn run_chunk(
                     continue;
                 }
                 // the projection of the previous answer is in the harness's setup_seconds
-                let start = match (&previous[k], &before[k]) {
-                    (Some(last), Some(before)) if config.warm && config.predict => Start::Predicted { last, before },
-                    (Some(f), _) if config.warm => Start::Forces(f),
-                    _ => Start::Cold,
-                };
+                let last_forces = previous[k].as_ref().filter(|_| config.warm);
+                let start = Start::along(last_forces, before[k].as_ref().filter(|_| config.predict));
                 let sol = harnesses[k].solve(s.as_mut(), p, start);
                 times[k].push((sol.setup_seconds, sol.solve_seconds));
                 allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));

@@ -205,6 +205,19 @@ pub enum Start<'a> {
     },
 }
 
+impl<'a> Start<'a> {
+    /// The start along a trajectory from the forces of the previous tick (`last`) and of the
+    /// one before it (`before`): [`Start::Predicted`] with both, [`Start::Forces`] with `last`
+    /// only, [`Start::Cold`] without `last`.
+    pub fn along(last: Option<&'a DVector<f64>>, before: Option<&'a DVector<f64>>) -> Self {
+        match (last, before) {
+            (Some(last), Some(before)) => Start::Predicted { last, before },
+            (Some(last), None) => Start::Forces(last),
+            (None, _) => Start::Cold,
+        }
+    }
+}
+
 impl<'a> From<Option<&'a DVector<f64>>> for Start<'a> {
     fn from(y: Option<&'a DVector<f64>>) -> Self {
         y.map_or(Start::Cold, Start::Y)

@@ -37,9 +37,10 @@
 //! Measure the state; build the [`crate::mechanics::mechanism::Mechanism`] there
 //! ([`Hand::mechanism`]) and assemble it; `F^B` by eq. (34) ([`computed_torque`](crate::sim::task::computed_torque)); the
 //! problem `fbar = G_K^R F^B + E y` (eq. 35) solved by the given solver, warm-started from
-//! the previous tick's forces projected on the new basis
-//! ([`InternalForceProblem::warm_start_from`], since the basis itself changes from tick to
-//! tick); tensions `t` = the tendon
+//! the secant prediction `2 f[k-1] - f[k-2]` of the two previous ticks' forces (the
+//! previous tick's alone at tick 1; [`Start::Predicted`](crate::problem::solver::Start)),
+//! projected on the new basis ([`InternalForceProblem::warm_start_from`], since the basis
+//! itself changes from tick to tick); tensions `t` = the tendon
 //! part of fbar (clamped at 0: a tendon cannot push) and motor forces `tau = Gamma t`
 //! (eq. 36; Gamma = identity in the paper's hand). At tick 0 the spring states are set to
 //! the planned contact forces, `s = f / K`, so the loop starts in equilibrium.
@@ -47,7 +48,7 @@
 //! That is [`YLaw::Solve`], the default. With [`YLaw::Flow`] y is instead a state of the
 //! loop integrated by eq. (32) beside the plant ([`crate::sim::flow`]). Either way a
 //! *referee* ([`simulate_with_referee`]: a converged solver, warm-started from its own
-//! previous answer) can solve every tick's problem beside the loop, without feeding the
+//! previous answers) can solve every tick's problem beside the loop, without feeding the
 //! loop, to record the gap `V(y) - V*` of the y the controller applied
 //! ([`TickRecord::optimal_objective`]).
 
@@ -57,7 +58,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::controller::{connection_margins, reference_distribution, solve_warm, tick_problem};
+use super::controller::{connection_margins, reference_distribution, solve_warm, tick_problem, WarmChain};
 use super::flow::{euler_step, FlowWorkspace, YLaw};
 use super::plant::{contact_events, evaluate, Drive, Layout};
 use super::recording::{ContactEvents, Recording, TickRecord};
@@ -133,7 +134,7 @@ pub fn simulate(
 }
 
 /// [`simulate`] with a `referee`: a converged solver that solves every tick's problem beside
-/// the loop (warm-started from its own previous answer, never feeding the loop) so that
+/// the loop (warm-started from its own previous answers, never feeding the loop) so that
 /// every [`TickRecord`] has V* and the gap of the applied y. The one exception is tick 0,
 /// which applies the referee's answer, so that a budgeted solver starts at the optimum as
 /// the flow does (the springs start in equilibrium with it). The referee also runs the
@@ -174,9 +175,9 @@ pub fn simulate_with_referee(
         .collect();
     let mut records = Vec::with_capacity(ticks);
     let mut problems = Vec::new();
-    let mut previous: Option<DVector<f64>> = None;
+    let mut previous = WarmChain::default();
     // the referee's own chain of warm starts, beside the loop
-    let mut previous_optimum: Option<DVector<f64>> = None;
+    let mut previous_optimum = WarmChain::default();
     let mut flow_ws: Option<FlowWorkspace> = None;
     let referee_name = match (&referee, options.y_law) {
         (Some(r), _) => Some(r.name().to_string()),
@@ -194,18 +195,20 @@ pub fn simulate_with_referee(
             tick_problem(hand, &bodies, &state, reference_state, accel, name).map_err(at)?;
         // V* beside the loop: the referee, or the solver itself when the flow drives y
         let optimum = match (&mut referee, options.y_law) {
-            (Some(referee), _) => Some(solve_warm(&mut **referee, &problem, previous_optimum.as_ref())),
-            (None, YLaw::Flow(_)) => Some(solve_warm(solver, &problem, previous_optimum.as_ref())),
+            (Some(referee), _) => Some(solve_warm(&mut **referee, &problem, &previous_optimum)),
+            (None, YLaw::Flow(_)) => Some(solve_warm(solver, &problem, &previous_optimum)),
             (None, YLaw::Solve) => None,
         };
-        previous_optimum = optimum.as_ref().map(|o| o.fbar.clone());
+        if let Some(o) = &optimum {
+            previous_optimum.push(o.fbar.clone());
+        }
         let sol = match options.y_law {
             // with a referee, tick 0 applies its converged answer: the loop starts at the
             // optimum whatever the solver's budget, as the flow does
             YLaw::Solve if k == 0 && optimum.is_some() => optimum.clone().expect("checked"),
-            YLaw::Solve => solve_warm(solver, &problem, previous.as_ref()),
+            YLaw::Solve => solve_warm(solver, &problem, &previous),
             YLaw::Flow(_) => {
-                let y = match &previous {
+                let y = match previous.last() {
                     None => optimum.as_ref().expect("the flow always has V*").y.clone(),
                     Some(f) => problem.warm_start_from(f).ok_or_else(|| {
                         at(ProblemError::invalid("y", "the flow's y cannot be carried to this tick's basis E"))
@@ -258,7 +261,7 @@ pub fn simulate_with_referee(
             optimal_objective: optimum.map(|o| o.objective),
         });
         let mut y_flow = sol.y;
-        previous = Some(sol.fbar);
+        let fbar = sol.fbar;
         for sub in 0..options.substeps {
             let t0 = time + sub as f64 * h;
             if let YLaw::Flow(zeta) = options.y_law {
@@ -272,9 +275,10 @@ pub fn simulate_with_referee(
             .map_err(at)?;
             contact_events(hand, &lay, &mut y, t0 + h, &mut events);
         }
-        if matches!(options.y_law, YLaw::Flow(_)) {
-            previous = Some(problem.fbar(&y_flow));
-        }
+        previous.push(match options.y_law {
+            YLaw::Flow(_) => problem.fbar(&y_flow),
+            YLaw::Solve => fbar,
+        });
         if options.keep_problems {
             problems.push(problem);
         }

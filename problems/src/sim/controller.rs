@@ -51,13 +51,34 @@ pub(super) fn tick_problem(
     Ok((mech, wrench, problem))
 }
 
-/// `solver` on `problem`, warm-started from the forces `previous` projected on its basis E.
-pub(super) fn solve_warm(
-    solver: &mut dyn ForceSolver,
-    problem: &InternalForceProblem,
-    previous: Option<&DVector<f64>>,
-) -> Solution {
-    solver.solve_within(problem, previous.map_or(Start::Cold, Start::Forces), &SolveLimits::default())
+/// The forces a solver returned at the last two ticks of a run: the start of its next
+/// solve, [`Start::along`] (the secant predictor from the third tick on).
+#[derive(Debug, Clone, Default)]
+pub(super) struct WarmChain {
+    last: Option<DVector<f64>>,
+    before: Option<DVector<f64>>,
+}
+
+impl WarmChain {
+    /// The start of the next tick's solve.
+    pub(super) fn start(&self) -> Start<'_> {
+        Start::along(self.last.as_ref(), self.before.as_ref())
+    }
+
+    /// The forces of the tick just solved.
+    pub(super) fn push(&mut self, fbar: DVector<f64>) {
+        self.before = self.last.replace(fbar);
+    }
+
+    /// The forces of the last tick.
+    pub(super) fn last(&self) -> Option<&DVector<f64>> {
+        self.last.as_ref()
+    }
+}
+
+/// `solver` on `problem`, warm-started along `chain` (projected on its basis E).
+pub(super) fn solve_warm(solver: &mut dyn ForceSolver, problem: &InternalForceProblem, chain: &WarmChain) -> Solution {
+    solver.solve_within(problem, chain.start(), &SolveLimits::default())
 }
 
 /// [`ReferenceTick`] for every state of `reference` (zero tracking error: the feed-forward
@@ -70,18 +91,18 @@ pub(super) fn reference_distribution(
     dt: f64,
 ) -> Result<Vec<ReferenceTick>, ProblemError> {
     let mut out = Vec::with_capacity(reference.states.len());
-    let mut previous: Option<DVector<f64>> = None;
+    let mut previous = WarmChain::default();
     for (k, (state, accel)) in reference.states.iter().zip(&reference.accels).enumerate() {
         let name = format!("{}/reference/{k:04}", hand.name);
         let (_, _, problem) = tick_problem(hand, bodies, state, state, accel, name)?;
-        let sol = solve_warm(solver, &problem, previous.as_ref());
+        let sol = solve_warm(solver, &problem, &previous);
         out.push(ReferenceTick {
             time: k as f64 * dt,
             status: sol.status,
             min_margin: sol.min_margin,
             tightest: problem.tightest(&sol.y, REFERENCE_TIGHTEST),
         });
-        previous = Some(sol.fbar);
+        previous.push(sol.fbar);
     }
     Ok(out)
 }

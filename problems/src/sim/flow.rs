@@ -70,8 +70,9 @@ impl Zeta {
 /// How the closed loop chooses y at every tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum YLaw {
-    /// y is the solver's answer at every tick, warm-started from the previous tick's forces
-    /// (the default; with an iteration budget, whatever the solver returned).
+    /// y is the solver's answer at every tick, warm-started from the secant prediction of the
+    /// two previous ticks' forces (the default; with an iteration budget, whatever the
+    /// solver returned).
     #[default]
     Solve,
     /// y is a state of the loop integrated by eq. (32) with this zeta (module documentation).

@@ -31,7 +31,7 @@ pub(super) fn warm_figure(
     let ticks = rows.iter().map(|r| r.warm_us.len()).max().unwrap_or(0);
     let c = BoxChart {
         title: format!("{T_WARM}, set {set}"),
-        categories: vec!["cold start (no start given)".into(), "warm start (previous tick)".into()],
+        categories: vec!["cold start (no start given)".into(), "warm start (predicted from the previous ticks)".into()],
         x_label: format!("start of each solve, {ticks} consecutive ticks"),
         y: Axis::log10("solve time [us] (log scale)", inputs.options.time_floor_s * 1e6),
         groups: rows
@@ -82,8 +82,8 @@ pub(super) fn warm_figure(
     let caption = format!(
         "Solve time per tick on the first {ticks} consecutive ticks of {set}, started cold (no start: each \
          solver's own cold start, the bench above; the Newton solvers' is the middle of the \
-         limits) and warm (from the same solver's forces at the previous tick, projected on this \
-         tick's basis E), microseconds on a log axis (boxes as in the iterations plot). Medians cold -> \
+         limits) and warm (from the secant prediction 2 f[k-1] - f[k-2] of the same solver's forces \
+         at the two previous ticks, the previous tick's alone at the second, projected on this tick's basis E), microseconds on a log axis (boxes as in the iterations plot). Medians cold -> \
          warm: {}.{budget}",
         per.join(", ")
     );
