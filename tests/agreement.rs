@@ -11,7 +11,7 @@ use handforce::progress::Silent;
 use handforce::report::{write_report, ReportInputs};
 use handforce::sets;
 use handforce_problems::{ForceSolver, InternalForceProblem, Run, RunLimits, Solution, Status};
-use handforce_solvers::newton::{FlowSettings, NewtonLineSearch};
+use handforce_solvers::newton::{FlowSettings, LineSearchSettings, NewtonLineSearch, NewtonWorkspace};
 use handforce_solvers::registry::{entry, Registered, Registry, SolverEntry, PALETTE};
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -238,7 +238,7 @@ fn paper_ellipse_margin_bounds_the_barrier_answer_and_agrees_on_feasibility() {
 /// newton-ls (17 without) and fewer than without for both, summed over every set.
 #[test]
 fn cold_continuation_changes_the_path_not_the_answer() {
-    use handforce_solvers::newton::{LineSearchSettings, Newton, NewtonSettings, StepRule, TrustRegionSettings};
+    use handforce_solvers::newton::{Newton, NewtonSettings, StepRule, TrustRegionSettings};
     fn cold<R: StepRule>(settings: NewtonSettings<R>, p: &InternalForceProblem) -> Solution
     where
         Newton<R>: ForceSolver,
@@ -280,9 +280,10 @@ fn cold_continuation_changes_the_path_not_the_answer() {
 /// The predictor (`Start::Predicted`, `bench --warm --predict`) on the first 300 ticks of
 /// `paper-ellipse`: newton-ls started from `2 f[k-1] - f[k-2]` (the two previous answers'
 /// forces, projected) ends optimal with the V of a cold solve (relative 1e-12) and stops
-/// after one iteration, one evaluation of V, g and H and the full-step certificate, on at
-/// least 95% of the ticks, where the previous answer alone needs two on most; a `before` of
-/// another length falls back to the previous answer exactly.
+/// after one iteration, one evaluation of V, g and H and the full step's certificate without
+/// a chord step, on at least 95% of the ticks, where the previous answer alone needs a chord
+/// step or a second iteration on most; a `before` of another length falls back to the
+/// previous answer exactly.
 #[test]
 fn the_predictor_makes_a_warm_tick_one_newton_iteration() {
     use handforce_problems::{Harness, SolveLimits, Start};
@@ -290,6 +291,14 @@ fn the_predictor_makes_a_warm_tick_one_newton_iteration() {
     let mut solver = NewtonLineSearch::default();
     let mut harness = Harness::new(SolveLimits::default());
     let cold: Vec<Solution> = ticks.iter().map(|p| harness.solve(&mut solver, p, Start::Cold)).collect();
+    // one Newton system and the full step alone, from the start `y0`
+    let settings = LineSearchSettings::default();
+    let limits = RunLimits { deadline: handforce_problems::Deadline::after(60.0), max_iterations: None };
+    let one_step = |p: &InternalForceProblem, fbar: &nalgebra::DVector<f64>| {
+        let mut y = p.warm_start_from(fbar).expect("projection");
+        let info = NewtonLineSearch::solve_in_place(&settings, &mut NewtonWorkspace::new(p), p, &mut y, &limits);
+        info.iterations <= 1 && info.chord_steps == 0
+    };
     let (mut one_predicted, mut one_previous) = (0, 0);
     for k in 2..ticks.len() {
         let (last, before, p) = (&cold[k - 1].fbar, &cold[k - 2].fbar, &ticks[k]);
@@ -297,15 +306,18 @@ fn the_predictor_makes_a_warm_tick_one_newton_iteration() {
         let previous = harness.solve(&mut solver, p, Start::Forces(last));
         assert_eq!(predicted.status, Status::Optimal, "{}", p.name());
         assert!(rel(predicted.objective, cold[k].objective) <= 1e-12, "{}", p.name());
-        one_predicted += usize::from(predicted.iterations <= 1);
-        one_previous += usize::from(previous.iterations <= 1);
+        one_predicted += usize::from(one_step(p, &(last * 2.0 - before)));
+        one_previous += usize::from(one_step(p, last));
         let short = nalgebra::DVector::zeros(before.len() - 1);
         let fallback = harness.solve(&mut solver, p, Start::Predicted { last, before: &short });
         assert_eq!((fallback.iterations, &fallback.y), (previous.iterations, &previous.y), "{}", p.name());
     }
     let n = ticks.len() - 2;
-    assert!(one_predicted * 100 >= 95 * n, "one iteration on {one_predicted} of {n} predicted ticks");
-    assert!(one_previous * 2 < n, "one iteration on {one_previous} of {n} ticks from the previous answer");
+    assert!(one_predicted * 100 >= 95 * n, "one iteration, no chord step, on {one_predicted} of {n} predicted ticks");
+    assert!(
+        one_previous * 2 < n,
+        "one iteration, no chord step, on {one_previous} of {n} ticks from the previous answer"
+    );
 }
 
 /// The size of the exact conic form of min V on the paper's hand (rustdoc of `ConicForm`):

@@ -202,8 +202,8 @@ fn solve_from<R: StepRule>(
 /// with V* from a solve without the stop driven to the floating-point floor (tolerance
 /// 1e-16, below V's rounding noise), or the lower V of the two. Checked on cold solves and on warm ones
 /// (the optimum moved by a relative 1e-4 .. 1e-2, like a neighbouring tick) for newton-ls
-/// and newton-tr over the synthetic shapes; the stop must fire on most warm solves, so that
-/// the check is not vacuous.
+/// and newton-tr over the synthetic shapes; the stop must fire on most warm solves, and
+/// after chord steps on a quarter of those, so that the check is not vacuous.
 #[test]
 fn full_step_stop_bounds_the_gap_to_the_optimum() {
     let floor =
@@ -211,7 +211,7 @@ fn full_step_stop_bounds_the_gap_to_the_optimum() {
     let ls = LineSearchSettings::default();
     let tr = NewtonSettings::<Dogleg>::default();
     assert!(ls.full_step_stop && tr.full_step_stop);
-    let (mut solves, mut certified) = (0, 0);
+    let (mut solves, mut certified, mut chorded) = (0, 0, 0);
     let mut state = 0x9e37_79b9_7f4a_7c15u64;
     let mut uniform = move || {
         state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -247,6 +247,7 @@ fn full_step_stop_bounds_the_gap_to_the_optimum() {
                     // last step was not followed by one); its bound holds
                     if r.iterations == r.evaluations {
                         certified += 1;
+                        chorded += usize::from(r.chord_steps > 0);
                         assert!(
                             gap <= 0.5 * r.lambda2 + rounding,
                             "{} start {k} {name}: gap {gap:e} above the certified {:e} (V = {v:e}, lambda2 = {:e})",
@@ -260,6 +261,9 @@ fn full_step_stop_bounds_the_gap_to_the_optimum() {
         }
     }
     assert!(certified * 2 >= solves, "the full-step stop ended only {certified} of {solves} solves");
+    // the chord steps' bound is checked above too, not vacuously
+    eprintln!("{certified} of {solves} certified, {chorded} after chord steps");
+    assert!(chorded * 4 >= certified, "only {chorded} of {certified} certified solves took a chord step");
 }
 
 /// The flow keeps the paper's damped steps (no full-step stop at zeta < 1), and turning the

@@ -46,7 +46,10 @@ pub const fn padded(e: usize) -> usize {
 pub fn syrk_lower(rows: &[f64], stride: usize, h: &mut DMatrix<f64>) {
     let e = h.nrows();
     assert_eq!(h.ncols(), e, "syrk_lower: h must be square");
-    assert!(stride.is_multiple_of(4) && stride >= e, "syrk_lower: the row stride must be a multiple of 4 and at least e");
+    assert!(
+        stride.is_multiple_of(4) && stride >= e,
+        "syrk_lower: the row stride must be a multiple of 4 and at least e"
+    );
     assert!(stride > 0 || rows.is_empty(), "syrk_lower: rows without a stride");
     if e == 0 {
         return;
@@ -257,10 +260,9 @@ pub fn forward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     }
 }
 
-/// Solve `L L^T x = b` in place (`x` holds b on entry), L as in [`forward_solve_in_place`].
-/// Costs `2 e^2` flops.
-pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
-    forward_solve_in_place(l, x);
+/// Solve `L^T x = z` in place (`x` holds z on entry), L as in [`forward_solve_in_place`].
+/// Costs `e^2` flops.
+pub fn backward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     let n = l.nrows();
     for i in (0..n).rev() {
         let mut s = x[i];
@@ -269,6 +271,13 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
         }
         x[i] = s / l[(i, i)];
     }
+}
+
+/// Solve `L L^T x = b` in place (`x` holds b on entry), L as in [`forward_solve_in_place`]:
+/// [`forward_solve_in_place`], then [`backward_solve_in_place`]. Costs `2 e^2` flops.
+pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+    forward_solve_in_place(l, x);
+    backward_solve_in_place(l, x);
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     kernels::cholesky_leading(a, a.nrows(), None)
 }
 
-pub use kernels::{cholesky_solve_in_place, forward_solve_in_place};
+pub use kernels::{backward_solve_in_place, cholesky_solve_in_place, forward_solve_in_place};
 
 /// `x^T A x` for symmetric `A` stored in full.
 pub fn quadratic_form(a: &DMatrix<f64>, x: &DVector<f64>) -> f64 {

@@ -11,7 +11,8 @@
 //! own ([`StepRule`]): the loop evaluates V, g, H and the Newton direction, stops on the
 //! decrement test or the iteration limit, and otherwise asks the rule to move `y`. One
 //! iteration is one step attempt (an accepted step, or a trust-region step the rule
-//! rejected); a rejected step keeps the evaluation it was computed from.
+//! rejected; with the full-step stop below, the full step and its chord steps); a rejected
+//! step keeps the evaluation it was computed from.
 //!
 //! Every variant stops on the Newton decrement: `lambda^2 / 2 = g^T H^-1 g / 2 <=
 //! tolerance * max(1, |V|)`. For a locally quadratic V, `lambda^2 / 2` equals `V(y) - V*`,
@@ -21,10 +22,13 @@
 //! that take full steps near y*: newton-ls and newton-tr). Once `lambda^2 / 2 <=`
 //! [`FULL_STEP_WINDOW`]` * max(1, |V|)`, the loop first tries the full step `y + d` itself and
 //! stops there, without evaluating H again, when V and g at `y + d` certify
-//! `V(y + d) - V* <= tolerance * max(1, |V(y + d)|)` (the bound and its derivation:
-//! [`NewtonWorkspace`]'s `full_step`); otherwise the step rule moves y as before. A warm
-//! tick then costs one evaluation of V, g and H plus one of V and g instead of two or three
-//! of each.
+//! `V(y + d) - V* <= tolerance * max(1, |V(y + d)|)`; when they do not yet, it may take up to
+//! three chord steps `z+ = z - H(y)^-1 g(z)` on the same factor and stop at the first point
+//! certified (the bound and its derivation: [`NewtonWorkspace`]'s `full_step`); otherwise the
+//! step rule moves y as before. These steps belong to the iteration whose factor they use:
+//! an iteration is one Newton system (one evaluation of V, g and H and its factor) and the
+//! steps taken on it. A warm tick then costs one evaluation of V, g and H plus one of V and g
+//! instead of two or three of each.
 //!
 //! **The cold continuation** ([`NewtonSettings::cold_continuation`], on by default for
 //! newton-ls and newton-tr). A cold start that violates a limit by `w` newtons sits in the
@@ -197,7 +201,7 @@ impl<R: StepRule> NewtonSettings<R> {
             ("max_iterations", self.max_iterations.to_string()),
         ];
         if self.full_step_stop && self.rule.takes_full_steps() {
-            out.push(("full_step_stop", "certified V(y + d) - V* after a full step".to_string()));
+            out.push(("full_step_stop", "certified V - V* after a full step and up to 3 chord steps".to_string()));
         }
         if self.cold_continuation {
             let text = format!(
@@ -242,12 +246,22 @@ pub struct NewtonInfo {
     /// Evaluations of V, g and H (the line-search and certificate evaluations without H
     /// are not counted).
     pub evaluations: usize,
+    /// Chord steps of the full-step stop that ended the solve (0 when it ended otherwise, or
+    /// on the full step itself).
+    pub chord_steps: usize,
 }
 
 impl NewtonInfo {
     /// A numerical failure after `iterations` iterations.
     fn failed(iterations: usize) -> Self {
-        Self { outcome: Outcome::NumericalError, iterations, value: f64::NAN, lambda2: f64::NAN, evaluations: 0 }
+        Self {
+            outcome: Outcome::NumericalError,
+            iterations,
+            value: f64::NAN,
+            lambda2: f64::NAN,
+            evaluations: 0,
+            chord_steps: 0,
+        }
     }
 }
 
@@ -297,9 +311,12 @@ pub(crate) fn decrement_small(lambda2: f64, value: f64, tolerance: f64) -> bool 
 }
 
 /// The relative decrement below which the loop tries the full-step stop
-/// ([`NewtonSettings::full_step_stop`]) before the step rule: small enough that the full step
-/// is almost always certified (a failed try costs one evaluation of V and g).
-pub const FULL_STEP_WINDOW: f64 = 1e-6;
+/// ([`NewtonSettings::full_step_stop`]) before the step rule: small enough that the full step,
+/// with at most three chord steps after it, is usually certified (a failed try costs one to
+/// four evaluations of V and g). Measured on every built-in set (cold newton-ls, median
+/// iterations at 1e-6 / 1e-4 / 1e-3 / 1e-2): paper-ellipse 11 / 10 / 10 / 10, finger
+/// 7 / 6 / 6 / 6, scale-f2 8 / 7 / 7 / 7; the mean time was lowest at 1e-4.
+pub const FULL_STEP_WINDOW: f64 = 1e-4;
 
 /// The relative decrement at which the cold start's continuation, with a margin still
 /// below its kappa, has served: the solve goes on with the problem's barrier from there
@@ -454,6 +471,7 @@ impl<R: StepRule> Newton<R> {
                 value: p.value,
                 lambda2: p.lambda2,
                 evaluations,
+                chord_steps: 0,
             };
             if converged {
                 return info(Outcome::Converged, k, point);
@@ -468,8 +486,8 @@ impl<R: StepRule> Newton<R> {
             // (never on the continuation's V: its certificate is not the problem's)
             let continuing = ws.cost.continuation().is_some();
             if full_steps && !continuing && decrement_small(point.lambda2, point.value, FULL_STEP_WINDOW) {
-                if let Some(p) = ws.full_step(problem, y, point, settings.tolerance) {
-                    return info(Outcome::Converged, k, p);
+                if let Some((p, chord_steps)) = ws.full_step(problem, y, point, settings.tolerance) {
+                    return NewtonInfo { chord_steps, ..info(Outcome::Converged, k, p) };
                 }
             }
             match rule.step(&mut state, ws, problem, y, point) {

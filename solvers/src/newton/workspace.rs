@@ -9,13 +9,17 @@ use nalgebra::{DMatrix, DVector};
 use handforce_problems::problem::CostWorkspace;
 use handforce_problems::InternalForceProblem;
 
-use super::linalg::{cholesky_in_place, cholesky_solve_in_place, forward_solve_in_place};
+use super::linalg::{backward_solve_in_place, cholesky_in_place, cholesky_solve_in_place, forward_solve_in_place};
 use super::NewtonPoint;
 
 /// Largest contraction `mu / lambda` of the decrement over a full step that the full-step
 /// certificate accepts ([`NewtonWorkspace::full_step`]): beyond it the step is not yet in
 /// the quadratic region and the estimate of the self-concordance radius is unreliable.
 pub(crate) const MAX_CONTRACTION: f64 = 0.25;
+
+/// Most chord steps the full-step certificate takes after the full step, each on the same
+/// factor of H ([`NewtonWorkspace::full_step`]).
+pub(crate) const MAX_CHORD_STEPS: usize = 3;
 
 /// The cold start's continuation margin as a fraction of the start's worst violation
 /// ([`NewtonWorkspace::cold_start`]). Measured on every built-in set (cold newton-ls, median
@@ -191,9 +195,11 @@ impl NewtonWorkspace {
 
     /// The full-step certificate: take the full Newton step `y+ = y + d` from the evaluation
     /// `point` at `y` and decide, from V and g at `y+` alone (no Hessian, no factorisation),
-    /// whether `y+` is within `tolerance * max(1, |V(y+)|)` of V*. On success `y` becomes
-    /// `y+` and the returned point holds `V(y+)` and the bound's `lambda^2` (twice the
-    /// certified gap); otherwise `None`, `y` untouched (`trial` and `p` overwritten).
+    /// whether `y+` is within `tolerance * max(1, |V(y+)|)` of V*; if not yet, take up to
+    /// [`MAX_CHORD_STEPS`] chord steps `z+ = z - H(y)^-1 g(z)` on the same factor and decide
+    /// at each point the same way. On success `y` becomes the certified point, returned with
+    /// V there, the bound's `lambda^2` (twice the certified gap) and the chord steps taken;
+    /// otherwise `None`, `y` untouched (`trial` and `p` overwritten).
     ///
     /// With `lambda^2 = g^T H^-1 g` at y and `mu^2 = g(y+)^T H(y)^-1 g(y+)` (the new gradient
     /// in the old factor's metric, one triangular solve), the bound is
@@ -219,43 +225,85 @@ impl NewtonWorkspace {
     /// region: r <= 1/3, the factor `1 / (1 - r)^2 <= 2.25`) and no diagonal shift in the
     /// factor (a shifted factor would under-measure mu).
     ///
+    /// **Chord steps.** The bound holds at any point z of the ball, with `mu^2 = g(z)^T
+    /// H(y)^-1 g(z)`, once the ball's radius covers z too: with `delta >= ||z - y||_H(y)`
+    /// (lambda plus the `mu` of each chord step, by the triangle inequality, since a chord
+    /// step's length in that metric is the `mu` of its start), `r = max(q / (1 - q), q delta /
+    /// lambda)`, still at most 1/3. A chord step on a self-concordant V contracts mu by at
+    /// most about `2 M delta` (`H(y)^-1/2 H(z) H(y)^-1/2` is within `(1 - M delta)^(+-2)` of
+    /// I on the ball), so `mu+ / mu` is twice a lower bound on `M lambda` and joins the
+    /// estimate: `q = max(q, mu+ / mu)`. Each step must decrease V, and one is taken only
+    /// when the contraction q measured so far can reach the tolerance within the steps left.
+    ///
     /// `solvers/tests/newton.rs` checks the bound against V* from converged solves on
     /// synthetic problems, cold and warm; `tests/agreement.rs` checks the exact solvers
     /// against each other on every built-in set. Cost: one [`InternalForceProblem::value_grad`]
-    /// (about a fifth of an evaluation with the Hessian) and one triangular solve.
+    /// (about a third of an evaluation with the Hessian) and one triangular solve, plus one
+    /// of each and a second triangular solve per chord step.
     pub(crate) fn full_step(
         &mut self,
         problem: &InternalForceProblem,
         y: &mut DVector<f64>,
         point: NewtonPoint,
         tolerance: f64,
-    ) -> Option<NewtonPoint> {
+    ) -> Option<(NewtonPoint, usize)> {
         if self.shift != 0.0 || point.lambda2.is_nan() || point.lambda2 <= 0.0 {
             return None;
         }
         self.trial.copy_from(y);
         self.trial += &self.d;
-        let value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
+        let mut value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
         if !(value.is_finite() && value <= point.value) {
             return None;
         }
         forward_solve_in_place(&self.L, &mut self.p);
-        let mu2 = self.p.norm_squared();
+        let mut mu2 = self.p.norm_squared();
         // two lower bounds on M lambda for a self-concordant V: the gradient left by the step
         // (mu <= M lambda^2 / (1 - M lambda)) and the value's departure from the quadratic
         // model (|V(y) - V(y+) - lambda^2 / 2| <= M lambda^3 / 3 to third order); twice the
         // larger is the estimate
         let cubic = 3.0 * ((point.value - value) - 0.5 * point.lambda2).abs() / point.lambda2;
-        let q = 2.0 * (mu2 / point.lambda2).sqrt().max(cubic);
-        if q.is_nan() || q > MAX_CONTRACTION {
-            return None;
+        let mut q = 2.0 * (mu2 / point.lambda2).sqrt().max(cubic);
+        // the trial point's distance from y in the H(y) metric (bounded: the triangle
+        // inequality over the steps)
+        let lambda = point.lambda2.sqrt();
+        let mut distance = lambda;
+        let mut chords = 0;
+        loop {
+            if q.is_nan() || q > MAX_CONTRACTION {
+                return None;
+            }
+            // M times the radius of a ball round y that holds y* and the trial point
+            let r = (q / (1.0 - q)).max(q * distance / lambda);
+            if r > MAX_CONTRACTION / (1.0 - MAX_CONTRACTION) {
+                return None;
+            }
+            let lambda2 = mu2 / ((1.0 - r) * (1.0 - r));
+            if super::decrement_small(lambda2, value, tolerance) {
+                y.copy_from(&self.trial);
+                return Some((NewtonPoint { value, lambda2 }, chords));
+            }
+            // a chord step would have to bring the gradient below the tolerance within the
+            // steps left, at the contraction q measured so far
+            let left = (MAX_CHORD_STEPS - chords) as i32;
+            if left == 0 || !super::decrement_small(lambda2 * q.powi(2 * left), value, tolerance) {
+                return None;
+            }
+            chords += 1;
+            // the chord step z+ = z - H(y)^-1 g(z), on the factor of H(y): p holds L^-1 g(z)
+            backward_solve_in_place(&self.L, &mut self.p);
+            self.trial -= &self.p;
+            distance += mu2.sqrt();
+            let v = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
+            if !(v.is_finite() && v <= value) {
+                return None;
+            }
+            forward_solve_in_place(&self.L, &mut self.p);
+            let m2 = self.p.norm_squared();
+            // the chord step contracts the gradient's H(y)^-1 norm by at most about
+            // 2 M x (the distance): mu+ / mu is twice a lower bound on M lambda
+            q = q.max((m2 / mu2).sqrt());
+            (value, mu2) = (v, m2);
         }
-        let r = q / (1.0 - q);
-        let lambda2 = mu2 / ((1.0 - r) * (1.0 - r));
-        if !super::decrement_small(lambda2, value, tolerance) {
-            return None;
-        }
-        y.copy_from(&self.trial);
-        Some(NewtonPoint { value, lambda2 })
     }
 }
