@@ -91,10 +91,38 @@ impl InternalForceProblem {
         }
     }
 
-    /// Fill the local forces of every stacked row, `x = f_p + E y` (one product).
+    /// Fill the local forces of every stacked row, `x = f_p + E y` (one product, a column
+    /// of E at a time; inlined, so that it is compiled with the caller's instructions).
+    #[inline(always)]
     fn gather(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
-        ws.x.copy_from(&self.stacked_fp);
-        ws.x.gemv(1.0, &self.stacked_E, y, 1.0);
+        let x = ws.x.as_mut_slice();
+        x.copy_from_slice(self.stacked_fp.as_slice());
+        for (col, yj) in self.stacked_E.as_slice().chunks_exact(x.len().max(1)).zip(y.iter()) {
+            for (xi, c) in x.iter_mut().zip(col) {
+                *xi += c * yj;
+            }
+        }
+    }
+
+    /// `g = E^T grad_x V` over the stacked rows (`ws.gl`): a dot product per column of E,
+    /// four partial sums each (inlined like [`Self::gather`]).
+    #[inline(always)]
+    fn scatter_gradient(&self, ws: &CostWorkspace, g: &mut DVector<f64>) {
+        let gl = ws.gl.as_slice();
+        let n = gl.len();
+        for (col, gj) in self.stacked_E.as_slice().chunks_exact(n.max(1)).zip(g.iter_mut()) {
+            let mut s = [0.0f64; 4];
+            for (c, d) in col.chunks_exact(4).zip(gl.chunks_exact(4)) {
+                for l in 0..4 {
+                    s[l] += c[l] * d[l];
+                }
+            }
+            let mut t = (s[0] + s[2]) + (s[1] + s[3]);
+            for k in n / 4 * 4..n {
+                t += col[k] * gl[k];
+            }
+            *gj = t;
+        }
     }
 
     /// The tendon tensions of the last [`Self::gather`].
@@ -182,9 +210,7 @@ impl InternalForceProblem {
     /// without the Hessian (no local Hessians, no `B`, no syrk), about `4 n e` flops plus
     /// O(n) scalar work. Allocates nothing.
     pub fn value_grad(&self, y: &DVector<f64>, ws: &mut CostWorkspace, g: &mut DVector<f64>) -> f64 {
-        let v = self.local_derivatives::<false>(y, ws);
-        g.gemv_tr(1.0, &self.stacked_E, &ws.gl, 0.0);
-        v
+        self.local_derivatives::<false>(y, ws, g)
     }
 
     /// V(y) with its gradient `g` (length e) and Hessian `H` (e x e), written in place (with
@@ -212,8 +238,7 @@ impl InternalForceProblem {
         g: &mut DVector<f64>,
         H: &mut DMatrix<f64>,
     ) -> f64 {
-        let v = self.local_derivatives::<true>(y, ws);
-        g.gemv_tr(1.0, &self.stacked_E, &ws.gl, 0.0);
+        let v = self.local_derivatives::<true>(y, ws, g);
         super::kernels::syrk_lower(&ws.B, super::kernels::padded(self.dim()), H);
         super::kernels::mirror_lower(H);
         v
@@ -223,28 +248,33 @@ impl InternalForceProblem {
     /// `x = f_p + E y`, returns V and writes `grad_x V` of every stacked row into `ws.gl`;
     /// with `HESS`, also the scaled rows `B` (`hess V = B^T B`). Each contact block goes
     /// through [`contact_block`] compiled for its number of rows.
-    fn local_derivatives<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
+    fn local_derivatives<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace, g: &mut DVector<f64>) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU supports the features the function is compiled for.
-                return unsafe { self.local_derivatives_avx2::<HESS>(y, ws) };
+                return unsafe { self.local_derivatives_avx2::<HESS>(y, ws, g) };
             }
         }
-        self.local_pass::<HESS>(y, ws)
+        self.local_pass::<HESS>(y, ws, g)
     }
 
     /// [`Self::local_pass`] compiled with AVX2 (the same operations in the same order: no
     /// multiply-add is fused, so the results are the same bits as without).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn local_derivatives_avx2<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
-        self.local_pass::<HESS>(y, ws)
+    unsafe fn local_derivatives_avx2<const HESS: bool>(
+        &self,
+        y: &DVector<f64>,
+        ws: &mut CostWorkspace,
+        g: &mut DVector<f64>,
+    ) -> f64 {
+        self.local_pass::<HESS>(y, ws, g)
     }
 
     /// The body of [`Self::local_derivatives`].
     #[inline(always)]
-    fn local_pass<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
+    fn local_pass<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace, g: &mut DVector<f64>) -> f64 {
         self.gather(y, ws);
         let at = Local {
             eps2: self.data.norm_smoothing * self.data.norm_smoothing,
@@ -286,6 +316,7 @@ impl InternalForceProblem {
             }
         }
         ws.worst = sum.worst;
+        self.scatter_gradient(ws, g);
         sum.v
     }
 

@@ -72,9 +72,10 @@ pub struct InternalForceProblem {
     stacked_rows: Vec<f64>,
     /// First stacked row of the tendons.
     tendon_offset: usize,
-    /// The Cholesky factor L of `E^T E` (lower triangle), for the warm-start projection
-    /// (`None` when it is numerically singular).
-    gram: Option<DMatrix<f64>>,
+    /// The pseudo-inverse `E^+ = (E^T E)^-1 E^T` (e x N), the warm-start projection's
+    /// operator, from the Cholesky factor of `E^T E` (`None` when that is numerically
+    /// singular).
+    pinv: Option<DMatrix<f64>>,
 }
 
 impl InternalForceProblem {
@@ -106,7 +107,15 @@ impl InternalForceProblem {
         }
         let E = &data.internal_basis;
         let mut gram = E.transpose() * E;
-        let gram = kernels::cholesky_leading(&mut gram, e, None).then_some(gram);
+        let pinv = kernels::cholesky_leading(&mut gram, e, None).then(|| {
+            let mut pinv = E.transpose();
+            for mut col in pinv.column_iter_mut() {
+                let mut x = DVector::from_column_slice(col.as_slice());
+                kernels::cholesky_solve_in_place(&gram, &mut x);
+                col.copy_from(&x);
+            }
+            pinv
+        });
         Self {
             barrier: Barrier::new(data.kappa),
             data,
@@ -115,7 +124,7 @@ impl InternalForceProblem {
             stacked_E,
             stacked_rows,
             tendon_offset,
-            gram,
+            pinv,
         }
     }
 
@@ -218,37 +227,29 @@ impl InternalForceProblem {
 
     /// [`Self::warm_start_from`] in place: writes the projection into `y0` (length e) and
     /// returns `true`, or returns `false` (leaving `y0` unspecified) when a size differs,
-    /// `E^T E` is singular or the result is not finite. Allocates nothing: the Cholesky
-    /// factor of `E^T E` is computed once, when the problem is built, so a call costs
-    /// `2 N e + 2 e^2` flops (N = [`Self::len`], e = [`Self::dim`]).
+    /// `E^T E` is singular or the result is not finite. Allocates nothing: the pseudo-inverse
+    /// `E^+ = (E^T E)^-1 E^T` is computed once, when the problem is built (from the Cholesky
+    /// factor of `E^T E`), so a call is one product, `2 N e` flops (N = [`Self::len`], e =
+    /// [`Self::dim`]).
     ///
     /// A controller calls it between ticks, before [`ForceSolver::solve`](crate::ForceSolver::solve):
     /// its time is the caller's, in neither of the solution's times.
     pub fn warm_start_into(&self, fbar_prev: &DVector<f64>, y0: &mut DVector<f64>) -> bool {
         let (E, fp) = (&self.data.internal_basis, &self.data.particular);
-        let Some(gram) = &self.gram else { return false };
+        let Some(pinv) = &self.pinv else { return false };
         if fbar_prev.len() != E.nrows() || y0.len() != E.ncols() {
             return false;
         }
-        // y0 = E^T (fbar_prev - f_p), one column of E at a time, four partial sums each
-        let n = E.nrows();
-        let (f, p) = (fbar_prev.as_slice(), fp.as_slice());
-        for (j, yj) in y0.iter_mut().enumerate() {
-            let col = &E.as_slice()[j * n..(j + 1) * n];
-            let mut s = [0.0f64; 4];
-            let m = n / 4 * 4;
-            for k in (0..m).step_by(4) {
-                for l in 0..4 {
-                    s[l] += col[k + l] * (f[k + l] - p[k + l]);
-                }
+        // y0 = E^+ (fbar_prev - f_p), one column of E^+ at a time
+        let e = y0.len();
+        y0.fill(0.0);
+        let y = y0.as_mut_slice();
+        for ((col, f), p) in pinv.as_slice().chunks_exact(e).zip(fbar_prev.iter()).zip(fp.iter()) {
+            let r = f - p;
+            for (yj, c) in y.iter_mut().zip(col) {
+                *yj += c * r;
             }
-            let mut t = (s[0] + s[2]) + (s[1] + s[3]);
-            for k in m..n {
-                t += col[k] * (f[k] - p[k]);
-            }
-            *yj = t;
         }
-        kernels::cholesky_solve_in_place(gram, y0);
         y0.iter().all(|v| v.is_finite())
     }
 
@@ -258,7 +259,7 @@ impl InternalForceProblem {
     /// `(f_min + f_max) / 2` and its other force and moment components to 0 (the axis of the
     /// friction cone), and every tendon's tension to `(t_min + t_max) / 2`. Returns `false`
     /// (leaving `y0` unspecified) when a size differs, `E^T E` is singular or the result is
-    /// not finite (e.g. an infinite limit). Allocates nothing; costs `2 N e + 2 e^2` flops.
+    /// not finite (e.g. an infinite limit). Allocates nothing; costs about `2 N e` flops.
     ///
     /// ```
     /// use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
