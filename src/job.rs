@@ -323,7 +323,8 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                 "warm pass".into(),
                 match motion {
                     Some(t) if !warm_records.is_empty() => format!(
-                        "first {} ticks of {}, each solve started from the same solver's previous forces",
+                        "first {} ticks of {}, each solve started from the secant prediction 2 f[k-1] - f[k-2] of \
+                         the same solver's two previous answers (the previous answer alone at the second tick)",
                         t.problems.len().min(warm_ticks),
                         t.name
                     ),

@@ -248,7 +248,12 @@ impl InternalForceProblem {
     /// `x = f_p + E y`, returns V and writes `grad_x V` of every stacked row into `ws.gl`;
     /// with `HESS`, also the scaled rows `B` (`hess V = B^T B`). Each contact block goes
     /// through [`contact_block`] compiled for its number of rows.
-    fn local_derivatives<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace, g: &mut DVector<f64>) -> f64 {
+    fn local_derivatives<const HESS: bool>(
+        &self,
+        y: &DVector<f64>,
+        ws: &mut CostWorkspace,
+        g: &mut DVector<f64>,
+    ) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
