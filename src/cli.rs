@@ -93,7 +93,7 @@ enum Command {
         /// Control rate in Hz, in (0, 100000] (default: the hand file's).
         #[arg(long, value_parser = positive_up_to(bounds::MAX_RATE_HZ), allow_negative_numbers = true)]
         rate: Option<f64>,
-        /// Force-distribution solver, warm-started from the previous tick.
+        /// Force-distribution solver, warm-started from the secant prediction of the two previous ticks.
         #[arg(long, visible_alias = "solvers", default_value = "newton-ls")]
         solver: String,
         /// Output folder: layout.json, states.jsonl, summary.json.

@@ -1,6 +1,7 @@
 //! The controller's step at one state, eqs. (34)-(35): the mechanism there, F^B by
 //! computed torque, the internal-force problem and its solution warm-started from the
-//! previous tick; and the same along the reference motion (the reference check).
+//! previous ticks (the secant predictor, `WarmChain`); and the same along the reference
+//! motion (the reference check).
 
 #![allow(non_snake_case)]
 
