@@ -252,12 +252,7 @@ impl NewtonWorkspace {
         }
         self.trial.copy_from(y);
         self.trial += &self.d;
-        let mut value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
-        if !(value.is_finite() && value <= point.value) {
-            return None;
-        }
-        forward_solve_in_place(&self.L, &mut self.p);
-        let mut mu2 = self.p.norm_squared();
+        let (mut value, mut mu2) = self.trial_gradient(problem, point.value)?;
         // two lower bounds on M lambda for a self-concordant V: the gradient left by the step
         // (mu <= M lambda^2 / (1 - M lambda)) and the value's departure from the quadratic
         // model (|V(y) - V(y+) - lambda^2 / 2| <= M lambda^3 / 3 to third order); twice the
@@ -294,16 +289,23 @@ impl NewtonWorkspace {
             backward_solve_in_place(&self.L, &mut self.p);
             self.trial -= &self.p;
             distance += mu2.sqrt();
-            let v = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
-            if !(v.is_finite() && v <= value) {
-                return None;
-            }
-            forward_solve_in_place(&self.L, &mut self.p);
-            let m2 = self.p.norm_squared();
+            let (v, m2) = self.trial_gradient(problem, value)?;
             // the chord step contracts the gradient's H(y)^-1 norm by at most about
             // 2 M x (the distance): mu+ / mu is twice a lower bound on M lambda
             q = q.max((m2 / mu2).sqrt());
             (value, mu2) = (v, m2);
         }
+    }
+
+    /// V and g at `trial` (g into `p`, then `L^-1 g` in its place) for the certificate of
+    /// [`Self::full_step`]: `(V, mu^2 = g^T H(y)^-1 g)`, or `None` when V is not finite or
+    /// exceeds `below` (each of the certificate's steps must decrease V).
+    fn trial_gradient(&mut self, problem: &InternalForceProblem, below: f64) -> Option<(f64, f64)> {
+        let value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
+        if !(value.is_finite() && value <= below) {
+            return None;
+        }
+        forward_solve_in_place(&self.L, &mut self.p);
+        Some((value, self.p.norm_squared()))
     }
 }
