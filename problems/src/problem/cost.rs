@@ -145,13 +145,13 @@ impl InternalForceProblem {
             let x = Self::local(b, ws);
             let (nf, nm) = block_norms(b, x, eps2);
             for row in &b.table {
-                out[k] = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
+                out[k] = row.at(nf, nm, x[b.normal]);
                 k += 1;
             }
         }
         for (t, lim) in self.tensions(ws).iter().zip(self.data.tendons.iter()) {
             for row in lim.table_two() {
-                out[k] = row.rho * t + row.eta;
+                out[k] = row.at(*t);
                 k += 1;
             }
         }
@@ -190,14 +190,14 @@ impl InternalForceProblem {
             let x = Self::local(b, ws);
             let (nf, nm) = block_norms(b, x, eps2);
             for (row, w) in b.table.iter().zip(b.weights.iter()) {
-                let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
+                let s = row.at(nf, nm, x[b.normal]);
                 worst = worst.max(s);
                 v += w * phi.value(s);
             }
         }
         for (t, lim) in self.tensions(ws).iter().zip(self.data.tendons.iter()) {
             for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
-                let s = row.rho * t + row.eta;
+                let s = row.at(*t);
                 worst = worst.max(s);
                 v += w * phi.value(s);
             }
@@ -303,7 +303,7 @@ impl InternalForceProblem {
             let mut d1 = 0.0;
             let mut d2 = 0.0;
             for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
-                let s = row.rho * t + row.eta;
+                let s = row.at(t);
                 sum.worst = sum.worst.max(s);
                 let p = at.phi.eval(s);
                 sum.v += w * p.value;
@@ -386,7 +386,7 @@ fn contact_block<const L: usize, const HESS: bool>(
     let mut c_force = 0.0; // sum w phi' alpha: multiplies hess ||f||_eps
     let mut c_moment = 0.0; // sum w phi' beta: multiplies hess ||m||_eps
     for (row, w) in b.table.iter().zip(b.weights.iter()) {
-        let s = row.alpha * nf + row.beta * nm + row.gamma * x[b.normal] + row.delta;
+        let s = row.at(nf, nm, x[b.normal]);
         sum.worst = sum.worst.max(s);
         let ph = at.phi.eval(s);
         sum.v += w * ph.value;

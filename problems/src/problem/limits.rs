@@ -61,6 +61,23 @@ pub struct NuCoefficients {
     pub eta: f64,
 }
 
+impl SigmaCoefficients {
+    /// sigma (eq. 25) at the force norm `nf`, the moment norm `nm` and the normal force
+    /// `normal` (N).
+    #[inline(always)]
+    pub fn at(&self, nf: f64, nm: f64, normal: f64) -> f64 {
+        self.alpha * nf + self.beta * nm + self.gamma * normal + self.delta
+    }
+}
+
+impl NuCoefficients {
+    /// nu (eq. 26) at the tension `t` (N).
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> f64 {
+        self.rho * t + self.eta
+    }
+}
+
 impl ContactLimits {
     /// Table I rows k = 1 (max force), 2 (min normal force), 3 (friction cone with torsion).
     pub fn table_one(&self) -> [SigmaCoefficients; 3] {

@@ -207,7 +207,7 @@ pub(super) fn add_y_and_norms(
             }
             rows.push(ConstraintRow {
                 terms,
-                constant: row.rho * t0 + row.eta,
+                constant: row.at(t0),
                 label: format!("{}/{}", t.name, constraint_label(kind)),
             });
         }
