@@ -27,6 +27,6 @@ pub mod stats;
 pub use error::ProblemError;
 pub use problem::solver::{
     take_start, Deadline, ForceSolver, Harness, LimitsError, Outcome, Run, RunLimits, Solution, SolveLimits, Start,
-    Status,
+    Status, WarmChain,
 };
 pub use problem::{ContactLimits, InternalForceProblem, ProblemData, Provenance, Stiffness, TendonLimits};

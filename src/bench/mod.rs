@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use handforce_problems::{Harness, InternalForceProblem, Solution, SolveLimits, Start, Status};
+use handforce_problems::{Harness, InternalForceProblem, Solution, SolveLimits, Start, Status, WarmChain};
 use handforce_solvers::registry::Registry;
 use serde::Serialize;
 
@@ -205,9 +205,8 @@ fn run_chunk(
     let repeat = config.repeat;
     let mut out = Vec::with_capacity(problems.len() * solvers.len());
     let seed = if offset == 0 { config.warm_seed.clone() } else { None };
-    let mut previous: Vec<Option<nalgebra::DVector<f64>>> = vec![seed; solvers.len()];
-    // the answer before `previous`, for the predictor
-    let mut before: Vec<Option<nalgebra::DVector<f64>>> = vec![None; solvers.len()];
+    // each solver's own last two answers
+    let mut chains = vec![WarmChain::seeded(seed); solvers.len()];
     // one harness per solver: it times every solve, the warm start's projection included
     let mut harnesses = vec![Harness::new(config.limits); solvers.len()];
     for (k, p) in problems.iter().enumerate() {
@@ -223,8 +222,11 @@ fn run_chunk(
                     continue;
                 }
                 // the projection of the previous answer is in the harness's setup_seconds
-                let last_forces = previous[k].as_ref().filter(|_| config.warm);
-                let start = Start::along(last_forces, before[k].as_ref().filter(|_| config.predict));
+                let start = match (config.warm, config.predict) {
+                    (false, _) => Start::Cold,
+                    (true, true) => chains[k].start(),
+                    (true, false) => Start::along(chains[k].last(), None),
+                };
                 let sol = harnesses[k].solve(s.as_mut(), p, start);
                 times[k].push((sol.setup_seconds, sol.solve_seconds));
                 allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
@@ -268,8 +270,7 @@ fn run_chunk(
                 passes: sol.passes,
                 y: sol.y.iter().cloned().collect(),
             });
-            let fbar = sol.fbar.iter().all(|v| v.is_finite()).then(|| sol.fbar.clone());
-            before[k] = std::mem::replace(&mut previous[k], fbar);
+            chains[k].push(sol.fbar.clone());
         }
         recompute_gaps(&mut out[first..]);
         done(k + 1);

@@ -218,6 +218,43 @@ impl<'a> Start<'a> {
     }
 }
 
+/// The forces a solver returned at the last two ticks of a run (the tick just solved,
+/// `last`, and the one before): the start of its next solve, [`Start::along`] (the secant
+/// predictor from the third tick on). Forces that are not finite need no check here: a
+/// start from them fails to project and the solve starts cold (after non-finite forces
+/// `before`, the predictor falls back to `last`).
+#[derive(Debug, Clone, Default)]
+pub struct WarmChain {
+    last: Option<DVector<f64>>,
+    before: Option<DVector<f64>>,
+}
+
+impl WarmChain {
+    /// A chain whose last tick's forces are `seed` (a tick before the first one solved).
+    pub fn seeded(seed: Option<DVector<f64>>) -> Self {
+        let mut chain = Self::default();
+        if let Some(f) = seed {
+            chain.push(f);
+        }
+        chain
+    }
+
+    /// The start of the next tick's solve.
+    pub fn start(&self) -> Start<'_> {
+        Start::along(self.last.as_ref(), self.before.as_ref())
+    }
+
+    /// The forces of the tick just solved.
+    pub fn push(&mut self, fbar: DVector<f64>) {
+        self.before = self.last.replace(fbar);
+    }
+
+    /// The forces of the last tick.
+    pub fn last(&self) -> Option<&DVector<f64>> {
+        self.last.as_ref()
+    }
+}
+
 impl<'a> From<Option<&'a DVector<f64>>> for Start<'a> {
     fn from(y: Option<&'a DVector<f64>>) -> Self {
         y.map_or(Start::Cold, Start::Y)

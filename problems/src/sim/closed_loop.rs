@@ -58,7 +58,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use super::controller::{connection_margins, reference_distribution, solve_warm, tick_problem, WarmChain};
+use super::controller::{connection_margins, reference_distribution, solve_warm, tick_problem};
 use super::flow::{euler_step, FlowWorkspace, YLaw};
 use super::plant::{contact_events, evaluate, Drive, Layout};
 use super::recording::{ContactEvents, Recording, TickRecord};
@@ -66,7 +66,7 @@ use crate::bounds;
 use crate::error::ProblemError;
 use crate::hand::Hand;
 use crate::mechanics::dynamics::{lie_rk4_step, LieState};
-use crate::problem::solver::{ForceSolver, Outcome, Solution};
+use crate::problem::solver::{ForceSolver, Outcome, Solution, WarmChain};
 use crate::problem::{InternalForceProblem, Provenance};
 use crate::sim::task::{pack_coords, reference_trajectory, Ellipse, Reference};
 

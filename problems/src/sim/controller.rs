@@ -11,7 +11,7 @@ use super::recording::{ReferenceTick, REFERENCE_TIGHTEST};
 use crate::error::ProblemError;
 use crate::hand::{Hand, HandState};
 use crate::mechanics::dynamics::RigidBody;
-use crate::problem::solver::{ForceSolver, Solution, SolveLimits, Start};
+use crate::problem::solver::{ForceSolver, Solution, SolveLimits, WarmChain};
 use crate::problem::{ConstraintKind, InternalForceProblem};
 use crate::sim::task::{computed_torque, Reference};
 
@@ -50,31 +50,6 @@ pub(super) fn tick_problem(
     let wrench = computed_torque(hand, bodies, state, reference, accel)?;
     let problem = asm.problem(name, &wrench, &hand.settings)?;
     Ok((mech, wrench, problem))
-}
-
-/// The forces a solver returned at the last two ticks of a run: the start of its next
-/// solve, [`Start::along`] (the secant predictor from the third tick on).
-#[derive(Debug, Clone, Default)]
-pub(super) struct WarmChain {
-    last: Option<DVector<f64>>,
-    before: Option<DVector<f64>>,
-}
-
-impl WarmChain {
-    /// The start of the next tick's solve.
-    pub(super) fn start(&self) -> Start<'_> {
-        Start::along(self.last.as_ref(), self.before.as_ref())
-    }
-
-    /// The forces of the tick just solved.
-    pub(super) fn push(&mut self, fbar: DVector<f64>) {
-        self.before = self.last.replace(fbar);
-    }
-
-    /// The forces of the last tick.
-    pub(super) fn last(&self) -> Option<&DVector<f64>> {
-        self.last.as_ref()
-    }
 }
 
 /// `solver` on `problem`, warm-started along `chain` (projected on its basis E).
