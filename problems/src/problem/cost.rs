@@ -19,6 +19,10 @@ pub struct CostWorkspace {
     x: DVector<f64>,
     /// dV/dx per stacked row.
     gl: DVector<f64>,
+    /// Every sigma (eq. 25) and nu (eq. 26) of the last [`InternalForceProblem::value`] or
+    /// [`InternalForceProblem::constraint_values`], in the order of
+    /// [`InternalForceProblem::constraint_kinds`].
+    sigma: Vec<f64>,
     /// The stacked, scaled rows `B` with `hess V = B^T B`: stacked length x e, row-major
     /// with the problem's padded row stride ([`super::kernels::padded`]).
     B: Vec<f64>,
@@ -37,6 +41,7 @@ impl CostWorkspace {
     /// same number of tendons), so that it can be reused from one control tick to the next.
     pub fn fits(&self, problem: &InternalForceProblem) -> bool {
         self.x.len() == problem.stacked_len()
+            && self.sigma.len() == problem.num_constraints()
             && self.B.len() == problem.stacked_rows.len()
             && self.layout.len() == problem.blocks.len()
             && self.layout.iter().zip(problem.blocks.iter()).all(|(&l, b)| l == b.len())
@@ -84,6 +89,7 @@ impl InternalForceProblem {
         CostWorkspace {
             x: DVector::zeros(n),
             gl: DVector::zeros(n),
+            sigma: vec![0.0; self.num_constraints()],
             B: vec![0.0; self.stacked_rows.len()],
             layout: self.blocks.iter().map(ContactBlock::len).collect(),
             continuation: None,
@@ -91,16 +97,16 @@ impl InternalForceProblem {
         }
     }
 
-    /// Fill the local forces of every stacked row, `x = f_p + E y` (one product, a column
-    /// of E at a time; inlined, so that it is compiled with the caller's instructions).
+    /// Fill the local forces of every stacked row, `x = f_p + E y` (one product,
+    /// [`kernels::add_columns`](super::kernels::add_columns); inlined, so that it is compiled
+    /// with the caller's instructions).
     #[inline(always)]
     fn gather(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
         let x = ws.x.as_mut_slice();
         x.copy_from_slice(self.stacked_fp.as_slice());
-        for (col, yj) in self.stacked_E.as_slice().chunks_exact(x.len().max(1)).zip(y.iter()) {
-            for (xi, c) in x.iter_mut().zip(col) {
-                *xi += c * yj;
-            }
+        let stride = super::kernels::padded(x.len());
+        if stride > 0 {
+            super::kernels::add_columns_body(&self.stacked_E, stride, y.as_slice().iter().copied(), x);
         }
     }
 
@@ -110,7 +116,8 @@ impl InternalForceProblem {
     fn scatter_gradient(&self, ws: &CostWorkspace, g: &mut DVector<f64>) {
         let gl = ws.gl.as_slice();
         let n = gl.len();
-        for (col, gj) in self.stacked_E.as_slice().chunks_exact(n.max(1)).zip(g.iter_mut()) {
+        for (col, gj) in self.stacked_E.chunks_exact(super::kernels::padded(n).max(1)).zip(g.iter_mut()) {
+            let col = &col[..n];
             let mut s = [0.0f64; 4];
             for (c, d) in col.chunks_exact(4).zip(gl.chunks_exact(4)) {
                 for l in 0..4 {
@@ -125,36 +132,34 @@ impl InternalForceProblem {
         }
     }
 
-    /// The tendon tensions of the last [`Self::gather`].
-    fn tensions<'a>(&self, ws: &'a CostWorkspace) -> &'a [f64] {
-        &ws.x.as_slice()[self.tendon_offset..]
-    }
-
-    /// The local forces of contact block `b` of the last [`Self::gather`].
-    fn local<'a>(b: &ContactBlock, ws: &'a CostWorkspace) -> &'a [f64] {
-        &ws.x.as_slice()[b.offset..b.offset + b.len()]
+    /// Every sigma (eq. 25) and nu (eq. 26) at `y` into `ws.sigma` (after [`Self::gather`]).
+    #[inline(always)]
+    fn fill_constraints(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
+        self.gather(y, ws);
+        let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
+        let (x, sigma) = (ws.x.as_slice(), ws.sigma.as_mut_slice());
+        let mut k = 0;
+        for b in &self.blocks {
+            let xb = &x[b.offset..b.offset + b.len()];
+            let (nf, nm) = block_norms(b, xb, eps2);
+            for row in &b.table {
+                sigma[k] = row.at(nf, nm, xb[b.normal]);
+                k += 1;
+            }
+        }
+        for (t, lim) in x[self.tendon_offset..].iter().zip(self.data.tendons.iter()) {
+            for row in lim.table_two() {
+                sigma[k] = row.at(*t);
+                k += 1;
+            }
+        }
     }
 
     /// Every sigma (eq. 25) and nu (eq. 26) at `y`, in the order of [`Self::constraint_kinds`].
     pub fn constraint_values(&self, y: &DVector<f64>, ws: &mut CostWorkspace, out: &mut [f64]) {
         assert_eq!(out.len(), self.num_constraints(), "constraint_values: output length");
-        self.gather(y, ws);
-        let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
-        let mut k = 0;
-        for b in &self.blocks {
-            let x = Self::local(b, ws);
-            let (nf, nm) = block_norms(b, x, eps2);
-            for row in &b.table {
-                out[k] = row.at(nf, nm, x[b.normal]);
-                k += 1;
-            }
-        }
-        for (t, lim) in self.tensions(ws).iter().zip(self.data.tendons.iter()) {
-            for row in lim.table_two() {
-                out[k] = row.at(*t);
-                k += 1;
-            }
-        }
+        self.fill_constraints(y, ws);
+        out.copy_from_slice(&ws.sigma);
     }
 
     /// The `count` constraints with the smallest margins at `y`, tightest first (ties in
@@ -181,29 +186,59 @@ impl InternalForceProblem {
 
     /// V(y), eq. (30) (with the barrier of [`CostWorkspace::set_continuation`] when set).
     pub fn value(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
-        self.gather(y, ws);
-        let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                return unsafe { self.value_avx2(y, ws) };
+            }
+        }
+        self.value_pass(y, ws)
+    }
+
+    /// [`Self::value_pass`] compiled with AVX2 (no multiply-add is fused: the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn value_avx2(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
+        self.value_pass(y, ws)
+    }
+
+    /// The body of [`Self::value`].
+    #[inline(always)]
+    fn value_pass(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
+        self.fill_constraints(y, ws);
         let phi = ws.continuation.unwrap_or(self.barrier);
-        let mut v = 0.0;
-        let mut worst = f64::NEG_INFINITY;
-        for b in &self.blocks {
-            let x = Self::local(b, ws);
-            let (nf, nm) = block_norms(b, x, eps2);
-            for (row, w) in b.table.iter().zip(b.weights.iter()) {
-                let s = row.at(nf, nm, x[b.normal]);
-                worst = worst.max(s);
-                v += w * phi.value(s);
-            }
-        }
-        for (t, lim) in self.tensions(ws).iter().zip(self.data.tendons.iter()) {
-            for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
-                let s = row.at(*t);
-                worst = worst.max(s);
-                v += w * phi.value(s);
-            }
-        }
+        let (v, worst) = self.barrier_sum(&ws.sigma, phi);
         ws.worst = worst;
         v
+    }
+
+    /// V from the constraint values `sigma` of some y (from [`Self::constraint_values`], in
+    /// its order): what [`Self::value`] returns at that y, to the bit, without the product
+    /// `E y`; with the barrier of [`CostWorkspace::set_continuation`] when set, and the
+    /// smallest margin kept for [`CostWorkspace::last_min_margin`]. For a solver that weighs
+    /// the same points under two barriers.
+    ///
+    /// # Panics
+    /// When `sigma` is not [`Self::num_constraints`] long.
+    pub fn value_at_constraints(&self, sigma: &[f64], ws: &mut CostWorkspace) -> f64 {
+        assert_eq!(sigma.len(), self.num_constraints(), "value_at_constraints: input length");
+        let phi = ws.continuation.unwrap_or(self.barrier);
+        let (v, worst) = self.barrier_sum(sigma, phi);
+        ws.worst = worst;
+        v
+    }
+
+    /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint in order (eq. 30).
+    #[inline(always)]
+    fn barrier_sum(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
+        let mut v = 0.0;
+        let mut worst = f64::NEG_INFINITY;
+        for (s, w) in sigma.iter().zip(self.constraint_weights.iter()) {
+            worst = worst.max(*s);
+            v += w * phi.value(*s);
+        }
+        (v, worst)
     }
 
     /// V(y) with its gradient `g` (length e), written in place: [`Self::value_grad_hess`]
@@ -224,13 +259,14 @@ impl InternalForceProblem {
     ///
     /// Assembled as one rank-k update (BLAS `syrk`): every local Hessian is positive
     /// semidefinite (phi is convex and increasing, every sigma convex in x), so it factors as
-    /// `hess_x V_c = L_c L_c^T`; the rows `B_c = L_c^T E_c` (and `sqrt(phi'' rho^2) E_h` for a
-    /// tendon) are stacked into B and `hess V = B^T B` is one product
+    /// `hess_x V_c = U_c D_c U_c^T` (U unit lower triangular, D >= 0 diagonal:
+    /// [`kernels::ldl_semidefinite`](super::kernels::ldl_semidefinite)); the rows `B_c =
+    /// D_c^(1/2) U_c^T E_c` (and `sqrt(phi'' rho^2) E_h` for a tendon) are stacked into B and `hess V = B^T B` is one product
     /// ([`kernels::syrk_lower`](super::kernels::syrk_lower)). Likewise `x = f_p + E y` and
     /// `grad V = E^T grad_x V` are one product each over the stacked rows. With n =
     /// [`Self::stacked_len`] rows, l_c the rows of contact c and e = [`Self::dim`], a call
     /// costs about `n e (e + 1) + 4 n e + sum_c l_c (l_c + 1) e` flops
-    /// (syrk, the two products, `L_c^T E_c`) plus O(n) scalar work. Allocates nothing.
+    /// (syrk, the two products, `U_c^T E_c`) plus O(n) scalar work. Allocates nothing.
     pub fn value_grad_hess(
         &self,
         y: &DVector<f64>,
@@ -359,7 +395,8 @@ struct Sums {
 /// One contact block of [`InternalForceProblem::local_derivatives`], for blocks of `L`
 /// rows (`L` = `b.len()`, at most [`MAX_BLOCK`]), so that its small loops are unrolled and
 /// its local Hessian lives in registers: adds the block's barrier terms to `sum`, writes
-/// `grad_x V` of its rows into `ws.gl` and, with `HESS`, its rows `L_c^T E_c` of `B`.
+/// `grad_x V` of its rows into `ws.gl` and, with `HESS`, its rows `D_c^(1/2) U_c^T E_c` of
+/// `B`.
 ///
 /// For each row of Table I, `grad sigma = alpha f / ||f||_eps + beta m / ||m||_eps + gamma
 /// e_normal`; the local Hessian is `sum w (phi'' grad sigma grad sigma^T + phi' hess sigma)`,
@@ -422,8 +459,14 @@ fn contact_block<const L: usize, const HESS: bool>(
     if nm > 0.0 && c_moment != 0.0 {
         add_norm_hessian(&mut hl, L, &x, nfo, b.n_moment, nm, c_moment);
     }
-    super::kernels::factor_semidefinite(&mut hl[..L * L], L);
-    // B_c = L_c^T E_c, four columns at a time: row k is sum_{i >= k} L_c[i][k] E_c[i]
+    // hl = U D U^T; the block's rows of B are D^(1/2) U^T E_c
+    let mut sd = [0.0f64; MAX_BLOCK];
+    super::kernels::ldl_semidefinite(&mut hl[..L * L], L, &mut sd[..L]);
+    for v in &mut sd[..L] {
+        *v = v.sqrt();
+    }
+    // B_c = D^(1/2) U^T E_c, four columns at a time: row k is sqrt(d_k) (E_c[k] + sum_{i > k}
+    // U[i][k] E_c[i])
     let stride = at.stride;
     let ec = &p.stacked_rows[off * stride..(off + L) * stride];
     let bc = &mut ws.B[off * stride..(off + L) * stride];
@@ -433,12 +476,15 @@ fn contact_block<const L: usize, const HESS: bool>(
             r.copy_from_slice(&ec[i * stride + c0..i * stride + c0 + 4]);
         }
         for k in 0..L {
-            let mut s = [0.0f64; 4];
-            for i in k..L {
+            let mut s = er[k];
+            for i in k + 1..L {
                 let f = hl[k * L + i];
                 for l in 0..4 {
                     s[l] += f * er[i][l];
                 }
+            }
+            for v in &mut s {
+                *v *= sd[k];
             }
             bc[k * stride + c0..k * stride + c0 + 4].copy_from_slice(&s);
         }

@@ -170,6 +170,99 @@ mod avx {
     }
 }
 
+/// `y += sum_k c_k a_k` over the columns `a_k` of a column-major matrix stored with column
+/// stride `stride` (a multiple of 4, at least `y.len()`; the entries of a column after row
+/// `y.len()` are not read into `y`), with `c_k` the k-th item of `coefficients` (the
+/// columns after its last item are not read): a matrix-vector product added to `y`, each
+/// entry summed from its value on entry in the order of k. Sixteen entries of `y` at a time stay in registers
+/// while every column streams past; on x86-64 with AVX2 and FMA (detected at run time) the
+/// loop is compiled with those instructions, without fused multiply-adds (the same bits).
+/// Costs `2 n e` flops for n columns and e = `y.len()`.
+///
+/// ```
+/// use handforce_problems::problem::kernels::add_columns;
+/// // A = [1 3; 2 4] with columns padded to 4, c = (1, 2)
+/// let a = [1.0, 2.0, 0.0, 0.0, 3.0, 4.0, 0.0, 0.0];
+/// let mut y = [0.5, 0.0];
+/// add_columns(&a, 4, [1.0, 2.0].into_iter(), &mut y);
+/// assert_eq!(y, [7.5, 10.0]);
+/// ```
+pub fn add_columns(a: &[f64], stride: usize, coefficients: impl Iterator<Item = f64> + Clone, y: &mut [f64]) {
+    assert!(
+        stride.is_multiple_of(4) && stride >= y.len(),
+        "add_columns: the column stride must be a multiple of 4 and at least the length of y"
+    );
+    assert!(stride > 0 || y.is_empty(), "add_columns: columns without a stride");
+    if y.is_empty() {
+        return;
+    }
+    assert!(a.len().is_multiple_of(stride), "add_columns: a must be whole columns of the stride");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { add_columns_avx2(a, stride, coefficients, y) };
+            return;
+        }
+    }
+    add_columns_body(a, stride, coefficients, y);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn add_columns_avx2(a: &[f64], stride: usize, coefficients: impl Iterator<Item = f64> + Clone, y: &mut [f64]) {
+    add_columns_body(a, stride, coefficients, y);
+}
+
+/// The loop of [`add_columns`] (its checks are the caller's): the entries of `y` sixteen at
+/// a time, each sixteen one [`add_columns_block`]. Inlined, so that it is compiled with the
+/// caller's instructions.
+#[inline(always)]
+pub(crate) fn add_columns_body(
+    a: &[f64],
+    stride: usize,
+    coefficients: impl Iterator<Item = f64> + Clone,
+    y: &mut [f64],
+) {
+    let e = y.len();
+    for r0 in (0..e).step_by(16) {
+        let out = &mut y[r0..(r0 + 16).min(e)];
+        match (stride - r0).min(16) / 4 {
+            4 => add_columns_block::<4>(a, stride, r0, coefficients.clone(), out),
+            3 => add_columns_block::<3>(a, stride, r0, coefficients.clone(), out),
+            2 => add_columns_block::<2>(a, stride, r0, coefficients.clone(), out),
+            _ => add_columns_block::<1>(a, stride, r0, coefficients.clone(), out),
+        }
+    }
+}
+
+/// Rows `r0 .. r0 + out.len()` of [`add_columns`] (at most `4 V`), summed in `V` vectors of
+/// 4 from the values of `out`.
+#[inline(always)]
+fn add_columns_block<const V: usize>(
+    a: &[f64],
+    stride: usize,
+    r0: usize,
+    coefficients: impl Iterator<Item = f64>,
+    out: &mut [f64],
+) {
+    let mut acc = [[0.0f64; 4]; V];
+    for (i, o) in out.iter().enumerate() {
+        acc[i / 4][i % 4] = *o;
+    }
+    for (col, c) in a.chunks_exact(stride).zip(coefficients) {
+        let col = &col[r0..r0 + 4 * V];
+        for q in 0..V {
+            for l in 0..4 {
+                acc[q][l] += col[4 * q + l] * c;
+            }
+        }
+    }
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = acc[i / 4][i % 4];
+    }
+}
+
 /// Copy the lower triangle of the square `h` onto its strict upper triangle.
 pub fn mirror_lower(h: &mut DMatrix<f64>) {
     let e = h.nrows();
@@ -182,17 +275,12 @@ pub fn mirror_lower(h: &mut DMatrix<f64>) {
 
 /// Cholesky factorisation of the leading `l x l` block of `a` in place: its lower triangle
 /// becomes L with `a = L L^T`; entries above the diagonal are left untouched. Costs about
-/// `l^3 / 3` flops. What a pivot `d` that is not a finite number above `floor` does:
-///
-/// - `floor = None` (positive definite expected): the factorisation stops and returns
-///   `false`, `a` partly overwritten (a pivot `<= 0` or non-finite);
-/// - `floor = Some(r)` (positive semidefinite, see [`factor_semidefinite`]): a pivot at or
-///   below `r max_i a_ii` gives a zero column of L (NaN for a non-finite pivot) and the
-///   factorisation goes on; it returns `true`.
-pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, floor: Option<f64>) -> bool {
+/// `l^3 / 3` flops. Returns `false`, `a` partly overwritten, at a pivot that is not a
+/// finite number above 0 (`a` not numerically positive definite).
+pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize) -> bool {
     let lda = a.nrows();
     assert!(l <= lda && l <= a.ncols(), "cholesky_leading: block larger than the matrix");
-    cholesky_columns(a.as_mut_slice(), lda, l, floor)
+    cholesky_columns(a.as_mut_slice(), lda, l)
 }
 
 /// [`cholesky_leading`] on column-major storage with leading dimension `lda` (entry
@@ -200,55 +288,80 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, floor: Option<f64>) -> b
 /// its diagonal is read along a row (stride `lda`), each column below the diagonal is
 /// contiguous.
 #[inline(always)]
-pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, floor: Option<f64>) -> bool {
-    let tol = floor.map_or(0.0, |r| r * (0..l).fold(0.0f64, |m, i| m.max(a[i * lda + i].abs())));
+pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize) -> bool {
     for j in 0..l {
         let mut d = a[j * lda + j];
         for k in 0..j {
             d -= a[k * lda + j] * a[k * lda + j];
         }
-        if d > tol && d.is_finite() {
-            let r = d.sqrt();
-            a[j * lda + j] = r;
-            let inv = 1.0 / r;
-            for i in j + 1..l {
-                let mut s = a[j * lda + i];
-                for k in 0..j {
-                    s -= a[k * lda + i] * a[k * lda + j];
-                }
-                a[j * lda + i] = s * inv;
-            }
-        } else if floor.is_none() {
+        if !(d > 0.0 && d.is_finite()) {
             return false;
-        } else {
-            for i in j..l {
-                a[j * lda + i] = if d.is_finite() { 0.0 } else { f64::NAN };
+        }
+        let r = d.sqrt();
+        a[j * lda + j] = r;
+        let inv = 1.0 / r;
+        for i in j + 1..l {
+            let mut s = a[j * lda + i];
+            for k in 0..j {
+                s -= a[k * lda + i] * a[k * lda + j];
             }
+            a[j * lda + i] = s * inv;
         }
     }
     true
 }
 
-/// Overwrite the lower triangle of the symmetric positive semidefinite `l x l` matrix `a`
-/// (column-major, `a.len() >= l * l`) with a factor L, `a = L L^T`, tolerating a singular
-/// `a`: a pivot at or below `1e-13 max_i a_ii` (rounding of an exact zero) gives a zero
-/// column of L ([`cholesky_columns`] with that floor). `l` is at most 6 here (3 force and 3
-/// moment components of one contact).
+/// The square-root-free factorisation `a = U D U^T` of the symmetric positive semidefinite
+/// `l x l` matrix `a` (column-major, `a.len() >= l * l`), U unit lower triangular: the
+/// strict lower triangle of `a` becomes that of U (its diagonal and upper triangle are not
+/// read back) and `d[j]` the pivots. A pivot at or below `1e-13 max_i a_ii` (the rounding
+/// of an exact zero) is taken as 0, with a zero column of U, so a singular `a` factors too;
+/// a pivot that is not finite is NaN. A factor of `a` is then `U D^(1/2)`. `l` is at most 6
+/// here (3 force and 3 moment components of one contact), and `l` a constant where this is
+/// inlined, so that its loops unroll.
+///
+/// Against a Cholesky factorisation, the only operation on the path from one pivot to the
+/// next is a division (`1 / d_j`, then multiplications), where Cholesky has a square root
+/// and then a division: the pivots' square roots are taken afterwards, independent of each
+/// other.
 ///
 /// ```
-/// use handforce_problems::problem::kernels::factor_semidefinite;
-/// // rank one: [1 2; 2 4] = [1; 2] [1 2], column-major
-/// let mut a = [1.0, 2.0, 2.0, 4.0];
-/// factor_semidefinite(&mut a, 2);
-/// assert_eq!((a[0], a[1], a[3]), (1.0, 2.0, 0.0));
+/// use handforce_problems::problem::kernels::ldl_semidefinite;
+/// // rank one: [1 2; 2 4] = [1; 2] [1 2], column-major: U = [1 0; 2 1], d = (1, 0)
+/// let (mut a, mut d) = ([1.0, 2.0, 2.0, 4.0], [0.0; 2]);
+/// ldl_semidefinite(&mut a, 2, &mut d);
+/// assert_eq!((a[1], d[0], d[1]), (2.0, 1.0, 0.0));
 /// ```
 #[inline(always)]
-pub fn factor_semidefinite(a: &mut [f64], l: usize) {
-    cholesky_columns(a, l, l, Some(1e-13));
+pub fn ldl_semidefinite(a: &mut [f64], l: usize, d: &mut [f64]) {
+    let tol = 1e-13 * (0..l).fold(0.0f64, |m, i| m.max(a[i * l + i].abs()));
+    for j in 0..l {
+        // the Schur complement's column j (right-looking: the earlier pivots are subtracted)
+        let dj = a[j * l + j];
+        if dj > tol && dj.is_finite() {
+            d[j] = dj;
+            let inv = 1.0 / dj;
+            for k in j + 1..l {
+                // a[k][j] unscaled times U[k][j]: the update of column k
+                let ukj = a[j * l + k] * inv;
+                for i in k..l {
+                    a[k * l + i] -= a[j * l + i] * ukj;
+                }
+            }
+            for i in j + 1..l {
+                a[j * l + i] *= inv;
+            }
+        } else {
+            d[j] = if dj.is_finite() { 0.0 } else { f64::NAN };
+            for i in j + 1..l {
+                a[j * l + i] = 0.0;
+            }
+        }
+    }
 }
 
 /// Solve `L z = b` in place (`x` holds b on entry), L the lower triangle of `l` (a factor
-/// from [`cholesky_columns`]; the strict upper triangle is not read): then `|z|^2 = b^T
+/// from [`cholesky_leading`]; the strict upper triangle is not read): then `|z|^2 = b^T
 /// (L L^T)^-1 b`. Costs `e^2` flops.
 pub fn forward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
     for i in 0..l.nrows() {
@@ -314,15 +427,27 @@ mod tests {
 
     #[test]
     fn semidefinite_factor_reproduces_the_matrix() {
-        // PD, rank-deficient (rank 2 in 4) and zero
+        // PD, rank-deficient (rank 2 in 4), zero, and rank one with a zero first pivot
         let v = DMatrix::from_fn(4, 2, |i, j| (i as f64 + 1.0) * if j == 0 { 1.0 } else { -0.5 } + j as f64);
         let pd = DMatrix::from_fn(4, 4, |i, j| if i == j { 2.0 } else { 0.3 });
-        for a in [pd, &v * v.transpose(), DMatrix::zeros(4, 4)] {
+        let w = DMatrix::from_column_slice(4, 1, &[0.0, 1.0, -2.0, 0.5]);
+        for a in [pd, &v * v.transpose(), DMatrix::zeros(4, 4), &w * w.transpose()] {
             let mut f = a.clone();
-            factor_semidefinite(f.as_mut_slice(), 4);
-            let l = f.lower_triangle();
-            let back = &l * l.transpose();
+            let mut d = [7.0; 4];
+            ldl_semidefinite(f.as_mut_slice(), 4, &mut d);
+            assert!(d.iter().all(|&p| p >= 0.0), "{d:?}");
+            let u = DMatrix::from_fn(4, 4, |i, j| match i.cmp(&j) {
+                std::cmp::Ordering::Greater => f[(i, j)],
+                std::cmp::Ordering::Equal => 1.0,
+                std::cmp::Ordering::Less => 0.0,
+            });
+            let back = &u * DMatrix::from_diagonal(&DVector::from_column_slice(&d)) * u.transpose();
             assert!((back - &a).abs().max() <= 1e-12 * a.abs().max().max(1.0), "{a}");
         }
+        // a non-finite pivot is NaN
+        let mut a = [f64::INFINITY, 0.0, 0.0, 1.0];
+        let mut d = [0.0; 2];
+        ldl_semidefinite(&mut a, 2, &mut d);
+        assert!(d[0].is_nan());
     }
 }

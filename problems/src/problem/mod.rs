@@ -65,17 +65,22 @@ pub struct InternalForceProblem {
     /// want: every contact's rows (force, then moment components), then every tendon's.
     stacked_fp: DVector<f64>,
     /// The same rows of `E` (column-major, `stacked_len x e`), so that the local forces of
-    /// every block are one product `stacked_fp + stacked_E y`.
-    stacked_E: DMatrix<f64>,
+    /// every block are one product `stacked_fp + stacked_E y`; each column padded with zeros
+    /// to [`kernels::padded`]`(stacked_len)` doubles ([`kernels::add_columns`]).
+    stacked_E: Vec<f64>,
     /// The same rows again, row-major, each padded with zeros to [`kernels::padded`]`(e)`
     /// doubles: the layout of the Hessian's rows `B` ([`Self::value_grad_hess`]).
     stacked_rows: Vec<f64>,
     /// First stacked row of the tendons.
     tendon_offset: usize,
+    /// The weight of every constraint (Tables I and II) in the order of
+    /// [`Self::constraint_kinds`].
+    constraint_weights: Vec<f64>,
     /// The pseudo-inverse `E^+ = (E^T E)^-1 E^T` (e x N), the warm-start projection's
     /// operator, from the Cholesky factor of `E^T E` (`None` when that is numerically
-    /// singular).
-    pinv: Option<DMatrix<f64>>,
+    /// singular): column-major, each column padded with zeros to [`kernels::padded`]`(e)`
+    /// doubles ([`kernels::combine_columns`]).
+    pinv: Option<Vec<f64>>,
 }
 
 impl InternalForceProblem {
@@ -97,7 +102,13 @@ impl InternalForceProblem {
         let tendon_offset = rows.len();
         rows.extend(data.tendons.iter().map(|t| t.index));
         let stacked_fp = DVector::from_iterator(rows.len(), rows.iter().map(|&r| data.particular[r]));
-        let stacked_E = DMatrix::from_fn(rows.len(), e, |i, j| data.internal_basis[(rows[i], j)]);
+        let n_stride = kernels::padded(rows.len());
+        let mut stacked_E = vec![0.0; n_stride * e];
+        for (j, col) in stacked_E.chunks_exact_mut(n_stride.max(1)).enumerate() {
+            for (c, &r) in col.iter_mut().zip(rows.iter()) {
+                *c = data.internal_basis[(r, j)];
+            }
+        }
         let stride = kernels::padded(e);
         let mut stacked_rows = vec![0.0; rows.len() * stride];
         for (k, &r) in rows.iter().enumerate() {
@@ -107,15 +118,17 @@ impl InternalForceProblem {
         }
         let E = &data.internal_basis;
         let mut gram = E.transpose() * E;
-        let pinv = kernels::cholesky_leading(&mut gram, e, None).then(|| {
-            let mut pinv = E.transpose();
-            for mut col in pinv.column_iter_mut() {
-                let mut x = DVector::from_column_slice(col.as_slice());
+        let pinv = kernels::cholesky_leading(&mut gram, e).then(|| {
+            let mut pinv = vec![0.0; E.nrows() * stride];
+            for (row, col) in E.row_iter().zip(pinv.chunks_exact_mut(stride.max(1))) {
+                let mut x = row.transpose();
                 kernels::cholesky_solve_in_place(&gram, &mut x);
-                col.copy_from(&x);
+                col[..e].copy_from_slice(x.as_slice());
             }
             pinv
         });
+        let constraint_weights =
+            data.contacts.iter().flat_map(|c| c.weights).chain(data.tendons.iter().flat_map(|t| t.weights)).collect();
         Self {
             barrier: Barrier::new(data.kappa),
             data,
@@ -124,6 +137,7 @@ impl InternalForceProblem {
             stacked_E,
             stacked_rows,
             tendon_offset,
+            constraint_weights,
             pinv,
         }
     }
@@ -240,17 +254,16 @@ impl InternalForceProblem {
         if fbar_prev.len() != E.nrows() || y0.len() != E.ncols() {
             return false;
         }
-        // y0 = E^+ (fbar_prev - f_p), one column of E^+ at a time
-        let e = y0.len();
+        // y0 = E^+ (fbar_prev - f_p)
+        let stride = kernels::padded(y0.len());
         y0.fill(0.0);
-        let y = y0.as_mut_slice();
-        for ((col, f), p) in pinv.as_slice().chunks_exact(e).zip(fbar_prev.iter()).zip(fp.iter()) {
-            let r = f - p;
-            for (yj, c) in y.iter_mut().zip(col) {
-                *yj += c * r;
-            }
-        }
-        y0.iter().all(|v| v.is_finite())
+        kernels::add_columns(
+            pinv,
+            stride,
+            fbar_prev.as_slice().iter().zip(fp.as_slice()).map(|(f, p)| f - p),
+            y0.as_mut_slice(),
+        );
+        y0.as_slice().iter().all(|v| v.is_finite())
     }
 
     /// A cold start better than `y = 0`: the projection ([`Self::warm_start_into`]) of the

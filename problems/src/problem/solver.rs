@@ -427,7 +427,7 @@ pub trait ForceSolver {
 /// when its length differs), or `last` itself when `before` has another length or a
 /// non-finite entry.
 fn predict<'a>(out: &'a mut DVector<f64>, last: &'a DVector<f64>, before: &DVector<f64>) -> &'a DVector<f64> {
-    if before.len() != last.len() || !before.iter().all(|v| v.is_finite()) {
+    if before.len() != last.len() || !before.as_slice().iter().all(|v| v.is_finite()) {
         return last;
     }
     if out.len() != last.len() {
@@ -489,7 +489,7 @@ impl Harness {
             }
             (_, None) => None,
         };
-        let y0 = y0.filter(|y| y.len() == problem.dim() && y.iter().all(|v| v.is_finite()));
+        let y0 = y0.filter(|y| y.len() == problem.dim() && y.as_slice().iter().all(|v| v.is_finite()));
         solver.prepare(problem, y0);
         let setup = t0.elapsed().as_secs_f64();
         let limits = RunLimits { deadline, max_iterations: self.limits.max_iterations };

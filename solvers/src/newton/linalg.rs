@@ -8,10 +8,10 @@ use nalgebra::{DMatrix, DVector};
 /// Overwrite the lower triangle of `a` with its Cholesky factor L (a = L L^T).
 /// Returns `false` (leaving `a` partly overwritten) when `a` is not numerically positive
 /// definite. The strict upper triangle is left untouched. (The one Cholesky loop of
-/// handforce, [`kernels::cholesky_leading`], without a floor.)
+/// handforce, [`kernels::cholesky_leading`].)
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     debug_assert_eq!(a.nrows(), a.ncols());
-    kernels::cholesky_leading(a, a.nrows(), None)
+    kernels::cholesky_leading(a, a.nrows())
 }
 
 pub use kernels::{backward_solve_in_place, cholesky_solve_in_place, forward_solve_in_place};

@@ -47,7 +47,14 @@ pub struct NewtonWorkspace {
     pub(crate) p: DVector<f64>,
     /// forces (length N): scratch of the cold start
     pub(crate) fbar: DVector<f64>,
+    /// The constraint values at the cold start's candidates `t y_c`, one run of
+    /// `num_constraints` per t of [`CENTRE_SCALES`]
+    centre: Vec<f64>,
 }
+
+/// The scales t of the cold start's candidates `t y_c`, in the order they are compared
+/// ([`NewtonWorkspace::cold_start`]; the first of equal values is kept).
+const CENTRE_SCALES: [f64; 5] = [0.0, 1.0, 0.5, 0.25, 0.125];
 
 impl NewtonWorkspace {
     /// Scratch for `problem` (and for every problem with the same structure).
@@ -63,24 +70,29 @@ impl NewtonWorkspace {
             trial: DVector::zeros(e),
             p: DVector::zeros(e),
             fbar: DVector::zeros(problem.len()),
+            centre: vec![0.0; CENTRE_SCALES.len() * problem.num_constraints()],
         }
     }
 
     /// Whether this scratch can serve `problem`.
     pub fn fits(&self, problem: &InternalForceProblem) -> bool {
-        self.g.len() == problem.dim() && self.fbar.len() == problem.len() && self.cost.fits(problem)
+        self.g.len() == problem.dim()
+            && self.fbar.len() == problem.len()
+            && self.centre.len() == CENTRE_SCALES.len() * problem.num_constraints()
+            && self.cost.fits(problem)
     }
 
     /// The cold start, written into `y`: of `t y_c` for t in 1, 1/2, 1/4, 1/8 and 0, the one
     /// with the smallest V, where `y_c` is the projection of the forces at the middle of every
     /// limit ([`InternalForceProblem::centre_start_into`]); `y = 0` when that projection
-    /// fails. Five evaluations of V: a few percent of one Newton iteration.
+    /// fails. Five evaluations of the constraints: a few percent of one Newton iteration.
     ///
     /// With `continuation` and a start that violates a limit by `w` newtons, the solve then
     /// begins on V with the softer barrier of margin `kappa' = CONTINUATION_FRACTION w`
     /// ([`CostWorkspace::set_continuation`](handforce_problems::problem::CostWorkspace::set_continuation);
-    /// only when kappa' exceeds the problem's kappa), the start chosen again by that V (five
-    /// more values). With the paper's kappa (0.01 N) the barrier's quadratic extension has
+    /// only when kappa' exceeds the problem's kappa), the start chosen again by that V from
+    /// the same constraint values ([`InternalForceProblem::value_at_constraints`]). With
+    /// the paper's kappa (0.01 N) the barrier's quadratic extension has
     /// curvature `3 / kappa^4`, 3e8 per violated limit: far outside, each Newton step fixes
     /// the limits it sees and overshoots the others, and most of a cold solve went there.
     /// The loop ends the continuation for good once every margin exceeds kappa' (there both
@@ -92,6 +104,11 @@ impl NewtonWorkspace {
         if !problem.centre_start_into(&mut self.fbar, &mut self.p) {
             return;
         }
+        let m = problem.num_constraints();
+        for (k, &t) in CENTRE_SCALES.iter().enumerate() {
+            scaled_into(&mut self.trial, &self.p, t);
+            problem.constraint_values(&self.trial, &mut self.cost, &mut self.centre[k * m..(k + 1) * m]);
+        }
         let violation = self.best_scaled_centre(problem, y);
         let kappa = CONTINUATION_FRACTION * violation;
         if continuation && kappa > problem.kappa() {
@@ -100,25 +117,19 @@ impl NewtonWorkspace {
         }
     }
 
-    /// Of `t p` (the centre start in `p`) for t in 1, 1/2, 1/4, 1/8 and 0, the one with the
-    /// smallest V through `cost`, written into `y`; returns the worst violation there,
-    /// `max(0, -margin)` in newtons.
+    /// Of `t p` (the centre start in `p`) for t in [`CENTRE_SCALES`], the one with the
+    /// smallest V through `cost` (from the constraint values in `centre`), written into `y`;
+    /// returns the worst violation there, `max(0, -margin)` in newtons.
     fn best_scaled_centre(&mut self, problem: &InternalForceProblem, y: &mut DVector<f64>) -> f64 {
-        y.fill(0.0);
-        let mut best = problem.value(y, &mut self.cost);
-        let mut worst = -self.cost.last_min_margin();
-        let mut t = 1.0;
-        for _ in 0..4 {
-            self.trial.copy_from(&self.p);
-            self.trial *= t;
-            let v = problem.value(&self.trial, &mut self.cost);
-            if v < best {
-                best = v;
-                worst = -self.cost.last_min_margin();
-                y.copy_from(&self.trial);
+        let m = problem.num_constraints();
+        let (mut best, mut worst, mut scale) = (f64::INFINITY, f64::INFINITY, 0.0);
+        for (k, &t) in CENTRE_SCALES.iter().enumerate() {
+            let v = problem.value_at_constraints(&self.centre[k * m..(k + 1) * m], &mut self.cost);
+            if k == 0 || v < best {
+                (best, worst, scale) = (v, -self.cost.last_min_margin(), t);
             }
-            t *= 0.5;
         }
+        scaled_into(y, &self.p, scale);
         worst.max(0.0)
     }
 
@@ -156,7 +167,7 @@ impl NewtonWorkspace {
     /// 1e-2 max|H_ii| helps (at most 6 factorisations).
     pub(crate) fn newton_point(&mut self, problem: &InternalForceProblem, y: &DVector<f64>) -> Option<NewtonPoint> {
         let value = problem.value_grad_hess(y, &mut self.cost, &mut self.g, &mut self.H);
-        if !value.is_finite() || self.g.iter().any(|v| !v.is_finite()) {
+        if !value.is_finite() || self.g.as_slice().iter().any(|v| !v.is_finite()) {
             return None;
         }
         // (not `H.diagonal()`: that allocates a vector)
@@ -307,5 +318,15 @@ impl NewtonWorkspace {
         }
         forward_solve_in_place(&self.L, &mut self.p);
         Some((value, self.p.norm_squared()))
+    }
+}
+
+/// `out = t p` (exact zeros for t = 0).
+fn scaled_into(out: &mut DVector<f64>, p: &DVector<f64>, t: f64) {
+    if t == 0.0 {
+        out.fill(0.0);
+    } else {
+        out.copy_from(p);
+        *out *= t;
     }
 }
