@@ -26,12 +26,13 @@ fn bench_cholesky(c: &mut Criterion) {
         let rhs = DVector::from_fn(n, |i, _| i as f64 - 2.5);
         let mut l = a.clone();
         let mut x = rhs.clone();
+        let mut inv = vec![0.0; n];
         group.bench_with_input(BenchmarkId::new("handforce", n), &n, |bch, _| {
             bch.iter(|| {
                 l.copy_from(&a);
-                assert!(linalg::cholesky_in_place(&mut l));
+                assert!(linalg::cholesky_in_place(&mut l, &mut inv));
                 x.copy_from(&rhs);
-                linalg::cholesky_solve_in_place(&l, &mut x);
+                linalg::cholesky_solve_in_place(&l, &inv, &mut x);
                 black_box(x[0])
             })
         });

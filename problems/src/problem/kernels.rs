@@ -274,13 +274,17 @@ pub fn mirror_lower(h: &mut DMatrix<f64>) {
 }
 
 /// Cholesky factorisation of the leading `l x l` block of `a` in place: its lower triangle
-/// becomes L with `a = L L^T`; entries above the diagonal are left untouched. Costs about
-/// `l^3 / 3` flops. Returns `false`, `a` partly overwritten, at a pivot that is not a
-/// finite number above 0 (`a` not numerically positive definite).
-pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize) -> bool {
+/// becomes L with `a = L L^T`, and `inv_diag[j]` (`inv_diag` at least `l` long) the
+/// reciprocal `1 / L_jj` of its diagonal, which the triangular solves multiply by (no
+/// division on their chain from one unknown to the next); entries above the diagonal are
+/// left untouched. Costs about `l^3 / 3` flops. Returns `false`, `a` and `inv_diag` partly
+/// overwritten, at a pivot that is not a finite number above 0 (`a` not numerically
+/// positive definite).
+pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, inv_diag: &mut [f64]) -> bool {
     let lda = a.nrows();
     assert!(l <= lda && l <= a.ncols(), "cholesky_leading: block larger than the matrix");
-    cholesky_columns(a.as_mut_slice(), lda, l)
+    assert!(inv_diag.len() >= l, "cholesky_leading: inv_diag shorter than the block");
+    cholesky_columns(a.as_mut_slice(), lda, l, inv_diag)
 }
 
 /// [`cholesky_leading`] on column-major storage with leading dimension `lda` (entry
@@ -288,7 +292,7 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize) -> bool {
 /// its diagonal is read along a row (stride `lda`), each column below the diagonal is
 /// contiguous.
 #[inline(always)]
-pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize) -> bool {
+pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
     for j in 0..l {
         let mut d = a[j * lda + j];
         for k in 0..j {
@@ -300,6 +304,7 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize) -> bool {
         let r = d.sqrt();
         a[j * lda + j] = r;
         let inv = 1.0 / r;
+        inv_diag[j] = inv;
         for i in j + 1..l {
             let mut s = a[j * lda + i];
             for k in 0..j {
@@ -360,37 +365,39 @@ pub fn ldl_semidefinite(a: &mut [f64], l: usize, d: &mut [f64]) {
     }
 }
 
-/// Solve `L z = b` in place (`x` holds b on entry), L the lower triangle of `l` (a factor
-/// from [`cholesky_leading`]; the strict upper triangle is not read): then `|z|^2 = b^T
-/// (L L^T)^-1 b`. Costs `e^2` flops.
-pub fn forward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+/// Solve `L z = b` in place (`x` holds b on entry), L the lower triangle of `l` and
+/// `inv_diag` the reciprocals of its diagonal (both from [`cholesky_leading`]; the strict
+/// upper triangle and the diagonal itself are not read): then `|z|^2 = b^T (L L^T)^-1 b`.
+/// Costs `e^2` flops.
+pub fn forward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVector<f64>) {
     for i in 0..l.nrows() {
         let mut s = x[i];
         for k in 0..i {
             s -= l[(i, k)] * x[k];
         }
-        x[i] = s / l[(i, i)];
+        x[i] = s * inv_diag[i];
     }
 }
 
-/// Solve `L^T x = z` in place (`x` holds z on entry), L as in [`forward_solve_in_place`].
-/// Costs `e^2` flops.
-pub fn backward_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
+/// Solve `L^T x = z` in place (`x` holds z on entry), L and `inv_diag` as in
+/// [`forward_solve_in_place`]. Costs `e^2` flops.
+pub fn backward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVector<f64>) {
     let n = l.nrows();
     for i in (0..n).rev() {
         let mut s = x[i];
         for k in i + 1..n {
             s -= l[(k, i)] * x[k];
         }
-        x[i] = s / l[(i, i)];
+        x[i] = s * inv_diag[i];
     }
 }
 
-/// Solve `L L^T x = b` in place (`x` holds b on entry), L as in [`forward_solve_in_place`]:
-/// [`forward_solve_in_place`], then [`backward_solve_in_place`]. Costs `2 e^2` flops.
-pub fn cholesky_solve_in_place(l: &DMatrix<f64>, x: &mut DVector<f64>) {
-    forward_solve_in_place(l, x);
-    backward_solve_in_place(l, x);
+/// Solve `L L^T x = b` in place (`x` holds b on entry), L and `inv_diag` as in
+/// [`forward_solve_in_place`]: [`forward_solve_in_place`], then
+/// [`backward_solve_in_place`]. Costs `2 e^2` flops.
+pub fn cholesky_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVector<f64>) {
+    forward_solve_in_place(l, inv_diag, x);
+    backward_solve_in_place(l, inv_diag, x);
 }
 
 #[cfg(test)]

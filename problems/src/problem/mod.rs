@@ -118,11 +118,12 @@ impl InternalForceProblem {
         }
         let E = &data.internal_basis;
         let mut gram = E.transpose() * E;
-        let pinv = kernels::cholesky_leading(&mut gram, e).then(|| {
+        let mut inv_diag = vec![0.0; e];
+        let pinv = kernels::cholesky_leading(&mut gram, e, &mut inv_diag).then(|| {
             let mut pinv = vec![0.0; E.nrows() * stride];
             for (row, col) in E.row_iter().zip(pinv.chunks_exact_mut(stride.max(1))) {
                 let mut x = row.transpose();
-                kernels::cholesky_solve_in_place(&gram, &mut x);
+                kernels::cholesky_solve_in_place(&gram, &inv_diag, &mut x);
                 col[..e].copy_from_slice(x.as_slice());
             }
             pinv

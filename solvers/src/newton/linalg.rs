@@ -5,13 +5,14 @@
 use handforce_problems::problem::kernels;
 use nalgebra::{DMatrix, DVector};
 
-/// Overwrite the lower triangle of `a` with its Cholesky factor L (a = L L^T).
-/// Returns `false` (leaving `a` partly overwritten) when `a` is not numerically positive
-/// definite. The strict upper triangle is left untouched. (The one Cholesky loop of
-/// handforce, [`kernels::cholesky_leading`].)
-pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
+/// Overwrite the lower triangle of `a` with its Cholesky factor L (a = L L^T) and
+/// `inv_diag` (length at least that of `a`) with the reciprocals of L's diagonal, for the
+/// triangular solves. Returns `false` (leaving both partly overwritten) when `a` is not
+/// numerically positive definite. The strict upper triangle is left untouched. (The one
+/// Cholesky loop of handforce, [`kernels::cholesky_leading`].)
+pub fn cholesky_in_place(a: &mut DMatrix<f64>, inv_diag: &mut [f64]) -> bool {
     debug_assert_eq!(a.nrows(), a.ncols());
-    kernels::cholesky_leading(a, a.nrows())
+    kernels::cholesky_leading(a, a.nrows(), inv_diag)
 }
 
 pub use kernels::{backward_solve_in_place, cholesky_solve_in_place, forward_solve_in_place};
@@ -41,13 +42,17 @@ mod tests {
         let a = &b * b.transpose() + DMatrix::identity(n, n) * 0.1;
         let rhs = DVector::from_fn(n, |i, _| i as f64 - 2.5);
         let mut l = a.clone();
-        assert!(cholesky_in_place(&mut l));
+        let mut inv = vec![0.0; n];
+        assert!(cholesky_in_place(&mut l, &mut inv));
+        for (i, r) in inv.iter().enumerate() {
+            assert!((r * l[(i, i)] - 1.0).abs() < 1e-15);
+        }
         let mut x = rhs.clone();
-        cholesky_solve_in_place(&l, &mut x);
+        cholesky_solve_in_place(&l, &inv, &mut x);
         assert!((&a * &x - &rhs).norm() < 1e-11 * rhs.norm());
         // the forward half alone: |L^-1 b|^2 = b^T A^-1 b
         let mut z = rhs.clone();
-        forward_solve_in_place(&l, &mut z);
+        forward_solve_in_place(&l, &inv, &mut z);
         assert!((z.norm_squared() - rhs.dot(&x)).abs() < 1e-10 * rhs.dot(&x).abs());
         assert!((quadratic_form(&a, &x) - x.dot(&(&a * &x))).abs() < 1e-10);
     }
@@ -55,8 +60,8 @@ mod tests {
     #[test]
     fn cholesky_rejects_indefinite() {
         let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert!(!cholesky_in_place(&mut a));
+        assert!(!cholesky_in_place(&mut a, &mut [0.0; 2]));
         let mut z = DMatrix::<f64>::zeros(3, 3);
-        assert!(!cholesky_in_place(&mut z));
+        assert!(!cholesky_in_place(&mut z, &mut [0.0; 3]));
     }
 }

@@ -37,6 +37,8 @@ pub struct NewtonWorkspace {
     pub(crate) H: DMatrix<f64>,
     /// Cholesky factor of H (+ shift)
     pub(crate) L: DMatrix<f64>,
+    /// The reciprocals of the diagonal of `L`, for its triangular solves
+    pub(crate) inv_diag: Vec<f64>,
     /// The diagonal shift in `L` (0 when `L` is the factor of H itself)
     pub(crate) shift: f64,
     /// Newton direction -H^-1 g
@@ -65,6 +67,7 @@ impl NewtonWorkspace {
             g: DVector::zeros(e),
             H: DMatrix::zeros(e, e),
             L: DMatrix::zeros(e, e),
+            inv_diag: vec![0.0; e],
             shift: 0.0,
             d: DVector::zeros(e),
             trial: DVector::zeros(e),
@@ -185,7 +188,7 @@ impl NewtonWorkspace {
                     self.L[(i, i)] += shift;
                 }
             }
-            if cholesky_in_place(&mut self.L) {
+            if cholesky_in_place(&mut self.L, &mut self.inv_diag) {
                 break;
             }
             shift = if shift == 0.0 { 1e-12 * scale } else { shift * 100.0 };
@@ -195,7 +198,7 @@ impl NewtonWorkspace {
         }
         self.shift = shift;
         self.d.copy_from(&self.g);
-        cholesky_solve_in_place(&self.L, &mut self.d);
+        cholesky_solve_in_place(&self.L, &self.inv_diag, &mut self.d);
         self.d.neg_mut();
         let lambda2 = -self.g.dot(&self.d);
         if !lambda2.is_finite() {
@@ -297,7 +300,7 @@ impl NewtonWorkspace {
             }
             chords += 1;
             // the chord step z+ = z - H(y)^-1 g(z), on the factor of H(y): p holds L^-1 g(z)
-            backward_solve_in_place(&self.L, &mut self.p);
+            backward_solve_in_place(&self.L, &self.inv_diag, &mut self.p);
             self.trial -= &self.p;
             distance += mu2.sqrt();
             let (v, m2) = self.trial_gradient(problem, value)?;
@@ -316,7 +319,7 @@ impl NewtonWorkspace {
         if !(value.is_finite() && value <= below) {
             return None;
         }
-        forward_solve_in_place(&self.L, &mut self.p);
+        forward_solve_in_place(&self.L, &self.inv_diag, &mut self.p);
         Some((value, self.p.norm_squared()))
     }
 }
