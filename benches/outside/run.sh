@@ -5,6 +5,9 @@
 #   benches/outside/run.sh                 # writes reports/ (the committed report)
 #   benches/outside/run.sh --smoke DIR     # a few instances, harness + score only (CI)
 #
+# It also runs DAQP cold and hot-started on the first 300 paper-ellipse ticks
+# (hot_start.py; reports/daqp-hot-start.jsonl, 3 ticks in the smoke run).
+#
 # Needs python3 (3.11 here) with venv and pip reaching PyPI, and cargo; the `osqp` feature
 # needs cmake. The venv is benches/outside/.venv (re-used; delete it to start afresh).
 # Exit codes: 0 done; 3 the outside solvers could not be installed (no python3, no venv, or
@@ -66,7 +69,19 @@ list=$(instances)
 for format in json clarabel-json qp; do
     "$BIN" export "$list" --format "$format" --out "$DIR/instances" >/dev/null
 done
+# DAQP cold and hot-started along the first ticks of the motion (hot_start.py), judged by score
+hot_start() {
+    local ticks=$1 out=$2
+    rm -rf "$DIR/ticks"
+    for format in clarabel-json qp; do
+        "$BIN" export paper-ellipse --limit "$ticks" --format "$format" --out "$DIR/ticks" >/dev/null
+    done
+    "$VENV/bin/python" "$HERE/hot_start.py" --instances "$DIR/ticks" --out "$out" --repeat "$3"
+    "$BIN" score "$out" --sets paper-ellipse --json >"$DIR/hot-scored.jsonl"
+    "$VENV/bin/python" "$HERE/hot_start.py" --check "$out" "$DIR/hot-scored.jsonl"
+}
 if [[ -n $SMOKE ]]; then
+    hot_start 3 "$DIR/hot-answers.jsonl" 1
     "$VENV/bin/python" "$HERE/harness.py" --instances "$DIR/instances" --out "$DIR/answers.jsonl" --repeat 1
     "$BIN" score "$DIR/answers.jsonl" --sets "$list" --json >"$DIR/scored.jsonl"
     # every solver that installed answered every instance, and the answers were judged
@@ -76,5 +91,6 @@ if [[ -n $SMOKE ]]; then
 fi
 "$VENV/bin/python" "$HERE/harness.py" --instances "$DIR/instances" --out reports/outside-answers.jsonl --repeat 3
 echo "outside: harness done after $((SECONDS - t0)) s"
+hot_start 300 reports/daqp-hot-start.jsonl 5
 cargo run --release --quiet --features osqp -- report --external reports/outside-answers.jsonl --out reports
 echo "outside: report written to reports/ in $((SECONDS - t0)) s"
