@@ -79,11 +79,12 @@ fn hash_hex(parts: &[&[u8]]) -> String {
     format!("{:016x}", h.finish())
 }
 
-/// Whether the recorded forces are computed with fused multiply-adds on this machine.
+/// Whether the recorded forces are computed with fused multiply-adds on this machine (the
+/// kernels' own dispatch test, [`kernels::avx2_fma`](handforce_problems::problem::kernels::avx2_fma)).
 fn fma() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("fma")
+        handforce_problems::problem::kernels::avx2_fma()
     }
     #[cfg(not(target_arch = "x86_64"))]
     {

@@ -188,7 +188,7 @@ impl InternalForceProblem {
     pub fn value(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            if super::kernels::avx2_fma() {
                 // SAFETY: the CPU supports the features the function is compiled for.
                 return unsafe { self.value_avx2(y, ws) };
             }
@@ -261,8 +261,8 @@ impl InternalForceProblem {
     /// semidefinite (phi is convex and increasing, every sigma convex in x), so it factors as
     /// `hess_x V_c = U_c D_c U_c^T` (U unit lower triangular, D >= 0 diagonal:
     /// [`kernels::ldl_semidefinite`](super::kernels::ldl_semidefinite)); the rows `B_c =
-    /// D_c^(1/2) U_c^T E_c` (and `sqrt(phi'' rho^2) E_h` for a tendon) are stacked into B and `hess V = B^T B` is one product
-    /// ([`kernels::syrk_lower`](super::kernels::syrk_lower)). Likewise `x = f_p + E y` and
+    /// D_c^(1/2) U_c^T E_c` (and `sqrt(phi'' rho^2) E_h` for a tendon) are stacked into B and
+    /// `hess V = B^T B` is one product ([`kernels::syrk_lower`](super::kernels::syrk_lower)). Likewise `x = f_p + E y` and
     /// `grad V = E^T grad_x V` are one product each over the stacked rows. With n =
     /// [`Self::stacked_len`] rows, l_c the rows of contact c and e = [`Self::dim`], a call
     /// costs about `n e (e + 1) + 4 n e + sum_c l_c (l_c + 1) e` flops
@@ -292,7 +292,7 @@ impl InternalForceProblem {
     ) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            if super::kernels::avx2_fma() {
                 // SAFETY: the CPU supports the features the function is compiled for.
                 return unsafe { self.local_derivatives_avx2::<HESS>(y, ws, g) };
             }

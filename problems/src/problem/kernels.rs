@@ -1,6 +1,8 @@
-//! The dense kernels of the Hessian assembly: a semidefinite Cholesky of one contact's
-//! small local Hessian, and the rank-k update `H = B^T B` (BLAS `syrk`) over the stacked,
-//! scaled rows `B` of every contact and tendon. They write into caller-owned storage and
+//! The dense kernels of the evaluation and the Newton system: the square-root-free
+//! factorisation `U D U^T` of one contact's small local Hessian, the rank-k update `H = B^T
+//! B` (BLAS `syrk`) over the stacked, scaled rows `B` of every contact and tendon, the
+//! matrix-vector product of the gather and the warm-start projection, and the Cholesky
+//! factorisation with its triangular solves. They write into caller-owned storage and
 //! allocate nothing.
 //!
 //! `syrk` is written here rather than taken from nalgebra or faer because neither fits the
@@ -11,12 +13,22 @@
 //! `B` is kept **row-major with padded rows** ([`padded`]: e rounded up to a multiple of 4,
 //! the zeros after column e never read into the result): one stacked row of forces is one
 //! contiguous run of whole 4-double vectors, so that the contact kernel writes a row of
-//! `L_c^T E_c` with vector stores, and `syrk` is an outer-product kernel: a 16 x 2 tile of
+//! `D_c^(1/2) U_c^T E_c` with vector stores, and `syrk` is an outer-product kernel: a 16 x 2 tile of
 //! `H` stays in 8 vector registers while every row of `B` streams past it once (4 vector
 //! loads and 2 broadcasts feed 8 multiply-adds, no horizontal sums). On x86-64 with AVX2 and
-//! FMA (detected at run time) the same loop is compiled with those instructions.
+//! FMA (detected at run time, [`avx2_fma`]) the same loop is compiled with those
+//! instructions.
 
 use nalgebra::{DMatrix, DVector};
+
+/// Whether this CPU has AVX2 and FMA, the features every `_avx2` variant of handforce's
+/// kernels and evaluator is compiled for (run-time detection; std caches the answer): where
+/// it holds, the syrk's multiply-adds are fused.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
 
 /// The row stride of the row-major kernels for `e` columns: `e` rounded up to a multiple
 /// of 4 (one AVX vector of doubles).
@@ -57,7 +69,7 @@ pub fn syrk_lower(rows: &[f64], stride: usize, h: &mut DMatrix<f64>) {
     assert!(rows.len().is_multiple_of(stride), "syrk_lower: rows must be whole rows of the stride");
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if avx2_fma() {
             // SAFETY: the CPU supports the features the function is compiled for.
             unsafe { syrk_avx2(rows, stride, h.as_mut_slice(), e) };
             return;
@@ -174,9 +186,10 @@ mod avx {
 /// stride `stride` (a multiple of 4, at least `y.len()`; the entries of a column after row
 /// `y.len()` are not read into `y`), with `c_k` the k-th item of `coefficients` (the
 /// columns after its last item are not read): a matrix-vector product added to `y`, each
-/// entry summed from its value on entry in the order of k. Sixteen entries of `y` at a time stay in registers
-/// while every column streams past; on x86-64 with AVX2 and FMA (detected at run time) the
-/// loop is compiled with those instructions, without fused multiply-adds (the same bits).
+/// entry summed from its value on entry in the order of k. Sixteen entries of `y` at a time
+/// stay in registers while every column streams past; on x86-64 with AVX2 and FMA (detected
+/// at run time) the loop is compiled with those instructions, without fused multiply-adds
+/// (the same bits).
 /// Costs `2 n e` flops for n columns and e = `y.len()`.
 ///
 /// ```
@@ -199,7 +212,7 @@ pub fn add_columns(a: &[f64], stride: usize, coefficients: impl Iterator<Item = 
     assert!(a.len().is_multiple_of(stride), "add_columns: a must be whole columns of the stride");
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if avx2_fma() {
             // SAFETY: the CPU supports the features the function is compiled for.
             unsafe { add_columns_avx2(a, stride, coefficients, y) };
             return;

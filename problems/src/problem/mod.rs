@@ -79,7 +79,7 @@ pub struct InternalForceProblem {
     /// The pseudo-inverse `E^+ = (E^T E)^-1 E^T` (e x N), the warm-start projection's
     /// operator, from the Cholesky factor of `E^T E` (`None` when that is numerically
     /// singular): column-major, each column padded with zeros to [`kernels::padded`]`(e)`
-    /// doubles ([`kernels::combine_columns`]).
+    /// doubles ([`kernels::add_columns`]).
     pinv: Option<Vec<f64>>,
 }
 

@@ -273,7 +273,7 @@ impl NewtonInfo {
 /// ```text
 /// F = n e (e + 1)            H = B^T B, the rank-n update (syrk, lower triangle)
 ///   + 4 n e                  x = f_p + E y and g = E^T grad_x V
-///   + sum_c l_c (l_c + 1) e  B_c = L_c^T E_c, the scaled contact rows
+///   + sum_c l_c (l_c + 1) e  B_c = D_c^(1/2) U_c^T E_c, the scaled contact rows
 ///   + e^3 / 3 + 2 e^2        Cholesky of H and the two triangular solves
 ///   + 2 n e                  one line-search value (x = f_p + E y at the trial point)
 /// ```

@@ -21,10 +21,10 @@ pub(crate) const MAX_CONTRACTION: f64 = 0.25;
 /// factor of H ([`NewtonWorkspace::full_step`]).
 pub(crate) const MAX_CHORD_STEPS: usize = 3;
 
-/// The cold start's continuation margin as a fraction of the start's worst violation
-/// ([`NewtonWorkspace::cold_start`]). Measured on every built-in set (cold newton-ls, median
-/// iterations at 0.2 / 0.3 / 0.5 / 0.7 / 1.0): 0.5 is the best or within one iteration of
-/// it on each, and paper-ellipse goes from 17 to 11.
+/// The cold start's continuation margin as a fraction of the start's worst violation (the
+/// cold start of [`NewtonWorkspace`]). Measured on every built-in set (cold newton-ls,
+/// median iterations at 0.2 / 0.3 / 0.5 / 0.7 / 1.0): 0.5 is the best or within one
+/// iteration of it on each, and paper-ellipse goes from 17 to 11.
 pub const CONTINUATION_FRACTION: f64 = 0.5;
 
 /// Scratch for one problem structure (dimension e and contact/tendon layout).
