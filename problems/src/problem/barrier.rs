@@ -12,6 +12,8 @@
 //!
 //! `phi` is convex, increasing and twice continuously differentiable on all of R.
 
+use super::lanes::{Lanes, Simd};
+
 /// Value, first and second derivative of the barrier at one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BarrierValue {
@@ -54,20 +56,28 @@ impl Barrier {
         self.kappa
     }
 
-    /// phi(s), phi'(s), phi''(s).
+    /// phi(s), phi'(s), phi''(s) (one lane of [`Self::eval_lanes`]).
     #[inline]
     pub fn eval(&self, s: f64) -> BarrierValue {
-        if s < -self.kappa {
-            let inv = 1.0 / s;
-            let inv2 = inv * inv;
-            BarrierValue { value: 0.5 * inv2, slope: -inv2 * inv, curvature: 3.0 * inv2 * inv2 }
-        } else {
-            BarrierValue {
-                value: (self.a * s + self.b) * s + self.c,
-                slope: 2.0 * self.a * s + self.b,
-                curvature: 2.0 * self.a,
-            }
-        }
+        let (value, slope, curvature) = self.eval_lanes(Lanes::splat(s));
+        BarrierValue { value: value.lane(0), slope: slope.lane(0), curvature: curvature.lane(0) }
+    }
+
+    /// `(phi, phi', phi'')` in every lane: both pieces are computed and each lane keeps its
+    /// own (`1/(2 s^2)` below `-kappa`, the quadratic extension from there), so that W
+    /// constraints share one division.
+    #[inline(always)]
+    pub fn eval_lanes<S: Simd>(&self, s: S) -> (S, S, S) {
+        let inside = s.lt(S::splat(-self.kappa));
+        let inv = S::splat(1.0) / s;
+        let inv2 = inv * inv;
+        let (a, b, c) = (S::splat(self.a), S::splat(self.b), S::splat(self.c));
+        let two_a = S::splat(2.0) * a;
+        (
+            S::select(inside, S::splat(0.5) * inv2, (a * s + b) * s + c),
+            S::select(inside, -inv2 * inv, two_a * s + b),
+            S::select(inside, S::splat(3.0) * inv2 * inv2, two_a),
+        )
     }
 
     /// phi(s) only.

@@ -6,11 +6,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::barrier::Barrier;
+use super::lanes::{Lanes, Simd};
+use super::local::{contact_group, tendon_group, Local, Out, CONTACT_ROWS, MAX_BLOCK};
 use super::{ConstraintKind, ContactBlock, InternalForceProblem, TightLimit};
-
-/// Most rows of one contact block: 3 force and 3 moment components
-/// ([`crate::bounds::MAX_CONTACT_COMPONENTS`] each).
-const MAX_BLOCK: usize = 2 * crate::bounds::MAX_CONTACT_COMPONENTS;
 
 /// Scratch space for [`InternalForceProblem`] evaluations; build once, reuse for every call.
 #[derive(Debug, Clone)]
@@ -23,6 +21,9 @@ pub struct CostWorkspace {
     /// [`InternalForceProblem::constraint_values`], in the order of
     /// [`InternalForceProblem::constraint_kinds`].
     sigma: Vec<f64>,
+    /// The barrier terms `w phi` of every constraint at the `y` of the last local pass
+    /// (`value_grad`, `value_grad_hess`), in the same order, summed in that order into V.
+    terms: Vec<f64>,
     /// The stacked, scaled rows `B` with `hess V = B^T B`: stacked length x e, row-major
     /// with the problem's padded row stride ([`super::kernels::padded`]).
     B: Vec<f64>,
@@ -42,6 +43,7 @@ impl CostWorkspace {
     pub fn fits(&self, problem: &InternalForceProblem) -> bool {
         self.x.len() == problem.stacked_len()
             && self.sigma.len() == problem.num_constraints()
+            && self.terms.len() == problem.num_constraints()
             && self.B.len() == problem.stacked_rows.len()
             && self.layout.len() == problem.blocks.len()
             && self.layout.iter().zip(problem.blocks.iter()).all(|(&l, b)| l == b.len())
@@ -90,6 +92,7 @@ impl InternalForceProblem {
             x: DVector::zeros(n),
             gl: DVector::zeros(n),
             sigma: vec![0.0; self.num_constraints()],
+            terms: vec![0.0; self.num_constraints()],
             B: vec![0.0; self.stacked_rows.len()],
             layout: self.blocks.iter().map(ContactBlock::len).collect(),
             continuation: None,
@@ -282,8 +285,9 @@ impl InternalForceProblem {
 
     /// The local pass shared by [`Self::value_grad`] and [`Self::value_grad_hess`]: gathers
     /// `x = f_p + E y`, returns V and writes `grad_x V` of every stacked row into `ws.gl`;
-    /// with `HESS`, also the scaled rows `B` (`hess V = B^T B`). Each contact block goes
-    /// through [`contact_block`] compiled for its number of rows.
+    /// with `HESS`, also the scaled rows `B` (`hess V = B^T B`). The contacts and tendons go
+    /// through the lanes of [`local`](super::local), W of one shape at a time, each contact
+    /// group compiled for its number of rows.
     fn local_derivatives<const HESS: bool>(
         &self,
         y: &DVector<f64>,
@@ -297,7 +301,7 @@ impl InternalForceProblem {
                 return unsafe { self.local_derivatives_avx2::<HESS>(y, ws, g) };
             }
         }
-        self.local_pass::<HESS>(y, ws, g)
+        self.local_pass::<HESS, Lanes>(y, ws, g)
     }
 
     /// [`Self::local_pass`] compiled with AVX2 (the same operations in the same order: no
@@ -310,55 +314,47 @@ impl InternalForceProblem {
         ws: &mut CostWorkspace,
         g: &mut DVector<f64>,
     ) -> f64 {
-        self.local_pass::<HESS>(y, ws, g)
+        self.local_pass::<HESS, super::lanes::Avx>(y, ws, g)
     }
 
     /// The body of [`Self::local_derivatives`].
     #[inline(always)]
-    fn local_pass<const HESS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace, g: &mut DVector<f64>) -> f64 {
+    fn local_pass<const HESS: bool, S: Simd>(
+        &self,
+        y: &DVector<f64>,
+        ws: &mut CostWorkspace,
+        g: &mut DVector<f64>,
+    ) -> f64 {
         self.gather(y, ws);
         let at = Local {
             eps2: self.data.norm_smoothing * self.data.norm_smoothing,
             phi: ws.continuation.unwrap_or(self.barrier),
             stride: super::kernels::padded(self.dim()),
+            x: ws.x.as_slice(),
+            rows: &self.stacked_rows,
+            tendon_offset: self.tendon_offset,
+            tendon_terms: CONTACT_ROWS * self.blocks.len(),
         };
-        let mut sum = Sums { v: 0.0, worst: f64::NEG_INFINITY };
-        for b in &self.blocks {
-            match b.len() {
-                1 => contact_block::<1, HESS>(self, b, ws, &at, &mut sum),
-                2 => contact_block::<2, HESS>(self, b, ws, &at, &mut sum),
-                3 => contact_block::<3, HESS>(self, b, ws, &at, &mut sum),
-                4 => contact_block::<4, HESS>(self, b, ws, &at, &mut sum),
-                5 => contact_block::<5, HESS>(self, b, ws, &at, &mut sum),
-                _ => contact_block::<MAX_BLOCK, HESS>(self, b, ws, &at, &mut sum),
-            }
+        let mut out = Out { gl: ws.gl.as_mut_slice(), terms: &mut ws.terms, B: &mut ws.B };
+        let mut worst = S::splat(f64::NEG_INFINITY);
+        for group in &self.contact_groups {
+            let w = match group.len() {
+                1 => contact_group::<S, 1, HESS>(group, &at, &mut out),
+                2 => contact_group::<S, 2, HESS>(group, &at, &mut out),
+                3 => contact_group::<S, 3, HESS>(group, &at, &mut out),
+                4 => contact_group::<S, 4, HESS>(group, &at, &mut out),
+                5 => contact_group::<S, 5, HESS>(group, &at, &mut out),
+                _ => contact_group::<S, MAX_BLOCK, HESS>(group, &at, &mut out),
+            };
+            worst = worst.max(w);
         }
-        let (t0, stride) = (self.tendon_offset, at.stride);
-        for (h, lim) in self.data.tendons.iter().enumerate() {
-            let t = ws.x[t0 + h];
-            let mut d1 = 0.0;
-            let mut d2 = 0.0;
-            for (row, w) in lim.table_two().iter().zip(lim.weights.iter()) {
-                let s = row.at(t);
-                sum.worst = sum.worst.max(s);
-                let p = at.phi.eval(s);
-                sum.v += w * p.value;
-                d1 += w * p.slope * row.rho;
-                d2 += w * p.curvature * row.rho * row.rho;
-            }
-            ws.gl[t0 + h] = d1;
-            if HESS {
-                let r = d2.max(0.0).sqrt();
-                let k = (t0 + h) * stride;
-                let (dst, src) = (&mut ws.B[k..k + stride], &self.stacked_rows[k..k + stride]);
-                for (d, s) in dst.iter_mut().zip(src) {
-                    *d = r * s;
-                }
-            }
+        for group in &self.tendon_groups {
+            worst = worst.max(tendon_group::<S, HESS>(group, &at, &mut out));
         }
-        ws.worst = sum.worst;
+        ws.worst = worst.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w));
+        let v = ws.terms.iter().fold(0.0, |v, t| v + t);
         self.scatter_gradient(ws, g);
-        sum.v
+        v
     }
 
     /// Objective, worst violation and smallest margin at `y` (allocating convenience).
@@ -376,121 +372,6 @@ impl InternalForceProblem {
     }
 }
 
-/// What every contact block of one local pass shares.
-struct Local {
-    /// `eps^2` of `||x||_eps`.
-    eps2: f64,
-    /// The barrier of the pass.
-    phi: Barrier,
-    /// The row stride of `B` and of the problem's row-major rows of E.
-    stride: usize,
-}
-
-/// The running sums of one local pass: V and the largest sigma or nu.
-struct Sums {
-    v: f64,
-    worst: f64,
-}
-
-/// One contact block of [`InternalForceProblem::local_derivatives`], for blocks of `L`
-/// rows (`L` = `b.len()`, at most [`MAX_BLOCK`]), so that its small loops are unrolled and
-/// its local Hessian lives in registers: adds the block's barrier terms to `sum`, writes
-/// `grad_x V` of its rows into `ws.gl` and, with `HESS`, its rows `D_c^(1/2) U_c^T E_c` of
-/// `B`.
-///
-/// For each row of Table I, `grad sigma = alpha f / ||f||_eps + beta m / ||m||_eps + gamma
-/// e_normal`; the local Hessian is `sum w (phi'' grad sigma grad sigma^T + phi' hess sigma)`,
-/// with `hess ||x||_eps = (I - x x^T / ||x||_eps^2) / ||x||_eps` for the force and the moment
-/// part ([`InternalForceProblem::value_grad_hess`]).
-#[inline(always)]
-fn contact_block<const L: usize, const HESS: bool>(
-    p: &InternalForceProblem,
-    b: &ContactBlock,
-    ws: &mut CostWorkspace,
-    at: &Local,
-    sum: &mut Sums,
-) {
-    debug_assert_eq!(b.len(), L);
-    let off = b.offset;
-    let x: [f64; L] = ws.x.as_slice()[off..off + L].try_into().expect("block of L rows");
-    let (nf, nm) = block_norms(b, &x, at.eps2);
-    let nfo = b.n_force;
-    let inf = if nf > 0.0 { 1.0 / nf } else { 0.0 };
-    let inm = if nm > 0.0 { 1.0 / nm } else { 0.0 };
-    let mut gl = [0.0f64; L];
-    // the local Hessian, column-major L x L (lower triangle), then its factor
-    let mut hl = [0.0f64; MAX_BLOCK * MAX_BLOCK];
-    let mut c_force = 0.0; // sum w phi' alpha: multiplies hess ||f||_eps
-    let mut c_moment = 0.0; // sum w phi' beta: multiplies hess ||m||_eps
-    for (row, w) in b.table.iter().zip(b.weights.iter()) {
-        let s = row.at(nf, nm, x[b.normal]);
-        sum.worst = sum.worst.max(s);
-        let ph = at.phi.eval(s);
-        sum.v += w * ph.value;
-        let ds = w * ph.slope;
-        let (ga, gb) = (row.alpha * inf, row.beta * inm);
-        let mut grad = [0.0f64; L];
-        for j in 0..L {
-            grad[j] = if j < nfo { ga } else { gb } * x[j];
-        }
-        grad[b.normal] += row.gamma;
-        for j in 0..L {
-            gl[j] += ds * grad[j];
-        }
-        if HESS {
-            let dds = w * ph.curvature;
-            for j in 0..L {
-                let dj = dds * grad[j];
-                for k in j..L {
-                    hl[j * L + k] += dj * grad[k];
-                }
-            }
-        }
-        c_force += ds * row.alpha;
-        c_moment += ds * row.beta;
-    }
-    ws.gl.as_mut_slice()[off..off + L].copy_from_slice(&gl);
-    if !HESS {
-        return;
-    }
-    if nf > 0.0 && c_force != 0.0 {
-        add_norm_hessian(&mut hl, L, &x, 0, nfo, nf, c_force);
-    }
-    if nm > 0.0 && c_moment != 0.0 {
-        add_norm_hessian(&mut hl, L, &x, nfo, b.n_moment, nm, c_moment);
-    }
-    // hl = U D U^T; the block's rows of B are D^(1/2) U^T E_c
-    let mut sd = [0.0f64; MAX_BLOCK];
-    super::kernels::ldl_semidefinite(&mut hl[..L * L], L, &mut sd[..L]);
-    for v in &mut sd[..L] {
-        *v = v.sqrt();
-    }
-    // B_c = D^(1/2) U^T E_c, four columns at a time: row k is sqrt(d_k) (E_c[k] + sum_{i > k}
-    // U[i][k] E_c[i])
-    let stride = at.stride;
-    let ec = &p.stacked_rows[off * stride..(off + L) * stride];
-    let bc = &mut ws.B[off * stride..(off + L) * stride];
-    for c0 in (0..stride).step_by(4) {
-        let mut er = [[0.0f64; 4]; L];
-        for (i, r) in er.iter_mut().enumerate() {
-            r.copy_from_slice(&ec[i * stride + c0..i * stride + c0 + 4]);
-        }
-        for k in 0..L {
-            let mut s = er[k];
-            for i in k + 1..L {
-                let f = hl[k * L + i];
-                for l in 0..4 {
-                    s[l] += f * er[i][l];
-                }
-            }
-            for v in &mut s {
-                *v *= sd[k];
-            }
-            bc[k * stride + c0..k * stride + c0 + 4].copy_from_slice(&s);
-        }
-    }
-}
-
 /// `||f||_eps` and `||m||_eps` of one block (the moment norm is 0 when there is no moment).
 #[inline]
 fn block_norms(b: &ContactBlock, x: &[f64], eps2: f64) -> (f64, f64) {
@@ -503,17 +384,52 @@ fn block_norms(b: &ContactBlock, x: &[f64], eps2: f64) -> (f64, f64) {
     (sf.sqrt(), nm)
 }
 
-/// The lower triangle of hl[range, range] += c (I - x x^T / n^2) / n for the sub-vector
-/// x[start..start+len] with norm n; `hl` is column-major `l x l`.
-#[inline]
-fn add_norm_hessian(hl: &mut [f64], l: usize, x: &[f64], start: usize, len: usize, n: f64, c: f64) {
-    let inv = 1.0 / n;
-    let inv3 = inv * inv * inv;
-    for j in start..start + len {
-        hl[j * l + j] += c * inv;
-        let cj = c * x[j] * inv3;
-        for k in j..start + len {
-            hl[j * l + k] -= cj * x[k];
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::synthetic::{synthetic_problem, SyntheticShape};
+
+    /// The local pass gives the same bits through both implementations of the lanes (the
+    /// array every CPU runs and the AVX vector): V, g and H, and V and g alone, on the
+    /// built-in sets and on synthetic problems of every block shape (point, soft-finger and
+    /// line contacts, groups of one to six), at points inside the limits and outside them.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn array_and_avx_lanes_give_the_same_bits() {
+        if !super::super::kernels::avx2_fma() {
+            return;
         }
+        let mut problems: Vec<InternalForceProblem> = (crate::sets::SPHERE3.load)().unwrap();
+        problems.truncate(20);
+        problems.extend((crate::sets::FINGER.load)().unwrap().into_iter().take(20));
+        for (seed, contacts, moments, tendons) in [(1, 1, 0, 1), (2, 5, 1, 3), (3, 6, 2, 9), (4, 9, 3, 4), (5, 3, 2, 0)]
+        {
+            let shape = SyntheticShape { contacts, moments, tendons, free: 7, norm_smoothing: 1e-3 };
+            problems.push(synthetic_problem(seed, shape));
+        }
+        let mut checked = 0;
+        for p in &problems {
+            let e = p.dim();
+            let centre = p.centre_start();
+            for y in [centre.clone(), &centre * 0.5, DVector::from_fn(e, |i, _| 3.0 * (i as f64 - 1.5))] {
+                let (mut ws_a, mut ws_b) = (p.workspace(), p.workspace());
+                let (mut g_a, mut g_b) = (DVector::zeros(e), DVector::zeros(e));
+                // SAFETY: the CPU has AVX2 and FMA.
+                let v_a = unsafe { p.local_derivatives_avx2::<true>(&y, &mut ws_a, &mut g_a) };
+                let v_b = p.local_pass::<true, Lanes>(&y, &mut ws_b, &mut g_b);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(v_a.to_bits(), v_b.to_bits(), "{}: V", p.name());
+                assert_eq!(bits(g_a.as_slice()), bits(g_b.as_slice()), "{}: g", p.name());
+                assert_eq!(bits(&ws_a.B), bits(&ws_b.B), "{}: B", p.name());
+                assert_eq!(ws_a.worst.to_bits(), ws_b.worst.to_bits(), "{}: margin", p.name());
+                // SAFETY: as above.
+                let v_a = unsafe { p.local_derivatives_avx2::<false>(&y, &mut ws_a, &mut g_a) };
+                let v_b = p.local_pass::<false, Lanes>(&y, &mut ws_b, &mut g_b);
+                assert_eq!(v_a.to_bits(), v_b.to_bits(), "{}: V without H", p.name());
+                assert_eq!(bits(g_a.as_slice()), bits(g_b.as_slice()), "{}: g without H", p.name());
+                checked += 1;
+            }
+        }
+        assert!(checked >= 100, "{checked} points");
     }
 }

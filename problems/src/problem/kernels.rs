@@ -1,9 +1,9 @@
 //! The dense kernels of the evaluation and the Newton system: the square-root-free
-//! factorisation `U D U^T` of one contact's small local Hessian, the rank-k update `H = B^T
-//! B` (BLAS `syrk`) over the stacked, scaled rows `B` of every contact and tendon, the
-//! matrix-vector product of the gather and the warm-start projection, and the Cholesky
-//! factorisation with its triangular solves. They write into caller-owned storage and
-//! allocate nothing.
+//! factorisation `U D U^T` of the small local Hessians of W contacts at once (one per lane
+//! of a [`Simd`] type), the rank-k update `H = B^T B` (BLAS `syrk`) over the stacked, scaled
+//! rows `B` of every contact and tendon, the matrix-vector product of the gather and the
+//! warm-start projection, and the Cholesky factorisation with its triangular solves. They
+//! write into caller-owned storage and allocate nothing.
 //!
 //! `syrk` is written here rather than taken from nalgebra or faer because neither fits the
 //! solve at these sizes (B is 75 x 15 on `paper-ellipse`): nalgebra's `gemm_tr` is a
@@ -20,6 +20,8 @@
 //! instructions.
 
 use nalgebra::{DMatrix, DVector};
+
+use super::lanes::Simd;
 
 /// Whether this CPU has AVX2 and FMA, the features every `_avx2` variant of handforce's
 /// kernels and evaluator is compiled for (run-time detection; std caches the answer): where
@@ -330,13 +332,14 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 }
 
 /// The square-root-free factorisation `a = U D U^T` of the symmetric positive semidefinite
-/// `l x l` matrix `a` (column-major, `a.len() >= l * l`), U unit lower triangular: the
-/// strict lower triangle of `a` becomes that of U (its diagonal and upper triangle are not
-/// read back) and `d[j]` the pivots. A pivot at or below `1e-13 max_i a_ii` (the rounding
-/// of an exact zero) is taken as 0, with a zero column of U, so a singular `a` factors too;
-/// a pivot that is not finite is NaN. A factor of `a` is then `U D^(1/2)`. `l` is at most 6
-/// here (3 force and 3 moment components of one contact), and `l` a constant where this is
-/// inlined, so that its loops unroll.
+/// `l x l` matrix `a` (column-major, `a.len() >= l * l`), U unit lower triangular, in each
+/// lane of a [`Simd`] type (W matrices at once, each factored as it would be alone): the strict
+/// lower triangle of `a` becomes that of U (its diagonal and upper triangle are not read
+/// back) and `d[j]` the pivots. A pivot at or below `1e-13 max_i a_ii` (the rounding of an
+/// exact zero) is taken as 0, with a zero column of U, so a singular `a` factors too; a pivot
+/// that is not finite is NaN. A factor of `a` is then `U D^(1/2)`. `l` is at most 6 here (3
+/// force and 3 moment components of one contact), and `l` a constant where this is inlined,
+/// so that its loops unroll.
 ///
 /// Against a Cholesky factorisation, the only operation on the path from one pivot to the
 /// next is a division (`1 / d_j`, then multiplications), where Cholesky has a square root
@@ -345,34 +348,41 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 ///
 /// ```
 /// use handforce_problems::problem::kernels::ldl_semidefinite;
+/// use handforce_problems::problem::lanes::{Lanes, Simd};
 /// // rank one: [1 2; 2 4] = [1; 2] [1 2], column-major: U = [1 0; 2 1], d = (1, 0)
-/// let (mut a, mut d) = ([1.0, 2.0, 2.0, 4.0], [0.0; 2]);
-/// ldl_semidefinite(&mut a, 2, &mut d);
-/// assert_eq!((a[1], d[0], d[1]), (2.0, 1.0, 0.0));
+/// let mut a = [1.0, 2.0, 2.0, 4.0].map(Lanes::splat);
+/// let mut d = [Lanes::splat(0.0); 2];
+/// ldl_semidefinite::<_, 2>(&mut a, &mut d);
+/// assert_eq!((a[1].lane(0), d[0].lane(0), d[1].lane(0)), (2.0, 1.0, 0.0));
 /// ```
 #[inline(always)]
-pub fn ldl_semidefinite(a: &mut [f64], l: usize, d: &mut [f64]) {
-    let tol = 1e-13 * (0..l).fold(0.0f64, |m, i| m.max(a[i * l + i].abs()));
-    for j in 0..l {
+pub fn ldl_semidefinite<S: Simd, const L: usize>(a: &mut [S], d: &mut [S]) {
+    let (a, d) = (&mut a[..L * L], &mut d[..L]);
+    let zero = S::splat(0.0);
+    let tol = S::splat(1e-13) * (0..L).fold(zero, |m, i| m.max(a[i * L + i].abs()));
+    // (every loop runs over 0..L, the triangle chosen by conditions on constants, so that
+    // the compiler unrolls them all and keeps the factor in registers)
+    for j in 0..L {
         // the Schur complement's column j (right-looking: the earlier pivots are subtracted)
-        let dj = a[j * l + j];
-        if dj > tol && dj.is_finite() {
-            d[j] = dj;
-            let inv = 1.0 / dj;
-            for k in j + 1..l {
+        let dj = a[j * L + j];
+        let finite = dj.finite();
+        let ok = S::and(dj.gt(tol), finite);
+        d[j] = S::select(ok, dj, S::select(finite, zero, S::splat(f64::NAN)));
+        let inv = S::splat(1.0) / dj;
+        for k in 0..L {
+            if k > j {
                 // a[k][j] unscaled times U[k][j]: the update of column k
-                let ukj = a[j * l + k] * inv;
-                for i in k..l {
-                    a[k * l + i] -= a[j * l + i] * ukj;
+                let ukj = a[j * L + k] * inv;
+                for i in 0..L {
+                    if i >= k {
+                        a[k * L + i] = S::select(ok, a[k * L + i] - a[j * L + i] * ukj, a[k * L + i]);
+                    }
                 }
             }
-            for i in j + 1..l {
-                a[j * l + i] *= inv;
-            }
-        } else {
-            d[j] = if dj.is_finite() { 0.0 } else { f64::NAN };
-            for i in j + 1..l {
-                a[j * l + i] = 0.0;
+        }
+        for i in 0..L {
+            if i > j {
+                a[j * L + i] = S::select(ok, a[j * L + i] * inv, zero);
             }
         }
     }
@@ -416,6 +426,7 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVect
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::problem::lanes::{Lanes, Simd};
 
     #[test]
     fn syrk_matches_the_product_at_odd_and_even_sizes() {
@@ -446,28 +457,32 @@ mod tests {
     }
 
     #[test]
-    fn semidefinite_factor_reproduces_the_matrix() {
-        // PD, rank-deficient (rank 2 in 4), zero, and rank one with a zero first pivot
+    fn semidefinite_factor_reproduces_the_matrix_in_each_lane() {
+        // PD, rank-deficient (rank 2 in 4), zero, and rank one with a zero first pivot: one
+        // matrix per lane, factored together
         let v = DMatrix::from_fn(4, 2, |i, j| (i as f64 + 1.0) * if j == 0 { 1.0 } else { -0.5 } + j as f64);
         let pd = DMatrix::from_fn(4, 4, |i, j| if i == j { 2.0 } else { 0.3 });
         let w = DMatrix::from_column_slice(4, 1, &[0.0, 1.0, -2.0, 0.5]);
-        for a in [pd, &v * v.transpose(), DMatrix::zeros(4, 4), &w * w.transpose()] {
-            let mut f = a.clone();
-            let mut d = [7.0; 4];
-            ldl_semidefinite(f.as_mut_slice(), 4, &mut d);
-            assert!(d.iter().all(|&p| p >= 0.0), "{d:?}");
+        let mats = [pd, &v * v.transpose(), DMatrix::zeros(4, 4), &w * w.transpose()];
+        let mut f: Vec<Lanes> = (0..16).map(|k| Lanes::from_fn(|l| mats[l].as_slice()[k])).collect();
+        let mut d = [Lanes::splat(7.0); 4];
+        ldl_semidefinite::<_, 4>(&mut f, &mut d);
+        for (l, a) in mats.iter().enumerate() {
+            let dl: Vec<f64> = d.iter().map(|p| p.lane(l)).collect();
+            assert!(dl.iter().all(|&p| p >= 0.0), "lane {l}: {dl:?}");
             let u = DMatrix::from_fn(4, 4, |i, j| match i.cmp(&j) {
-                std::cmp::Ordering::Greater => f[(i, j)],
+                std::cmp::Ordering::Greater => f[j * 4 + i].lane(l),
                 std::cmp::Ordering::Equal => 1.0,
                 std::cmp::Ordering::Less => 0.0,
             });
-            let back = &u * DMatrix::from_diagonal(&DVector::from_column_slice(&d)) * u.transpose();
-            assert!((back - &a).abs().max() <= 1e-12 * a.abs().max().max(1.0), "{a}");
+            let back = &u * DMatrix::from_diagonal(&DVector::from_column_slice(&dl)) * u.transpose();
+            assert!((back - a).abs().max() <= 1e-12 * a.abs().max().max(1.0), "lane {l}: {a}");
         }
-        // a non-finite pivot is NaN
-        let mut a = [f64::INFINITY, 0.0, 0.0, 1.0];
-        let mut d = [0.0; 2];
-        ldl_semidefinite(&mut a, 2, &mut d);
-        assert!(d[0].is_nan());
+        // a non-finite pivot is NaN, in its lane only
+        let mut a = [Lanes([f64::INFINITY, 1.0, 1.0, 1.0]), Lanes::splat(0.0), Lanes::splat(0.0), Lanes::splat(1.0)];
+        let mut d = [Lanes::splat(0.0); 2];
+        ldl_semidefinite::<_, 2>(&mut a, &mut d);
+        assert!(d[0].lane(0).is_nan());
+        assert_eq!(&d[0].to_array()[1..], &[1.0; 3]);
     }
 }

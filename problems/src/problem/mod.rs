@@ -18,12 +18,14 @@ pub mod barrier;
 pub mod conic;
 pub mod instance;
 pub mod kernels;
+pub mod lanes;
 pub mod solver;
 pub mod synthetic;
 
 mod cost;
 mod data;
 mod limits;
+mod local;
 mod validate;
 
 pub use cost::{Assessment, CostWorkspace};
@@ -61,6 +63,10 @@ pub struct InternalForceProblem {
     data: ProblemData,
     barrier: Barrier,
     blocks: Vec<ContactBlock>,
+    /// The contact blocks grouped by shape for the local pass, [`lanes::W`] to a group.
+    contact_groups: Vec<local::ContactGroup>,
+    /// The tendons grouped likewise.
+    tendon_groups: Vec<local::TendonGroup>,
     /// The rows of `f_p` that enter a constraint, gathered once in the layout the kernels
     /// want: every contact's rows (force, then moment components), then every tendon's.
     stacked_fp: DVector<f64>,
@@ -132,6 +138,8 @@ impl InternalForceProblem {
             data.contacts.iter().flat_map(|c| c.weights).chain(data.tendons.iter().flat_map(|t| t.weights)).collect();
         Self {
             barrier: Barrier::new(data.kappa),
+            contact_groups: local::group_contacts(&blocks),
+            tendon_groups: local::group_tendons(&data.tendons),
             data,
             blocks,
             stacked_fp,
