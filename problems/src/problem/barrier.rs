@@ -80,14 +80,18 @@ impl Barrier {
         )
     }
 
-    /// phi(s) only.
+    /// phi(s) only (one lane of [`Self::value_lanes`]).
     #[inline]
     pub fn value(&self, s: f64) -> f64 {
-        if s < -self.kappa {
-            0.5 / (s * s)
-        } else {
-            (self.a * s + self.b) * s + self.c
-        }
+        self.value_lanes(Lanes::splat(s)).lane(0)
+    }
+
+    /// phi in every lane, each lane keeping its own piece as in [`Self::eval_lanes`].
+    #[inline(always)]
+    pub fn value_lanes<S: Simd>(&self, s: S) -> S {
+        let inside = s.lt(S::splat(-self.kappa));
+        let (a, b, c) = (S::splat(self.a), S::splat(self.b), S::splat(self.c));
+        S::select(inside, S::splat(0.5) / (s * s), (a * s + b) * s + c)
     }
 }
 

@@ -6,8 +6,10 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::barrier::Barrier;
-use super::lanes::{Lanes, Simd};
-use super::local::{contact_group, tendon_group, Local, Out, CONTACT_ROWS, MAX_BLOCK};
+use super::lanes::{Lanes, Simd, W};
+use super::local::{
+    contact_constraints, contact_group, tendon_constraints, tendon_group, Local, Out, CONTACT_ROWS, MAX_BLOCK,
+};
 use super::{ConstraintKind, ContactBlock, InternalForceProblem, TightLimit};
 
 /// Scratch space for [`InternalForceProblem`] evaluations; build once, reuse for every call.
@@ -114,54 +116,37 @@ impl InternalForceProblem {
     }
 
     /// `g = E^T grad_x V` over the stacked rows (`ws.gl`): a dot product per column of E,
-    /// four partial sums each (inlined like [`Self::gather`]).
+    /// four partial sums each, four columns at a time
+    /// ([`kernels::dot_columns_body`](super::kernels::dot_columns_body); inlined like
+    /// [`Self::gather`]).
     #[inline(always)]
     fn scatter_gradient(&self, ws: &CostWorkspace, g: &mut DVector<f64>) {
         let gl = ws.gl.as_slice();
-        let n = gl.len();
-        for (col, gj) in self.stacked_E.chunks_exact(super::kernels::padded(n).max(1)).zip(g.iter_mut()) {
-            let col = &col[..n];
-            let mut s = [0.0f64; 4];
-            for (c, d) in col.chunks_exact(4).zip(gl.chunks_exact(4)) {
-                for l in 0..4 {
-                    s[l] += c[l] * d[l];
-                }
-            }
-            let mut t = (s[0] + s[2]) + (s[1] + s[3]);
-            for k in n / 4 * 4..n {
-                t += col[k] * gl[k];
-            }
-            *gj = t;
-        }
+        let stride = super::kernels::padded(gl.len()).max(1);
+        super::kernels::dot_columns_body(&self.stacked_E, stride, gl, g.as_mut_slice());
     }
 
-    /// Every sigma (eq. 25) and nu (eq. 26) at `y` into `ws.sigma` (after [`Self::gather`]).
+    /// Every sigma (eq. 25) and nu (eq. 26) at `y` into `ws.sigma` (after [`Self::gather`]),
+    /// W contacts or tendons at a time in the lanes of `S` (the groups of
+    /// [`local`](super::local)).
     #[inline(always)]
-    fn fill_constraints(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
+    fn fill_constraints<S: Simd>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
         self.gather(y, ws);
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
         let (x, sigma) = (ws.x.as_slice(), ws.sigma.as_mut_slice());
-        let mut k = 0;
-        for b in &self.blocks {
-            let xb = &x[b.offset..b.offset + b.len()];
-            let (nf, nm) = block_norms(b, xb, eps2);
-            for row in &b.table {
-                sigma[k] = row.at(nf, nm, xb[b.normal]);
-                k += 1;
-            }
+        for group in &self.contact_groups {
+            contact_constraints::<S>(group, x, eps2, sigma);
         }
-        for (t, lim) in x[self.tendon_offset..].iter().zip(self.data.tendons.iter()) {
-            for row in lim.table_two() {
-                sigma[k] = row.at(*t);
-                k += 1;
-            }
+        let tendon_terms = CONTACT_ROWS * self.blocks.len();
+        for group in &self.tendon_groups {
+            tendon_constraints::<S>(group, x, self.tendon_offset, tendon_terms, sigma);
         }
     }
 
     /// Every sigma (eq. 25) and nu (eq. 26) at `y`, in the order of [`Self::constraint_kinds`].
     pub fn constraint_values(&self, y: &DVector<f64>, ws: &mut CostWorkspace, out: &mut [f64]) {
         assert_eq!(out.len(), self.num_constraints(), "constraint_values: output length");
-        self.fill_constraints(y, ws);
+        self.fill_constraints::<Lanes>(y, ws);
         out.copy_from_slice(&ws.sigma);
     }
 
@@ -196,22 +181,23 @@ impl InternalForceProblem {
                 return unsafe { self.value_avx2(y, ws) };
             }
         }
-        self.value_pass(y, ws)
+        self.value_pass::<Lanes>(y, ws)
     }
 
-    /// [`Self::value_pass`] compiled with AVX2 (no multiply-add is fused: the same bits).
+    /// [`Self::value_pass`] compiled with AVX2, its terms in AVX lanes (no multiply-add is
+    /// fused: the same bits).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn value_avx2(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
-        self.value_pass(y, ws)
+        self.value_pass::<super::lanes::Avx>(y, ws)
     }
 
     /// The body of [`Self::value`].
     #[inline(always)]
-    fn value_pass(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
-        self.fill_constraints(y, ws);
+    fn value_pass<S: Simd>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
+        self.fill_constraints::<S>(y, ws);
         let phi = ws.continuation.unwrap_or(self.barrier);
-        let (v, worst) = self.barrier_sum(&ws.sigma, phi);
+        let (v, worst) = self.barrier_sum::<S>(&ws.sigma, phi);
         ws.worst = worst;
         v
     }
@@ -227,21 +213,27 @@ impl InternalForceProblem {
     pub fn value_at_constraints(&self, sigma: &[f64], ws: &mut CostWorkspace) -> f64 {
         assert_eq!(sigma.len(), self.num_constraints(), "value_at_constraints: input length");
         let phi = ws.continuation.unwrap_or(self.barrier);
-        let (v, worst) = self.barrier_sum(sigma, phi);
+        let (v, worst) = self.barrier_sum::<Lanes>(sigma, phi);
         ws.worst = worst;
         v
     }
 
-    /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint in order (eq. 30).
+    /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint (eq. 30): the terms W
+    /// at a time in the lanes of `S`, summed one by one in order.
     #[inline(always)]
-    fn barrier_sum(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
+    fn barrier_sum<S: Simd>(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
         let mut v = 0.0;
-        let mut worst = f64::NEG_INFINITY;
-        for (s, w) in sigma.iter().zip(self.constraint_weights.iter()) {
-            worst = worst.max(*s);
-            v += w * phi.value(*s);
+        let mut worst = S::splat(f64::NEG_INFINITY);
+        for (s, w) in sigma.chunks(W).zip(self.constraint_weights.chunks(W)) {
+            // (a last, short chunk repeats its first value in the lanes past its end)
+            let lanes = S::from_fn(|l| s.get(l).copied().unwrap_or(s[0]));
+            worst = worst.max(lanes);
+            let terms = (S::from_fn(|l| w.get(l).copied().unwrap_or(0.0)) * phi.value_lanes(lanes)).to_array();
+            for t in &terms[..s.len()] {
+                v += t;
+            }
         }
-        (v, worst)
+        (v, worst.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w)))
     }
 
     /// V(y) with its gradient `g` (length e), written in place: [`Self::value_grad_hess`]
@@ -372,25 +364,14 @@ impl InternalForceProblem {
     }
 }
 
-/// `||f||_eps` and `||m||_eps` of one block (the moment norm is 0 when there is no moment).
-#[inline]
-fn block_norms(b: &ContactBlock, x: &[f64], eps2: f64) -> (f64, f64) {
-    let sf = x[..b.n_force].iter().fold(eps2, |s, v| s + v * v);
-    let nm = if b.n_moment > 0 {
-        x[b.n_force..b.n_force + b.n_moment].iter().fold(eps2, |s, v| s + v * v).sqrt()
-    } else {
-        0.0
-    };
-    (sf.sqrt(), nm)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::problem::synthetic::{synthetic_problem, SyntheticShape};
 
     /// The local pass gives the same bits through both implementations of the lanes (the
-    /// array every CPU runs and the AVX vector): V, g and H, and V and g alone, on the
+    /// array every CPU runs and the AVX vector): V, g and H, V and g, and V alone with the
+    /// constraint values, on the
     /// built-in sets and on synthetic problems of every block shape (point, soft-finger and
     /// line contacts, groups of one to six), at points inside the limits and outside them.
     #[cfg(target_arch = "x86_64")]
@@ -427,6 +408,11 @@ mod tests {
                 let v_b = p.local_pass::<false, Lanes>(&y, &mut ws_b, &mut g_b);
                 assert_eq!(v_a.to_bits(), v_b.to_bits(), "{}: V without H", p.name());
                 assert_eq!(bits(g_a.as_slice()), bits(g_b.as_slice()), "{}: g without H", p.name());
+                // SAFETY: as above.
+                let v_a = unsafe { p.value_avx2(&y, &mut ws_a) };
+                let v_b = p.value_pass::<Lanes>(&y, &mut ws_b);
+                assert_eq!(v_a.to_bits(), v_b.to_bits(), "{}: V alone", p.name());
+                assert_eq!(bits(&ws_a.sigma), bits(&ws_b.sigma), "{}: sigma and nu", p.name());
                 checked += 1;
             }
         }

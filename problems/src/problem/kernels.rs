@@ -278,6 +278,55 @@ fn add_columns_block<const V: usize>(
     }
 }
 
+/// `out[j] = a_j . v` for every column `a_j` of the column-major `a` (column stride
+/// `stride`, at least `v.len()`; `out.len()` columns): each dot product in four partial sums
+/// over whole 4-entry chunks, `(s0 + s2) + (s1 + s3)`, then the tail entries one by one. The
+/// columns go four at a time so that their four sums are independent chains (one column
+/// alone waits on its own additions). Inlined, so that it is compiled with the caller's
+/// instructions.
+#[inline(always)]
+pub(crate) fn dot_columns_body(a: &[f64], stride: usize, v: &[f64], out: &mut [f64]) {
+    if v.is_empty() {
+        out.fill(0.0);
+        return;
+    }
+    let mut j0 = 0;
+    while j0 < out.len() {
+        let q = (out.len() - j0).min(4);
+        let out = &mut out[j0..j0 + q];
+        match q {
+            4 => dot_columns_block::<4>(a, stride, j0, v, out),
+            3 => dot_columns_block::<3>(a, stride, j0, v, out),
+            2 => dot_columns_block::<2>(a, stride, j0, v, out),
+            _ => dot_columns_block::<1>(a, stride, j0, v, out),
+        }
+        j0 += q;
+    }
+}
+
+/// Columns `j0 .. j0 + Q` of [`dot_columns_body`].
+#[inline(always)]
+fn dot_columns_block<const Q: usize>(a: &[f64], stride: usize, j0: usize, v: &[f64], out: &mut [f64]) {
+    let n = v.len();
+    let cols: [&[f64]; Q] = std::array::from_fn(|q| &a[(j0 + q) * stride..(j0 + q) * stride + n]);
+    let mut s = [[0.0f64; 4]; Q];
+    for (c, d) in v.chunks_exact(4).enumerate() {
+        for q in 0..Q {
+            let col = &cols[q][4 * c..4 * c + 4];
+            for l in 0..4 {
+                s[q][l] += col[l] * d[l];
+            }
+        }
+    }
+    for q in 0..Q {
+        let mut t = (s[q][0] + s[q][2]) + (s[q][1] + s[q][3]);
+        for k in n / 4 * 4..n {
+            t += cols[q][k] * v[k];
+        }
+        out[q] = t;
+    }
+}
+
 /// Copy the lower triangle of the square `h` onto its strict upper triangle.
 pub fn mirror_lower(h: &mut DMatrix<f64>) {
     let e = h.nrows();
@@ -453,6 +502,38 @@ mod tests {
             }
             mirror_lower(&mut h);
             assert!((h - full).abs().max() < 1e-12);
+        }
+    }
+
+    /// Four columns at a time or one: every dot product is summed in the documented order, to
+    /// the bit, and is the dot product; no input is left unread, none past the rows read.
+    #[test]
+    fn column_dot_products_in_their_documented_order() {
+        for (n, cols) in [(0, 3), (1, 1), (3, 2), (4, 5), (7, 4), (9, 9), (75, 15)] {
+            let stride = padded(n).max(1);
+            let mut a = vec![f64::NAN; stride * cols];
+            for j in 0..cols {
+                for i in 0..n {
+                    a[j * stride + i] = ((i * 7 + j * 13) % 11) as f64 / 3.0 - 1.7;
+                }
+            }
+            let v: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut out = vec![7.0; cols];
+            dot_columns_body(&a, stride, &v, &mut out);
+            for j in 0..cols {
+                let col = &a[j * stride..j * stride + n];
+                let mut s = [0.0f64; 4];
+                for k in 0..n / 4 * 4 {
+                    s[k % 4] += col[k] * v[k];
+                }
+                let mut t = (s[0] + s[2]) + (s[1] + s[3]);
+                for k in n / 4 * 4..n {
+                    t += col[k] * v[k];
+                }
+                assert_eq!(out[j].to_bits(), t.to_bits(), "({n}, {cols}) column {j}");
+                let plain: f64 = col.iter().zip(&v).map(|(x, y)| x * y).sum();
+                assert!((out[j] - plain).abs() <= 1e-12 * (1.0 + plain.abs()), "({n}, {cols}) column {j}");
+            }
         }
     }
 

@@ -144,6 +144,83 @@ pub(super) fn group_tendons(tendons: &[TendonLimits]) -> Vec<TendonGroup> {
         .collect()
 }
 
+impl ContactGroup {
+    /// `||f||_eps` and `||m||_eps` of every lane (the moment norm 0 without moments), from
+    /// the block's rows `x(j)`.
+    #[inline(always)]
+    fn norms<S: Simd>(&self, eps2: f64, x: impl Fn(usize) -> S) -> (S, S) {
+        let nf = smoothed_norm(eps2, &x, 0..self.n_force);
+        let nm = if self.n_moment > 0 {
+            smoothed_norm(eps2, &x, self.n_force..self.n_force + self.n_moment)
+        } else {
+            S::splat(0.0)
+        };
+        (nf, nm)
+    }
+
+    /// Row `r` of Table I in every lane: `(alpha, beta, gamma, delta, w)`.
+    #[inline(always)]
+    fn row<S: Simd>(&self, r: usize) -> [S; 5] {
+        [self.alpha[r], self.beta[r], self.gamma[r], self.delta[r], self.weight[r]].map(S::from_array)
+    }
+}
+
+/// `sqrt(eps^2 + sum_{j in range} x(j)^2)`, summed in order from `eps^2`. (A function, not
+/// a closure: the compiler does not always inline a closure, and the AVX lanes must be
+/// inlined into a function compiled with AVX.)
+#[inline(always)]
+fn smoothed_norm<S: Simd>(eps2: f64, x: &impl Fn(usize) -> S, range: Range<usize>) -> S {
+    let mut s = S::splat(eps2);
+    for j in range {
+        let v = x(j);
+        s = s + v * v;
+    }
+    s.sqrt()
+}
+
+impl TendonGroup {
+    /// Row `r` of Table II in every lane: `(rho, eta, w)`.
+    #[inline(always)]
+    fn row<S: Simd>(&self, r: usize) -> [S; 3] {
+        [self.rho[r], self.eta[r], self.weight[r]].map(S::from_array)
+    }
+}
+
+/// Every sigma (eq. 25) of one contact group into `sigma` (three per contact, in the order
+/// of the constraint values), from the local forces `x`.
+#[inline(always)]
+pub(super) fn contact_constraints<S: Simd>(g: &ContactGroup, x: &[f64], eps2: f64, sigma: &mut [f64]) {
+    let (nf, nm) = g.norms(eps2, |j| S::from_fn(|l| x[g.offset[l] + j]));
+    let normal = S::from_fn(|l| x[g.offset[l] + g.normal]);
+    for r in 0..CONTACT_ROWS {
+        let [alpha, beta, gamma, delta, _] = g.row::<S>(r);
+        let s = alpha * nf + beta * nm + gamma * normal + delta;
+        for l in 0..g.count {
+            sigma[CONTACT_ROWS * g.block[l] + r] = s.lane(l);
+        }
+    }
+}
+
+/// Every nu (eq. 26) of one tendon group into `sigma` (two per tendon, from index
+/// `tendon_terms`), from the local forces `x` (the tendons' from `tendon_offset`).
+#[inline(always)]
+pub(super) fn tendon_constraints<S: Simd>(
+    g: &TendonGroup,
+    x: &[f64],
+    tendon_offset: usize,
+    tendon_terms: usize,
+    sigma: &mut [f64],
+) {
+    let t = S::from_fn(|l| x[tendon_offset + g.tendon[l]]);
+    for r in 0..TENDON_ROWS {
+        let [rho, eta, _] = g.row::<S>(r);
+        let s = rho * t + eta;
+        for l in 0..g.count {
+            sigma[tendon_terms + TENDON_ROWS * g.tendon[l] + r] = s.lane(l);
+        }
+    }
+}
+
 /// What every group of one local pass reads.
 pub(super) struct Local<'a> {
     /// `eps^2` of `||x||_eps`.
@@ -188,15 +265,7 @@ pub(super) fn contact_group<S: Simd, const L: usize, const HESS: bool>(
     let one = S::splat(1.0);
     let x: [S; L] = std::array::from_fn(|j| S::from_fn(|l| at.x[g.offset[l] + j]));
     let (nfo, nmo, normal) = (g.n_force, g.n_moment, g.normal);
-    let norm = |r: Range<usize>| {
-        let mut s = S::splat(at.eps2);
-        for j in r {
-            s = s + x[j] * x[j];
-        }
-        s.sqrt()
-    };
-    let nf = norm(0..nfo);
-    let nm = if nmo > 0 { norm(nfo..nfo + nmo) } else { zero };
+    let (nf, nm) = g.norms(at.eps2, |j| x[j]);
     let inf = S::select(nf.gt(zero), one / nf, zero);
     let inm = S::select(nm.gt(zero), one / nm, zero);
     let mut worst = S::splat(f64::NEG_INFINITY);
@@ -206,8 +275,7 @@ pub(super) fn contact_group<S: Simd, const L: usize, const HESS: bool>(
     let mut c_force = zero; // sum w phi' alpha: multiplies hess ||f||_eps
     let mut c_moment = zero; // sum w phi' beta: multiplies hess ||m||_eps
     for r in 0..CONTACT_ROWS {
-        let [alpha, beta, gamma, delta, w] =
-            [g.alpha[r], g.beta[r], g.gamma[r], g.delta[r], g.weight[r]].map(S::from_array);
+        let [alpha, beta, gamma, delta, w] = g.row::<S>(r);
         let s = alpha * nf + beta * nm + gamma * x[normal] + delta;
         worst = worst.max(s);
         let (value, slope, curvature) = at.phi.eval_lanes(s);
@@ -337,7 +405,7 @@ pub(super) fn tendon_group<S: Simd, const HESS: bool>(g: &TendonGroup, at: &Loca
     let mut worst = S::splat(f64::NEG_INFINITY);
     let (mut d1, mut d2) = (zero, zero);
     for r in 0..TENDON_ROWS {
-        let [rho, eta, w] = [g.rho[r], g.eta[r], g.weight[r]].map(S::from_array);
+        let [rho, eta, w] = g.row::<S>(r);
         let s = rho * t + eta;
         worst = worst.max(s);
         let (value, slope, curvature) = at.phi.eval_lanes(s);
