@@ -6,7 +6,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::barrier::Barrier;
-use super::lanes::{Lanes, Simd, W};
+use super::lanes::{Lanes, Simd};
 use super::local::{
     contact_constraints, contact_group, tendon_constraints, tendon_group, Local, Out, CONTACT_ROWS, MAX_BLOCK,
 };
@@ -19,12 +19,12 @@ pub struct CostWorkspace {
     x: DVector<f64>,
     /// dV/dx per stacked row.
     gl: DVector<f64>,
-    /// Every sigma (eq. 25) and nu (eq. 26) of the last [`InternalForceProblem::value`] or
+    /// Every sigma (eq. 25) and nu (eq. 26) of the last
     /// [`InternalForceProblem::constraint_values`], in the order of
     /// [`InternalForceProblem::constraint_kinds`].
     sigma: Vec<f64>,
-    /// The barrier terms `w phi` of every constraint at the `y` of the last local pass
-    /// (`value_grad`, `value_grad_hess`), in the same order, summed in that order into V.
+    /// The barrier terms `w phi` of every constraint at the `y` of the last evaluation (`value`,
+    /// `value_grad`, `value_grad_hess`), in the same order, summed in that order into V.
     terms: Vec<f64>,
     /// The stacked, scaled rows `B` with `hess V = B^T B`: stacked length x e, row-major
     /// with the problem's padded row stride ([`super::kernels::padded`]).
@@ -126,27 +126,32 @@ impl InternalForceProblem {
         super::kernels::dot_columns_body(&self.stacked_E, stride, gl, g.as_mut_slice());
     }
 
-    /// Every sigma (eq. 25) and nu (eq. 26) at `y` into `ws.sigma` (after [`Self::gather`]),
-    /// W contacts or tendons at a time in the lanes of `S` (the groups of
-    /// [`local`](super::local)).
+    /// One pass over the constraints at `y` (after [`Self::gather`]), W contacts or tendons
+    /// at a time in the lanes of `S` (the groups of [`local`](super::local)): every sigma
+    /// (eq. 25) and nu (eq. 26) into `ws.sigma`, or with `TERMS` their barrier terms into
+    /// `ws.terms` (summed in order by the caller); the largest of them into `ws.worst`.
     #[inline(always)]
-    fn fill_constraints<S: Simd>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
+    fn constraint_pass<S: Simd, const TERMS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
         self.gather(y, ws);
         let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
-        let (x, sigma) = (ws.x.as_slice(), ws.sigma.as_mut_slice());
+        let phi = ws.continuation.unwrap_or(self.barrier);
+        let x = ws.x.as_slice();
+        let out = if TERMS { ws.terms.as_mut_slice() } else { ws.sigma.as_mut_slice() };
+        let mut worst = S::splat(f64::NEG_INFINITY);
         for group in &self.contact_groups {
-            contact_constraints::<S>(group, x, eps2, sigma);
+            worst = worst.max(contact_constraints::<S, TERMS>(group, x, eps2, phi, out));
         }
-        let tendon_terms = CONTACT_ROWS * self.blocks.len();
+        let tendons = (self.tendon_offset, CONTACT_ROWS * self.blocks.len());
         for group in &self.tendon_groups {
-            tendon_constraints::<S>(group, x, self.tendon_offset, tendon_terms, sigma);
+            worst = worst.max(tendon_constraints::<S, TERMS>(group, x, tendons, phi, out));
         }
+        ws.worst = worst.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w));
     }
 
     /// Every sigma (eq. 25) and nu (eq. 26) at `y`, in the order of [`Self::constraint_kinds`].
     pub fn constraint_values(&self, y: &DVector<f64>, ws: &mut CostWorkspace, out: &mut [f64]) {
         assert_eq!(out.len(), self.num_constraints(), "constraint_values: output length");
-        self.fill_constraints::<Lanes>(y, ws);
+        self.constraint_pass::<Lanes, false>(y, ws);
         out.copy_from_slice(&ws.sigma);
     }
 
@@ -195,11 +200,8 @@ impl InternalForceProblem {
     /// The body of [`Self::value`].
     #[inline(always)]
     fn value_pass<S: Simd>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
-        self.fill_constraints::<S>(y, ws);
-        let phi = ws.continuation.unwrap_or(self.barrier);
-        let (v, worst) = self.barrier_sum::<S>(&ws.sigma, phi);
-        ws.worst = worst;
-        v
+        self.constraint_pass::<S, true>(y, ws);
+        ws.terms.iter().fold(0.0, |v, t| v + t)
     }
 
     /// V from the constraint values `sigma` of some y (from [`Self::constraint_values`], in
@@ -213,27 +215,20 @@ impl InternalForceProblem {
     pub fn value_at_constraints(&self, sigma: &[f64], ws: &mut CostWorkspace) -> f64 {
         assert_eq!(sigma.len(), self.num_constraints(), "value_at_constraints: input length");
         let phi = ws.continuation.unwrap_or(self.barrier);
-        let (v, worst) = self.barrier_sum::<Lanes>(sigma, phi);
+        let (v, worst) = self.barrier_sum(sigma, phi);
         ws.worst = worst;
         v
     }
 
-    /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint (eq. 30): the terms W
-    /// at a time in the lanes of `S`, summed one by one in order.
-    #[inline(always)]
-    fn barrier_sum<S: Simd>(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
+    /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint in order (eq. 30).
+    fn barrier_sum(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
         let mut v = 0.0;
-        let mut worst = S::splat(f64::NEG_INFINITY);
-        for (s, w) in sigma.chunks(W).zip(self.constraint_weights.chunks(W)) {
-            // (a last, short chunk repeats its first value in the lanes past its end)
-            let lanes = S::from_fn(|l| s.get(l).copied().unwrap_or(s[0]));
-            worst = worst.max(lanes);
-            let terms = (S::from_fn(|l| w.get(l).copied().unwrap_or(0.0)) * phi.value_lanes(lanes)).to_array();
-            for t in &terms[..s.len()] {
-                v += t;
-            }
+        let mut worst = f64::NEG_INFINITY;
+        for (s, w) in sigma.iter().zip(self.constraint_weights.iter()) {
+            worst = worst.max(*s);
+            v += w * phi.value(*s);
         }
-        (v, worst.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w)))
+        (v, worst)
     }
 
     /// V(y) with its gradient `g` (length e), written in place: [`Self::value_grad_hess`]

@@ -158,6 +158,12 @@ impl ContactGroup {
         (nf, nm)
     }
 
+    /// The place of lane `l`'s row `r` among the constraint values.
+    #[inline(always)]
+    fn index(&self, l: usize, r: usize) -> usize {
+        CONTACT_ROWS * self.block[l] + r
+    }
+
     /// Row `r` of Table I in every lane: `(alpha, beta, gamma, delta, w)`.
     #[inline(always)]
     fn row<S: Simd>(&self, r: usize) -> [S; 5] {
@@ -179,6 +185,13 @@ fn smoothed_norm<S: Simd>(eps2: f64, x: &impl Fn(usize) -> S, range: Range<usize
 }
 
 impl TendonGroup {
+    /// The place of lane `l`'s row `r` among the constraint values, the tendons' beginning
+    /// at `first`.
+    #[inline(always)]
+    fn index(&self, l: usize, r: usize, first: usize) -> usize {
+        first + TENDON_ROWS * self.tendon[l] + r
+    }
+
     /// Row `r` of Table II in every lane: `(rho, eta, w)`.
     #[inline(always)]
     fn row<S: Simd>(&self, r: usize) -> [S; 3] {
@@ -186,39 +199,56 @@ impl TendonGroup {
     }
 }
 
-/// Every sigma (eq. 25) of one contact group into `sigma` (three per contact, in the order
-/// of the constraint values), from the local forces `x`.
+/// One contact group's constraints (three per contact, at their places in the order of the
+/// constraint values): with `TERMS`, their barrier terms `w phi(sigma)` under `phi` into
+/// `out`, otherwise every sigma (eq. 25) itself; from the local forces `x`. Returns the
+/// largest sigma of each lane.
 #[inline(always)]
-pub(super) fn contact_constraints<S: Simd>(g: &ContactGroup, x: &[f64], eps2: f64, sigma: &mut [f64]) {
+pub(super) fn contact_constraints<S: Simd, const TERMS: bool>(
+    g: &ContactGroup,
+    x: &[f64],
+    eps2: f64,
+    phi: Barrier,
+    out: &mut [f64],
+) -> S {
     let (nf, nm) = g.norms(eps2, |j| S::from_fn(|l| x[g.offset[l] + j]));
     let normal = S::from_fn(|l| x[g.offset[l] + g.normal]);
+    let mut worst = S::splat(f64::NEG_INFINITY);
     for r in 0..CONTACT_ROWS {
-        let [alpha, beta, gamma, delta, _] = g.row::<S>(r);
+        let [alpha, beta, gamma, delta, w] = g.row::<S>(r);
         let s = alpha * nf + beta * nm + gamma * normal + delta;
+        worst = worst.max(s);
+        let v = if TERMS { w * phi.value_lanes(s) } else { s };
         for l in 0..g.count {
-            sigma[CONTACT_ROWS * g.block[l] + r] = s.lane(l);
+            out[g.index(l, r)] = v.lane(l);
         }
     }
+    worst
 }
 
-/// Every nu (eq. 26) of one tendon group into `sigma` (two per tendon, from index
-/// `tendon_terms`), from the local forces `x` (the tendons' from `tendon_offset`).
+/// One tendon group's constraints (two per tendon, from index `tendon_terms`) as in
+/// [`contact_constraints`]: every nu (eq. 26) or, with `TERMS`, its barrier term; from the
+/// local forces `x` (the tendons' from `tendon_offset`). Returns the largest nu of each lane.
 #[inline(always)]
-pub(super) fn tendon_constraints<S: Simd>(
+pub(super) fn tendon_constraints<S: Simd, const TERMS: bool>(
     g: &TendonGroup,
     x: &[f64],
-    tendon_offset: usize,
-    tendon_terms: usize,
-    sigma: &mut [f64],
-) {
+    (tendon_offset, tendon_terms): (usize, usize),
+    phi: Barrier,
+    out: &mut [f64],
+) -> S {
     let t = S::from_fn(|l| x[tendon_offset + g.tendon[l]]);
+    let mut worst = S::splat(f64::NEG_INFINITY);
     for r in 0..TENDON_ROWS {
-        let [rho, eta, _] = g.row::<S>(r);
+        let [rho, eta, w] = g.row::<S>(r);
         let s = rho * t + eta;
+        worst = worst.max(s);
+        let v = if TERMS { w * phi.value_lanes(s) } else { s };
         for l in 0..g.count {
-            sigma[tendon_terms + TENDON_ROWS * g.tendon[l] + r] = s.lane(l);
+            out[g.index(l, r, tendon_terms)] = v.lane(l);
         }
     }
+    worst
 }
 
 /// What every group of one local pass reads.
@@ -281,7 +311,7 @@ pub(super) fn contact_group<S: Simd, const L: usize, const HESS: bool>(
         let (value, slope, curvature) = at.phi.eval_lanes(s);
         let term = w * value;
         for l in 0..g.count {
-            out.terms[CONTACT_ROWS * g.block[l] + r] = term.lane(l);
+            out.terms[g.index(l, r)] = term.lane(l);
         }
         let ds = w * slope;
         let (ga, gb) = (alpha * inf, beta * inm);
@@ -411,7 +441,7 @@ pub(super) fn tendon_group<S: Simd, const HESS: bool>(g: &TendonGroup, at: &Loca
         let (value, slope, curvature) = at.phi.eval_lanes(s);
         let term = w * value;
         for l in 0..g.count {
-            out.terms[at.tendon_terms + TENDON_ROWS * g.tendon[l] + r] = term.lane(l);
+            out.terms[g.index(l, r, at.tendon_terms)] = term.lane(l);
         }
         d1 = d1 + w * slope * rho;
         d2 = d2 + w * curvature * rho * rho;
