@@ -6,7 +6,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::barrier::Barrier;
-use super::lanes::{Lanes, Simd};
+use super::lanes::{Lanes, Simd, W};
 use super::local::{
     contact_constraints, contact_group, tendon_constraints, tendon_group, Local, Out, CONTACT_ROWS, MAX_BLOCK,
 };
@@ -151,8 +151,24 @@ impl InternalForceProblem {
     /// Every sigma (eq. 25) and nu (eq. 26) at `y`, in the order of [`Self::constraint_kinds`].
     pub fn constraint_values(&self, y: &DVector<f64>, ws: &mut CostWorkspace, out: &mut [f64]) {
         assert_eq!(out.len(), self.num_constraints(), "constraint_values: output length");
+        #[cfg(target_arch = "x86_64")]
+        {
+            if super::kernels::avx2_fma() {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { self.constraint_values_avx2(y, ws) };
+                out.copy_from_slice(&ws.sigma);
+                return;
+            }
+        }
         self.constraint_pass::<Lanes, false>(y, ws);
         out.copy_from_slice(&ws.sigma);
+    }
+
+    /// The pass of [`Self::constraint_values`] compiled with AVX2, in AVX lanes (the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn constraint_values_avx2(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
+        self.constraint_pass::<super::lanes::Avx, false>(y, ws);
     }
 
     /// The `count` constraints with the smallest margins at `y`, tightest first (ties in
@@ -215,16 +231,45 @@ impl InternalForceProblem {
     pub fn value_at_constraints(&self, sigma: &[f64], ws: &mut CostWorkspace) -> f64 {
         assert_eq!(sigma.len(), self.num_constraints(), "value_at_constraints: input length");
         let phi = ws.continuation.unwrap_or(self.barrier);
-        let (v, worst) = self.barrier_sum(sigma, phi);
+        #[cfg(target_arch = "x86_64")]
+        let (v, worst) = if super::kernels::avx2_fma() {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { self.barrier_sum_avx2(sigma, phi) }
+        } else {
+            self.barrier_sum::<Lanes>(sigma, phi)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let (v, worst) = self.barrier_sum::<Lanes>(sigma, phi);
         ws.worst = worst;
         v
     }
 
-    /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint in order (eq. 30).
-    fn barrier_sum(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
+    /// [`Self::barrier_sum`] compiled with AVX2, in AVX lanes (the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn barrier_sum_avx2(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
+        self.barrier_sum::<super::lanes::Avx>(sigma, phi)
+    }
+
+    /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint (eq. 30): the terms W
+    /// at a time in the lanes of `S` (the last few one by one), summed one by one in order.
+    /// (`sigma` is read four at a time: it must not have been written just before, value by
+    /// value, or each load waits for the stores.)
+    #[inline(always)]
+    fn barrier_sum<S: Simd>(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
+        let full = sigma.len() / W * W;
+        let weights = &self.constraint_weights;
         let mut v = 0.0;
-        let mut worst = f64::NEG_INFINITY;
-        for (s, w) in sigma.iter().zip(self.constraint_weights.iter()) {
+        let mut lanes = S::splat(f64::NEG_INFINITY);
+        for (s, w) in sigma[..full].chunks_exact(W).zip(weights[..full].chunks_exact(W)) {
+            let s = S::from_fn(|l| s[l]);
+            lanes = lanes.max(s);
+            for t in (S::from_fn(|l| w[l]) * phi.value_lanes(s)).to_array() {
+                v += t;
+            }
+        }
+        let mut worst = lanes.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w));
+        for (s, w) in sigma[full..].iter().zip(&weights[full..]) {
             worst = worst.max(*s);
             v += w * phi.value(*s);
         }
@@ -365,8 +410,8 @@ mod tests {
     use crate::problem::synthetic::{synthetic_problem, SyntheticShape};
 
     /// The local pass gives the same bits through both implementations of the lanes (the
-    /// array every CPU runs and the AVX vector): V, g and H, V and g, and V alone with the
-    /// constraint values, on the
+    /// array every CPU runs and the AVX vector): V, g and H, V and g, V alone, the constraint
+    /// values and V from them, on the
     /// built-in sets and on synthetic problems of every block shape (point, soft-finger and
     /// line contacts, groups of one to six), at points inside the limits and outside them.
     #[cfg(target_arch = "x86_64")]
@@ -407,7 +452,18 @@ mod tests {
                 let v_a = unsafe { p.value_avx2(&y, &mut ws_a) };
                 let v_b = p.value_pass::<Lanes>(&y, &mut ws_b);
                 assert_eq!(v_a.to_bits(), v_b.to_bits(), "{}: V alone", p.name());
+                assert_eq!(bits(&ws_a.terms), bits(&ws_b.terms), "{}: the barrier terms", p.name());
+                // SAFETY: as above.
+                unsafe { p.constraint_values_avx2(&y, &mut ws_a) };
+                p.constraint_pass::<Lanes, false>(&y, &mut ws_b);
                 assert_eq!(bits(&ws_a.sigma), bits(&ws_b.sigma), "{}: sigma and nu", p.name());
+                let phi = p.barrier;
+                // SAFETY: as above.
+                let (sum_a, worst_a) = unsafe { p.barrier_sum_avx2(&ws_a.sigma, phi) };
+                let (sum_b, worst_b) = p.barrier_sum::<Lanes>(&ws_b.sigma, phi);
+                assert_eq!((sum_a.to_bits(), worst_a.to_bits()), (sum_b.to_bits(), worst_b.to_bits()), "{}", p.name());
+                // and V from the constraint values is V, to the bit
+                assert_eq!(sum_a.to_bits(), v_a.to_bits(), "{}: V from sigma", p.name());
                 checked += 1;
             }
         }
