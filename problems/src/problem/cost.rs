@@ -133,19 +133,31 @@ impl InternalForceProblem {
     #[inline(always)]
     fn constraint_pass<S: Simd, const TERMS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
         self.gather(y, ws);
-        let eps2 = self.data.norm_smoothing * self.data.norm_smoothing;
-        let phi = ws.continuation.unwrap_or(self.barrier);
-        let x = ws.x.as_slice();
+        let at = self.local(ws.x.as_slice(), ws.continuation);
         let out = if TERMS { ws.terms.as_mut_slice() } else { ws.sigma.as_mut_slice() };
         let mut worst = S::splat(f64::NEG_INFINITY);
         for group in &self.contact_groups {
-            worst = worst.max(contact_constraints::<S, TERMS>(group, x, eps2, phi, out));
+            worst = worst.max(contact_constraints::<S, TERMS>(group, &at, out));
         }
-        let tendons = (self.tendon_offset, CONTACT_ROWS * self.blocks.len());
         for group in &self.tendon_groups {
-            worst = worst.max(tendon_constraints::<S, TERMS>(group, x, tendons, phi, out));
+            worst = worst.max(tendon_constraints::<S, TERMS>(group, &at, out));
         }
-        ws.worst = worst.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w));
+        ws.worst = worst.max_lane();
+    }
+
+    /// What every group of a pass over the local forces `x` reads, with the barrier of
+    /// `continuation` when set ([`CostWorkspace::set_continuation`]).
+    #[inline(always)]
+    fn local<'a>(&'a self, x: &'a [f64], continuation: Option<Barrier>) -> Local<'a> {
+        Local {
+            eps2: self.data.norm_smoothing * self.data.norm_smoothing,
+            phi: continuation.unwrap_or(self.barrier),
+            stride: super::kernels::padded(self.dim()),
+            x,
+            rows: &self.stacked_rows,
+            tendon_offset: self.tendon_offset,
+            tendon_terms: CONTACT_ROWS * self.blocks.len(),
+        }
     }
 
     /// Every sigma (eq. 25) and nu (eq. 26) at `y`, in the order of [`Self::constraint_kinds`].
@@ -268,7 +280,7 @@ impl InternalForceProblem {
                 v += t;
             }
         }
-        let mut worst = lanes.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w));
+        let mut worst = lanes.max_lane();
         for (s, w) in sigma[full..].iter().zip(&weights[full..]) {
             worst = worst.max(*s);
             v += w * phi.value(*s);
@@ -358,15 +370,7 @@ impl InternalForceProblem {
         g: &mut DVector<f64>,
     ) -> f64 {
         self.gather(y, ws);
-        let at = Local {
-            eps2: self.data.norm_smoothing * self.data.norm_smoothing,
-            phi: ws.continuation.unwrap_or(self.barrier),
-            stride: super::kernels::padded(self.dim()),
-            x: ws.x.as_slice(),
-            rows: &self.stacked_rows,
-            tendon_offset: self.tendon_offset,
-            tendon_terms: CONTACT_ROWS * self.blocks.len(),
-        };
+        let at = self.local(ws.x.as_slice(), ws.continuation);
         let mut out = Out { gl: ws.gl.as_mut_slice(), terms: &mut ws.terms, B: &mut ws.B };
         let mut worst = S::splat(f64::NEG_INFINITY);
         for group in &self.contact_groups {
@@ -383,7 +387,7 @@ impl InternalForceProblem {
         for group in &self.tendon_groups {
             worst = worst.max(tendon_group::<S, HESS>(group, &at, &mut out));
         }
-        ws.worst = worst.to_array().iter().fold(f64::NEG_INFINITY, |m, &w| m.max(w));
+        ws.worst = worst.max_lane();
         let v = ws.terms.iter().fold(0.0, |v, t| v + t);
         self.scatter_gradient(ws, g);
         v

@@ -381,14 +381,13 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 }
 
 /// The square-root-free factorisation `a = U D U^T` of the symmetric positive semidefinite
-/// `l x l` matrix `a` (column-major, `a.len() >= l * l`), U unit lower triangular, in each
+/// `L x L` matrix `a` (column-major, `a.len() >= L * L`), U unit lower triangular, in each
 /// lane of a [`Simd`] type (W matrices at once, each factored as it would be alone): the strict
 /// lower triangle of `a` becomes that of U (its diagonal and upper triangle are not read
 /// back) and `d[j]` the pivots. A pivot at or below `1e-13 max_i a_ii` (the rounding of an
 /// exact zero) is taken as 0, with a zero column of U, so a singular `a` factors too; a pivot
-/// that is not finite is NaN. A factor of `a` is then `U D^(1/2)`. `l` is at most 6 here (3
-/// force and 3 moment components of one contact), and `l` a constant where this is inlined,
-/// so that its loops unroll.
+/// that is not finite is NaN. A factor of `a` is then `U D^(1/2)`. `L` is at most 6 here (3
+/// force and 3 moment components of one contact), a constant so that the loops unroll.
 ///
 /// Against a Cholesky factorisation, the only operation on the path from one pivot to the
 /// next is a division (`1 / d_j`, then multiplications), where Cholesky has a square root
@@ -410,7 +409,7 @@ pub fn ldl_semidefinite<S: Simd, const L: usize>(a: &mut [S], d: &mut [S]) {
     let zero = S::splat(0.0);
     let tol = S::splat(1e-13) * (0..L).fold(zero, |m, i| m.max(a[i * L + i].abs()));
     // (every loop runs over 0..L, the triangle chosen by conditions on constants, so that
-    // the compiler unrolls them all and keeps the factor in registers)
+    // the compiler unrolls them all: with triangular bounds it kept the factor in memory)
     for j in 0..L {
         // the Schur complement's column j (right-looking: the earlier pivots are subtracted)
         let dj = a[j * L + j];

@@ -68,6 +68,12 @@ pub trait Simd:
     fn gt(self, other: Self) -> Self::Mask {
         other.lt(self)
     }
+    /// The largest lane by [`f64::max`], from `-inf`: NaN lanes are passed over (`-inf` when
+    /// every lane is NaN).
+    #[inline(always)]
+    fn max_lane(self) -> f64 {
+        self.to_array().iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v))
+    }
     /// Whether each lane is finite.
     #[inline(always)]
     fn finite(self) -> Self::Mask {
@@ -333,6 +339,9 @@ mod tests {
         same(z.max(a), &|l| w[l].max(x[l]));
         same(a.abs(), &|l| x[l].abs());
         same(S::from_fn(|l| x[l] * 2.0), &|l| x[l] * 2.0);
+        assert_eq!(a.max_lane(), f64::INFINITY);
+        assert_eq!(S::from_array([f64::NAN, -3.0, 2.5, f64::NAN]).max_lane(), 2.5);
+        assert_eq!(S::splat(f64::NAN).max_lane(), f64::NEG_INFINITY);
         let pick = |m: S::Mask| S::select(m, S::splat(1.0), S::splat(0.0)).to_array();
         assert_eq!(pick(a.lt(b)), [1.0, 0.0, 0.0, 0.0]);
         assert_eq!(pick(a.gt(b)), [0.0, 0.0, 1.0, 0.0]);

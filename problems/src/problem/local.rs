@@ -169,6 +169,13 @@ impl ContactGroup {
     fn row<S: Simd>(&self, r: usize) -> [S; 5] {
         [self.alpha[r], self.beta[r], self.gamma[r], self.delta[r], self.weight[r]].map(S::from_array)
     }
+
+    /// sigma (eq. 25) of `row` (from [`Self::row`]) at the norms `nf`, `nm` and the normal
+    /// force `normal`, every lane.
+    #[inline(always)]
+    fn sigma<S: Simd>([alpha, beta, gamma, delta, _]: [S; 5], nf: S, nm: S, normal: S) -> S {
+        alpha * nf + beta * nm + gamma * normal + delta
+    }
 }
 
 /// `sqrt(eps^2 + sum_{j in range} x(j)^2)`, summed in order from `eps^2`. (A function, not
@@ -197,28 +204,27 @@ impl TendonGroup {
     fn row<S: Simd>(&self, r: usize) -> [S; 3] {
         [self.rho[r], self.eta[r], self.weight[r]].map(S::from_array)
     }
+
+    /// The tensions of the lanes' tendons.
+    #[inline(always)]
+    fn tensions<S: Simd>(&self, at: &Local) -> S {
+        S::from_fn(|l| at.x[at.tendon_offset + self.tendon[l]])
+    }
 }
 
 /// One contact group's constraints (three per contact, at their places in the order of the
-/// constraint values): with `TERMS`, their barrier terms `w phi(sigma)` under `phi` into
-/// `out`, otherwise every sigma (eq. 25) itself; from the local forces `x`. Returns the
-/// largest sigma of each lane.
+/// constraint values): with `TERMS`, their barrier terms `w phi(sigma)` under `at.phi` into
+/// `out`, otherwise every sigma (eq. 25) itself. Returns the largest sigma of each lane.
 #[inline(always)]
-pub(super) fn contact_constraints<S: Simd, const TERMS: bool>(
-    g: &ContactGroup,
-    x: &[f64],
-    eps2: f64,
-    phi: Barrier,
-    out: &mut [f64],
-) -> S {
-    let (nf, nm) = g.norms(eps2, |j| S::from_fn(|l| x[g.offset[l] + j]));
-    let normal = S::from_fn(|l| x[g.offset[l] + g.normal]);
+pub(super) fn contact_constraints<S: Simd, const TERMS: bool>(g: &ContactGroup, at: &Local, out: &mut [f64]) -> S {
+    let (nf, nm) = g.norms(at.eps2, |j| S::from_fn(|l| at.x[g.offset[l] + j]));
+    let normal = S::from_fn(|l| at.x[g.offset[l] + g.normal]);
     let mut worst = S::splat(f64::NEG_INFINITY);
     for r in 0..CONTACT_ROWS {
-        let [alpha, beta, gamma, delta, w] = g.row::<S>(r);
-        let s = alpha * nf + beta * nm + gamma * normal + delta;
+        let row = g.row::<S>(r);
+        let s = ContactGroup::sigma(row, nf, nm, normal);
         worst = worst.max(s);
-        let v = if TERMS { w * phi.value_lanes(s) } else { s };
+        let v = if TERMS { row[4] * at.phi.value_lanes(s) } else { s };
         for l in 0..g.count {
             out[g.index(l, r)] = v.lane(l);
         }
@@ -226,32 +232,27 @@ pub(super) fn contact_constraints<S: Simd, const TERMS: bool>(
     worst
 }
 
-/// One tendon group's constraints (two per tendon, from index `tendon_terms`) as in
-/// [`contact_constraints`]: every nu (eq. 26) or, with `TERMS`, its barrier term; from the
-/// local forces `x` (the tendons' from `tendon_offset`). Returns the largest nu of each lane.
+/// One tendon group's constraints (two per tendon, after every contact's) as in
+/// [`contact_constraints`]: every nu (eq. 26) or, with `TERMS`, its barrier term. Returns the
+/// largest nu of each lane.
 #[inline(always)]
-pub(super) fn tendon_constraints<S: Simd, const TERMS: bool>(
-    g: &TendonGroup,
-    x: &[f64],
-    (tendon_offset, tendon_terms): (usize, usize),
-    phi: Barrier,
-    out: &mut [f64],
-) -> S {
-    let t = S::from_fn(|l| x[tendon_offset + g.tendon[l]]);
+pub(super) fn tendon_constraints<S: Simd, const TERMS: bool>(g: &TendonGroup, at: &Local, out: &mut [f64]) -> S {
+    let t = g.tensions::<S>(at);
     let mut worst = S::splat(f64::NEG_INFINITY);
     for r in 0..TENDON_ROWS {
         let [rho, eta, w] = g.row::<S>(r);
         let s = rho * t + eta;
         worst = worst.max(s);
-        let v = if TERMS { w * phi.value_lanes(s) } else { s };
+        let v = if TERMS { w * at.phi.value_lanes(s) } else { s };
         for l in 0..g.count {
-            out[g.index(l, r, tendon_terms)] = v.lane(l);
+            out[g.index(l, r, at.tendon_terms)] = v.lane(l);
         }
     }
     worst
 }
 
-/// What every group of one local pass reads.
+/// What every group of one pass reads (for the constraint passes, `stride` and `rows` go
+/// unread).
 pub(super) struct Local<'a> {
     /// `eps^2` of `||x||_eps`.
     pub eps2: f64,
@@ -305,8 +306,9 @@ pub(super) fn contact_group<S: Simd, const L: usize, const HESS: bool>(
     let mut c_force = zero; // sum w phi' alpha: multiplies hess ||f||_eps
     let mut c_moment = zero; // sum w phi' beta: multiplies hess ||m||_eps
     for r in 0..CONTACT_ROWS {
-        let [alpha, beta, gamma, delta, w] = g.row::<S>(r);
-        let s = alpha * nf + beta * nm + gamma * x[normal] + delta;
+        let row = g.row::<S>(r);
+        let [alpha, beta, gamma, _, w] = row;
+        let s = ContactGroup::sigma(row, nf, nm, x[normal]);
         worst = worst.max(s);
         let (value, slope, curvature) = at.phi.eval_lanes(s);
         let term = w * value;
@@ -431,7 +433,7 @@ fn add_norm_hessian<S: Simd, const L: usize>(
 pub(super) fn tendon_group<S: Simd, const HESS: bool>(g: &TendonGroup, at: &Local, out: &mut Out) -> S {
     let zero = S::splat(0.0);
     let t0 = at.tendon_offset;
-    let t = S::from_fn(|l| at.x[t0 + g.tendon[l]]);
+    let t = g.tensions::<S>(at);
     let mut worst = S::splat(f64::NEG_INFINITY);
     let (mut d1, mut d2) = (zero, zero);
     for r in 0..TENDON_ROWS {
