@@ -1,5 +1,5 @@
 //! `cargo bench --bench kernels`: the dense kernels of one Newton iteration, at the sizes of
-//! the built-in sets (e = 6, 7, 15) and of bigger hands (30, 60): handforce's in-place
+//! the built-in sets (e = 6, 7, 15, 64) and between (20, 30): handforce's in-place
 //! Cholesky (`newton::linalg`) against faer's in-place `llt` over a reused `MemBuffer` and
 //! nalgebra's allocating `cholesky`. Each iteration factors a copy of the same SPD matrix
 //! and solves one right-hand side.
@@ -21,7 +21,7 @@ fn spd(n: usize) -> DMatrix<f64> {
 
 fn bench_cholesky(c: &mut Criterion) {
     let mut group = c.benchmark_group("cholesky+solve");
-    for n in [6usize, 7, 15, 30, 60] {
+    for n in [6usize, 7, 15, 20, 30, 64] {
         let a = spd(n);
         let rhs = DVector::from_fn(n, |i, _| i as f64 - 2.5);
         let mut l = a.clone();

@@ -352,11 +352,41 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, inv_diag: &mut [f64]) ->
 }
 
 /// [`cholesky_leading`] on column-major storage with leading dimension `lda` (entry
-/// `(i, j)` at `a[j * lda + i]`): the one Cholesky loop of handforce. Row `j` of L up to
-/// its diagonal is read along a row (stride `lda`), each column below the diagonal is
-/// contiguous.
-#[inline(always)]
+/// `(i, j)` at `a[j * lda + i]`): the one Cholesky factorisation of handforce.
+///
+/// Every entry receives its updates in the order of the pivots,
+/// `a_ij - l_i0 l_j0 - l_i1 l_j1 - ...`, unfused, then is scaled by `1 / L_jj`; two loops do
+/// that, with the same result to the bit:
+/// - below [`RIGHT_LOOKING_FROM`] columns, the dot-product (left-looking) loop: column j is
+///   computed from the finished columns before it, each entry one scalar chain of j updates;
+/// - from there on, the right-looking loop ([`cholesky_right_looking`]): once column j is
+///   scaled, its outer product is subtracted from the whole trailing lower triangle at once,
+///   column by contiguous column, in vector operations (with AVX2 where the CPU has it).
+///   Its chains are short, but its loop overhead per column is what the small factors
+///   cannot carry (up to e = 16 it is the slower one).
 pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
+    assert!(l <= lda && a.len() >= l * lda, "cholesky_columns: block larger than the storage");
+    assert!(inv_diag.len() >= l, "cholesky_columns: inv_diag shorter than the block");
+    if l < RIGHT_LOOKING_FROM {
+        return cholesky_left_looking(a, lda, l, inv_diag);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2_fma() {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { cholesky_avx2(a, lda, l, inv_diag) };
+        }
+    }
+    cholesky_right_looking(a, lda, l, inv_diag)
+}
+
+/// The size from which [`cholesky_columns`] runs the right-looking loop: the crossover of
+/// the two loops' times on this project's machine (`cargo bench --bench kernels`; the
+/// README gives them).
+pub const RIGHT_LOOKING_FROM: usize = 18;
+
+/// The dot-product loop of [`cholesky_columns`] (left-looking).
+fn cholesky_left_looking(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
     for j in 0..l {
         let mut d = a[j * lda + j];
         for k in 0..j {
@@ -375,6 +405,43 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
                 s -= a[k * lda + i] * a[k * lda + j];
             }
             a[j * lda + i] = s * inv;
+        }
+    }
+    true
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn cholesky_avx2(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
+    cholesky_right_looking(a, lda, l, inv_diag)
+}
+
+/// The right-looking loop of [`cholesky_columns`], for any size (the caller picks it from
+/// [`RIGHT_LOOKING_FROM`] on).
+#[inline(always)]
+pub fn cholesky_right_looking(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
+    for j in 0..l {
+        let d = a[j * lda + j];
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let r = d.sqrt();
+        let inv = 1.0 / r;
+        inv_diag[j] = inv;
+        let (done, rest) = a.split_at_mut((j + 1) * lda);
+        done[j * lda + j] = r;
+        // column j of L below the diagonal, rows j + 1 .. l
+        let col = &mut done[j * lda + j + 1..j * lda + l];
+        for v in col.iter_mut() {
+            *v *= inv;
+        }
+        // the trailing columns k > j, rows k .. l: a_ik -= l_ij l_kj
+        for (k, dst) in rest.chunks_exact_mut(lda).take(l - j - 1).enumerate() {
+            let below = &col[k..];
+            let c = below[0];
+            for (x, &lij) in dst[j + 1 + k..l].iter_mut().zip(below) {
+                *x -= lij * c;
+            }
         }
     }
     true
@@ -440,13 +507,57 @@ pub fn ldl_semidefinite<S: Simd, const L: usize>(a: &mut [S], d: &mut [S]) {
 /// `inv_diag` the reciprocals of its diagonal (both from [`cholesky_leading`]; the strict
 /// upper triangle and the diagonal itself are not read): then `|z|^2 = b^T (L L^T)^-1 b`.
 /// Costs `e^2` flops.
+///
+/// Each unknown is `(b_i - l_i0 z_0 - l_i1 z_1 - ...) / L_ii` in that order, unfused, by one
+/// of two loops with the same result to the bit: below [`FORWARD_COLUMNS_FROM`] unknowns by
+/// rows (one scalar chain per unknown, the chains of consecutive unknowns overlapping), from
+/// it by columns (once `z_k` is known it is subtracted from every later unknown at once, in
+/// vector operations, with AVX2 where the CPU has it).
 pub fn forward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVector<f64>) {
-    for i in 0..l.nrows() {
+    let n = l.nrows();
+    assert!(l.ncols() == n && x.len() == n && inv_diag.len() >= n, "forward_solve_in_place: sizes differ");
+    if n >= FORWARD_COLUMNS_FROM {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx2_fma() {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { forward_columns_avx2(l.as_slice(), inv_diag, x.as_mut_slice()) };
+                return;
+            }
+        }
+        forward_columns(l.as_slice(), inv_diag, x.as_mut_slice());
+        return;
+    }
+    for i in 0..n {
         let mut s = x[i];
         for k in 0..i {
             s -= l[(i, k)] * x[k];
         }
         x[i] = s * inv_diag[i];
+    }
+}
+
+/// The size from which [`forward_solve_in_place`] runs by columns: the crossover of the two
+/// loops' times on this project's machine, as for [`RIGHT_LOOKING_FROM`].
+pub const FORWARD_COLUMNS_FROM: usize = 32;
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn forward_columns_avx2(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
+    forward_columns(l, inv_diag, x)
+}
+
+/// The column loop of [`forward_solve_in_place`] (`l` column-major, `x.len()` square).
+#[inline(always)]
+fn forward_columns(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
+    let n = x.len();
+    for (k, col) in l.chunks_exact(n.max(1)).take(n).enumerate() {
+        let (done, rest) = x.split_at_mut(k + 1);
+        let zk = done[k] * inv_diag[k];
+        done[k] = zk;
+        for (xi, &lik) in rest.iter_mut().zip(&col[k + 1..]) {
+            *xi -= lik * zk;
+        }
     }
 }
 
@@ -533,6 +644,73 @@ mod tests {
                 let plain: f64 = col.iter().zip(&v).map(|(x, y)| x * y).sum();
                 assert!((out[j] - plain).abs() <= 1e-12 * (1.0 + plain.abs()), "({n}, {cols}) column {j}");
             }
+        }
+    }
+
+    /// The right-looking factor (alone, and through the dispatch with AVX2) is the
+    /// dot-product loop's to the bit (each entry's updates in pivot order, unfused), in a
+    /// leading block of a larger matrix too, with the upper triangle and the rest untouched,
+    /// and fails at the same pivot; and it is a factor.
+    #[test]
+    fn cholesky_is_the_dot_product_loop_to_the_bit() {
+        for (n, l) in [(0, 0), (1, 1), (2, 2), (5, 3), (7, 7), (15, 15), (17, 16), (33, 33)] {
+            let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.4 + (i as f64).sin() / 9.0);
+            for shift in [0.1, -0.2] {
+                // shift -0.2 makes some blocks indefinite: both must stop at the same pivot
+                let m = &b * b.transpose() + DMatrix::identity(n, n) * shift;
+                let (mut x, mut y, mut z) = (m.clone(), m.clone(), m.clone());
+                let (mut ix, mut iy, mut iz) = (vec![0.0; l], vec![0.0; l], vec![0.0; l]);
+                let ok = cholesky_right_looking(x.as_mut_slice(), n, l, &mut ix);
+                assert_eq!(ok, cholesky_left_looking(y.as_mut_slice(), n, l, &mut iy), "({n}, {l}, {shift})");
+                assert_eq!(ok, cholesky_columns(z.as_mut_slice(), n, l, &mut iz), "({n}, {l}, {shift})");
+                if ok {
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(x.as_slice()), bits(y.as_slice()), "({n}, {l}, {shift})");
+                    assert_eq!(bits(z.as_slice()), bits(y.as_slice()), "({n}, {l}, {shift})");
+                    assert_eq!(bits(&ix), bits(&iy), "({n}, {l}, {shift})");
+                    assert_eq!(bits(&iz), bits(&iy), "({n}, {l}, {shift})");
+                    // and it is a factor: L L^T is the leading block
+                    let f = x.view((0, 0), (l, l)).lower_triangle();
+                    let r = &f * f.transpose() - m.view((0, 0), (l, l));
+                    assert!(r.amax() <= 1e-12 * (1.0 + m.amax()), "({n}, {l}, {shift})");
+                    // outside the lower triangle of the block, nothing moved
+                    for j in 0..n {
+                        for i in 0..n {
+                            if !(i >= j && j < l && i < l) {
+                                assert_eq!(x[(i, j)].to_bits(), m[(i, j)].to_bits(), "({n}, {l}) entry ({i}, {j})");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Both loops of the forward solve give each unknown in its documented order, to the
+    /// bit, on either side of the size where the loop changes, and solve the system.
+    #[test]
+    fn forward_solve_in_its_documented_order() {
+        for n in [1, 2, 5, FORWARD_COLUMNS_FROM - 1, FORWARD_COLUMNS_FROM, 41, 64] {
+            let b = DMatrix::from_fn(n, n, |i, j| ((i * 5 + j * 11) % 13) as f64 / 13.0 - 0.5);
+            let m = &b * b.transpose() + DMatrix::identity(n, n);
+            let mut f = m.clone();
+            let mut inv = vec![0.0; n];
+            assert!(cholesky_leading(&mut f, n, &mut inv));
+            let rhs = DVector::from_fn(n, |i, _| (i as f64 * 0.7).cos());
+            let mut z = rhs.clone();
+            forward_solve_in_place(&f, &inv, &mut z);
+            let mut expected = rhs.clone();
+            for i in 0..n {
+                let s = (0..i).fold(expected[i], |s, k| s - f[(i, k)] * expected[k]);
+                expected[i] = s * inv[i];
+            }
+            assert_eq!(
+                z.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                expected.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                "n = {n}"
+            );
+            let lower = f.lower_triangle();
+            assert!((&lower * &z - &rhs).amax() <= 1e-12, "n = {n}");
         }
     }
 
