@@ -140,10 +140,11 @@ pub const REPEAT_BELOW_SECONDS: f64 = 2e-3;
 /// Run `config` on the instances of one set with the solvers of `registry`; `progress` is
 /// told after every instance (with several threads, after every chunk).
 ///
-/// With `config.threads = k > 1` the instances are cut into k contiguous chunks solved in
-/// parallel (rayon, a pool of k threads), each chunk with solvers of its own (so one
-/// workspace per thread); a warm start then starts each chunk cold. Records come back in
-/// instance order either way.
+/// With `config.threads = k > 1` the instances are cut into contiguous chunks solved in
+/// parallel (rayon, a pool of k threads): k chunks for a warm run, each starting cold, and
+/// more for a cold run, taken by whichever thread is free ([`chunk_size`]). Each chunk has
+/// solvers of its own (one workspace per chunk). Records come back in instance order
+/// either way.
 pub fn run_set(
     set: &str,
     problems: &[InternalForceProblem],
@@ -162,12 +163,8 @@ pub fn run_set(
         run_chunk(set, problems, 0, config, registry, &mut |i| progress.advance(i as u64))?
     } else {
         use rayon::prelude::*;
-        let size = problems.len().div_ceil(config.threads);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(config.threads)
-            .build()
-            .map_err(|e| Error::io("(thread pool)", std::io::Error::other(e.to_string())))?;
-        let chunks: Vec<Result<Vec<BenchRecord>, Error>> = pool.install(|| {
+        let size = chunk_size(problems.len(), config.threads, config.warm);
+        let chunks: Vec<Result<Vec<BenchRecord>, Error>> = pool(config.threads)?.install(|| {
             problems
                 .par_chunks(size)
                 .enumerate()
@@ -183,6 +180,47 @@ pub fn run_set(
     };
     progress.finish();
     Ok(out)
+}
+
+/// Chunks per thread of a cold run with several threads ([`chunk_size`]).
+pub const COLD_CHUNKS_PER_THREAD: usize = 8;
+
+/// The instances per chunk of [`run_set`] with `threads > 1` workers: a warm run cuts the
+/// set into `threads` contiguous chunks (each starts cold, so more chunks would change its
+/// answers); a cold run's solves are independent of each other, so it cuts the set into
+/// [`COLD_CHUNKS_PER_THREAD`] times as many, and an idle thread takes the next chunk left
+/// (rayon's work stealing). Cold solves along a motion differ in cost from one part of it to
+/// another, and with one chunk a thread the run would wait for the slower part.
+///
+/// ```
+/// use handforce::bench::chunk_size;
+/// assert_eq!(chunk_size(1500, 2, true), 750);
+/// assert_eq!(chunk_size(1500, 2, false), 94);
+/// assert_eq!(chunk_size(3, 2, false), 1);
+/// ```
+pub fn chunk_size(instances: usize, threads: usize, warm: bool) -> usize {
+    let chunks = if warm { threads } else { threads.saturating_mul(COLD_CHUNKS_PER_THREAD) };
+    instances.div_ceil(chunks.max(1)).max(1)
+}
+
+/// The rayon pool of `threads` workers, built on first use and kept for the process (a
+/// throughput measurement runs the same set many times: spawning the threads for every
+/// run would be timed with it).
+fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, Error> {
+    use std::sync::{Arc, Mutex};
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(t, _)| *t == threads) {
+        return Ok(p.clone());
+    }
+    let p = Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::io("(thread pool)", std::io::Error::other(e.to_string())))?,
+    );
+    pools.push((threads, p.clone()));
+    Ok(p)
 }
 
 /// [`run_set`] on one contiguous chunk of a set, whose first instance is number `offset`.

@@ -57,9 +57,10 @@ pub(super) fn throughput_figure(
     let (svg, _) = render_xy(&c, size, "throughput")?;
     let caption = format!(
         "Instances solved per second on the first {instances} instances of {set}, cold, one solve each, with \
-         the set cut into as many contiguous chunks as threads (rayon, one solver and workspace per thread); \
-         the fastest of the measured runs. {}. Ideal scaling doubles the rate from 1 to 2 threads; the machine \
+         the set cut into {} contiguous chunks per thread, each taken by whichever thread is free (rayon, one \
+         solver and workspace per chunk); the fastest of the measured runs. {}. Ideal scaling doubles the rate from 1 to 2 threads; the machine \
          has {} logical cores.",
+        crate::bench::COLD_CHUNKS_PER_THREAD,
         parts.join("; "),
         std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
     );
