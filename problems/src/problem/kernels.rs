@@ -358,7 +358,9 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, inv_diag: &mut [f64]) ->
 /// `a_ij - l_i0 l_j0 - l_i1 l_j1 - ...`, unfused, then is scaled by `1 / L_jj`; two loops do
 /// that, with the same result to the bit:
 /// - below [`RIGHT_LOOKING_FROM`] columns, the dot-product (left-looking) loop: column j is
-///   computed from the finished columns before it, each entry one scalar chain of j updates;
+///   computed from the finished columns before it, each entry one scalar chain of j updates
+///   (up to [`UNROLLED_UP_TO`] columns without padding, as straight-line code:
+///   [`cholesky_unrolled`]);
 /// - from there on, the right-looking loop ([`cholesky_right_looking`]): once column j is
 ///   scaled, its outer product is subtracted from the whole trailing lower triangle at once,
 ///   column by contiguous column, in vector operations (with AVX2 where the CPU has it).
@@ -367,6 +369,16 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, inv_diag: &mut [f64]) ->
 pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
     assert!(l <= lda && a.len() >= l * lda, "cholesky_columns: block larger than the storage");
     assert!(inv_diag.len() >= l, "cholesky_columns: inv_diag shorter than the block");
+    if l <= UNROLLED_UP_TO && lda == l {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx2_fma() {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                return unsafe { cholesky_unrolled_avx2(a, l, inv_diag) };
+            }
+        }
+        return cholesky_unrolled(a, l, inv_diag);
+    }
     if l < RIGHT_LOOKING_FROM {
         return cholesky_left_looking(a, lda, l, inv_diag);
     }
@@ -384,6 +396,72 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 /// the two loops' times on this project's machine (`cargo bench --bench kernels`; the
 /// README gives them).
 pub const RIGHT_LOOKING_FROM: usize = 18;
+
+/// The largest square factor [`cholesky_columns`] runs as straight-line code
+/// ([`cholesky_unrolled`]).
+pub const UNROLLED_UP_TO: usize = 16;
+
+/// The dot-product loop of [`cholesky_columns`] on an `l x l` matrix stored without padding
+/// (`lda = l`), `l <= UNROLLED_UP_TO`, with every size a compile-time constant so that every
+/// loop unrolls: the same operations in the same order as [`cholesky_left_looking`], without
+/// its loop control, which at these sizes took more time than the chain from one pivot to
+/// the next. Any other `l` runs the loop.
+#[inline(always)]
+fn cholesky_unrolled(a: &mut [f64], l: usize, inv_diag: &mut [f64]) -> bool {
+    macro_rules! columns {
+        ($n:literal; $($j:literal)*) => { true $(&& unrolled_column::<$n, $j>(a, inv_diag))* };
+    }
+    match l {
+        1 => columns!(1; 0),
+        2 => columns!(2; 0 1),
+        3 => columns!(3; 0 1 2),
+        4 => columns!(4; 0 1 2 3),
+        5 => columns!(5; 0 1 2 3 4),
+        6 => columns!(6; 0 1 2 3 4 5),
+        7 => columns!(7; 0 1 2 3 4 5 6),
+        8 => columns!(8; 0 1 2 3 4 5 6 7),
+        9 => columns!(9; 0 1 2 3 4 5 6 7 8),
+        10 => columns!(10; 0 1 2 3 4 5 6 7 8 9),
+        11 => columns!(11; 0 1 2 3 4 5 6 7 8 9 10),
+        12 => columns!(12; 0 1 2 3 4 5 6 7 8 9 10 11),
+        13 => columns!(13; 0 1 2 3 4 5 6 7 8 9 10 11 12),
+        14 => columns!(14; 0 1 2 3 4 5 6 7 8 9 10 11 12 13),
+        15 => columns!(15; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14),
+        16 => columns!(16; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15),
+        _ => cholesky_left_looking(a, l, l, inv_diag),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn cholesky_unrolled_avx2(a: &mut [f64], l: usize, inv_diag: &mut [f64]) -> bool {
+    cholesky_unrolled(a, l, inv_diag)
+}
+
+/// Column `J` of [`cholesky_left_looking`] on an `N x N` matrix, `N` and `J` constants.
+#[inline(always)]
+fn unrolled_column<const N: usize, const J: usize>(a: &mut [f64], inv_diag: &mut [f64]) -> bool {
+    let (a, inv_diag) = (&mut a[..N * N], &mut inv_diag[..N]);
+    let mut d = a[J * N + J];
+    for k in 0..J {
+        d -= a[k * N + J] * a[k * N + J];
+    }
+    if !(d > 0.0 && d.is_finite()) {
+        return false;
+    }
+    let r = d.sqrt();
+    a[J * N + J] = r;
+    let inv = 1.0 / r;
+    inv_diag[J] = inv;
+    for i in J + 1..N {
+        let mut s = a[J * N + i];
+        for k in 0..J {
+            s -= a[k * N + i] * a[k * N + J];
+        }
+        a[J * N + i] = s * inv;
+    }
+    true
+}
 
 /// The dot-product loop of [`cholesky_columns`] (left-looking).
 fn cholesky_left_looking(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
@@ -653,7 +731,8 @@ mod tests {
     /// and fails at the same pivot; and it is a factor.
     #[test]
     fn cholesky_is_the_dot_product_loop_to_the_bit() {
-        for (n, l) in [(0, 0), (1, 1), (2, 2), (5, 3), (7, 7), (15, 15), (17, 16), (33, 33)] {
+        let square = (1..=UNROLLED_UP_TO + 2).map(|n| (n, n));
+        for (n, l) in [(0, 0), (5, 3), (17, 16), (33, 33)].into_iter().chain(square) {
             let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.4 + (i as f64).sin() / 9.0);
             for shift in [0.1, -0.2] {
                 // shift -0.2 makes some blocks indefinite: both must stop at the same pivot
