@@ -129,7 +129,7 @@ impl InternalForceProblem {
     /// One pass over the constraints at `y` (after [`Self::gather`]), W contacts or tendons
     /// at a time in the lanes of `S` (the groups of [`local`](super::local)): every sigma
     /// (eq. 25) and nu (eq. 26) into `ws.sigma`, or with `TERMS` their barrier terms into
-    /// `ws.terms` (summed in order by the caller); the largest of them into `ws.worst`.
+    /// `ws.terms` (summed by the caller, [`kernels::sum_in_fours`](super::kernels::sum_in_fours)); the largest of them into `ws.worst`.
     #[inline(always)]
     fn constraint_pass<S: Simd, const TERMS: bool>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) {
         self.gather(y, ws);
@@ -229,7 +229,7 @@ impl InternalForceProblem {
     #[inline(always)]
     fn value_pass<S: Simd>(&self, y: &DVector<f64>, ws: &mut CostWorkspace) -> f64 {
         self.constraint_pass::<S, true>(y, ws);
-        ws.terms.iter().fold(0.0, |v, t| v + t)
+        super::kernels::sum_in_fours(&ws.terms)
     }
 
     /// V from the constraint values `sigma` of some y (from [`Self::constraint_values`], in
@@ -264,22 +264,23 @@ impl InternalForceProblem {
     }
 
     /// `(sum_i w_i phi(sigma_i), max_i sigma_i)` over every constraint (eq. 30): the terms W
-    /// at a time in the lanes of `S` (the last few one by one), summed one by one in order.
+    /// at a time in the lanes of `S` (the last few one by one), summed in the order of
+    /// [`kernels::sum_in_fours`](super::kernels::sum_in_fours), as every evaluation sums them.
     /// (`sigma` is read four at a time: it must not have been written just before, value by
     /// value, or each load waits for the stores.)
     #[inline(always)]
     fn barrier_sum<S: Simd>(&self, sigma: &[f64], phi: Barrier) -> (f64, f64) {
         let full = sigma.len() / W * W;
         let weights = &self.constraint_weights;
-        let mut v = 0.0;
+        // the terms' four partial sums are the lanes (W = 4), as in sum_in_fours
+        let mut sums = S::splat(0.0);
         let mut lanes = S::splat(f64::NEG_INFINITY);
         for (s, w) in sigma[..full].chunks_exact(W).zip(weights[..full].chunks_exact(W)) {
             let s = S::from_fn(|l| s[l]);
             lanes = lanes.max(s);
-            for t in (S::from_fn(|l| w[l]) * phi.value_lanes(s)).to_array() {
-                v += t;
-            }
+            sums = sums + S::from_fn(|l| w[l]) * phi.value_lanes(s);
         }
+        let mut v = super::kernels::reduce_fours(sums.to_array());
         let mut worst = lanes.max_lane();
         for (s, w) in sigma[full..].iter().zip(&weights[full..]) {
             worst = worst.max(*s);
@@ -388,7 +389,7 @@ impl InternalForceProblem {
             worst = worst.max(tendon_group::<S, HESS>(group, &at, &mut out));
         }
         ws.worst = worst.max_lane();
-        let v = ws.terms.iter().fold(0.0, |v, t| v + t);
+        let v = super::kernels::sum_in_fours(&ws.terms);
         self.scatter_gradient(ws, g);
         v
     }

@@ -319,12 +319,42 @@ fn dot_columns_block<const Q: usize>(a: &[f64], stride: usize, j0: usize, v: &[f
         }
     }
     for q in 0..Q {
-        let mut t = (s[q][0] + s[q][2]) + (s[q][1] + s[q][3]);
+        let mut t = reduce_fours(s[q]);
         for k in n / 4 * 4..n {
             t += cols[q][k] * v[k];
         }
         out[q] = t;
     }
+}
+
+/// The sum of `v` in the order of [`dot_columns_body`]'s dot products: four partial sums
+/// over whole 4-entry chunks (entry j into sum `j % 4`), `(s0 + s2) + (s1 + s3)`, then the
+/// tail entries one by one. The order of V's barrier terms (eq. 30) in every evaluation: four
+/// chains of additions instead of one.
+///
+/// ```
+/// use handforce_problems::problem::kernels::sum_in_fours;
+/// let v = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+/// assert_eq!(sum_in_fours(&v), ((1.0 + 3.0) + (2.0 + 4.0)) + 5.0 + 6.0);
+/// assert_eq!(sum_in_fours(&[]), 0.0);
+/// ```
+#[inline(always)]
+pub fn sum_in_fours(v: &[f64]) -> f64 {
+    let mut s = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for l in 0..4 {
+            s[l] += c[l];
+        }
+    }
+    tail.iter().fold(reduce_fours(s), |t, x| t + x)
+}
+
+/// `(s0 + s2) + (s1 + s3)`: the four partial sums of [`sum_in_fours`] as one.
+#[inline(always)]
+pub fn reduce_fours(s: [f64; 4]) -> f64 {
+    (s[0] + s[2]) + (s[1] + s[3])
 }
 
 /// Copy the lower triangle of the square `h` onto its strict upper triangle.
@@ -641,11 +671,16 @@ fn forward_columns(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
 
 /// Solve `L^T x = z` in place (`x` holds z on entry), L and `inv_diag` as in
 /// [`forward_solve_in_place`]. Costs `e^2` flops.
+///
+/// Each unknown is `(z_i - l_(n-1)i x_(n-1) - ... - l_(i+1)i x_(i+1)) / L_ii`, the terms from
+/// the last unknown back: the one just found comes last, so the others' terms can be
+/// subtracted while it is being computed (in the other order every unknown would wait for
+/// the one before it to start its chain).
 pub fn backward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVector<f64>) {
     let n = l.nrows();
     for i in (0..n).rev() {
         let mut s = x[i];
-        for k in i + 1..n {
+        for k in (i + 1..n).rev() {
             s -= l[(k, i)] * x[k];
         }
         x[i] = s * inv_diag[i];
