@@ -471,49 +471,35 @@ unsafe fn cholesky_unrolled_avx2(a: &mut [f64], l: usize, inv_diag: &mut [f64]) 
 /// Column `J` of [`cholesky_left_looking`] on an `N x N` matrix, `N` and `J` constants.
 #[inline(always)]
 fn unrolled_column<const N: usize, const J: usize>(a: &mut [f64], inv_diag: &mut [f64]) -> bool {
-    let (a, inv_diag) = (&mut a[..N * N], &mut inv_diag[..N]);
-    let mut d = a[J * N + J];
-    for k in 0..J {
-        d -= a[k * N + J] * a[k * N + J];
+    left_column(&mut a[..N * N], N, N, J, &mut inv_diag[..N])
+}
+
+/// The dot-product loop of [`cholesky_columns`] (left-looking).
+fn cholesky_left_looking(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
+    (0..l).all(|j| left_column(a, lda, l, j, inv_diag))
+}
+
+/// Column j of the dot-product loop: its pivot from the finished columns before it, then
+/// its entries below the pivot; `false` at a pivot that is not a finite number above 0.
+#[inline(always)]
+fn left_column(a: &mut [f64], lda: usize, l: usize, j: usize, inv_diag: &mut [f64]) -> bool {
+    let mut d = a[j * lda + j];
+    for k in 0..j {
+        d -= a[k * lda + j] * a[k * lda + j];
     }
     if !(d > 0.0 && d.is_finite()) {
         return false;
     }
     let r = d.sqrt();
-    a[J * N + J] = r;
+    a[j * lda + j] = r;
     let inv = 1.0 / r;
-    inv_diag[J] = inv;
-    for i in J + 1..N {
-        let mut s = a[J * N + i];
-        for k in 0..J {
-            s -= a[k * N + i] * a[k * N + J];
-        }
-        a[J * N + i] = s * inv;
-    }
-    true
-}
-
-/// The dot-product loop of [`cholesky_columns`] (left-looking).
-fn cholesky_left_looking(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
-    for j in 0..l {
-        let mut d = a[j * lda + j];
+    inv_diag[j] = inv;
+    for i in j + 1..l {
+        let mut s = a[j * lda + i];
         for k in 0..j {
-            d -= a[k * lda + j] * a[k * lda + j];
+            s -= a[k * lda + i] * a[k * lda + j];
         }
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let r = d.sqrt();
-        a[j * lda + j] = r;
-        let inv = 1.0 / r;
-        inv_diag[j] = inv;
-        for i in j + 1..l {
-            let mut s = a[j * lda + i];
-            for k in 0..j {
-                s -= a[k * lda + i] * a[k * lda + j];
-            }
-            a[j * lda + i] = s * inv;
-        }
+        a[j * lda + i] = s * inv;
     }
     true
 }
