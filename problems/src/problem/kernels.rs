@@ -327,7 +327,7 @@ fn dot_columns_block<const Q: usize>(a: &[f64], stride: usize, j0: usize, v: &[f
     }
 }
 
-/// The sum of `v` in the order of [`dot_columns_body`]'s dot products: four partial sums
+/// The sum of `v` in the order of the gradient's dot products (`E^T grad_x V`): four partial sums
 /// over whole 4-entry chunks (entry j into sum `j % 4`), `(s0 + s2) + (s1 + s3)`, then the
 /// tail entries one by one. The order of V's barrier terms (eq. 30) in every evaluation: four
 /// chains of additions instead of one.
@@ -390,7 +390,7 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, inv_diag: &mut [f64]) ->
 /// - below [`RIGHT_LOOKING_FROM`] columns, the dot-product (left-looking) loop: column j is
 ///   computed from the finished columns before it, each entry one scalar chain of j updates
 ///   (up to [`UNROLLED_UP_TO`] columns without padding, as straight-line code:
-///   [`cholesky_unrolled`]);
+///   `cholesky_unrolled`);
 /// - from there on, the right-looking loop ([`cholesky_right_looking`]): once column j is
 ///   scaled, its outer product is subtracted from the whole trailing lower triangle at once,
 ///   column by contiguous column, in vector operations (with AVX2 where the CPU has it).
@@ -428,7 +428,7 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 pub const RIGHT_LOOKING_FROM: usize = 18;
 
 /// The largest square factor [`cholesky_columns`] runs as straight-line code
-/// ([`cholesky_unrolled`]).
+/// (`cholesky_unrolled`).
 pub const UNROLLED_UP_TO: usize = 16;
 
 /// The dot-product loop of [`cholesky_columns`] on an `l x l` matrix stored without padding
