@@ -195,7 +195,7 @@ enum Command {
         limit: Option<usize>,
         /// Worker threads, 1..=256: a set's instances are solved in contiguous chunks in
         /// parallel, each with solvers of its own (with --warm one chunk per thread, each
-        /// starting cold; cold, 8 chunks per thread, taken by whichever thread is free).
+        /// starting cold; cold, several chunks per thread, taken by whichever thread is free).
         #[arg(long, default_value_t = 1, value_parser = count_up_to(bounds::MAX_THREADS), allow_negative_numbers = true)]
         threads: usize,
         /// Warm start each solve from the same solver's forces on the previous instance (projected

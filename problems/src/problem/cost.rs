@@ -24,7 +24,8 @@ pub struct CostWorkspace {
     /// [`InternalForceProblem::constraint_kinds`].
     sigma: Vec<f64>,
     /// The barrier terms `w phi` of every constraint at the `y` of the last evaluation (`value`,
-    /// `value_grad`, `value_grad_hess`), in the same order, summed in that order into V.
+    /// `value_grad`, `value_grad_hess`), in the same order, summed into V by
+    /// [`super::kernels::sum_in_fours`].
     terms: Vec<f64>,
     /// The stacked, scaled rows `B` with `hess V = B^T B`: stacked length x e, row-major
     /// with the problem's padded row stride ([`super::kernels::padded`]).

@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector};
 /// `inv_diag` (length at least that of `a`) with the reciprocals of L's diagonal, for the
 /// triangular solves. Returns `false` (leaving both partly overwritten) when `a` is not
 /// numerically positive definite. The strict upper triangle is left untouched. (The one
-/// Cholesky loop of handforce, [`kernels::cholesky_leading`].)
+/// Cholesky factorisation of handforce, [`kernels::cholesky_leading`].)
 pub fn cholesky_in_place(a: &mut DMatrix<f64>, inv_diag: &mut [f64]) -> bool {
     debug_assert_eq!(a.nrows(), a.ncols());
     kernels::cholesky_leading(a, a.nrows(), inv_diag)
