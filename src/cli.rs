@@ -193,9 +193,9 @@ enum Command {
         /// Only the first K instances of each set (K >= 1).
         #[arg(long, value_parser = count_up_to(MAX_INSTANCES), allow_negative_numbers = true)]
         limit: Option<usize>,
-        /// Worker threads, 1..=256: a set's instances are solved in contiguous chunks in
-        /// parallel, each with solvers of its own (with --warm one chunk per thread, each
-        /// starting cold; cold, several chunks per thread, taken by whichever thread is free).
+        /// Worker threads, 1..=256: a set's instances are solved in parallel, each thread
+        /// with solvers of its own (with --warm in one contiguous chunk per thread, each
+        /// starting cold; cold, one by one, taken by whichever thread is free).
         #[arg(long, default_value_t = 1, value_parser = count_up_to(bounds::MAX_THREADS), allow_negative_numbers = true)]
         threads: usize,
         /// Warm start each solve from the same solver's forces on the previous instance (projected

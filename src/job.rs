@@ -51,7 +51,7 @@ pub const THROUGHPUT_INSTANCES: usize = 100;
 
 /// The most runs per (solver, thread count) of the throughput pass, the fastest kept
 /// ([`bench::throughput`]: at least 2, fewer for slow solvers).
-pub const THROUGHPUT_REPEATS: usize = 9;
+pub const THROUGHPUT_REPEATS: usize = 40;
 
 /// The default [`ReportJob::max_per_set`]: `paper-ellipse` (1500 ticks) is benchmarked on
 /// every third tick, which keeps the main job short (the README says how long it runs).

@@ -138,12 +138,14 @@ pub struct FlopRate {
 pub const REPEAT_BELOW_SECONDS: f64 = 2e-3;
 
 /// Run `config` on the instances of one set with the solvers of `registry`; `progress` is
-/// told after every instance (with several threads, after every chunk).
+/// told after every instance (with several threads, after every chunk of a warm run and at
+/// the end of a cold one).
 ///
-/// With `config.threads = k > 1` the instances are cut into contiguous chunks solved in
-/// parallel (rayon, a pool of k threads): k chunks for a warm run, each starting cold, and
-/// more for a cold run, taken by whichever thread is free ([`chunk_size`]). Each chunk has
-/// solvers of its own (one workspace per chunk). Records come back in instance order
+/// With `config.threads = k > 1` the instances are solved in parallel (rayon, a pool of k
+/// threads). A warm run cuts them into k contiguous chunks, each starting cold and with
+/// solvers of its own ([`chunk_size`]). A cold run's solves are independent of each other,
+/// so every thread takes the next instance left, one at a time, with one set of solvers
+/// (one workspace each) for all the instances it takes. Records come back in instance order
 /// either way.
 pub fn run_set(
     set: &str,
@@ -159,48 +161,79 @@ pub fn run_set(
         registry.get(n)?;
     }
     progress.start(set, problems.len() as u64);
+    let per_instance = config.solvers.len().max(1);
     let out = if config.threads == 1 || problems.len() < 2 {
-        run_chunk(set, problems, 0, config, registry, &mut |i| progress.advance(i as u64))?
-    } else {
+        let mut worker = Worker::new(config, registry, config.warm_seed.clone())?;
+        let mut out = Vec::with_capacity(problems.len() * per_instance);
+        for (k, p) in problems.iter().enumerate() {
+            worker.solve(set, p, k, config, &mut out);
+            progress.advance(k as u64 + 1);
+        }
+        out
+    } else if config.warm {
         use rayon::prelude::*;
-        let size = chunk_size(problems.len(), config.threads, config.warm);
+        let size = chunk_size(problems.len(), config.threads);
         let chunks: Vec<Result<Vec<BenchRecord>, Error>> = pool(config.threads)?.install(|| {
             problems
                 .par_chunks(size)
                 .enumerate()
-                .map(|(c, chunk)| run_chunk(set, chunk, c * size, config, registry, &mut |_| {}))
+                .map(|(c, chunk)| {
+                    let seed = if c == 0 { config.warm_seed.clone() } else { None };
+                    let mut worker = Worker::new(config, registry, seed)?;
+                    let mut out = Vec::with_capacity(chunk.len() * per_instance);
+                    for (k, p) in chunk.iter().enumerate() {
+                        worker.solve(set, p, c * size + k, config, &mut out);
+                    }
+                    Ok(out)
+                })
                 .collect()
         });
-        let mut out = Vec::with_capacity(problems.len() * config.solvers.len());
+        let mut out = Vec::with_capacity(problems.len() * per_instance);
         for chunk in chunks {
             out.extend(chunk?);
-            progress.advance((out.len() / config.solvers.len().max(1)) as u64);
+            progress.advance((out.len() / per_instance) as u64);
         }
+        out
+    } else {
+        // one worker a thread, each taking the next instance left: solves along a motion
+        // differ in cost from one part of it to another
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let parts: Vec<Result<Vec<BenchRecord>, Error>> = pool(config.threads)?.broadcast(|_| {
+            let mut worker = Worker::new(config, registry, None)?;
+            let mut mine = Vec::new();
+            loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(p) = problems.get(k) else { break };
+                worker.solve(set, p, k, config, &mut mine);
+            }
+            Ok(mine)
+        });
+        let mut out = Vec::with_capacity(problems.len() * per_instance);
+        for part in parts {
+            out.extend(part?);
+        }
+        // a stable sort: each instance's records stay in the solvers' order
+        out.sort_by_key(|r| r.index);
+        progress.advance(problems.len() as u64);
         out
     };
     progress.finish();
     Ok(out)
 }
 
-/// Chunks per thread of a cold run with several threads ([`chunk_size`]).
-pub const COLD_CHUNKS_PER_THREAD: usize = 8;
-
-/// The instances per chunk of [`run_set`] with `threads > 1` workers: a warm run cuts the
-/// set into `threads` contiguous chunks (each starts cold, so more chunks would change its
-/// answers); a cold run's solves are independent of each other, so it cuts the set into
-/// [`COLD_CHUNKS_PER_THREAD`] times as many, and an idle thread takes the next chunk left
-/// (rayon's work stealing). Cold solves along a motion differ in cost from one part of it to
-/// another, and with one chunk a thread the run would wait for the slower part.
+/// The instances per chunk of a warm [`run_set`] with `threads > 1` workers: the set in
+/// `threads` contiguous chunks (each starts cold, so more chunks would change its answers).
+/// A cold run is not cut into chunks: its instances go one by one to whichever thread is
+/// free.
 ///
 /// ```
 /// use handforce::bench::chunk_size;
-/// assert_eq!(chunk_size(1500, 2, true), 750);
-/// assert_eq!(chunk_size(1500, 2, false), 94);
-/// assert_eq!(chunk_size(3, 2, false), 1);
+/// assert_eq!(chunk_size(1500, 2), 750);
+/// assert_eq!(chunk_size(3, 2), 2);
+/// assert_eq!(chunk_size(1, 4), 1);
 /// ```
-pub fn chunk_size(instances: usize, threads: usize, warm: bool) -> usize {
-    let chunks = if warm { threads } else { threads.saturating_mul(COLD_CHUNKS_PER_THREAD) };
-    instances.div_ceil(chunks.max(1)).max(1)
+pub fn chunk_size(instances: usize, threads: usize) -> usize {
+    instances.div_ceil(threads.max(1)).max(1)
 }
 
 /// The rayon pool of `threads` workers, built on first use and kept for the process (a
@@ -223,57 +256,64 @@ fn pool(threads: usize) -> Result<std::sync::Arc<rayon::ThreadPool>, Error> {
     Ok(p)
 }
 
-/// [`run_set`] on one contiguous chunk of a set, whose first instance is number `offset`.
-fn run_chunk(
-    set: &str,
-    problems: &[InternalForceProblem],
-    offset: usize,
-    config: &BenchConfig,
-    registry: &Registry,
-    done: &mut dyn FnMut(usize),
-) -> Result<Vec<BenchRecord>, Error> {
-    let mut solvers = config
-        .solvers
-        .iter()
-        .map(|n| match config.tolerance {
-            None => registry.create(n),
-            Some(tol) => registry.create_at(n, tol),
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let repeat = config.repeat;
-    let mut out = Vec::with_capacity(problems.len() * solvers.len());
-    let seed = if offset == 0 { config.warm_seed.clone() } else { None };
-    // each solver's own last two answers
-    let mut chains = vec![WarmChain::seeded(seed); solvers.len()];
-    // one harness per solver: it times every solve, the warm start's projection included
-    let mut harnesses = vec![Harness::new(config.limits); solvers.len()];
-    for (k, p) in problems.iter().enumerate() {
-        let index = offset + k;
-        let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); solvers.len()];
-        let mut last: Vec<Option<Solution>> = vec![None; solvers.len()];
-        let mut allocations: Vec<Option<u64>> = vec![None; solvers.len()];
+/// The solvers of one thread of [`run_set`] and their state along the instances it solves
+/// in order: each solver's harness (which times every solve) and its last two answers (the
+/// warm start and the predictor).
+struct Worker {
+    solvers: Vec<Box<dyn handforce_problems::ForceSolver>>,
+    chains: Vec<WarmChain>,
+    harnesses: Vec<Harness>,
+}
+
+impl Worker {
+    /// The solvers of `config`; a warm chain starts from `seed` when there is one.
+    fn new(
+        config: &BenchConfig,
+        registry: &Registry,
+        seed: Option<nalgebra::DVector<f64>>,
+    ) -> Result<Self, handforce_solvers::registry::SolverLookupError> {
+        let solvers = config
+            .solvers
+            .iter()
+            .map(|n| match config.tolerance {
+                None => registry.create(n),
+                Some(tol) => registry.create_at(n, tol),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let n = solvers.len();
+        Ok(Self { solvers, chains: vec![WarmChain::seeded(seed); n], harnesses: vec![Harness::new(config.limits); n] })
+    }
+
+    /// Every solver on instance number `index` of `set`, `config.repeat` times, interleaved:
+    /// one record per solver onto `out`, their gaps among themselves.
+    fn solve(&mut self, set: &str, p: &InternalForceProblem, index: usize, config: &BenchConfig, out: &mut Vec<BenchRecord>) {
+        let n = self.solvers.len();
+        let repeat = config.repeat;
+        let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); n];
+        let mut last: Vec<Option<Solution>> = vec![None; n];
+        let mut allocations: Vec<Option<u64>> = vec![None; n];
         // interleaved: every solver once per round, so machine noise hits all alike; a solver
         // whose first solve took longer than REPEAT_BELOW_SECONDS is timed once
         for round in 0..repeat {
-            for (k, s) in solvers.iter_mut().enumerate() {
+            for (k, s) in self.solvers.iter_mut().enumerate() {
                 if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
                     continue;
                 }
                 // the projection of the previous answer is in the harness's setup_seconds
                 let start = match (config.warm, config.predict) {
                     (false, _) => Start::Cold,
-                    (true, true) => chains[k].start(),
-                    (true, false) => Start::along(chains[k].last(), None),
+                    (true, true) => self.chains[k].start(),
+                    (true, false) => Start::along(self.chains[k].last(), None),
                 };
-                let sol = harnesses[k].solve(s.as_mut(), p, start);
+                let sol = self.harnesses[k].solve(s.as_mut(), p, start);
                 times[k].push((sol.setup_seconds, sol.solve_seconds));
                 allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
                 last[k] = Some(sol);
             }
         }
-        let sols: Vec<Solution> = last.into_iter().map(|s| s.expect("repeat >= 1")).collect();
         let first = out.len();
-        for (k, sol) in sols.iter().enumerate() {
+        for (k, sol) in last.into_iter().enumerate() {
+            let Some(sol) = sol else { continue };
             let setup: Vec<f64> = times[k].iter().map(|t| t.0).collect();
             let solve: Vec<f64> = times[k].iter().map(|t| t.1).collect();
             let solve_seconds = median(&solve);
@@ -308,12 +348,10 @@ fn run_chunk(
                 passes: sol.passes,
                 y: sol.y.iter().cloned().collect(),
             });
-            chains[k].push(sol.fbar.clone());
+            self.chains[k].push(sol.fbar.clone());
         }
         recompute_gaps(&mut out[first..]);
-        done(k + 1);
     }
-    Ok(out)
 }
 
 /// Instances per second of one solver on one set with `threads` threads: the wall-clock
@@ -461,4 +499,46 @@ pub fn write_bench_files(dir: &Path, records: &[BenchRecord], registry: &Registr
     write("bench.json", serde_json::to_string_pretty(records).expect("records serialise"))?;
     write("summary.json", serde_json::to_string_pretty(&summary).expect("summary serialises"))?;
     write("summary.txt", summary_table(&summary, registry))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cold run hands instances to threads one at a time and a warm run cuts the set into
+    /// one chunk per thread: either way the records come back in instance order, with the
+    /// answers of one thread (cold) or of one thread per chunk (warm, each chunk starting
+    /// cold), also with more threads than instances.
+    #[test]
+    fn threads_keep_the_order_and_the_answers() {
+        let problems = crate::sets::load("finger").unwrap();
+        let problems = &problems[..7];
+        let registry = Registry::builtin();
+        let run = |threads: usize, warm: bool, part: &[InternalForceProblem]| {
+            let config = BenchConfig { solvers: vec!["newton-ls".into(), "newton-tr".into()], threads, warm, repeat: 1, ..Default::default() };
+            run_set("finger", part, &config, &registry, &mut crate::progress::Silent).unwrap()
+        };
+        let same = |a: &[BenchRecord], b: &[BenchRecord]| {
+            assert_eq!(a.len(), b.len());
+            for (a, b) in a.iter().zip(b) {
+                assert_eq!((&a.instance, a.index, &a.solver, a.status), (&b.instance, b.index, &b.solver, b.status));
+                assert_eq!((a.objective.to_bits(), &a.y), (b.objective.to_bits(), &b.y));
+            }
+        };
+        let one = run(1, false, problems);
+        assert_eq!(one.len(), 14);
+        assert!(one.windows(2).all(|w| w[0].index <= w[1].index));
+        same(&one, &run(2, false, problems));
+        same(&one, &run(9, false, problems));
+        // warm with 2 threads: chunks 0..4 and 4..7, each a warm chain of its own
+        let size = chunk_size(problems.len(), 2);
+        let two = run(2, true, problems);
+        let mut chains = run(1, true, &problems[..size]);
+        let mut rest = run(1, true, &problems[size..]);
+        for r in &mut rest {
+            r.index += size;
+        }
+        chains.extend(rest);
+        same(&two, &chains);
+    }
 }

@@ -57,10 +57,9 @@ pub(super) fn throughput_figure(
     let (svg, _) = render_xy(&c, size, "throughput")?;
     let caption = format!(
         "Instances solved per second on the first {instances} instances of {set}, cold, one solve each, with \
-         the set cut into {} contiguous chunks per thread, each taken by whichever thread is free (rayon, one \
-         solver and workspace per chunk); the fastest of the measured runs. {}. Ideal scaling doubles the rate from 1 to 2 threads; the machine \
+         the instances handed out one by one to whichever thread is free (rayon work stealing, one \
+         set of solvers and workspaces per thread); the fastest of the measured runs. {}. Ideal scaling doubles the rate from 1 to 2 threads; the machine \
          has {} logical cores.",
-        crate::bench::COLD_CHUNKS_PER_THREAD,
         parts.join("; "),
         std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
     );
