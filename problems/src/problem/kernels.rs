@@ -391,11 +391,11 @@ pub fn cholesky_leading(a: &mut DMatrix<f64>, l: usize, inv_diag: &mut [f64]) ->
 ///   computed from the finished columns before it, each entry one scalar chain of j updates
 ///   (up to [`UNROLLED_UP_TO`] columns without padding, as straight-line code:
 ///   `cholesky_unrolled`);
-/// - from there on, the right-looking loop ([`cholesky_right_looking`]): once column j is
-///   scaled, its outer product is subtracted from the whole trailing lower triangle at once,
-///   column by contiguous column, in vector operations (with AVX2 where the CPU has it).
-///   Its chains are short, but its loop overhead per column is what the small factors
-///   cannot carry (up to e = 16 it is the slower one).
+/// - from there on, the right-looking loop ([`cholesky_right_looking`]): once four columns
+///   are factored, their outer products are subtracted from the whole trailing lower
+///   triangle in one pass, two contiguous columns at a time, in vector operations (with
+///   AVX2 where the CPU has it). Its chains are short, but its loop overhead is what the
+///   small factors cannot carry (up to e = 16 the straight-line code is faster).
 pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
     assert!(l <= lda && a.len() >= l * lda, "cholesky_columns: block larger than the storage");
     assert!(inv_diag.len() >= l, "cholesky_columns: inv_diag shorter than the block");
@@ -425,7 +425,7 @@ pub fn cholesky_columns(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 /// The size from which [`cholesky_columns`] runs the right-looking loop: the crossover of
 /// the two loops' times on this project's machine (`cargo bench --bench kernels`; the
 /// README gives them).
-pub const RIGHT_LOOKING_FROM: usize = 18;
+pub const RIGHT_LOOKING_FROM: usize = 17;
 
 /// The largest square factor [`cholesky_columns`] runs as straight-line code
 /// (`cholesky_unrolled`).
@@ -511,34 +511,113 @@ unsafe fn cholesky_avx2(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 }
 
 /// The right-looking loop of [`cholesky_columns`], for any size (the caller picks it from
-/// [`RIGHT_LOOKING_FROM`] on).
+/// [`RIGHT_LOOKING_FROM`] on), [`PANEL`] pivots at a time: the panel's columns are factored
+/// first (each scaled column's outer product subtracted from the panel columns after it),
+/// then the panel's outer products are subtracted from each trailing entry in one pass, in
+/// the order of its pivots. Every entry gets the same updates in the same order as one pivot
+/// at a time, with a quarter of the loads and stores of the trailing triangle.
 #[inline(always)]
 pub fn cholesky_right_looking(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64]) -> bool {
-    for j in 0..l {
-        let d = a[j * lda + j];
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let r = d.sqrt();
-        let inv = 1.0 / r;
-        inv_diag[j] = inv;
-        let (done, rest) = a.split_at_mut((j + 1) * lda);
-        done[j * lda + j] = r;
-        // column j of L below the diagonal, rows j + 1 .. l
-        let col = &mut done[j * lda + j + 1..j * lda + l];
-        for v in col.iter_mut() {
-            *v *= inv;
-        }
-        // the trailing columns k > j, rows k .. l: a_ik -= l_ij l_kj
-        for (k, dst) in rest.chunks_exact_mut(lda).take(l - j - 1).enumerate() {
-            let below = &col[k..];
-            let c = below[0];
-            for (x, &lij) in dst[j + 1 + k..l].iter_mut().zip(below) {
-                *x -= lij * c;
+    let mut j0 = 0;
+    while j0 < l {
+        let w = PANEL.min(l - j0);
+        let (done, rest) = a.split_at_mut((j0 + w) * lda);
+        // the panel: columns j0 .. j0 + w, one pivot at a time
+        for j in j0..j0 + w {
+            let d = done[j * lda + j];
+            if !(d > 0.0 && d.is_finite()) {
+                return false;
+            }
+            let r = d.sqrt();
+            let inv = 1.0 / r;
+            inv_diag[j] = inv;
+            let (left, right) = done.split_at_mut((j + 1) * lda);
+            left[j * lda + j] = r;
+            let col = &mut left[j * lda + j + 1..j * lda + l];
+            for v in col.iter_mut() {
+                *v *= inv;
+            }
+            // the panel columns k > j, rows k .. l: a_ik -= l_ij l_kj
+            for (k, dst) in right.chunks_exact_mut(lda).take(j0 + w - j - 1).enumerate() {
+                let below = &col[k..];
+                let c = below[0];
+                for (x, &lij) in dst[j + 1 + k..l].iter_mut().zip(below) {
+                    *x -= lij * c;
+                }
             }
         }
+        // the trailing columns k >= j0 + w, rows k .. l: the panel's updates in pivot order,
+        // two columns at a time (each row of the panel loaded once for both)
+        let panel = &done[j0 * lda..];
+        let column = |q: usize, k: usize| &panel[q * lda + k..q * lda + l];
+        let mut pairs = rest[..(l - j0 - w) * lda].chunks_mut(2 * lda);
+        let mut k = j0 + w;
+        for pair in pairs.by_ref() {
+            if w < PANEL {
+                // the last panel, narrower: one pivot at a time
+                for (t, dst) in pair.chunks_exact_mut(lda).enumerate() {
+                    for q in 0..w {
+                        trailing_update::<1>(&mut dst[k + t..l], [column(q, k + t)]);
+                    }
+                }
+            } else if pair.len() == 2 * lda {
+                let (x0, x1) = pair.split_at_mut(lda);
+                trailing_pair::<PANEL>(&mut x0[k..l], &mut x1[k + 1..l], std::array::from_fn(|q| column(q, k)));
+            } else {
+                trailing_update::<PANEL>(&mut pair[k..l], std::array::from_fn(|q| column(q, k)));
+            }
+            k += 2;
+        }
+        j0 += w;
     }
     true
+}
+
+/// [`trailing_update`] on the trailing columns k (rows k .. l in `x0`) and k + 1 (rows
+/// k + 1 .. l in `x1`) at once, with `c_q` rows k .. l: the same operations in the same
+/// order for each column, every `c_q,i` loaded once for both.
+#[inline(always)]
+fn trailing_pair<const W: usize>(x0: &mut [f64], x1: &mut [f64], c: [&[f64]; W]) {
+    let n = x1.len();
+    let (head, x0) = x0.split_at_mut(1);
+    let (head, x0) = (&mut head[0], &mut x0[..n]);
+    let c = c.map(|c| &c[..n + 1]);
+    let (l0, l1) = (c.map(|c| c[0]), c.map(|c| c[1]));
+    let mut v = *head;
+    for q in 0..W {
+        v -= c[q][0] * l0[q];
+    }
+    *head = v;
+    for i in 0..n {
+        let (mut v0, mut v1) = (x0[i], x1[i]);
+        for q in 0..W {
+            let a = c[q][i + 1];
+            v0 -= a * l0[q];
+            v1 -= a * l1[q];
+        }
+        x0[i] = v0;
+        x1[i] = v1;
+    }
+}
+
+/// Pivots per panel of [`cholesky_right_looking`].
+const PANEL: usize = 4;
+
+/// `x_i -= c_q,i c_q,0` for q = 0 .. W in that order, each unfused, for every i: the updates
+/// of one trailing column (rows k .. l in `x`) by W finished columns (the same rows in
+/// `c_q`, whose first entry is row k, the factor of that column).
+#[inline(always)]
+fn trailing_update<const W: usize>(x: &mut [f64], c: [&[f64]; W]) {
+    let n = x.len();
+    let c = c.map(|c| &c[..n]);
+    let lk = c.map(|c| c[0]);
+    for i in 0..n {
+        let mut v = x[i];
+        for q in 0..W {
+            v -= c[q][i] * lk[q];
+        }
+        x[i] = v;
+    }
 }
 
 /// The square-root-free factorisation `a = U D U^T` of the symmetric positive semidefinite
@@ -753,7 +832,7 @@ mod tests {
     #[test]
     fn cholesky_is_the_dot_product_loop_to_the_bit() {
         let square = (1..=UNROLLED_UP_TO + 2).map(|n| (n, n));
-        for (n, l) in [(0, 0), (5, 3), (17, 16), (33, 33)].into_iter().chain(square) {
+        for (n, l) in [(0, 0), (5, 3), (17, 16), (33, 33), (64, 64), (70, 66)].into_iter().chain(square) {
             let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.4 + (i as f64).sin() / 9.0);
             for shift in [0.1, -0.2] {
                 // shift -0.2 makes some blocks indefinite: both must stop at the same pivot
