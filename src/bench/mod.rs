@@ -286,7 +286,14 @@ impl Worker {
 
     /// Every solver on instance number `index` of `set`, `config.repeat` times, interleaved:
     /// one record per solver onto `out`, their gaps among themselves.
-    fn solve(&mut self, set: &str, p: &InternalForceProblem, index: usize, config: &BenchConfig, out: &mut Vec<BenchRecord>) {
+    fn solve(
+        &mut self,
+        set: &str,
+        p: &InternalForceProblem,
+        index: usize,
+        config: &BenchConfig,
+        out: &mut Vec<BenchRecord>,
+    ) {
         let n = self.solvers.len();
         let repeat = config.repeat;
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); n];
@@ -515,7 +522,13 @@ mod tests {
         let problems = &problems[..7];
         let registry = Registry::builtin();
         let run = |threads: usize, warm: bool, part: &[InternalForceProblem]| {
-            let config = BenchConfig { solvers: vec!["newton-ls".into(), "newton-tr".into()], threads, warm, repeat: 1, ..Default::default() };
+            let config = BenchConfig {
+                solvers: vec!["newton-ls".into(), "newton-tr".into()],
+                threads,
+                warm,
+                repeat: 1,
+                ..Default::default()
+            };
             run_set("finger", part, &config, &registry, &mut crate::progress::Silent).unwrap()
         };
         let same = |a: &[BenchRecord], b: &[BenchRecord]| {
