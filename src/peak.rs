@@ -13,8 +13,10 @@ use nalgebra::DMatrix;
 pub const PEAK_SIZE: usize = 64;
 
 /// GFLOP/s of [`syrk_lower`] on a [`PEAK_SIZE`]-square matrix (`n e (e + 1)` flops a
-/// call): the median of 21 batches of calls, each batch about a millisecond. Measured once
-/// per process and then returned from memory.
+/// call): the fastest of 21 batches of calls, each batch about a millisecond (machine noise
+/// only slows a batch down, and a median taken in a slow spell of a shared machine put the
+/// peak below the solves measured later). Measured once per process and then returned from
+/// memory.
 pub fn peak_gflops() -> f64 {
     static PEAK: OnceLock<f64> = OnceLock::new();
     *PEAK.get_or_init(measure)
@@ -39,5 +41,5 @@ fn measure() -> f64 {
             flops * calls as f64 / t.elapsed().as_secs_f64().max(1e-9) * 1e-9
         })
         .collect();
-    handforce_problems::stats::median(&rates)
+    rates.into_iter().fold(0.0, f64::max)
 }

@@ -57,7 +57,7 @@ pub(super) fn throughput_figure(
     let (svg, _) = render_xy(&c, size, "throughput")?;
     let caption = format!(
         "Instances solved per second on the first {instances} instances of {set}, cold, one solve each, with \
-         the instances handed out one by one to whichever thread is free (rayon work stealing, one \
+         the instances handed out one at a time to whichever thread is free (one \
          set of solvers and workspaces per thread); the fastest of the measured runs. {}. Ideal scaling doubles the rate from 1 to 2 threads; the machine \
          has {} logical cores.",
         parts.join("; "),
