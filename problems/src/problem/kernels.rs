@@ -13,9 +13,9 @@
 //! `B` is kept **row-major with padded rows** ([`padded`]: e rounded up to a multiple of 4,
 //! the zeros after column e never read into the result): one stacked row of forces is one
 //! contiguous run of whole 4-double vectors, so that the contact kernel writes a row of
-//! `D_c^(1/2) U_c^T E_c` with vector stores, and `syrk` is an outer-product kernel: a 16 x 2 tile of
-//! `H` stays in 8 vector registers while every row of `B` streams past it once (4 vector
-//! loads and 2 broadcasts feed 8 multiply-adds, no horizontal sums). On x86-64 with AVX2 and
+//! `D_c^(1/2) U_c^T E_c` with vector stores, and `syrk` is an outer-product kernel: an 8 x 4 tile of
+//! `H` stays in 8 vector registers while every row of `B` streams past it once (2 vector
+//! loads and 4 broadcasts feed 8 multiply-adds, no horizontal sums). On x86-64 with AVX2 and
 //! FMA (detected at run time, [`avx2_fma`]) the same loop is compiled with those
 //! instructions.
 
@@ -83,58 +83,66 @@ pub fn syrk_lower(rows: &[f64], stride: usize, h: &mut DMatrix<f64>) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn syrk_avx2(rows: &[f64], stride: usize, h: &mut [f64], e: usize) {
-    syrk_body(rows, stride, h, e, |rows, stride, j, j1, r0, v| match v {
+    syrk_body(rows, stride, h, e, |rows, stride, cols, r0, v| match v {
         // SAFETY (each arm): the CPU has AVX2 and FMA (this function's features)
-        4 => unsafe { avx::tile::<4>(rows, stride, j, j1, r0) },
-        3 => unsafe { avx::tile::<3>(rows, stride, j, j1, r0) },
-        2 => unsafe { avx::tile::<2>(rows, stride, j, j1, r0) },
-        _ => unsafe { avx::tile::<1>(rows, stride, j, j1, r0) },
+        2 => unsafe { avx::tile::<2>(rows, stride, cols, r0) },
+        _ => unsafe { avx::tile::<1>(rows, stride, cols, r0) },
     });
 }
 
-/// A 16 x 2 tile of [`syrk_lower`]: for columns `j` and `j1` of `h`, rows `r0 .. r0 + 4 v`
-/// (`v` vectors of 4; the rest of the 16 are 0).
-type Tile = [[[f64; 4]; 4]; 2];
+/// Columns of `h` a tile of [`syrk_lower`] computes.
+const TILE_COLUMNS: usize = 4;
 
-/// The loop of [`syrk_lower`]: columns of `h` two at a time (`j`, `j + 1`); for each pair,
-/// the rows from the 4-aligned one at or above `j` down to `e`, sixteen at a time, each
-/// sixteen one `tile` (`tile(rows, stride, j, j1, r0, v)`); writes the entries `i >= j`.
+/// Most vectors of 4 rows of `h` a tile of [`syrk_lower`] computes. With [`TILE_COLUMNS`]:
+/// 8 accumulators, and 2 loads and 4 broadcasts a row of B. Measured against the other
+/// shapes of 8 to 12 accumulators (columns x vectors; 2 x 4 was the kernel before): 4 x 2
+/// is the fastest at e = 15, 22 and 64; 4 x 3 and 3 x 4 spill an accumulator to the stack.
+const TILE_VECTORS: usize = 2;
+
+/// A tile of [`syrk_lower`]: for the [`TILE_COLUMNS`] columns from `j`, the rows `r0 .. r0 +
+/// 4 v` (`v <= TILE_VECTORS` vectors of 4; the rest are 0).
+type Tile = [[[f64; 4]; TILE_VECTORS]; TILE_COLUMNS];
+
+/// The loop of [`syrk_lower`]: columns of `h` [`TILE_COLUMNS`] at a time (from j, the last
+/// repeated where they would pass e - 1); for each group, the rows from the 4-aligned one at
+/// or above j down to `e`, `4 TILE_VECTORS` at a time, each one `tile(rows, stride, cols,
+/// r0, v)`; writes the entries `i >= j` of the columns below e. Every entry is its own
+/// accumulator, summed over the rows of B in order, whatever the tile's shape.
 #[inline(always)]
 fn syrk_body(
     rows: &[f64],
     stride: usize,
     h: &mut [f64],
     e: usize,
-    tile: impl Fn(&[f64], usize, usize, usize, usize, usize) -> Tile,
+    tile: impl Fn(&[f64], usize, [usize; TILE_COLUMNS], usize, usize) -> Tile,
 ) {
-    for j in (0..e).step_by(2) {
-        let j1 = (j + 1).min(e - 1);
+    for j in (0..e).step_by(TILE_COLUMNS) {
+        let cols: [usize; TILE_COLUMNS] = std::array::from_fn(|c| (j + c).min(e - 1));
         let mut r0 = j / 4 * 4;
         while r0 < e {
-            let t = tile(rows, stride, j, j1, r0, (e - r0).div_ceil(4).min(4));
-            for i in r0.max(j)..(r0 + 16).min(e) {
-                let (q, l) = ((i - r0) / 4, (i - r0) % 4);
-                h[j * e + i] = t[0][q][l];
-                if j1 > j && i >= j1 {
-                    h[j1 * e + i] = t[1][q][l];
+            let t = tile(rows, stride, cols, r0, (e - r0).div_ceil(4).min(TILE_VECTORS));
+            for (c, col) in t.iter().enumerate().take(e - j) {
+                let jc = j + c;
+                for i in r0.max(jc)..(r0 + 4 * TILE_VECTORS).min(e) {
+                    h[jc * e + i] = col[(i - r0) / 4][(i - r0) % 4];
                 }
             }
-            r0 += 16;
+            r0 += 4 * TILE_VECTORS;
         }
     }
 }
 
 /// The tile of [`syrk_body`] in portable scalar code: each entry the sum over the rows of
 /// `B` in order (the AVX tile's sums, without fused multiply-adds).
-fn scalar_tile(rows: &[f64], stride: usize, j: usize, j1: usize, r0: usize, v: usize) -> Tile {
-    let mut t = [[[0.0f64; 4]; 4]; 2];
+fn scalar_tile(rows: &[f64], stride: usize, cols: [usize; TILE_COLUMNS], r0: usize, v: usize) -> Tile {
+    let mut t = [[[0.0f64; 4]; TILE_VECTORS]; TILE_COLUMNS];
     for row in rows.chunks_exact(stride) {
-        let (x0, x1) = (row[j], row[j1]);
-        for q in 0..v {
-            for l in 0..4 {
-                let b = row[r0 + 4 * q + l];
-                t[0][q][l] += b * x0;
-                t[1][q][l] += b * x1;
+        for (c, col) in t.iter_mut().enumerate() {
+            let x = row[cols[c]];
+            for (q, acc) in col.iter_mut().enumerate().take(v) {
+                for (l, a) in acc.iter_mut().enumerate() {
+                    *a += row[r0 + 4 * q + l] * x;
+                }
             }
         }
     }
@@ -145,6 +153,8 @@ fn scalar_tile(rows: &[f64], stride: usize, j: usize, j1: usize, r0: usize, v: u
 mod avx {
     use std::arch::x86_64::*;
 
+    use super::{TILE_COLUMNS, TILE_VECTORS};
+
     /// [`super::scalar_tile`] with `V` AVX accumulators per column and fused multiply-adds.
     ///
     /// # Safety
@@ -153,31 +163,32 @@ mod avx {
     pub(super) unsafe fn tile<const V: usize>(
         rows: &[f64],
         stride: usize,
-        j: usize,
-        j1: usize,
+        cols: [usize; TILE_COLUMNS],
         r0: usize,
     ) -> super::Tile {
-        assert!(r0 + 4 * V <= stride && j < stride && j1 < stride, "syrk tile outside the row");
-        let mut a0 = [_mm256_setzero_pd(); V];
-        let mut a1 = [_mm256_setzero_pd(); V];
+        assert!(
+            V <= TILE_VECTORS && r0 + 4 * V <= stride && cols.iter().all(|&c| c < stride),
+            "syrk tile outside the row"
+        );
+        let mut acc = [[_mm256_setzero_pd(); V]; TILE_COLUMNS];
         for row in rows.chunks_exact(stride) {
             let p = row.as_ptr();
             // SAFETY: every index read is below `stride` (asserted above), the length of `row`
             unsafe {
-                let (x0, x1) = (_mm256_broadcast_sd(&*p.add(j)), _mm256_broadcast_sd(&*p.add(j1)));
-                for q in 0..V {
-                    let b = _mm256_loadu_pd(p.add(r0 + 4 * q));
-                    a0[q] = _mm256_fmadd_pd(b, x0, a0[q]);
-                    a1[q] = _mm256_fmadd_pd(b, x1, a1[q]);
+                let b: [__m256d; V] = std::array::from_fn(|q| _mm256_loadu_pd(p.add(r0 + 4 * q)));
+                for (c, a) in acc.iter_mut().enumerate() {
+                    let x = _mm256_broadcast_sd(&*p.add(cols[c]));
+                    for q in 0..V {
+                        a[q] = _mm256_fmadd_pd(b[q], x, a[q]);
+                    }
                 }
             }
         }
-        let mut t = [[[0.0f64; 4]; 4]; 2];
-        for q in 0..V {
-            // SAFETY: each destination holds 4 doubles
-            unsafe {
-                _mm256_storeu_pd(t[0][q].as_mut_ptr(), a0[q]);
-                _mm256_storeu_pd(t[1][q].as_mut_ptr(), a1[q]);
+        let mut t = [[[0.0f64; 4]; TILE_VECTORS]; TILE_COLUMNS];
+        for (tc, a) in t.iter_mut().zip(&acc) {
+            for q in 0..V {
+                // SAFETY: each destination holds 4 doubles
+                unsafe { _mm256_storeu_pd(tc[q].as_mut_ptr(), a[q]) };
             }
         }
         t
