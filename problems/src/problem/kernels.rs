@@ -522,7 +522,7 @@ unsafe fn cholesky_avx2(a: &mut [f64], lda: usize, l: usize, inv_diag: &mut [f64
 }
 
 /// The right-looking loop of [`cholesky_columns`], for any size (the caller picks it from
-/// [`RIGHT_LOOKING_FROM`] on), [`PANEL`] pivots at a time: the panel's columns are factored
+/// [`RIGHT_LOOKING_FROM`] on), four pivots at a time: the panel's columns are factored
 /// first (each scaled column's outer product subtracted from the panel columns after it),
 /// then the panel's outer products are subtracted from each trailing entry in one pass, in
 /// the order of its pivots. Every entry gets the same updates in the same order as one pivot
