@@ -164,12 +164,7 @@ pub fn run_set(
     let per_instance = config.solvers.len().max(1);
     let out = if config.threads == 1 || problems.len() < 2 {
         let mut worker = Worker::new(config, registry, config.warm_seed.clone())?;
-        let mut out = Vec::with_capacity(problems.len() * per_instance);
-        for (k, p) in problems.iter().enumerate() {
-            worker.solve(set, p, k, config, &mut out);
-            progress.advance(k as u64 + 1);
-        }
-        out
+        worker.solve_chunk(set, problems, 0, config, &mut |k| progress.advance(k as u64))
     } else if config.warm {
         use rayon::prelude::*;
         let size = chunk_size(problems.len(), config.threads);
@@ -180,11 +175,7 @@ pub fn run_set(
                 .map(|(c, chunk)| {
                     let seed = if c == 0 { config.warm_seed.clone() } else { None };
                     let mut worker = Worker::new(config, registry, seed)?;
-                    let mut out = Vec::with_capacity(chunk.len() * per_instance);
-                    for (k, p) in chunk.iter().enumerate() {
-                        worker.solve(set, p, c * size + k, config, &mut out);
-                    }
-                    Ok(out)
+                    Ok(worker.solve_chunk(set, chunk, c * size, config, &mut |_| {}))
                 })
                 .collect()
         });
@@ -284,6 +275,24 @@ impl Worker {
         Ok(Self { solvers, chains: vec![WarmChain::seeded(seed); n], harnesses: vec![Harness::new(config.limits); n] })
     }
 
+    /// [`Self::solve`] on each instance of a contiguous chunk of `set` in order, the first
+    /// being instance number `offset`; `done(k)` after the chunk's first k.
+    fn solve_chunk(
+        &mut self,
+        set: &str,
+        problems: &[InternalForceProblem],
+        offset: usize,
+        config: &BenchConfig,
+        done: &mut dyn FnMut(usize),
+    ) -> Vec<BenchRecord> {
+        let mut out = Vec::with_capacity(problems.len() * self.solvers.len());
+        for (k, p) in problems.iter().enumerate() {
+            self.solve(set, p, offset + k, config, &mut out);
+            done(k + 1);
+        }
+        out
+    }
+
     /// Every solver on instance number `index` of `set`, `config.repeat` times, interleaved:
     /// one record per solver onto `out`, their gaps among themselves.
     fn solve(
@@ -320,7 +329,7 @@ impl Worker {
         }
         let first = out.len();
         for (k, sol) in last.into_iter().enumerate() {
-            let Some(sol) = sol else { continue };
+            let sol = sol.expect("repeat >= 1");
             let setup: Vec<f64> = times[k].iter().map(|t| t.0).collect();
             let solve: Vec<f64> = times[k].iter().map(|t| t.1).collect();
             let solve_seconds = median(&solve);

@@ -550,20 +550,15 @@ pub fn cholesky_right_looking(a: &mut [f64], lda: usize, l: usize, inv_diag: &mu
             }
             // the panel columns k > j, rows k .. l: a_ik -= l_ij l_kj
             for (k, dst) in right.chunks_exact_mut(lda).take(j0 + w - j - 1).enumerate() {
-                let below = &col[k..];
-                let c = below[0];
-                for (x, &lij) in dst[j + 1 + k..l].iter_mut().zip(below) {
-                    *x -= lij * c;
-                }
+                trailing_update::<1>(&mut dst[j + 1 + k..l], [&col[k..]]);
             }
         }
         // the trailing columns k >= j0 + w, rows k .. l: the panel's updates in pivot order,
         // two columns at a time (each row of the panel loaded once for both)
         let panel = &done[j0 * lda..];
         let column = |q: usize, k: usize| &panel[q * lda + k..q * lda + l];
-        let mut pairs = rest[..(l - j0 - w) * lda].chunks_mut(2 * lda);
         let mut k = j0 + w;
-        for pair in pairs.by_ref() {
+        for pair in rest[..(l - j0 - w) * lda].chunks_mut(2 * lda) {
             if w < PANEL {
                 // the last panel, narrower: one pivot at a time
                 for (t, dst) in pair.chunks_exact_mut(lda).enumerate() {
