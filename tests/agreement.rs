@@ -320,6 +320,44 @@ fn the_predictor_makes_a_warm_tick_one_newton_iteration() {
     );
 }
 
+/// The kept factor (`NewtonSettings::reuse_factor`) along the first 300 ticks of
+/// `paper-ellipse`, as a controller runs it: one newton-ls workspace for the whole motion,
+/// each tick started from the predictor of its own two previous answers. Every tick ends
+/// converged with the V of a cold solve (relative 1e-12), and those that end on the kept
+/// factor (no evaluation of H) within their certified bound; at least half of them do.
+#[test]
+fn a_kept_factor_carries_the_warm_ticks() {
+    use handforce_problems::{Harness, Outcome, SolveLimits, Start};
+    let ticks: Vec<InternalForceProblem> = sets::load("paper-ellipse").unwrap().into_iter().take(300).collect();
+    let mut harness = Harness::new(SolveLimits::default());
+    let mut reference = NewtonLineSearch::default();
+    let settings = LineSearchSettings { reuse_factor: true, ..Default::default() };
+    let limits = RunLimits { deadline: handforce_problems::Deadline::after(60.0), max_iterations: None };
+    let mut ws = NewtonWorkspace::new(&ticks[0]);
+    let mut answers: Vec<nalgebra::DVector<f64>> = Vec::new();
+    let (mut kept, mut chorded) = (0, 0);
+    for (k, p) in ticks.iter().enumerate() {
+        let mut y = match k {
+            0 => p.warm_start_from(p.particular()).unwrap(),
+            1 => p.warm_start_from(&answers[0]).unwrap(),
+            _ => p.warm_start_from(&(&answers[k - 1] * 2.0 - &answers[k - 2])).unwrap(),
+        };
+        let info = NewtonLineSearch::solve_in_place(&settings, &mut ws, p, &mut y, &limits);
+        assert_eq!(info.outcome, Outcome::Converged, "{}", p.name());
+        let cold = harness.solve(&mut reference, p, Start::Cold);
+        let v = p.assess(&y).objective;
+        assert!(rel(v, cold.objective) <= 1e-12, "{}: {v} against {} cold", p.name(), cold.objective);
+        if info.evaluations == 0 {
+            assert!(v - cold.objective <= 0.5 * info.lambda2 + 1e-14 * v.abs(), "{}: above its bound", p.name());
+            kept += 1;
+            chorded += usize::from(info.chord_steps > 0);
+        }
+        answers.push(p.particular() + p.internal_basis() * &y);
+    }
+    eprintln!("{kept} of {} ticks on the kept factor, {chorded} after chord steps", ticks.len());
+    assert!(kept * 2 >= ticks.len(), "only {kept} of {} ticks ended on the kept factor", ticks.len());
+}
+
 /// The size of the exact conic form of min V on the paper's hand (rustdoc of `ConicForm`):
 /// the all-cone form the exporters write, and the form with the squares in P that
 /// clarabel-socp solves, which has the size CVXPY 1.9.3 builds for the same model

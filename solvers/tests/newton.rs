@@ -266,6 +266,99 @@ fn full_step_stop_bounds_the_gap_to_the_optimum() {
     assert!(chorded * 4 >= certified, "only {chorded} of {certified} certified solves took a chord step");
 }
 
+/// `p` moved as a neighbouring control tick moves: f_p by a relative `size` (random
+/// directions), the internal basis turned within its span by a rotation of angle about
+/// `100 size` (a basis computed afresh each tick turns more than the forces move), tilted out
+/// of its span by `size` and orthonormalised again, and one of its columns flipped in sign
+/// every other step (such a basis has no preferred sign either).
+fn drifted(
+    p: &InternalForceProblem,
+    size: f64,
+    step: usize,
+    uniform: &mut impl FnMut() -> f64,
+) -> InternalForceProblem {
+    use nalgebra::DMatrix;
+    let mut data = p.data().clone();
+    let (n, e) = data.internal_basis.shape();
+    let scale = size * data.particular.norm().max(1.0) / (n as f64).sqrt();
+    data.particular.iter_mut().for_each(|v| *v += scale * uniform());
+    let turn = DMatrix::from_fn(e, e, |_, _| 100.0 * size * uniform());
+    let rotation = (DMatrix::identity(e, e) + (&turn - turn.transpose())).qr().q();
+    let tilt = DMatrix::from_fn(n, e, |_, _| size * uniform());
+    let mut basis = (&data.internal_basis * rotation + tilt).qr().q();
+    if step % 2 == 1 {
+        let j = step % e;
+        basis.column_mut(j).neg_mut();
+    }
+    data.internal_basis = basis;
+    data.name = format!("{}/drift{step}", p.name());
+    InternalForceProblem::new(data).expect("a drifted problem")
+}
+
+/// The kept factor's guarantee (`NewtonSettings::reuse_factor`): a warm chain on one
+/// workspace, each problem a drift of the one before (`drifted`: f_p, a turned and tilted
+/// basis with flipped signs, the forces by a relative 1e-6 .. 1e-4) and each solve started from the
+/// previous answer's forces projected on the new basis. Whenever a solve ends on the kept
+/// factor (no evaluation of H), `V(y) - V* <= lambda^2 / 2 <= tolerance * max(1, |V|)`,
+/// with V* from a solve driven to the floating-point floor; the solve is optimal and as close
+/// to V* as a solve with the factor formed afresh. The kept factor must end at least a third
+/// of the solves, and some after chord steps, so that the check is not vacuous.
+#[test]
+fn kept_factor_bounds_the_gap_to_the_optimum() {
+    let floor =
+        LineSearchSettings { tolerance: 1e-16, max_iterations: 200, full_step_stop: false, ..Default::default() };
+    let ls = LineSearchSettings { reuse_factor: true, ..Default::default() };
+    let fresh = LineSearchSettings::default();
+    assert!(!fresh.reuse_factor && !NewtonSettings::<Dogleg>::default().reuse_factor);
+    let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (mut solves, mut kept, mut chorded) = (0, 0, 0);
+    for (i, shape) in shapes().into_iter().enumerate() {
+        for (s, size) in [1e-6, 1e-5, 1e-4].into_iter().enumerate() {
+            let mut p = synthetic_problem(700 + 100 * i as u64 + s as u64, shape);
+            let mut ws = NewtonWorkspace::new(&p);
+            let mut y = DVector::zeros(p.dim());
+            let first = Newton::solve_in_place(&ls, &mut ws, &p, &mut y, &limits);
+            assert_eq!(first.outcome, Outcome::Converged, "{}", p.name());
+            for step in 1..=8 {
+                let fbar = p.particular() + p.internal_basis() * &y;
+                p = drifted(&p, size, step, &mut uniform);
+                let y0 = p.warm_start_from(&fbar).expect("projection");
+                y.copy_from(&y0);
+                let r = Newton::solve_in_place(&ls, &mut ws, &p, &mut y, &limits);
+                assert_eq!(r.outcome, Outcome::Converged, "{} {r:?}", p.name());
+                let (fr, _) = solve_from(&floor, &p, &DVector::zeros(p.dim()));
+                let (rf, yf) = solve_from(&fresh, &p, &y0);
+                let v = p.assess(&y).objective;
+                let vstar = fr.value.min(v).min(p.assess(&yf).objective);
+                let gap = v - vstar;
+                let rounding = 1e-13 * v.abs().max(1.0);
+                assert_eq!(rf.outcome, Outcome::Converged, "{}", p.name());
+                assert!(gap <= ls.tolerance * vstar.abs().max(1.0) + rounding, "{}: gap {gap:e}", p.name());
+                solves += 1;
+                if r.evaluations == 0 {
+                    kept += 1;
+                    chorded += usize::from(r.chord_steps > 0);
+                    assert_eq!(r.iterations, 1, "{}", p.name());
+                    assert!(
+                        gap <= 0.5 * r.lambda2 + rounding,
+                        "{}: gap {gap:e} above the certified {:e} (V = {v:e})",
+                        p.name(),
+                        0.5 * r.lambda2
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("{kept} of {solves} ended on the kept factor, {chorded} after chord steps");
+    assert!(kept * 3 >= solves, "the kept factor ended only {kept} of {solves} solves");
+    assert!(chorded > 0, "no solve on the kept factor took a chord step");
+}
+
 /// The flow keeps the paper's damped steps (no full-step stop at zeta < 1), and turning the
 /// stop off gives the loop of before: every iteration is followed by an evaluation of H.
 #[test]

@@ -290,6 +290,42 @@ fn add_columns_block<const V: usize>(
 }
 
 /// `out[j] = a_j . v` for every column `a_j` of the column-major `a` (column stride
+/// `stride`, a multiple of 4 and at least `v.len()`; `out.len()` columns), each dot product in four partial sums over whole 4-entry
+/// chunks, `(s0 + s2) + (s1 + s3)`, then the tail entries one by one (the order of the
+/// gradient's `E^T grad_x V`); on x86-64 with AVX2 and FMA (detected at run time) compiled
+/// with those instructions, without fused multiply-adds. Costs `2 n e` flops for e columns of n.
+///
+/// ```
+/// use handforce_problems::problem::kernels::dot_columns;
+/// // A = [1 3; 2 4] with columns padded to 4, v = (1, 2)
+/// let a = [1.0, 2.0, 0.0, 0.0, 3.0, 4.0, 0.0, 0.0];
+/// let mut out = [0.0; 2];
+/// dot_columns(&a, 4, &[1.0, 2.0], &mut out);
+/// assert_eq!(out, [5.0, 11.0]);
+/// ```
+pub fn dot_columns(a: &[f64], stride: usize, v: &[f64], out: &mut [f64]) {
+    assert!(
+        stride.is_multiple_of(4) && stride >= v.len() && a.len() >= out.len() * stride,
+        "dot_columns: out.len() whole columns of a stride that is a multiple of 4 and at least v.len()"
+    );
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2_fma() {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { dot_columns_avx2(a, stride, v, out) };
+            return;
+        }
+    }
+    dot_columns_body(a, stride, v, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn dot_columns_avx2(a: &[f64], stride: usize, v: &[f64], out: &mut [f64]) {
+    dot_columns_body(a, stride, v, out);
+}
+
+/// `out[j] = a_j . v` for every column `a_j` of the column-major `a` (column stride
 /// `stride`, at least `v.len()`; `out.len()` columns): each dot product in four partial sums
 /// over whole 4-entry chunks, `(s0 + s2) + (s1 + s3)`, then the tail entries one by one. The
 /// columns go four at a time so that their four sums are independent chains (one column

@@ -157,6 +157,56 @@ impl InternalForceProblem {
         self.stacked_fp.len()
     }
 
+    /// E's stacked rows ([`Self::stacked_len`] of them, in the order of the contacts'
+    /// force and moment components, then the tendons), column-major with each column padded
+    /// with zeros to [`kernels::padded`]`(stacked_len)` doubles: what
+    /// [`Self::change_of_basis`] takes of another problem of the same structure.
+    pub fn stacked_basis(&self) -> &[f64] {
+        &self.stacked_E
+    }
+
+    /// The change of coordinates to another problem of the same structure whose
+    /// [`Self::stacked_basis`] is `other`: with E and E_o the two bases' stacked rows,
+    /// `T = E_o^T E`, applied in place to `v` (length e): `v <- T v`, or with `transpose`
+    /// `v <- T^T v`. For orthonormal stacked rows spanning the same space, `T` maps this
+    /// problem's y of a force to the other's, and `T^T` back; a Hessian of the other
+    /// problem's V in its coordinates, `H_o`, stands for this one's as `T^T H_o T` (the
+    /// kept factor of the Newton solvers). `x` (length [`Self::stacked_len`]) is scratch.
+    /// Two products, `4 n e` flops ([`kernels::add_columns`], [`kernels::dot_columns`]).
+    ///
+    /// # Panics
+    /// When `other`, `v` or `x` has another length than this problem's.
+    ///
+    /// ```
+    /// use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
+    /// let shape = SyntheticShape { contacts: 2, moments: 1, tendons: 2, free: 3, norm_smoothing: 1e-3 };
+    /// let (p, q) = (synthetic_problem(1, shape), synthetic_problem(2, shape));
+    /// let (mut v, mut x) = (nalgebra::DVector::from_vec(vec![1.0, -2.0, 0.5]), vec![0.0; p.stacked_len()]);
+    /// let (a, b) = (p.stacked_basis(), q.stacked_basis());
+    /// let stride = a.len() / 3;
+    /// let entry = |i: usize, j: usize| (0..p.stacked_len()).map(|r| b[i * stride + r] * a[j * stride + r]).sum::<f64>();
+    /// let t = nalgebra::DMatrix::from_fn(3, 3, entry);
+    /// let expected = &t * &v;
+    /// p.change_of_basis(b, &mut v, &mut x, false);
+    /// assert!((&v - &expected).norm() <= 1e-12 * expected.norm());
+    /// ```
+    pub fn change_of_basis(&self, other: &[f64], v: &mut DVector<f64>, x: &mut [f64], transpose: bool) {
+        let (n, e) = (self.stacked_len(), self.dim());
+        assert!(
+            other.len() == self.stacked_E.len() && v.len() == e && x.len() == n,
+            "change_of_basis: another structure"
+        );
+        if n == 0 {
+            v.fill(0.0);
+            return;
+        }
+        let stride = kernels::padded(n);
+        let (first, second) = if transpose { (other, &self.stacked_E[..]) } else { (&self.stacked_E[..], other) };
+        x.fill(0.0);
+        kernels::add_columns(first, stride, v.as_slice().iter().copied(), x);
+        kernels::dot_columns(second, stride, x, v.as_mut_slice());
+    }
+
     /// The problem's data.
     pub fn data(&self) -> &ProblemData {
         &self.data

@@ -30,6 +30,20 @@
 //! steps taken on it. A warm tick then costs one evaluation of V, g and H plus one of V and g
 //! instead of two or three of each.
 //!
+//! **The kept factor** ([`NewtonSettings::reuse_factor`], off by default). The workspace
+//! keeps the factor of H from its last evaluation, and the basis E of that problem. A warm
+//! solve (the previous tick's answer or the predictor's) first evaluates V and g only, takes
+//! the chord step on that kept factor `H_o` (carried into this problem's coordinates by
+//! `T = E_o^T E`: a basis computed afresh every tick turns and flips sign) and runs the
+//! full-step certificate on it, the mismatch between `H_o` and the moved problem's H
+//! entering its estimate of the quadratic region (the argument: [`NewtonWorkspace`]'s
+//! `reused_factor_step`). Certified, the tick is one iteration with no evaluation of H
+//! (`NewtonInfo::evaluations` 0); otherwise the loop starts as before from the same y, and
+//! its first evaluation makes the kept factor fresh again. The cold start forgets it. It is
+//! off by default because on `paper-ellipse` it trades the tail for the median: the ticks
+//! it certifies cost about 0.8x a tick that forms H, the ticks where it fails pay its try
+//! on top, and the whole motion costs the same (the measurements: the README).
+//!
 //! **The cold continuation** ([`NewtonSettings::cold_continuation`], on by default for
 //! newton-ls and newton-tr). A cold start that violates a limit by `w` newtons sits in the
 //! barrier's quadratic extension, whose curvature `3 / kappa^4` is 3e8 per violated limit at
@@ -66,7 +80,7 @@ use nalgebra::DVector;
 use handforce_problems::{take_start, ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 pub use rules::{Armijo, Dogleg, FixedStep};
-pub use workspace::{NewtonWorkspace, CONTINUATION_FRACTION};
+pub use workspace::{NewtonWorkspace, CONTINUATION_FRACTION, KEPT_FACTOR_REFRESH};
 
 use crate::registry::Registered;
 use crate::settings::{at_least_one, positive, SettingsError};
@@ -142,6 +156,12 @@ pub struct NewtonSettings<R> {
     /// once every margin exceeds it (see the module docs). Default `true` for newton-ls and
     /// newton-tr, `false` for newton-flow (the paper's path as published).
     pub cold_continuation: bool,
+    /// A warm solve on a workspace that kept the unshifted factor of its last evaluation (the
+    /// previous control tick's) first tries to certify a chord step on that factor, without
+    /// evaluating H (see the module docs). Applies only with `full_step_stop` and a rule that
+    /// [takes full steps](StepRule::takes_full_steps). Default `false`: on `paper-ellipse` it
+    /// makes the median warm tick faster and the slowest ones slower, for the same total.
+    pub reuse_factor: bool,
     /// The step rule.
     pub rule: R,
 }
@@ -154,6 +174,7 @@ impl Default for FlowSettings {
             max_iterations: 500,
             full_step_stop: true,
             cold_continuation: false,
+            reuse_factor: false,
             rule: FixedStep::default(),
         }
     }
@@ -167,6 +188,7 @@ impl Default for LineSearchSettings {
             max_iterations: 100,
             full_step_stop: true,
             cold_continuation: true,
+            reuse_factor: false,
             rule: Armijo::default(),
         }
     }
@@ -181,6 +203,7 @@ impl Default for TrustRegionSettings {
             max_iterations: 200,
             full_step_stop: true,
             cold_continuation: true,
+            reuse_factor: false,
             rule: Dogleg::default(),
         }
     }
@@ -202,6 +225,9 @@ impl<R: StepRule> NewtonSettings<R> {
         ];
         if self.full_step_stop && self.rule.takes_full_steps() {
             out.push(("full_step_stop", "certified V - V* after a full step and up to 3 chord steps".to_string()));
+            if self.reuse_factor {
+                out.push(("reuse_factor", "warm: first the same certificate on the kept factor of H".to_string()));
+            }
         }
         if self.cold_continuation {
             let text = format!(
@@ -244,10 +270,10 @@ pub struct NewtonInfo {
     /// certified bound on `V(y) - V*`).
     pub lambda2: f64,
     /// Evaluations of V, g and H (the line-search and certificate evaluations without H
-    /// are not counted).
+    /// are not counted): 0 when the solve was certified on the kept factor.
     pub evaluations: usize,
     /// Chord steps of the full-step stop that ended the solve (0 when it ended otherwise, or
-    /// on the full step itself).
+    /// on the full step itself; on the kept factor, those after its first chord step).
     pub chord_steps: usize,
 }
 
@@ -423,7 +449,18 @@ impl<R: StepRule> Newton<R> {
         y: &mut DVector<f64>,
         limits: &RunLimits,
     ) -> NewtonInfo {
+        let reuse = settings.reuse_factor && settings.full_step_stop && settings.rule.takes_full_steps();
+        if reuse && limits.iterations(settings.max_iterations) >= 1 && !limits.deadline.expired() {
+            if let Some((p, chord_steps)) = ws.reused_factor_step(problem, y, settings.tolerance) {
+                let (value, lambda2) = (p.value, p.lambda2);
+                let outcome = Outcome::Converged;
+                return NewtonInfo { outcome, iterations: 1, value, lambda2, evaluations: 0, chord_steps };
+            }
+        }
         let mut info = Self::iterate(settings, ws, problem, y, limits);
+        if reuse {
+            ws.keep_basis(problem);
+        }
         if ws.cost.continuation().is_some() {
             // stopped inside the cold start's continuation (a limit or a failure): V is
             // reported for the problem's own barrier

@@ -21,6 +21,15 @@ pub(crate) const MAX_CONTRACTION: f64 = 0.25;
 /// factor of H ([`NewtonWorkspace::full_step`]).
 pub(crate) const MAX_CHORD_STEPS: usize = 3;
 
+/// The contraction `q` above which a solve certified on the kept factor
+/// ([`NewtonSettings::reuse_factor`](super::NewtonSettings::reuse_factor)) forgets it: the next warm solve then forms H at once instead
+/// of first trying a factor that has grown too stale to certify without chord steps (each
+/// try that fails costs one to four evaluations of V and g). Measured on `paper-ellipse`
+/// (newton-ls, predicted warm ticks, 600 ticks, builds alternated, in the machine's fast
+/// phase): 0.02 / 0.04 / 1 (never forget) gave a median tick of 0.84 / 0.82 / about 1.3x the
+/// warm tick that always forms H.
+pub const KEPT_FACTOR_REFRESH: f64 = 0.04;
+
 /// The cold start's continuation margin as a fraction of the start's worst violation (the
 /// cold start of [`NewtonWorkspace`]). Measured on every built-in set (cold newton-ls,
 /// median iterations at 0.2 / 0.3 / 0.5 / 0.7 / 1.0): 0.5 is the best or within one
@@ -41,6 +50,15 @@ pub struct NewtonWorkspace {
     pub(crate) inv_diag: Vec<f64>,
     /// The diagonal shift in `L` (0 when `L` is the factor of H itself)
     pub(crate) shift: f64,
+    /// `L` is the unshifted factor of H at the last evaluation of the problem's own V,
+    /// perhaps of another problem of this structure (the previous control tick's): the
+    /// kept factor of [`Self::reused_factor_step`]. Cleared by the cold start.
+    kept_factor: bool,
+    /// The [`InternalForceProblem::stacked_basis`] of the problem whose H `L` factors, once a
+    /// solve has ended on it ([`Self::keep_basis`])
+    kept_basis: Vec<f64>,
+    /// scratch of [`InternalForceProblem::change_of_basis`] (length `stacked_len`)
+    stacked: Vec<f64>,
     /// Newton direction -H^-1 g
     pub(crate) d: DVector<f64>,
     /// trial point
@@ -69,6 +87,9 @@ impl NewtonWorkspace {
             L: DMatrix::zeros(e, e),
             inv_diag: vec![0.0; e],
             shift: 0.0,
+            kept_factor: false,
+            kept_basis: vec![0.0; problem.stacked_basis().len()],
+            stacked: vec![0.0; problem.stacked_len()],
             d: DVector::zeros(e),
             trial: DVector::zeros(e),
             p: DVector::zeros(e),
@@ -82,6 +103,7 @@ impl NewtonWorkspace {
         self.g.len() == problem.dim()
             && self.fbar.len() == problem.len()
             && self.centre.len() == CENTRE_SCALES.len() * problem.num_constraints()
+            && self.kept_basis.len() == problem.stacked_basis().len()
             && self.cost.fits(problem)
     }
 
@@ -103,6 +125,7 @@ impl NewtonWorkspace {
     /// again) or when it converges first ([`Self::end_continuation`]).
     pub(crate) fn cold_start(&mut self, problem: &InternalForceProblem, y: &mut DVector<f64>, continuation: bool) {
         self.cost.set_continuation(None);
+        self.kept_factor = false;
         y.fill(0.0);
         if !problem.centre_start_into(&mut self.fbar, &mut self.p) {
             return;
@@ -169,6 +192,7 @@ impl NewtonWorkspace {
     /// Returns `None` on non-finite values (V, g or the diagonal of H) or when no shift up to
     /// 1e-2 max|H_ii| helps (at most 6 factorisations).
     pub(crate) fn newton_point(&mut self, problem: &InternalForceProblem, y: &DVector<f64>) -> Option<NewtonPoint> {
+        self.kept_factor = false;
         let value = problem.value_grad_hess(y, &mut self.cost, &mut self.g, &mut self.H);
         if !value.is_finite() || self.g.as_slice().iter().any(|v| !v.is_finite()) {
             return None;
@@ -197,6 +221,7 @@ impl NewtonWorkspace {
             }
         }
         self.shift = shift;
+        self.kept_factor = shift == 0.0 && self.cost.continuation().is_none();
         self.d.copy_from(&self.g);
         cholesky_solve_in_place(&self.L, &self.inv_diag, &mut self.d);
         self.d.neg_mut();
@@ -205,6 +230,82 @@ impl NewtonWorkspace {
             return None;
         }
         Some(NewtonPoint { value, lambda2 })
+    }
+
+    /// After a solve of `problem` that evaluated H: keep its basis with the factor, for the
+    /// next warm solve's [`Self::reused_factor_step`] (a copy of
+    /// [`InternalForceProblem::stacked_basis`], `n e` doubles; nothing when no factor is kept).
+    pub(crate) fn keep_basis(&mut self, problem: &InternalForceProblem) {
+        if self.kept_factor {
+            self.kept_basis.copy_from_slice(problem.stacked_basis());
+        }
+    }
+
+    /// The kept factor's certificate of a warm start: the full-step certificate
+    /// ([`Self::full_step`]) from `y` on the factor `L` that the workspace kept from the last
+    /// solve that evaluated H (the previous control tick's, or one before it), instead of a
+    /// new one. That factor is of `H_o`, the other problem's Hessian in its own coordinates;
+    /// with `T = E_o^T E` ([`InternalForceProblem::change_of_basis`], the kept basis `E_o`)
+    /// it stands for this problem's as `T^T H_o T`: one product with T before every solve
+    /// with `L`, one with `T^T` after. From V and g at `y` (no Hessian) the certificate takes
+    /// the chord step `y+ = y - T^-1 H_o^-1 T^-T g(y)` (with `T^T` for `T^-1`, exact for
+    /// orthonormal bases of one span) and decides at `y+` (and after up to
+    /// [`MAX_CHORD_STEPS`] more chord steps) exactly as after a full Newton step, with
+    /// `lambda^2 = g^T T^T H_o^-1 T g` at `y`. On success `y` becomes the certified point,
+    /// returned with V there, the bound's `lambda^2` and the chord steps taken after the
+    /// first; otherwise `None`, `y` untouched (`g`, `d`, `trial` and `p` overwritten).
+    /// `None` at once when no factor is kept (a new workspace, a cold start, a shifted or
+    /// continuation factor), when V or g is not finite, or when `lambda^2 / 2` exceeds
+    /// [`FULL_STEP_WINDOW`](super::FULL_STEP_WINDOW)` max(1, |V|)`. Once certified with a
+    /// contraction above [`KEPT_FACTOR_REFRESH`], the factor is forgotten: the next solve
+    /// forms H.
+    ///
+    /// **The bound.** [`Self::full_step`] needs `H(z) >= (1 - r)^2 H_o` (in this problem's
+    /// coordinates) on a ball round y that holds y* and the trial point, and estimates `r`
+    /// from how far V and g depart from the quadratic model of `H_o`. With `H_o = H(y)` that
+    /// departure is V's third derivative along the step; with a kept factor it is that plus
+    /// the mismatch `H(y) - H_o` of a problem that moved, and both estimates see it: along the
+    /// first step `3 |V(y) - V(y+) - lambda^2 / 2| / lambda^2 = 1.5 |1 - d^T H d / d^T H_o d|`
+    /// to first order, and each chord step contracts mu by `I - H H_o^-1` along the gradient
+    /// it starts from, so `mu+ / mu` is a lower bound on the mismatch's norm. Twice the larger
+    /// is `q`, as before, and the certificate asks `q <= 1/4`. Like the estimate of M, this is
+    /// a bound measured on the steps, not proved beforehand: a mismatch in a direction the
+    /// steps do not probe is not seen. `solvers/tests/newton.rs` checks it against V* on warm
+    /// chains of synthetic problems whose forces drift and whose bases turn, tilt and flip
+    /// sign between solves, and `tests/agreement.rs` against cold solves on the warm ticks of
+    /// `paper-ellipse`.
+    ///
+    /// Cost when certified without a chord step: two [`InternalForceProblem::value_grad`],
+    /// three triangular solves and three products with T or `T^T` (`4 n e` flops each): about
+    /// 0.8x the warm tick that forms H on `paper-ellipse`, where the products cost half of a
+    /// `value_grad` each.
+    pub(crate) fn reused_factor_step(
+        &mut self,
+        problem: &InternalForceProblem,
+        y: &mut DVector<f64>,
+        tolerance: f64,
+    ) -> Option<(NewtonPoint, usize)> {
+        if !self.kept_factor || self.cost.continuation().is_some() {
+            return None;
+        }
+        let value = problem.value_grad(y, &mut self.cost, &mut self.g);
+        if !value.is_finite() || self.g.as_slice().iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        self.d.copy_from(&self.g);
+        problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, false);
+        cholesky_solve_in_place(&self.L, &self.inv_diag, &mut self.d);
+        problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, true);
+        self.d.neg_mut();
+        let lambda2 = -self.g.dot(&self.d);
+        if !lambda2.is_finite() || !super::decrement_small(lambda2, value, super::FULL_STEP_WINDOW) {
+            return None;
+        }
+        let (point, chords, q) = self.certify(problem, y, NewtonPoint { value, lambda2 }, tolerance, true)?;
+        if q > KEPT_FACTOR_REFRESH {
+            self.kept_factor = false;
+        }
+        Some((point, chords))
     }
 
     /// The full-step certificate: take the full Newton step `y+ = y + d` from the evaluation
@@ -261,12 +362,27 @@ impl NewtonWorkspace {
         point: NewtonPoint,
         tolerance: f64,
     ) -> Option<(NewtonPoint, usize)> {
+        self.certify(problem, y, point, tolerance, false).map(|(p, chords, _)| (p, chords))
+    }
+
+    /// [`Self::full_step`] from the step `d` at `y` on the factor `L`: of this problem's H
+    /// (`kept` false) or the kept factor of another ([`Self::reused_factor_step`], `kept`
+    /// true: every solve with `L` between products with `T` and `T^T`). On success also
+    /// returns the contraction q the bound was taken at.
+    fn certify(
+        &mut self,
+        problem: &InternalForceProblem,
+        y: &mut DVector<f64>,
+        point: NewtonPoint,
+        tolerance: f64,
+        kept: bool,
+    ) -> Option<(NewtonPoint, usize, f64)> {
         if self.shift != 0.0 || point.lambda2.is_nan() || point.lambda2 <= 0.0 {
             return None;
         }
         self.trial.copy_from(y);
         self.trial += &self.d;
-        let (mut value, mut mu2) = self.trial_gradient(problem, point.value)?;
+        let (mut value, mut mu2) = self.trial_gradient(problem, point.value, kept)?;
         // two lower bounds on M lambda for a self-concordant V: the gradient left by the step
         // (mu <= M lambda^2 / (1 - M lambda)) and the value's departure from the quadratic
         // model (|V(y) - V(y+) - lambda^2 / 2| <= M lambda^3 / 3 to third order); twice the
@@ -290,7 +406,7 @@ impl NewtonWorkspace {
             let lambda2 = mu2 / ((1.0 - r) * (1.0 - r));
             if super::decrement_small(lambda2, value, tolerance) {
                 y.copy_from(&self.trial);
-                return Some((NewtonPoint { value, lambda2 }, chords));
+                return Some((NewtonPoint { value, lambda2 }, chords, q));
             }
             // a chord step would have to bring the gradient below the tolerance within the
             // steps left, at the contraction q measured so far
@@ -301,9 +417,12 @@ impl NewtonWorkspace {
             chords += 1;
             // the chord step z+ = z - H(y)^-1 g(z), on the factor of H(y): p holds L^-1 g(z)
             backward_solve_in_place(&self.L, &self.inv_diag, &mut self.p);
+            if kept {
+                problem.change_of_basis(&self.kept_basis, &mut self.p, &mut self.stacked, true);
+            }
             self.trial -= &self.p;
             distance += mu2.sqrt();
-            let (v, m2) = self.trial_gradient(problem, value)?;
+            let (v, m2) = self.trial_gradient(problem, value, kept)?;
             // the chord step contracts the gradient's H(y)^-1 norm by at most about
             // 2 M x (the distance): mu+ / mu is twice a lower bound on M lambda
             q = q.max((m2 / mu2).sqrt());
@@ -311,13 +430,17 @@ impl NewtonWorkspace {
         }
     }
 
-    /// V and g at `trial` (g into `p`, then `L^-1 g` in its place) for the certificate of
-    /// [`Self::full_step`]: `(V, mu^2 = g^T H(y)^-1 g)`, or `None` when V is not finite or
-    /// exceeds `below` (each of the certificate's steps must decrease V).
-    fn trial_gradient(&mut self, problem: &InternalForceProblem, below: f64) -> Option<(f64, f64)> {
+    /// V and g at `trial` (g into `p`, then `L^-1 g` in its place, or `L^-1 T g` on the
+    /// `kept` factor) for the certificate of [`Self::certify`]: `(V, mu^2 = g^T H(y)^-1 g)`,
+    /// or `None` when V is not finite or exceeds `below` (each of the certificate's steps must
+    /// decrease V).
+    fn trial_gradient(&mut self, problem: &InternalForceProblem, below: f64, kept: bool) -> Option<(f64, f64)> {
         let value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
         if !(value.is_finite() && value <= below) {
             return None;
+        }
+        if kept {
+            problem.change_of_basis(&self.kept_basis, &mut self.p, &mut self.stacked, false);
         }
         forward_solve_in_place(&self.L, &self.inv_diag, &mut self.p);
         Some((value, self.p.norm_squared()))
