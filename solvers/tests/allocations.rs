@@ -101,3 +101,27 @@ fn the_counter_counts_this_thread() {
     assert_eq!(n, 0);
     assert!(mine < alloc_count::allocations(), "a new thread starts from its own count");
 }
+
+/// The kept factor (`NewtonSettings::reuse_factor`) allocates nothing either: on each
+/// synthetic problem a cold solve forms H, then a warm solve from a point near its answer
+/// ends on the kept factor (no evaluation of H; checked, so that the count is not vacuous)
+/// inside the counted part, the kept basis and its products included.
+#[test]
+fn the_kept_factor_allocates_nothing() {
+    use handforce_solvers::newton::{LineSearchSettings, NewtonLineSearch, NewtonWorkspace};
+    let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
+    let settings = LineSearchSettings { reuse_factor: true, ..Default::default() };
+    let mut kept = 0;
+    for (_, problems) in sets() {
+        for p in &problems {
+            let mut ws = NewtonWorkspace::new(p);
+            let mut y = DVector::zeros(p.dim());
+            NewtonLineSearch::solve_in_place(&settings, &mut ws, p, &mut y, &limits);
+            y.iter_mut().for_each(|v| *v *= 1.0 + 1e-7);
+            let (info, n) = count(|| NewtonLineSearch::solve_in_place(&settings, &mut ws, p, &mut y, &limits));
+            assert_eq!(n, 0, "{}: {n} allocations ({info:?})", p.name());
+            kept += usize::from(info.evaluations == 0);
+        }
+    }
+    assert!(kept >= 6, "only {kept} solves ended on the kept factor");
+}
