@@ -328,10 +328,11 @@ fn the_predictor_makes_a_warm_tick_one_newton_iteration() {
 #[test]
 fn a_kept_factor_carries_the_warm_ticks() {
     use handforce_problems::{Harness, Outcome, SolveLimits, Start};
+    use handforce_solvers::newton::ReuseFactor;
     let ticks: Vec<InternalForceProblem> = sets::load("paper-ellipse").unwrap().into_iter().take(300).collect();
     let mut harness = Harness::new(SolveLimits::default());
     let mut reference = NewtonLineSearch::default();
-    let settings = LineSearchSettings { reuse_factor: true, ..Default::default() };
+    let settings = LineSearchSettings { reuse_factor: ReuseFactor::ChangeOfBasis, ..Default::default() };
     let limits = RunLimits { deadline: handforce_problems::Deadline::after(60.0), max_iterations: None };
     let mut ws = NewtonWorkspace::new(&ticks[0]);
     let mut answers: Vec<nalgebra::DVector<f64>> = Vec::new();

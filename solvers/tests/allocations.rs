@@ -108,9 +108,9 @@ fn the_counter_counts_this_thread() {
 /// inside the counted part, the kept basis and its products included.
 #[test]
 fn the_kept_factor_allocates_nothing() {
-    use handforce_solvers::newton::{LineSearchSettings, NewtonLineSearch, NewtonWorkspace};
+    use handforce_solvers::newton::{LineSearchSettings, NewtonLineSearch, NewtonWorkspace, ReuseFactor};
     let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
-    let settings = LineSearchSettings { reuse_factor: true, ..Default::default() };
+    let settings = LineSearchSettings { reuse_factor: ReuseFactor::ChangeOfBasis, ..Default::default() };
     let mut kept = 0;
     for (_, problems) in sets() {
         for p in &problems {

@@ -8,7 +8,7 @@ use handforce_problems::{Deadline, InternalForceProblem, Outcome, RunLimits};
 use handforce_problems::{ForceSolver, Status};
 use handforce_solvers::newton::{
     Armijo, Dogleg, FixedStep, FlowSettings, LineSearchSettings, Newton, NewtonFlow, NewtonInfo, NewtonLineSearch,
-    NewtonSettings, NewtonTrustRegion, NewtonWorkspace, StepRule,
+    NewtonSettings, NewtonTrustRegion, NewtonWorkspace, ReuseFactor, StepRule,
 };
 use nalgebra::DVector;
 
@@ -302,28 +302,36 @@ fn drifted(
 /// factor (no evaluation of H), `V(y) - V* <= lambda^2 / 2 <= tolerance * max(1, |V|)`,
 /// with V* from a solve driven to the floating-point floor; the solve is optimal and as close
 /// to V* as a solve with the factor formed afresh. The kept factor must end at least a third
-/// of the solves, and some after chord steps, so that the check is not vacuous.
+/// of the solves, and some after chord steps, so that the check is not vacuous. The same
+/// chain with the factor kept as it is (`ReuseFactor::SameBasis`, the wrong choice for bases
+/// that turn and flip) keeps the same guarantee wherever it certifies.
 #[test]
 fn kept_factor_bounds_the_gap_to_the_optimum() {
     let floor =
         LineSearchSettings { tolerance: 1e-16, max_iterations: 200, full_step_stop: false, ..Default::default() };
-    let ls = LineSearchSettings { reuse_factor: true, ..Default::default() };
+    let ls = LineSearchSettings { reuse_factor: ReuseFactor::ChangeOfBasis, ..Default::default() };
+    let same = LineSearchSettings { reuse_factor: ReuseFactor::SameBasis, ..Default::default() };
     let fresh = LineSearchSettings::default();
-    assert!(!fresh.reuse_factor && !NewtonSettings::<Dogleg>::default().reuse_factor);
+    assert_eq!(
+        (fresh.reuse_factor, NewtonSettings::<Dogleg>::default().reuse_factor),
+        (ReuseFactor::Off, ReuseFactor::Off)
+    );
     let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
     let mut state = 0x2545_f491_4f6c_dd1du64;
     let mut uniform = move || {
         state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
-    let (mut solves, mut kept, mut chorded) = (0, 0, 0);
+    let (mut solves, mut kept, mut chorded, mut kept_same) = (0, 0, 0, 0);
     for (i, shape) in shapes().into_iter().enumerate() {
         for (s, size) in [1e-6, 1e-5, 1e-4].into_iter().enumerate() {
             let mut p = synthetic_problem(700 + 100 * i as u64 + s as u64, shape);
             let mut ws = NewtonWorkspace::new(&p);
+            let mut ws_same = NewtonWorkspace::new(&p);
             let mut y = DVector::zeros(p.dim());
             let first = Newton::solve_in_place(&ls, &mut ws, &p, &mut y, &limits);
             assert_eq!(first.outcome, Outcome::Converged, "{}", p.name());
+            Newton::solve_in_place(&same, &mut ws_same, &p, &mut y.clone(), &limits);
             for step in 1..=8 {
                 let fbar = p.particular() + p.internal_basis() * &y;
                 p = drifted(&p, size, step, &mut uniform);
@@ -340,6 +348,20 @@ fn kept_factor_bounds_the_gap_to_the_optimum() {
                 assert_eq!(rf.outcome, Outcome::Converged, "{}", p.name());
                 assert!(gap <= ls.tolerance * vstar.abs().max(1.0) + rounding, "{}: gap {gap:e}", p.name());
                 solves += 1;
+                let mut ys = y0.clone();
+                let rs = Newton::solve_in_place(&same, &mut ws_same, &p, &mut ys, &limits);
+                let vs = p.assess(&ys).objective;
+                assert_eq!(rs.outcome, Outcome::Converged, "{} same basis {rs:?}", p.name());
+                let gap_same = vs - vstar.min(vs);
+                assert!(
+                    gap_same <= ls.tolerance * vstar.abs().max(1.0) + rounding,
+                    "{}: same basis gap {gap_same:e}",
+                    p.name()
+                );
+                if rs.evaluations == 0 {
+                    kept_same += 1;
+                    assert!(gap_same <= 0.5 * rs.lambda2 + rounding, "{}: same basis, gap {gap_same:e}", p.name());
+                }
                 if r.evaluations == 0 {
                     kept += 1;
                     chorded += usize::from(r.chord_steps > 0);
@@ -354,7 +376,9 @@ fn kept_factor_bounds_the_gap_to_the_optimum() {
             }
         }
     }
-    eprintln!("{kept} of {solves} ended on the kept factor, {chorded} after chord steps");
+    eprintln!(
+        "{kept} of {solves} ended on the kept factor, {chorded} after chord steps; {kept_same} with the same basis"
+    );
     assert!(kept * 3 >= solves, "the kept factor ended only {kept} of {solves} solves");
     assert!(chorded > 0, "no solve on the kept factor took a chord step");
 }

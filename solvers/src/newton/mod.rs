@@ -30,19 +30,22 @@
 //! steps taken on it. A warm tick then costs one evaluation of V, g and H plus one of V and g
 //! instead of two or three of each.
 //!
-//! **The kept factor** ([`NewtonSettings::reuse_factor`], off by default). The workspace
-//! keeps the factor of H from its last evaluation, and the basis E of that problem. A warm
-//! solve (the previous tick's answer or the predictor's) first evaluates V and g only, takes
-//! the chord step on that kept factor `H_o` (carried into this problem's coordinates by
-//! `T = E_o^T E`: a basis computed afresh every tick turns and flips sign) and runs the
-//! full-step certificate on it, the mismatch between `H_o` and the moved problem's H
-//! entering its estimate of the quadratic region (the argument: [`NewtonWorkspace`]'s
-//! `reused_factor_step`). Certified, the tick is one iteration with no evaluation of H
-//! (`NewtonInfo::evaluations` 0); otherwise the loop starts as before from the same y, and
-//! its first evaluation makes the kept factor fresh again. The cold start forgets it. It is
-//! off by default because on `paper-ellipse` it trades the tail for the median: the ticks
-//! it certifies cost about 0.8x a tick that forms H, the ticks where it fails pay its try
-//! on top, and the whole motion costs the same (the measurements: the README).
+//! **The kept factor** ([`NewtonSettings::reuse_factor`], [`ReuseFactor`], off by default).
+//! The workspace keeps the factor of H from its last evaluation. A warm solve (the previous
+//! tick's answer or the predictor's) first evaluates V and g only, takes the chord step on
+//! that kept factor `H_o` and runs the full-step certificate on it, the mismatch between
+//! `H_o` and the moved problem's H entering its estimate of the quadratic region (the
+//! argument: [`NewtonWorkspace`]'s `reused_factor_step`). Certified, the tick is one
+//! iteration with no evaluation of H (`NewtonInfo::evaluations` 0); otherwise the loop
+//! starts as before from the same y, and its first evaluation makes the kept factor fresh
+//! again. The cold start forgets it. `H_o` is in the coordinates of the basis it was formed
+//! in: [`ReuseFactor::SameBasis`] uses it as it is, for a caller whose basis is continuous
+//! from tick to tick; [`ReuseFactor::ChangeOfBasis`] carries it over by `T = E_o^T E`, for
+//! any bases. On `paper-ellipse` (`examples/kept_factor.rs`), with the bases aligned along
+//! the motion, `SameBasis` makes a warm tick 0.68x and the motion 0.71x; with the recorded
+//! bases, computed afresh every tick, `ChangeOfBasis` costs 1.05x (its products with the
+//! bases eat the saving) and `SameBasis` more. The recorded sets' bases are not continuous,
+//! so it is off by default.
 //!
 //! **The cold continuation** ([`NewtonSettings::cold_continuation`], on by default for
 //! newton-ls and newton-tr). A cold start that violates a limit by `w` newtons sits in the
@@ -139,6 +142,23 @@ pub trait StepRule: Debug + Default + Clone + Copy + PartialEq + Send + Sync + '
     }
 }
 
+/// Whether and how a warm solve starts from the factor of H that the workspace kept from the
+/// last solve that formed it ([`NewtonSettings::reuse_factor`]; the argument: the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReuseFactor {
+    /// Every solve forms H (the default).
+    #[default]
+    Off,
+    /// The kept factor, carried into the new problem's coordinates by `T = E_o^T E`
+    /// ([`InternalForceProblem::change_of_basis`]): for any bases, at the cost of two
+    /// products with the bases per use.
+    ChangeOfBasis,
+    /// The kept factor as it is: for a caller whose basis E varies continuously from solve
+    /// to solve (with bases computed afresh each tick, which turn and flip sign, the
+    /// certificate fails and the try is wasted).
+    SameBasis,
+}
+
 /// Settings of a Newton solver: the stopping test and the step rule's parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings<R> {
@@ -156,12 +176,12 @@ pub struct NewtonSettings<R> {
     /// once every margin exceeds it (see the module docs). Default `true` for newton-ls and
     /// newton-tr, `false` for newton-flow (the paper's path as published).
     pub cold_continuation: bool,
-    /// A warm solve on a workspace that kept the unshifted factor of its last evaluation (the
-    /// previous control tick's) first tries to certify a chord step on that factor, without
-    /// evaluating H (see the module docs). Applies only with `full_step_stop` and a rule that
-    /// [takes full steps](StepRule::takes_full_steps). Default `false`: on `paper-ellipse` it
-    /// makes the median warm tick faster and the slowest ones slower, for the same total.
-    pub reuse_factor: bool,
+    /// Whether a warm solve on a workspace that kept the unshifted factor of its last
+    /// evaluation (the previous control tick's) first tries to certify a chord step on that
+    /// factor, without evaluating H (see the module docs), and how the factor is carried
+    /// into the new problem's coordinates. Applies only with `full_step_stop` and a rule that
+    /// [takes full steps](StepRule::takes_full_steps). Default [`ReuseFactor::Off`].
+    pub reuse_factor: ReuseFactor,
     /// The step rule.
     pub rule: R,
 }
@@ -174,7 +194,7 @@ impl Default for FlowSettings {
             max_iterations: 500,
             full_step_stop: true,
             cold_continuation: false,
-            reuse_factor: false,
+            reuse_factor: ReuseFactor::Off,
             rule: FixedStep::default(),
         }
     }
@@ -188,7 +208,7 @@ impl Default for LineSearchSettings {
             max_iterations: 100,
             full_step_stop: true,
             cold_continuation: true,
-            reuse_factor: false,
+            reuse_factor: ReuseFactor::Off,
             rule: Armijo::default(),
         }
     }
@@ -203,7 +223,7 @@ impl Default for TrustRegionSettings {
             max_iterations: 200,
             full_step_stop: true,
             cold_continuation: true,
-            reuse_factor: false,
+            reuse_factor: ReuseFactor::Off,
             rule: Dogleg::default(),
         }
     }
@@ -225,8 +245,14 @@ impl<R: StepRule> NewtonSettings<R> {
         ];
         if self.full_step_stop && self.rule.takes_full_steps() {
             out.push(("full_step_stop", "certified V - V* after a full step and up to 3 chord steps".to_string()));
-            if self.reuse_factor {
-                out.push(("reuse_factor", "warm: first the same certificate on the kept factor of H".to_string()));
+            match self.reuse_factor {
+                ReuseFactor::Off => {}
+                ReuseFactor::ChangeOfBasis => {
+                    out.push(("reuse_factor", "warm: first the certificate on the kept factor, T^T H_o T".into()))
+                }
+                ReuseFactor::SameBasis => {
+                    out.push(("reuse_factor", "warm: first the certificate on the kept factor, H_o".into()))
+                }
             }
         }
         if self.cold_continuation {
@@ -449,16 +475,18 @@ impl<R: StepRule> Newton<R> {
         y: &mut DVector<f64>,
         limits: &RunLimits,
     ) -> NewtonInfo {
-        let reuse = settings.reuse_factor && settings.full_step_stop && settings.rule.takes_full_steps();
+        let reuse =
+            settings.reuse_factor != ReuseFactor::Off && settings.full_step_stop && settings.rule.takes_full_steps();
+        let turn = settings.reuse_factor == ReuseFactor::ChangeOfBasis;
         if reuse && limits.iterations(settings.max_iterations) >= 1 && !limits.deadline.expired() {
-            if let Some((p, chord_steps)) = ws.reused_factor_step(problem, y, settings.tolerance) {
+            if let Some((p, chord_steps)) = ws.reused_factor_step(problem, y, settings.tolerance, turn) {
                 let (value, lambda2) = (p.value, p.lambda2);
                 let outcome = Outcome::Converged;
                 return NewtonInfo { outcome, iterations: 1, value, lambda2, evaluations: 0, chord_steps };
             }
         }
         let mut info = Self::iterate(settings, ws, problem, y, limits);
-        if reuse {
+        if reuse && turn {
             ws.keep_basis(problem);
         }
         if ws.cost.continuation().is_some() {

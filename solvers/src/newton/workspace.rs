@@ -22,12 +22,12 @@ pub(crate) const MAX_CONTRACTION: f64 = 0.25;
 pub(crate) const MAX_CHORD_STEPS: usize = 3;
 
 /// The contraction `q` above which a solve certified on the kept factor
-/// ([`NewtonSettings::reuse_factor`](super::NewtonSettings::reuse_factor)) forgets it: the next warm solve then forms H at once instead
-/// of first trying a factor that has grown too stale to certify without chord steps (each
-/// try that fails costs one to four evaluations of V and g). Measured on `paper-ellipse`
-/// (newton-ls, predicted warm ticks, 600 ticks, builds alternated, in the machine's fast
-/// phase): 0.02 / 0.04 / 1 (never forget) gave a median tick of 0.84 / 0.82 / about 1.3x the
-/// warm tick that always forms H.
+/// ([`NewtonSettings::reuse_factor`](super::NewtonSettings::reuse_factor)) forgets it: the
+/// next warm solve then forms H at once instead of first trying a factor that has grown too
+/// stale to certify without chord steps (each try that fails costs one to four evaluations
+/// of V and g). Measured with `examples/kept_factor.rs` (paper-ellipse, aligned bases,
+/// `ReuseFactor::SameBasis`, total over the motion): 0.02 / 0.04 / 0.1 / 0.25 gave 5.28 /
+/// 4.97 / 4.88 / 5.82 ms, against 6.8-7.0 ms forming H every tick.
 pub const KEPT_FACTOR_REFRESH: f64 = 0.04;
 
 /// The cold start's continuation margin as a fraction of the start's worst violation (the
@@ -276,14 +276,17 @@ impl NewtonWorkspace {
     /// `paper-ellipse`.
     ///
     /// Cost when certified without a chord step: two [`InternalForceProblem::value_grad`],
-    /// three triangular solves and three products with T or `T^T` (`4 n e` flops each): about
-    /// 0.8x the warm tick that forms H on `paper-ellipse`, where the products cost half of a
-    /// `value_grad` each.
+    /// three triangular solves and, with `turn`, three products with T or `T^T` (`4 n e`
+    /// flops each, about half a `value_grad` each on `paper-ellipse`). Without `turn` (the
+    /// caller's basis is continuous: [`ReuseFactor::SameBasis`](super::ReuseFactor::SameBasis))
+    /// a warm paper-ellipse tick costs about 0.68x one that forms H; with it, about 1.05x
+    /// (`examples/kept_factor.rs`).
     pub(crate) fn reused_factor_step(
         &mut self,
         problem: &InternalForceProblem,
         y: &mut DVector<f64>,
         tolerance: f64,
+        turn: bool,
     ) -> Option<(NewtonPoint, usize)> {
         if !self.kept_factor || self.cost.continuation().is_some() {
             return None;
@@ -293,15 +296,19 @@ impl NewtonWorkspace {
             return None;
         }
         self.d.copy_from(&self.g);
-        problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, false);
+        if turn {
+            problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, false);
+        }
         cholesky_solve_in_place(&self.L, &self.inv_diag, &mut self.d);
-        problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, true);
+        if turn {
+            problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, true);
+        }
         self.d.neg_mut();
         let lambda2 = -self.g.dot(&self.d);
         if !lambda2.is_finite() || !super::decrement_small(lambda2, value, super::FULL_STEP_WINDOW) {
             return None;
         }
-        let (point, chords, q) = self.certify(problem, y, NewtonPoint { value, lambda2 }, tolerance, true)?;
+        let (point, chords, q) = self.certify(problem, y, NewtonPoint { value, lambda2 }, tolerance, turn)?;
         if q > KEPT_FACTOR_REFRESH {
             self.kept_factor = false;
         }
@@ -365,9 +372,9 @@ impl NewtonWorkspace {
         self.certify(problem, y, point, tolerance, false).map(|(p, chords, _)| (p, chords))
     }
 
-    /// [`Self::full_step`] from the step `d` at `y` on the factor `L`: of this problem's H
-    /// (`kept` false) or the kept factor of another ([`Self::reused_factor_step`], `kept`
-    /// true: every solve with `L` between products with `T` and `T^T`). On success also
+    /// [`Self::full_step`] from the step `d` at `y` on the factor `L` (of this problem's H,
+    /// or the kept factor of another: [`Self::reused_factor_step`]); with `turn`, every solve
+    /// with `L` between products with `T` and `T^T`. On success also
     /// returns the contraction q the bound was taken at.
     fn certify(
         &mut self,
@@ -375,14 +382,14 @@ impl NewtonWorkspace {
         y: &mut DVector<f64>,
         point: NewtonPoint,
         tolerance: f64,
-        kept: bool,
+        turn: bool,
     ) -> Option<(NewtonPoint, usize, f64)> {
         if self.shift != 0.0 || point.lambda2.is_nan() || point.lambda2 <= 0.0 {
             return None;
         }
         self.trial.copy_from(y);
         self.trial += &self.d;
-        let (mut value, mut mu2) = self.trial_gradient(problem, point.value, kept)?;
+        let (mut value, mut mu2) = self.trial_gradient(problem, point.value, turn)?;
         // two lower bounds on M lambda for a self-concordant V: the gradient left by the step
         // (mu <= M lambda^2 / (1 - M lambda)) and the value's departure from the quadratic
         // model (|V(y) - V(y+) - lambda^2 / 2| <= M lambda^3 / 3 to third order); twice the
@@ -417,12 +424,12 @@ impl NewtonWorkspace {
             chords += 1;
             // the chord step z+ = z - H(y)^-1 g(z), on the factor of H(y): p holds L^-1 g(z)
             backward_solve_in_place(&self.L, &self.inv_diag, &mut self.p);
-            if kept {
+            if turn {
                 problem.change_of_basis(&self.kept_basis, &mut self.p, &mut self.stacked, true);
             }
             self.trial -= &self.p;
             distance += mu2.sqrt();
-            let (v, m2) = self.trial_gradient(problem, value, kept)?;
+            let (v, m2) = self.trial_gradient(problem, value, turn)?;
             // the chord step contracts the gradient's H(y)^-1 norm by at most about
             // 2 M x (the distance): mu+ / mu is twice a lower bound on M lambda
             q = q.max((m2 / mu2).sqrt());
@@ -430,16 +437,16 @@ impl NewtonWorkspace {
         }
     }
 
-    /// V and g at `trial` (g into `p`, then `L^-1 g` in its place, or `L^-1 T g` on the
-    /// `kept` factor) for the certificate of [`Self::certify`]: `(V, mu^2 = g^T H(y)^-1 g)`,
+    /// V and g at `trial` (g into `p`, then `L^-1 g` in its place, or `L^-1 T g` with
+    /// `turn`) for the certificate of [`Self::certify`]: `(V, mu^2 = g^T H(y)^-1 g)`,
     /// or `None` when V is not finite or exceeds `below` (each of the certificate's steps must
     /// decrease V).
-    fn trial_gradient(&mut self, problem: &InternalForceProblem, below: f64, kept: bool) -> Option<(f64, f64)> {
+    fn trial_gradient(&mut self, problem: &InternalForceProblem, below: f64, turn: bool) -> Option<(f64, f64)> {
         let value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
         if !(value.is_finite() && value <= below) {
             return None;
         }
-        if kept {
+        if turn {
             problem.change_of_basis(&self.kept_basis, &mut self.p, &mut self.stacked, false);
         }
         forward_solve_in_place(&self.L, &self.inv_diag, &mut self.p);
