@@ -196,10 +196,7 @@ impl InternalForceProblem {
             other.len() == self.stacked_E.len() && v.len() == e && x.len() == n,
             "change_of_basis: another structure"
         );
-        if n == 0 {
-            v.fill(0.0);
-            return;
-        }
+        // (with no stacked rows: stride 0, x empty, and v becomes 0)
         let stride = kernels::padded(n);
         let (first, second) = if transpose { (other, &self.stacked_E[..]) } else { (&self.stacked_E[..], other) };
         x.fill(0.0);

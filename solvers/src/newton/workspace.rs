@@ -194,7 +194,7 @@ impl NewtonWorkspace {
     pub(crate) fn newton_point(&mut self, problem: &InternalForceProblem, y: &DVector<f64>) -> Option<NewtonPoint> {
         self.kept_factor = false;
         let value = problem.value_grad_hess(y, &mut self.cost, &mut self.g, &mut self.H);
-        if !value.is_finite() || self.g.as_slice().iter().any(|v| !v.is_finite()) {
+        if !self.finite_at(value) {
             return None;
         }
         // (not `H.diagonal()`: that allocates a vector)
@@ -222,14 +222,31 @@ impl NewtonWorkspace {
         }
         self.shift = shift;
         self.kept_factor = shift == 0.0 && self.cost.continuation().is_none();
+        let lambda2 = self.direction(problem, false)?;
+        Some(NewtonPoint { value, lambda2 })
+    }
+
+    /// Whether V (`value`) and `g` of an evaluation are finite.
+    fn finite_at(&self, value: f64) -> bool {
+        value.is_finite() && self.g.as_slice().iter().all(|v| v.is_finite())
+    }
+
+    /// The direction `d = -H^-1 g` on the factor `L` (with `turn`, the kept factor of
+    /// another problem carried over by T: `d = -T^T H_o^-1 T g`, see
+    /// [`Self::reused_factor_step`]) and the decrement `lambda^2 = -g^T d`, or `None` when
+    /// that is not finite.
+    fn direction(&mut self, problem: &InternalForceProblem, turn: bool) -> Option<f64> {
         self.d.copy_from(&self.g);
+        if turn {
+            problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, false);
+        }
         cholesky_solve_in_place(&self.L, &self.inv_diag, &mut self.d);
+        if turn {
+            problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, true);
+        }
         self.d.neg_mut();
         let lambda2 = -self.g.dot(&self.d);
-        if !lambda2.is_finite() {
-            return None;
-        }
-        Some(NewtonPoint { value, lambda2 })
+        lambda2.is_finite().then_some(lambda2)
     }
 
     /// After a solve of `problem` that evaluated H: keep its basis with the factor, for the
@@ -292,20 +309,11 @@ impl NewtonWorkspace {
             return None;
         }
         let value = problem.value_grad(y, &mut self.cost, &mut self.g);
-        if !value.is_finite() || self.g.as_slice().iter().any(|v| !v.is_finite()) {
+        if !self.finite_at(value) {
             return None;
         }
-        self.d.copy_from(&self.g);
-        if turn {
-            problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, false);
-        }
-        cholesky_solve_in_place(&self.L, &self.inv_diag, &mut self.d);
-        if turn {
-            problem.change_of_basis(&self.kept_basis, &mut self.d, &mut self.stacked, true);
-        }
-        self.d.neg_mut();
-        let lambda2 = -self.g.dot(&self.d);
-        if !lambda2.is_finite() || !super::decrement_small(lambda2, value, super::FULL_STEP_WINDOW) {
+        let lambda2 = self.direction(problem, turn)?;
+        if !super::decrement_small(lambda2, value, super::FULL_STEP_WINDOW) {
             return None;
         }
         let (point, chords, q) = self.certify(problem, y, NewtonPoint { value, lambda2 }, tolerance, turn)?;
