@@ -13,7 +13,7 @@ use handforce_problems::sim::task::{
 use handforce_problems::sim::{simulate, SimulationOptions};
 use handforce_problems::{ForceSolver, Status};
 use handforce_solvers::newton::NewtonLineSearch;
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 fn hand() -> Hand {
     Hand::paper().expect("the embedded paper hand loads")
@@ -135,6 +135,39 @@ fn computed_torque_at_rest_is_the_gravity_hold() {
     let dx = displaced.poses[o].rotation.inverse() * Vec3::new(1e-3, 0.0, 0.0);
     let expect = mech.gravity_wrench(&h.gravity)[6 * o] - m * h.control.kp * dx.x;
     assert!((f[6 * o] - expect).abs() < 1e-12);
+}
+
+/// The closed loop keeps E continuous: each tick's basis is the one of its span nearest the
+/// previous tick's (`Distribution::align_basis`), so `E_k^T E_(k-1)` is symmetric positive
+/// definite and close to I, where the SVD's own basis of the same span flips and turns.
+#[test]
+fn closed_loop_bases_turn_with_their_span_only() {
+    let h = hand();
+    let mut opts = SimulationOptions::from_hand(&h);
+    opts.duration = 0.04;
+    opts.keep_problems = true;
+    opts.check_reference = false;
+    let rec = simulate(&h, &mut NewtonLineSearch::default(), &opts, &mut |_, _| {}).unwrap();
+    let projector = |b: &DMatrix<f64>| b * b.transpose();
+    let mut unaligned_jump = 0.0f64;
+    for (k, (p, t)) in rec.problems.iter().zip(&rec.ticks).enumerate() {
+        let own = h.mechanism(&t.state).unwrap().assemble().unwrap();
+        let svd_basis = own.distribution.internal_basis();
+        assert!((projector(p.internal_basis()) - projector(svd_basis)).norm() < 1e-9, "tick {k}: the same span");
+        if k == 0 {
+            assert_eq!(p.internal_basis(), svd_basis, "the first tick keeps the SVD's basis");
+            continue;
+        }
+        let previous = rec.problems[k - 1].internal_basis();
+        let m = p.internal_basis().transpose() * previous;
+        assert!((&m - m.transpose()).norm() < 1e-9, "tick {k}: E_k^T E_(k-1) symmetric");
+        assert!(m.symmetric_eigenvalues().min() > 0.9, "tick {k}: and near I");
+        let jump = (p.internal_basis() - previous).norm();
+        assert!(jump <= (svd_basis - previous).norm() + 1e-12, "tick {k}: no farther than the SVD's basis");
+        unaligned_jump = unaligned_jump.max((svd_basis - previous).norm());
+    }
+    // (the SVD's basis does jump along this motion: the alignment is not a no-op)
+    assert!(unaligned_jump > 0.5, "{unaligned_jump}");
 }
 
 #[test]

@@ -271,6 +271,45 @@ fn finger_identities() {
     assert_eq!(asm.distribution.dim(), 7, "e = 25 - 18");
 }
 
+/// `align_basis` undoes any turn of E within its span: E turned by a random orthogonal Q
+/// (sign flips included) and aligned to the original E is that E again; the span and f_p
+/// stay; a basis of another shape is left alone.
+#[test]
+fn aligned_basis_is_the_nearest_in_its_span() {
+    let asm = finger::mechanism().unwrap().assemble().unwrap();
+    let e0 = asm.distribution.internal_basis().clone();
+    let e = e0.ncols();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let q = DMatrix::from_fn(e, e, |_, _| rng.random_range(-1.0..1.0)).qr().q();
+    let mut flipped = q.clone();
+    flipped.column_mut(0).neg_mut();
+    for turn in [q, flipped] {
+        let mut d = asm.distribution.clone();
+        let turned = &e0 * &turn;
+        // a distribution whose E is `turned`: align the original to `turned`, then back
+        assert!(d.align_basis(&turned).unwrap());
+        assert!((d.internal_basis() - &turned).norm() < 1e-12, "aligned to the turned basis");
+        assert!(d.align_basis(&e0).unwrap());
+        assert!((d.internal_basis() - &e0).norm() < 1e-12, "and back");
+        let wrench = DVector::from_fn(d.grasp_matrix().nrows(), |i, _| (i as f64 * 0.7).sin());
+        assert_eq!(d.particular(&wrench).unwrap(), asm.distribution.particular(&wrench).unwrap());
+    }
+    // near a basis, E^T E_prev of the aligned E is symmetric positive definite
+    let nearby = &e0 + DMatrix::from_fn(e0.nrows(), e, |_, _| rng.random_range(-1e-3..1e-3));
+    let mut d = asm.distribution.clone();
+    d.align_basis(&nearby).unwrap();
+    let m = d.internal_basis().transpose() * &nearby;
+    assert!((&m - m.transpose()).norm() < 1e-12 * m.norm(), "symmetric");
+    assert!(m.symmetric_eigenvalues().min() > 0.0, "positive definite");
+    assert!((d.internal_basis() - &nearby).norm() <= (&e0 - &nearby).norm(), "no farther than before");
+    let projector = |b: &DMatrix<f64>| b * b.transpose();
+    assert!((projector(d.internal_basis()) - projector(&e0)).norm() < 1e-12, "the same span");
+    // another shape: nothing to align to
+    let mut d = asm.distribution.clone();
+    assert!(!d.align_basis(&DMatrix::zeros(e0.nrows(), e - 1)).unwrap());
+    assert_eq!(d.internal_basis(), &e0);
+}
+
 /// The reference instance `shared/data/reference-sphere3.json` (computed outside handforce):
 /// its grasp matrix and f_p under the sphere's weight, at the identity pose.
 fn box_body(pose: Pose) -> Body {

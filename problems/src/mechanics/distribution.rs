@@ -327,6 +327,31 @@ impl Distribution {
         self.internal_basis.ncols()
     }
 
+    /// Turn E within its span to the basis nearest `previous` (the previous control tick's
+    /// E, N x e): `E <- E R` with `R = U V^T` from the SVD `E^T E_prev = U S V^T`, the
+    /// orthogonal R that minimises `||E R - E_prev||_F` (orthogonal Procrustes). The span,
+    /// f_p and every force `f_p + E y` are unchanged; only the coordinates y turn, by R^T.
+    /// Afterwards `E^T E_prev = V S V^T` is symmetric positive semidefinite.
+    ///
+    /// Why: E of eq. (23) is any orthonormal basis of its span, and the SVD behind
+    /// [`column_basis`] picks one per state with no memory, so from one tick to the next its
+    /// columns flip sign or swap where singular values cross. A controller that keeps data
+    /// in y between ticks (the Newton solver's kept factor of H, a QP solver's active set)
+    /// needs the basis to move as little as the span does. Returns whether E was turned:
+    /// nothing is done when `previous` has another shape (the span changed dimension).
+    pub fn align_basis(&mut self, previous: &DMatrix<f64>) -> Result<bool, ProblemError> {
+        let e = self.internal_basis.ncols();
+        if previous.shape() != self.internal_basis.shape() || e == 0 {
+            return Ok(false);
+        }
+        let m = self.internal_basis.transpose() * previous;
+        let (_, u, v) = svd_seq(&m, ComputeSvdVectors::Full, ComputeSvdVectors::Full)?;
+        let (u, v) = (u.expect("u was requested"), v.expect("v was requested"));
+        let r = DMatrix::from_fn(e, e, |i, j| (0..e).map(|k| u[(i, k)] * v[(j, k)]).sum::<f64>());
+        self.internal_basis = &self.internal_basis * r;
+        Ok(true)
+    }
+
     /// `f_p = G_K^R F^B` (eq. 21): the minimum-elastic-energy solution of `Gbar fbar = F^B`.
     /// Errors when `wrench` does not have 6n finite entries.
     pub fn particular(&self, wrench: &DVector<f64>) -> Result<DVector<f64>, ProblemError> {

@@ -185,6 +185,8 @@ pub fn simulate_with_referee(
         (None, YLaw::Solve) => None,
     };
     let r = hand.tendons.len();
+    // the previous tick's E, to which each tick's is turned (continuous along the motion)
+    let mut basis: Option<nalgebra::DMatrix<f64>> = None;
     for k in 0..ticks {
         let time = k as f64 * dt;
         let at = |e: ProblemError| e.in_context(&format!("closed loop, tick {k}, t = {time:.4} s"));
@@ -192,7 +194,8 @@ pub fn simulate_with_referee(
         let (reference_state, accel) = (&reference.states[k], &reference.accels[k]);
         let name = format!("{}/{k:04}", hand.name);
         let (mech, wrench, mut problem) =
-            tick_problem(hand, &bodies, &state, reference_state, accel, name).map_err(at)?;
+            tick_problem(hand, &bodies, &state, reference_state, accel, name, basis.as_ref()).map_err(at)?;
+        basis = Some(problem.internal_basis().clone());
         // V* beside the loop: the referee, or the solver itself when the flow drives y
         let optimum = match (&mut referee, options.y_law) {
             (Some(referee), _) => Some(solve_warm(&mut **referee, &problem, &previous_optimum)),

@@ -5,7 +5,7 @@
 
 #![allow(non_snake_case)]
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use super::recording::{ReferenceTick, REFERENCE_TIGHTEST};
 use crate::error::ProblemError;
@@ -36,7 +36,10 @@ pub(super) fn connection_margins(problem: &InternalForceProblem, y: &DVector<f64
 
 /// Eq. (34) at one state: the mechanism at `state`, F^B by computed torque towards
 /// `reference` (`accel` its accelerations) and the internal-force problem `name` of eq. (35)
-/// there (unsolved). The closed loop and the reference check both take this path.
+/// there (unsolved), its basis E turned to the one nearest `previous` (the previous tick's
+/// E, if any: [`Distribution::align_basis`](crate::mechanics::distribution::Distribution::align_basis)),
+/// as a controller keeps it continuous along the motion. The closed loop and the reference
+/// check both take this path.
 pub(super) fn tick_problem(
     hand: &Hand,
     bodies: &[RigidBody],
@@ -44,9 +47,13 @@ pub(super) fn tick_problem(
     reference: &HandState,
     accel: &DVector<f64>,
     name: String,
+    previous: Option<&DMatrix<f64>>,
 ) -> Result<(crate::mechanics::mechanism::Mechanism, DVector<f64>, InternalForceProblem), ProblemError> {
     let mech = hand.mechanism(state)?;
-    let asm = mech.assemble()?;
+    let mut asm = mech.assemble()?;
+    if let Some(basis) = previous {
+        asm.distribution.align_basis(basis)?;
+    }
     let wrench = computed_torque(hand, bodies, state, reference, accel)?;
     let problem = asm.problem(name, &wrench, &hand.settings)?;
     Ok((mech, wrench, problem))
@@ -68,9 +75,11 @@ pub(super) fn reference_distribution(
 ) -> Result<Vec<ReferenceTick>, ProblemError> {
     let mut out = Vec::with_capacity(reference.states.len());
     let mut previous = WarmChain::default();
+    let mut basis: Option<DMatrix<f64>> = None;
     for (k, (state, accel)) in reference.states.iter().zip(&reference.accels).enumerate() {
         let name = format!("{}/reference/{k:04}", hand.name);
-        let (_, _, problem) = tick_problem(hand, bodies, state, state, accel, name)?;
+        let (_, _, problem) = tick_problem(hand, bodies, state, state, accel, name, basis.as_ref())?;
+        basis = Some(problem.internal_basis().clone());
         let sol = solve_warm(solver, &problem, &previous);
         out.push(ReferenceTick {
             time: k as f64 * dt,
