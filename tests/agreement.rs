@@ -278,53 +278,74 @@ fn cold_continuation_changes_the_path_not_the_answer() {
 }
 
 /// The predictor (`Start::Predicted`, `bench --warm --predict`) on the first 300 ticks of
-/// `paper-ellipse`: newton-ls started from `2 f[k-1] - f[k-2]` (the two previous answers'
-/// forces, projected) ends optimal with the V of a cold solve (relative 1e-12) and stops
-/// after one iteration, one evaluation of V, g and H and the full step's certificate without
-/// a chord step, on at least 95% of the ticks, where the previous answer alone needs a chord
-/// step or a second iteration on most; a `before` of another length falls back to the
-/// previous answer exactly.
+/// `paper-ellipse`: newton-ls started from the quadratic `3 f[k-1] - 3 f[k-2] + f[k-3]`
+/// (the three previous answers' forces, projected) or the secant `2 f[k-1] - f[k-2]` ends
+/// optimal with the V of a cold solve (relative 1e-12) and stops after one iteration, one
+/// evaluation of V, g and H and the full step's certificate without a chord step, on at
+/// least 95% of the ticks, where the previous answer alone needs a chord step or a second
+/// iteration on most. The quadratic starts nearer V* than the secant on most ticks. An
+/// `earlier` of another length falls back to the secant exactly, a `before` of another
+/// length to the previous answer.
 #[test]
 fn the_predictor_makes_a_warm_tick_one_newton_iteration() {
     use handforce_problems::{Harness, SolveLimits, Start};
+    use handforce_solvers::newton::ReuseFactor;
     let ticks: Vec<InternalForceProblem> = sets::load("paper-ellipse").unwrap().into_iter().take(300).collect();
-    let mut solver = NewtonLineSearch::default();
+    // the predictor alone: every solve forms H (no state carried from one solve to the next)
+    let settings = LineSearchSettings { reuse_factor: ReuseFactor::Off, ..Default::default() };
+    let mut solver = NewtonLineSearch::new(settings).unwrap();
     let mut harness = Harness::new(SolveLimits::default());
     let cold: Vec<Solution> = ticks.iter().map(|p| harness.solve(&mut solver, p, Start::Cold)).collect();
     // one Newton system and the full step alone, from the start `y0`
-    let settings = LineSearchSettings::default();
     let limits = RunLimits { deadline: handforce_problems::Deadline::after(60.0), max_iterations: None };
     let one_step = |p: &InternalForceProblem, fbar: &nalgebra::DVector<f64>| {
         let mut y = p.warm_start_from(fbar).expect("projection");
         let info = NewtonLineSearch::solve_in_place(&settings, &mut NewtonWorkspace::new(p), p, &mut y, &limits);
         info.iterations <= 1 && info.chord_steps == 0
     };
-    let (mut one_predicted, mut one_previous) = (0, 0);
-    for k in 2..ticks.len() {
-        let (last, before, p) = (&cold[k - 1].fbar, &cold[k - 2].fbar, &ticks[k]);
-        let predicted = harness.solve(&mut solver, p, Start::Predicted { last, before });
+    let start_gap = |p: &InternalForceProblem, fbar: &nalgebra::DVector<f64>, best: f64| {
+        p.assess(&p.warm_start_from(fbar).expect("projection")).objective - best
+    };
+    let (mut one_quadratic, mut one_secant, mut one_previous, mut nearer) = (0, 0, 0, 0);
+    for k in 3..ticks.len() {
+        let (last, before, earlier, p) = (&cold[k - 1].fbar, &cold[k - 2].fbar, &cold[k - 3].fbar, &ticks[k]);
+        let quadratic = harness.solve(&mut solver, p, Start::Predicted { last, before, earlier: Some(earlier) });
+        let secant = harness.solve(&mut solver, p, Start::Predicted { last, before, earlier: None });
         let previous = harness.solve(&mut solver, p, Start::Forces(last));
-        assert_eq!(predicted.status, Status::Optimal, "{}", p.name());
-        assert!(rel(predicted.objective, cold[k].objective) <= 1e-12, "{}", p.name());
-        one_predicted += usize::from(one_step(p, &(last * 2.0 - before)));
+        for warm in [&quadratic, &secant] {
+            assert_eq!(warm.status, Status::Optimal, "{}", p.name());
+            assert!(rel(warm.objective, cold[k].objective) <= 1e-12, "{}", p.name());
+        }
+        let (quadratic_forces, secant_forces) = (last * 3.0 - before * 3.0 + earlier, last * 2.0 - before);
+        one_quadratic += usize::from(one_step(p, &quadratic_forces));
+        one_secant += usize::from(one_step(p, &secant_forces));
         one_previous += usize::from(one_step(p, last));
+        let best = cold[k].objective;
+        nearer += usize::from(start_gap(p, &quadratic_forces, best) < start_gap(p, &secant_forces, best));
         let short = nalgebra::DVector::zeros(before.len() - 1);
-        let fallback = harness.solve(&mut solver, p, Start::Predicted { last, before: &short });
+        let no_earlier = harness.solve(&mut solver, p, Start::Predicted { last, before, earlier: Some(&short) });
+        assert_eq!((no_earlier.iterations, &no_earlier.y), (secant.iterations, &secant.y), "{}", p.name());
+        let fallback = harness.solve(&mut solver, p, Start::Predicted { last, before: &short, earlier: Some(earlier) });
         assert_eq!((fallback.iterations, &fallback.y), (previous.iterations, &previous.y), "{}", p.name());
     }
-    let n = ticks.len() - 2;
-    assert!(one_predicted * 100 >= 95 * n, "one iteration, no chord step, on {one_predicted} of {n} predicted ticks");
+    let n = ticks.len() - 3;
+    eprintln!("one step: {one_quadratic} quadratic, {one_secant} secant, {one_previous} previous of {n}; quadratic nearer on {nearer}");
+    assert!(one_quadratic * 100 >= 95 * n, "one iteration, no chord step, on {one_quadratic} of {n} quadratic ticks");
+    assert!(one_secant * 100 >= 95 * n, "one iteration, no chord step, on {one_secant} of {n} secant ticks");
     assert!(
         one_previous * 2 < n,
         "one iteration, no chord step, on {one_previous} of {n} ticks from the previous answer"
     );
+    assert!(nearer * 4 >= 3 * n, "the quadratic starts nearer V* than the secant on only {nearer} of {n} ticks");
 }
 
 /// The kept factor (`NewtonSettings::reuse_factor`) along the first 300 ticks of
 /// `paper-ellipse`, as a controller runs it: one newton-ls workspace for the whole motion,
-/// each tick started from the predictor of its own two previous answers. Every tick ends
-/// converged with the V of a cold solve (relative 1e-12), and those that end on the kept
-/// factor (no evaluation of H) within their certified bound; at least half of them do.
+/// each tick started from the predictor of its own previous answers (quadratic from the
+/// fourth tick). In both modes every tick ends converged with the V of a cold solve
+/// (relative 1e-12), and those that end on the kept factor (no evaluation of H) within their
+/// certified bound; at least half of them do. The set's bases are aligned along the motion,
+/// so `SameBasis` (the default) needs no change of basis, and it rarely needs a chord step.
 #[test]
 fn a_kept_factor_carries_the_warm_ticks() {
     use handforce_problems::{Harness, Outcome, SolveLimits, Start};
@@ -332,31 +353,39 @@ fn a_kept_factor_carries_the_warm_ticks() {
     let ticks: Vec<InternalForceProblem> = sets::load("paper-ellipse").unwrap().into_iter().take(300).collect();
     let mut harness = Harness::new(SolveLimits::default());
     let mut reference = NewtonLineSearch::default();
-    let settings = LineSearchSettings { reuse_factor: ReuseFactor::ChangeOfBasis, ..Default::default() };
+    let cold: Vec<f64> = ticks.iter().map(|p| harness.solve(&mut reference, p, Start::Cold).objective).collect();
+    assert_eq!(LineSearchSettings::default().reuse_factor, ReuseFactor::SameBasis);
     let limits = RunLimits { deadline: handforce_problems::Deadline::after(60.0), max_iterations: None };
-    let mut ws = NewtonWorkspace::new(&ticks[0]);
-    let mut answers: Vec<nalgebra::DVector<f64>> = Vec::new();
-    let (mut kept, mut chorded) = (0, 0);
-    for (k, p) in ticks.iter().enumerate() {
-        let mut y = match k {
-            0 => p.warm_start_from(p.particular()).unwrap(),
-            1 => p.warm_start_from(&answers[0]).unwrap(),
-            _ => p.warm_start_from(&(&answers[k - 1] * 2.0 - &answers[k - 2])).unwrap(),
-        };
-        let info = NewtonLineSearch::solve_in_place(&settings, &mut ws, p, &mut y, &limits);
-        assert_eq!(info.outcome, Outcome::Converged, "{}", p.name());
-        let cold = harness.solve(&mut reference, p, Start::Cold);
-        let v = p.assess(&y).objective;
-        assert!(rel(v, cold.objective) <= 1e-12, "{}: {v} against {} cold", p.name(), cold.objective);
-        if info.evaluations == 0 {
-            assert!(v - cold.objective <= 0.5 * info.lambda2 + 1e-14 * v.abs(), "{}: above its bound", p.name());
-            kept += 1;
-            chorded += usize::from(info.chord_steps > 0);
+    for mode in [ReuseFactor::ChangeOfBasis, ReuseFactor::SameBasis] {
+        let settings = LineSearchSettings { reuse_factor: mode, ..Default::default() };
+        let mut ws = NewtonWorkspace::new(&ticks[0]);
+        let mut answers: Vec<nalgebra::DVector<f64>> = Vec::new();
+        let (mut kept, mut chorded) = (0, 0);
+        for (k, p) in ticks.iter().enumerate() {
+            let forces = match k {
+                0 => p.particular().clone(),
+                1 => answers[0].clone(),
+                2 => &answers[1] * 2.0 - &answers[0],
+                _ => &answers[k - 1] * 3.0 - &answers[k - 2] * 3.0 + &answers[k - 3],
+            };
+            let mut y = p.warm_start_from(&forces).unwrap();
+            let info = NewtonLineSearch::solve_in_place(&settings, &mut ws, p, &mut y, &limits);
+            assert_eq!(info.outcome, Outcome::Converged, "{mode:?} {}", p.name());
+            let v = p.assess(&y).objective;
+            assert!(rel(v, cold[k]) <= 1e-12, "{mode:?} {}: {v} against {} cold", p.name(), cold[k]);
+            if info.evaluations == 0 {
+                assert!(v - cold[k] <= 0.5 * info.lambda2 + 1e-14 * v.abs(), "{mode:?} {}: above its bound", p.name());
+                kept += 1;
+                chorded += usize::from(info.chord_steps > 0);
+            }
+            answers.push(p.particular() + p.internal_basis() * &y);
         }
-        answers.push(p.particular() + p.internal_basis() * &y);
+        eprintln!("{mode:?}: {kept} of {} ticks on the kept factor, {chorded} after chord steps", ticks.len());
+        assert!(kept * 2 >= ticks.len(), "{mode:?}: only {kept} of {} ticks ended on the kept factor", ticks.len());
+        if mode == ReuseFactor::SameBasis {
+            assert!(chorded * 10 <= kept, "{mode:?}: {chorded} of {kept} kept ticks needed a chord step");
+        }
     }
-    eprintln!("{kept} of {} ticks on the kept factor, {chorded} after chord steps", ticks.len());
-    assert!(kept * 2 >= ticks.len(), "only {kept} of {} ticks ended on the kept factor", ticks.len());
 }
 
 /// The size of the exact conic form of min V on the paper's hand (rustdoc of `ConicForm`):

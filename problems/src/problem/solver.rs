@@ -191,42 +191,51 @@ pub enum Start<'a> {
     /// ([`InternalForceProblem::warm_start_into`]) inside the timed setup; cold when the
     /// projection fails.
     Forces(&'a DVector<f64>),
-    /// The forces of the two previous ticks, `last` and `before` (length N), extrapolated to
-    /// this tick, `2 last - before`, and projected like [`Start::Forces`], inside the timed
-    /// setup: the secant predictor of path following. Along a smooth trajectory the optimum's
-    /// forces move by nearly the same step from tick to tick, so the prediction's error is
-    /// second order in the tick where the previous tick's is first order. Falls back to
-    /// [`Start::Forces`]`(last)` when `before` has another length or a non-finite entry.
+    /// The forces of the previous ticks, extrapolated to this tick and projected like
+    /// [`Start::Forces`], inside the timed setup: the predictor of path following. With
+    /// `earlier`, the quadratic through the last three, `3 last - 3 before + earlier`;
+    /// without it, the secant `2 last - before`. Along a smooth trajectory the optimum's
+    /// forces are a smooth function of time, so the quadratic's error is third order in the
+    /// tick, the secant's second order and the previous tick's first order. A vector of
+    /// another length or with a non-finite entry is left out: `earlier` (then the secant),
+    /// `before` (then [`Start::Forces`]`(last)`).
     Predicted {
         /// The previous tick's forces.
         last: &'a DVector<f64>,
         /// The forces of the tick before it.
         before: &'a DVector<f64>,
+        /// The forces of the tick before that, when there was one.
+        earlier: Option<&'a DVector<f64>>,
     },
 }
 
 impl<'a> Start<'a> {
-    /// The start along a trajectory from the forces of the previous tick (`last`) and of the
-    /// one before it (`before`): [`Start::Predicted`] with both, [`Start::Forces`] with `last`
-    /// only, [`Start::Cold`] without `last`.
-    pub fn along(last: Option<&'a DVector<f64>>, before: Option<&'a DVector<f64>>) -> Self {
+    /// The start along a trajectory from the forces of the previous ticks, the last first:
+    /// [`Start::Predicted`] with two or three, [`Start::Forces`] with `last` only,
+    /// [`Start::Cold`] without `last`.
+    pub fn along(
+        last: Option<&'a DVector<f64>>,
+        before: Option<&'a DVector<f64>>,
+        earlier: Option<&'a DVector<f64>>,
+    ) -> Self {
         match (last, before) {
-            (Some(last), Some(before)) => Start::Predicted { last, before },
+            (Some(last), Some(before)) => Start::Predicted { last, before, earlier },
             (Some(last), None) => Start::Forces(last),
             (None, _) => Start::Cold,
         }
     }
 }
 
-/// The forces a solver returned at the last two ticks of a run (the tick just solved,
-/// `last`, and the one before): the start of its next solve, [`Start::along`] (the secant
-/// predictor from the third tick on). Forces that are not finite need no check here: a
-/// start from them fails to project and the solve starts cold (after non-finite forces
-/// `before`, the predictor falls back to `last`).
+/// The forces a solver returned at the last three ticks of a run (the tick just solved,
+/// `last`, and the two before): the start of its next solve, [`Start::along`] (the
+/// predictor from the third tick on, quadratic from the fourth). Forces that are not finite
+/// need no check here: a start from them fails to project and the solve starts cold (the
+/// predictor leaves out earlier ticks whose forces are not finite).
 #[derive(Debug, Clone, Default)]
 pub struct WarmChain {
     last: Option<DVector<f64>>,
     before: Option<DVector<f64>>,
+    earlier: Option<DVector<f64>>,
 }
 
 impl WarmChain {
@@ -241,12 +250,12 @@ impl WarmChain {
 
     /// The start of the next tick's solve.
     pub fn start(&self) -> Start<'_> {
-        Start::along(self.last.as_ref(), self.before.as_ref())
+        Start::along(self.last.as_ref(), self.before.as_ref(), self.earlier.as_ref())
     }
 
     /// The forces of the tick just solved.
     pub fn push(&mut self, fbar: DVector<f64>) {
-        self.before = self.last.replace(fbar);
+        self.earlier = std::mem::replace(&mut self.before, self.last.replace(fbar));
     }
 
     /// The forces of the last tick.
@@ -406,6 +415,16 @@ pub trait ForceSolver {
     /// The answer of the last [`Self::run`] (length e).
     fn y(&self) -> &DVector<f64>;
 
+    /// Save what the solver carries from one solve to the next beyond the start it is given
+    /// (the Newton solvers' kept factor of H), for [`Self::restore_state`]: a benchmark that
+    /// repeats one tick saves before the repeats and restores before each, so that a repeat
+    /// starts from what the previous tick left, not from what its own earlier repeat left.
+    /// Default: nothing to save. Outside the timed solve; may allocate.
+    fn save_state(&mut self) {}
+
+    /// Return to the state of the last [`Self::save_state`] (nothing when none was saved).
+    fn restore_state(&mut self) {}
+
     /// Whether [`Self::run`] is meant to allocate nothing, so that its allocations are worth
     /// reporting ([`Solution::allocations`]). Default `false`.
     fn counts_allocations(&self) -> bool {
@@ -423,18 +442,30 @@ pub trait ForceSolver {
     }
 }
 
-/// The forces of [`Start::Predicted`]: `2 last - before`, written into `out` (resized only
-/// when its length differs), or `last` itself when `before` has another length or a
-/// non-finite entry.
-fn predict<'a>(out: &'a mut DVector<f64>, last: &'a DVector<f64>, before: &DVector<f64>) -> &'a DVector<f64> {
-    if before.len() != last.len() || !before.as_slice().iter().all(|v| v.is_finite()) {
+/// The forces of [`Start::Predicted`]: `3 last - 3 before + earlier`, or `2 last - before`
+/// without a usable `earlier`, written into `out` (resized only when its length differs), or
+/// `last` itself without a usable `before` (usable: the length of `last`, every entry finite).
+fn predict<'a>(
+    out: &'a mut DVector<f64>,
+    last: &'a DVector<f64>,
+    before: &DVector<f64>,
+    earlier: Option<&DVector<f64>>,
+) -> &'a DVector<f64> {
+    let usable = |v: &DVector<f64>| v.len() == last.len() && v.as_slice().iter().all(|x| x.is_finite());
+    if !usable(before) {
         return last;
     }
     if out.len() != last.len() {
         *out = DVector::zeros(last.len());
     }
     out.copy_from(last);
-    out.axpy(-1.0, before, 2.0);
+    match earlier.filter(|v| usable(v)) {
+        Some(earlier) => {
+            out.axpy(-3.0, before, 3.0);
+            *out += earlier;
+        }
+        None => out.axpy(-1.0, before, 2.0),
+    }
     out
 }
 
@@ -476,7 +507,7 @@ impl Harness {
         let t0 = Instant::now();
         let forces = match start {
             Start::Forces(last) => Some(last),
-            Start::Predicted { last, before } => Some(predict(&mut self.predicted, last, before)),
+            Start::Predicted { last, before, earlier } => Some(predict(&mut self.predicted, last, before, earlier)),
             Start::Cold | Start::Y(_) => None,
         };
         let y0 = match (start, forces) {
