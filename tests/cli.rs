@@ -308,6 +308,33 @@ fn bench_with_two_threads_gives_the_same_answers() {
     assert_usage_error(&o, "--threads");
 }
 
+/// `bench --warm` repeats each tick from the state the previous tick left (the kept factor
+/// of newton-ls and newton-tr, `ForceSolver::save_state`): three repeats report the same
+/// answers, iterations and evaluations of H as one, where a repeat that started from its
+/// own earlier repeat's factor would end on it (a factor of the same problem) and count no
+/// evaluation.
+#[test]
+fn bench_repeats_start_from_the_previous_ticks_state() {
+    let dir = tmpdir("repeats");
+    let run = |repeat: &str| -> Vec<serde_json::Value> {
+        let o = bin()
+            .args(["bench", "--sets", "paper-ellipse", "--limit", "100", "--solvers", "newton-ls,newton-tr"])
+            .args(["--warm", "--predict", "--json", "--repeat", repeat, "--out"])
+            .arg(dir.join(repeat))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    };
+    let (one, three) = (run("1"), run("3"));
+    assert_eq!(one.len(), 200);
+    for (a, b) in one.iter().zip(&three) {
+        for key in ["instance", "solver", "status", "objective", "y", "iterations"] {
+            assert_eq!(a[key], b[key], "{key} of {} {}", a["solver"], a["instance"]);
+        }
+    }
+}
+
 #[test]
 fn a_tolerance_sweep_tags_rows_and_tighter_tolerances_close_the_gap() {
     let dir = tmpdir("tolerances");

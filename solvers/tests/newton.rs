@@ -303,18 +303,23 @@ fn drifted(
 /// with V* from a solve driven to the floating-point floor; the solve is optimal and as close
 /// to V* as a solve with the factor formed afresh. The kept factor must end at least a third
 /// of the solves, and some after chord steps, so that the check is not vacuous. The same
-/// chain with the factor kept as it is (`ReuseFactor::SameBasis`, the wrong choice for bases
-/// that turn and flip) keeps the same guarantee wherever it certifies.
+/// chain with the factor kept as it is (`ReuseFactor::SameBasis`, the default, the wrong
+/// choice for bases that flip) keeps the same guarantee wherever it certifies, and never
+/// tries the factor across a sign flip (`BASIS_DRIFT`).
 #[test]
 fn kept_factor_bounds_the_gap_to_the_optimum() {
     let floor =
         LineSearchSettings { tolerance: 1e-16, max_iterations: 200, full_step_stop: false, ..Default::default() };
     let ls = LineSearchSettings { reuse_factor: ReuseFactor::ChangeOfBasis, ..Default::default() };
     let same = LineSearchSettings { reuse_factor: ReuseFactor::SameBasis, ..Default::default() };
-    let fresh = LineSearchSettings::default();
+    let fresh = LineSearchSettings { reuse_factor: ReuseFactor::Off, ..Default::default() };
     assert_eq!(
-        (fresh.reuse_factor, NewtonSettings::<Dogleg>::default().reuse_factor),
-        (ReuseFactor::Off, ReuseFactor::Off)
+        (
+            LineSearchSettings::default().reuse_factor,
+            NewtonSettings::<Dogleg>::default().reuse_factor,
+            FlowSettings::default().reuse_factor
+        ),
+        (ReuseFactor::SameBasis, ReuseFactor::SameBasis, ReuseFactor::Off)
     );
     let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
     let mut state = 0x2545_f491_4f6c_dd1du64;
@@ -359,6 +364,8 @@ fn kept_factor_bounds_the_gap_to_the_optimum() {
                     p.name()
                 );
                 if rs.evaluations == 0 {
+                    // a flipped column moves the basis far past BASIS_DRIFT: H is formed
+                    assert!(step % 2 == 0, "{}: the same basis kept across a sign flip", p.name());
                     kept_same += 1;
                     assert!(gap_same <= 0.5 * rs.lambda2 + rounding, "{}: same basis, gap {gap_same:e}", p.name());
                 }

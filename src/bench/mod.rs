@@ -310,16 +310,23 @@ impl Worker {
         let mut allocations: Vec<Option<u64>> = vec![None; n];
         // interleaved: every solver once per round, so machine noise hits all alike; a solver
         // whose first solve took longer than REPEAT_BELOW_SECONDS is timed once
+        // each repeat from the state the previous instance left (`save_state`)
+        for s in &mut self.solvers {
+            s.save_state();
+        }
         for round in 0..repeat {
             for (k, s) in self.solvers.iter_mut().enumerate() {
                 if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
                     continue;
                 }
+                if round > 0 {
+                    s.restore_state();
+                }
                 // the projection of the previous answer is in the harness's setup_seconds
                 let start = match (config.warm, config.predict) {
                     (false, _) => Start::Cold,
                     (true, true) => self.chains[k].start(),
-                    (true, false) => Start::along(self.chains[k].last(), None),
+                    (true, false) => Start::along(self.chains[k].last(), None, None),
                 };
                 let sol = self.harnesses[k].solve(s.as_mut(), p, start);
                 times[k].push((sol.setup_seconds, sol.solve_seconds));

@@ -398,6 +398,50 @@ pub fn sum_in_fours(v: &[f64]) -> f64 {
     tail.iter().fold(reduce_fours(s), |t, x| t + x)
 }
 
+/// `sum_i (a_i - b_i)^2`, in sixteen partial sums (AVX2 behind the run-time check): about
+/// `len` flops' time, not a chain of `len` additions.
+///
+/// ```
+/// use handforce_problems::problem::kernels::distance2;
+/// let (a, b): (Vec<f64>, Vec<f64>) = ((0..37).map(f64::from).collect(), vec![1.0; 37]);
+/// assert_eq!(distance2(&a, &b), (0..37).map(|i| (i as f64 - 1.0).powi(2)).sum::<f64>());
+/// ```
+///
+/// # Panics
+/// When the lengths differ.
+pub fn distance2(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "distance2: slices of different lengths");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2_fma() {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { distance2_avx2(a, b) };
+        }
+    }
+    distance2_body(a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn distance2_avx2(a: &[f64], b: &[f64]) -> f64 {
+    distance2_body(a, b)
+}
+
+/// The loop of [`distance2`], inlined into each caller's instructions.
+#[inline(always)]
+fn distance2_body(a: &[f64], b: &[f64]) -> f64 {
+    let mut s = [0.0f64; 16];
+    let (x, y) = (a.chunks_exact(16), b.chunks_exact(16));
+    let tail: f64 = x.remainder().iter().zip(y.remainder()).map(|(p, q)| (p - q) * (p - q)).sum();
+    for (p, q) in x.zip(y) {
+        for l in 0..16 {
+            let d = p[l] - q[l];
+            s[l] += d * d;
+        }
+    }
+    s.iter().sum::<f64>() + tail
+}
+
 /// `(s0 + s2) + (s1 + s3)`: the four partial sums of [`sum_in_fours`] as one.
 #[inline(always)]
 pub fn reduce_fours(s: [f64; 4]) -> f64 {

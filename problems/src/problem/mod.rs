@@ -165,6 +165,17 @@ impl InternalForceProblem {
         &self.stacked_E
     }
 
+    /// `||E - E_o||_F^2` over the stacked rows, for another problem of the same structure
+    /// whose [`Self::stacked_basis`] is `other`: how far the basis moved (0 for the same
+    /// basis; each column that flips sign adds 4), `3 n e` flops ([`kernels::distance2`]).
+    ///
+    /// # Panics
+    /// When `other` has another length than this problem's.
+    pub fn basis_distance2(&self, other: &[f64]) -> f64 {
+        assert_eq!(other.len(), self.stacked_E.len(), "basis_distance2: another structure");
+        kernels::distance2(&self.stacked_E, other)
+    }
+
     /// The change of coordinates to another problem of the same structure whose
     /// [`Self::stacked_basis`] is `other`: with E and E_o the two bases' stacked rows,
     /// `T = E_o^T E`, applied in place to `v` (length e): `v <- T v`, or with `transpose`

@@ -30,22 +30,21 @@
 //! steps taken on it. A warm tick then costs one evaluation of V, g and H plus one of V and g
 //! instead of two or three of each.
 //!
-//! **The kept factor** ([`NewtonSettings::reuse_factor`], [`ReuseFactor`], off by default).
-//! The workspace keeps the factor of H from its last evaluation. A warm solve (the previous
-//! tick's answer or the predictor's) first evaluates V and g only, takes the chord step on
-//! that kept factor `H_o` and runs the full-step certificate on it, the mismatch between
-//! `H_o` and the moved problem's H entering its estimate of the quadratic region (the
-//! argument: [`NewtonWorkspace`]'s `reused_factor_step`). Certified, the tick is one
-//! iteration with no evaluation of H (`NewtonInfo::evaluations` 0); otherwise the loop
-//! starts as before from the same y, and its first evaluation makes the kept factor fresh
-//! again. The cold start forgets it. `H_o` is in the coordinates of the basis it was formed
-//! in: [`ReuseFactor::SameBasis`] uses it as it is, for a caller whose basis is continuous
-//! from tick to tick; [`ReuseFactor::ChangeOfBasis`] carries it over by `T = E_o^T E`, for
-//! any bases. On `paper-ellipse` (`examples/kept_factor.rs`), with the bases aligned along
-//! the motion, `SameBasis` makes a warm tick 0.68x and the motion 0.71x; with the recorded
-//! bases, computed afresh every tick, `ChangeOfBasis` costs 1.05x (its products with the
-//! bases eat the saving) and `SameBasis` more. The recorded sets' bases are not continuous,
-//! so it is off by default.
+//! **The kept factor** ([`NewtonSettings::reuse_factor`], [`ReuseFactor`]; on by default for
+//! newton-ls and newton-tr as [`ReuseFactor::SameBasis`]). The workspace keeps the factor of
+//! H from its last evaluation. A warm solve (the previous tick's answer or the predictor's)
+//! first evaluates V and g only, takes the chord step on that kept factor `H_o` and runs the
+//! full-step certificate on it, the mismatch between `H_o` and the moved problem's H
+//! entering its estimate of the quadratic region (the argument: [`NewtonWorkspace`]'s
+//! `reused_factor_step`). Certified, the tick is one iteration with no evaluation of H
+//! (`NewtonInfo::evaluations` 0); otherwise the loop starts as before from the same y, and
+//! its first evaluation makes the kept factor fresh again. The cold start forgets it. `H_o`
+//! is in the coordinates of the basis it was formed in: [`ReuseFactor::SameBasis`] uses it
+//! as it is when the basis moved by at most [`BASIS_DRIFT`] since (the recorded sets' bases
+//! are aligned along the motion: `Distribution::align_basis` in `handforce-problems`), and
+//! forms H at once otherwise; [`ReuseFactor::ChangeOfBasis`] carries it over by
+//! `T = E_o^T E`, for any bases, at the cost of products with the bases that eat most of
+//! the saving. Measured: `examples/kept_factor.rs` and the README.
 //!
 //! **The cold continuation** ([`NewtonSettings::cold_continuation`], on by default for
 //! newton-ls and newton-tr). A cold start that violates a limit by `w` newtons sits in the
@@ -83,7 +82,7 @@ use nalgebra::DVector;
 use handforce_problems::{take_start, ForceSolver, InternalForceProblem, Outcome, Run, RunLimits};
 
 pub use rules::{Armijo, Dogleg, FixedStep};
-pub use workspace::{NewtonWorkspace, CONTINUATION_FRACTION, KEPT_FACTOR_REFRESH};
+pub use workspace::{NewtonWorkspace, BASIS_DRIFT, CONTINUATION_FRACTION, KEPT_FACTOR_REFRESH};
 
 use crate::registry::Registered;
 use crate::settings::{at_least_one, positive, SettingsError};
@@ -146,16 +145,18 @@ pub trait StepRule: Debug + Default + Clone + Copy + PartialEq + Send + Sync + '
 /// last solve that formed it ([`NewtonSettings::reuse_factor`]; the argument: the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ReuseFactor {
-    /// Every solve forms H (the default).
+    /// Every solve forms H (the default of newton-flow, whose fixed step takes no full step).
     #[default]
     Off,
     /// The kept factor, carried into the new problem's coordinates by `T = E_o^T E`
     /// ([`InternalForceProblem::change_of_basis`]): for any bases, at the cost of two
     /// products with the bases per use.
     ChangeOfBasis,
-    /// The kept factor as it is: for a caller whose basis E varies continuously from solve
-    /// to solve (with bases computed afresh each tick, which turn and flip sign, the
-    /// certificate fails and the try is wasted).
+    /// The kept factor as it is, when the basis E moved by at most [`BASIS_DRIFT`] since it
+    /// was formed (a caller whose basis varies continuously from solve to solve, as the
+    /// recorded sets' do); otherwise the solve forms H at once (a basis computed afresh,
+    /// which turns and flips sign, would fail the certificate and waste the try). The
+    /// default of newton-ls and newton-tr.
     SameBasis,
 }
 
@@ -180,7 +181,8 @@ pub struct NewtonSettings<R> {
     /// evaluation (the previous control tick's) first tries to certify a chord step on that
     /// factor, without evaluating H (see the module docs), and how the factor is carried
     /// into the new problem's coordinates. Applies only with `full_step_stop` and a rule that
-    /// [takes full steps](StepRule::takes_full_steps). Default [`ReuseFactor::Off`].
+    /// [takes full steps](StepRule::takes_full_steps). Default [`ReuseFactor::SameBasis`] for
+    /// newton-ls and newton-tr, [`ReuseFactor::Off`] for newton-flow.
     pub reuse_factor: ReuseFactor,
     /// The step rule.
     pub rule: R,
@@ -208,7 +210,7 @@ impl Default for LineSearchSettings {
             max_iterations: 100,
             full_step_stop: true,
             cold_continuation: true,
-            reuse_factor: ReuseFactor::Off,
+            reuse_factor: ReuseFactor::SameBasis,
             rule: Armijo::default(),
         }
     }
@@ -223,7 +225,7 @@ impl Default for TrustRegionSettings {
             max_iterations: 200,
             full_step_stop: true,
             cold_continuation: true,
-            reuse_factor: ReuseFactor::Off,
+            reuse_factor: ReuseFactor::SameBasis,
             rule: Dogleg::default(),
         }
     }
@@ -399,6 +401,8 @@ pub struct Newton<R: StepRule> {
     y: DVector<f64>,
     /// No usable start was given to the last [`Newton::prepare`].
     cold: bool,
+    /// The workspace at the last [`ForceSolver::save_state`] (its kept factor).
+    saved: Option<NewtonWorkspace>,
 }
 
 impl<R: StepRule> Default for Newton<R>
@@ -406,7 +410,7 @@ where
     NewtonSettings<R>: Default,
 {
     fn default() -> Self {
-        Self { settings: NewtonSettings::default(), workspace: None, y: DVector::zeros(0), cold: true }
+        Self { settings: NewtonSettings::default(), workspace: None, y: DVector::zeros(0), cold: true, saved: None }
     }
 }
 
@@ -456,7 +460,7 @@ impl<R: StepRule> Newton<R> {
     /// ```
     pub fn new(settings: NewtonSettings<R>) -> Result<Self, SettingsError> {
         settings.validate()?;
-        Ok(Self { settings, workspace: None, y: DVector::zeros(0), cold: true })
+        Ok(Self { settings, workspace: None, y: DVector::zeros(0), cold: true, saved: None })
     }
 
     /// The settings.
@@ -486,7 +490,7 @@ impl<R: StepRule> Newton<R> {
             }
         }
         let mut info = Self::iterate(settings, ws, problem, y, limits);
-        if reuse && turn {
+        if reuse {
             ws.keep_basis(problem);
         }
         if ws.cost.continuation().is_some() {
@@ -614,6 +618,17 @@ where
 
     fn y(&self) -> &DVector<f64> {
         &self.y
+    }
+
+    /// The workspace, with the kept factor of [`NewtonSettings::reuse_factor`].
+    fn save_state(&mut self) {
+        self.saved.clone_from(&self.workspace);
+    }
+
+    fn restore_state(&mut self) {
+        if self.saved.is_some() {
+            self.workspace.clone_from(&self.saved);
+        }
     }
 
     fn counts_allocations(&self) -> bool {

@@ -30,6 +30,13 @@ pub(crate) const MAX_CHORD_STEPS: usize = 3;
 /// 4.97 / 4.88 / 5.82 ms, against 6.8-7.0 ms forming H every tick.
 pub const KEPT_FACTOR_REFRESH: f64 = 0.04;
 
+/// The largest move of the basis, `||E - E_o||_F / sqrt(e)` over the stacked rows (the root
+/// mean square of the columns' moves), for which [`ReuseFactor::SameBasis`](super::ReuseFactor::SameBasis)
+/// tries the kept factor as it is: beyond it the solve forms H at once. A column that flips
+/// sign moves by 2, so a basis computed afresh each tick lands far above it; the bases of the
+/// recorded sets, aligned along the motion, move by at most 1e-3 per tick on `paper-ellipse`.
+pub const BASIS_DRIFT: f64 = 0.05;
+
 /// The cold start's continuation margin as a fraction of the start's worst violation (the
 /// cold start of [`NewtonWorkspace`]). Measured on every built-in set (cold newton-ls,
 /// median iterations at 0.2 / 0.3 / 0.5 / 0.7 / 1.0): 0.5 is the best or within one
@@ -258,6 +265,11 @@ impl NewtonWorkspace {
         }
     }
 
+    /// Whether `problem`'s basis is within [`BASIS_DRIFT`] of the kept one (`n e` flops).
+    fn near_kept_basis(&self, problem: &InternalForceProblem) -> bool {
+        problem.basis_distance2(&self.kept_basis) <= BASIS_DRIFT * BASIS_DRIFT * problem.dim() as f64
+    }
+
     /// The kept factor's certificate of a warm start: the full-step certificate
     /// ([`Self::full_step`]) from `y` on the factor `L` that the workspace kept from the last
     /// solve that evaluated H (the previous control tick's, or one before it), instead of a
@@ -272,7 +284,8 @@ impl NewtonWorkspace {
     /// returned with V there, the bound's `lambda^2` and the chord steps taken after the
     /// first; otherwise `None`, `y` untouched (`g`, `d`, `trial` and `p` overwritten).
     /// `None` at once when no factor is kept (a new workspace, a cold start, a shifted or
-    /// continuation factor), when V or g is not finite, or when `lambda^2 / 2` exceeds
+    /// continuation factor), without `turn` when the basis moved by more than
+    /// [`BASIS_DRIFT`] since the factor was formed, when V or g is not finite, or when `lambda^2 / 2` exceeds
     /// [`FULL_STEP_WINDOW`](super::FULL_STEP_WINDOW)` max(1, |V|)`. Once certified with a
     /// contraction above [`KEPT_FACTOR_REFRESH`], the factor is forgotten: the next solve
     /// forms H.
@@ -305,7 +318,7 @@ impl NewtonWorkspace {
         tolerance: f64,
         turn: bool,
     ) -> Option<(NewtonPoint, usize)> {
-        if !self.kept_factor || self.cost.continuation().is_some() {
+        if !self.kept_factor || self.cost.continuation().is_some() || !(turn || self.near_kept_basis(problem)) {
             return None;
         }
         let value = problem.value_grad(y, &mut self.cost, &mut self.g);
