@@ -93,7 +93,7 @@ enum Command {
         /// Control rate in Hz, in (0, 100000] (default: the hand file's).
         #[arg(long, value_parser = positive_up_to(bounds::MAX_RATE_HZ), allow_negative_numbers = true)]
         rate: Option<f64>,
-        /// Force-distribution solver, warm-started from the secant prediction of the two previous ticks.
+        /// Force-distribution solver, warm-started from the prediction of the previous ticks (quadratic from the fourth).
         #[arg(long, visible_alias = "solvers", default_value = "newton-ls")]
         solver: String,
         /// Output folder: layout.json, states.jsonl, summary.json.
@@ -202,9 +202,10 @@ enum Command {
         /// on this instance's basis E, which may differ: consecutive ticks of a trajectory).
         #[arg(long)]
         warm: bool,
-        /// With --warm: from the third instance on, start from the linear extrapolation of the
-        /// two previous answers' forces (2 f[k-1] - f[k-2], projected: the secant predictor of
-        /// path following) instead of the previous answer's alone.
+        /// With --warm: from the third instance on, start from the extrapolation of the previous
+        /// answers' forces (projected: the predictor of path following), the quadratic
+        /// 3 f[k-1] - 3 f[k-2] + f[k-3] from the fourth, the secant 2 f[k-1] - f[k-2] at the
+        /// third, instead of the previous answer's alone.
         #[arg(long, requires = "warm")]
         predict: bool,
         /// One JSON object per (solver, instance), the keys of `solve --json` plus `gap`.

@@ -168,7 +168,8 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
     let mut warm_records = Vec::new();
     if let Some(t) = motion {
         let ticks = &t.problems[..t.problems.len().min(warm_ticks)];
-        // along a trajectory: from the secant prediction of the two previous answers
+        // along a trajectory: from the prediction of the previous answers (quadratic from the
+        // fourth tick)
         let warm = BenchConfig { warm: true, predict: true, ..config.clone() };
         warm_records = run_set(&format!("{} (warm)", t.name), ticks, &warm, registry, progress)?;
         for r in &mut warm_records {
@@ -323,8 +324,9 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
                 "warm pass".into(),
                 match motion {
                     Some(t) if !warm_records.is_empty() => format!(
-                        "first {} ticks of {}, each solve started from the secant prediction 2 f[k-1] - f[k-2] of \
-                         the same solver's two previous answers (the previous answer alone at the second tick)",
+                        "first {} ticks of {}, each solve started from the prediction 3 f[k-1] - 3 f[k-2] + f[k-3] of \
+                         the same solver's three previous answers (2 f[k-1] - f[k-2] at the third tick, the previous \
+                         answer alone at the second)",
                         t.problems.len().min(warm_ticks),
                         t.name
                     ),

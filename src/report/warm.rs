@@ -1,7 +1,7 @@
 //! The controller's view: cold against warm-started solves on the same consecutive ticks of
 //! a trajectory. A controller solves one problem per tick and can start each solve from the
-//! previous ticks' forces (`BenchConfig::warm`; on the motion's ticks from the secant
-//! prediction `2 f[k-1] - f[k-2]`, `BenchConfig::predict`); what it pays per tick is the warm
+//! previous ticks' forces (`BenchConfig::warm`; on the motion's ticks from the prediction
+//! `3 f[k-1] - 3 f[k-2] + f[k-3]`, `BenchConfig::predict`); what it pays per tick is the warm
 //! time, against a budget of one control period.
 
 use indexmap::IndexSet;

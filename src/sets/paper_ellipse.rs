@@ -5,8 +5,9 @@
 //! Tick k is the instance `paper-ellipse/t<kkkk>` (k = 0..1499 at 500 Hz): the problem the
 //! controller solved at that tick, `fbar = G_K^R F^B + E y` with F^B from eq. (34) at the
 //! *simulated* state. The run uses the registry's own `newton-ls` (the solver users
-//! benchmark, with its default settings), warm-started from the secant prediction of the two
-//! previous ticks' answers (the previous answer alone at tick 1): it is the run
+//! benchmark, with its default settings), warm-started from the prediction of the previous
+//! ticks' answers (quadratic from tick 3, the secant at tick 2, the previous answer alone at
+//! tick 1), its basis E aligned with the previous tick's: it is the run
 //! of `handforce record` with its defaults. Everything is deterministic (sequential floating
 //! point, no randomness): the instances are the same bytes on every run, and on every
 //! machine with IEEE 754 doubles and the same fused multiply-add support (the Hessian's

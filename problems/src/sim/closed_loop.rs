@@ -37,10 +37,14 @@
 //! Measure the state; build the [`crate::mechanics::mechanism::Mechanism`] there
 //! ([`Hand::mechanism`]) and assemble it; `F^B` by eq. (34) ([`computed_torque`](crate::sim::task::computed_torque)); the
 //! problem `fbar = G_K^R F^B + E y` (eq. 35) solved by the given solver, warm-started from
-//! the secant prediction `2 f[k-1] - f[k-2]` of the two previous ticks' forces (the
-//! previous tick's alone at tick 1; [`Start::Predicted`](crate::problem::solver::Start)),
+//! the prediction `3 f[k-1] - 3 f[k-2] + f[k-3]` of the previous ticks' forces (the secant
+//! `2 f[k-1] - f[k-2]` at tick 2, the previous tick's alone at tick 1;
+//! [`Start::Predicted`](crate::problem::solver::Start)),
 //! projected on the new basis ([`InternalForceProblem::warm_start_from`], since the basis
-//! itself changes from tick to tick); tensions `t` = the tendon
+//! itself changes from tick to tick, though each tick's E is turned to the one of its span
+//! nearest the previous tick's:
+//! [`Distribution::align_basis`](crate::mechanics::distribution::Distribution::align_basis));
+//! tensions `t` = the tendon
 //! part of fbar (clamped at 0: a tendon cannot push) and motor forces `tau = Gamma t`
 //! (eq. 36; Gamma = identity in the paper's hand). At tick 0 the spring states are set to
 //! the planned contact forces, `s = f / K`, so the loop starts in equilibrium.

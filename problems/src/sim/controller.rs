@@ -1,6 +1,6 @@
 //! The controller's step at one state, eqs. (34)-(35): the mechanism there, F^B by
 //! computed torque, the internal-force problem and its solution warm-started from the
-//! previous ticks (the secant predictor, `WarmChain`); and the same along the reference
+//! previous ticks (the predictor, `WarmChain`); and the same along the reference
 //! motion (the reference check).
 
 #![allow(non_snake_case)]

@@ -70,8 +70,8 @@ impl Zeta {
 /// How the closed loop chooses y at every tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum YLaw {
-    /// y is the solver's answer at every tick, warm-started from the secant prediction of the
-    /// two previous ticks' forces (the default; with an iteration budget, whatever the
+    /// y is the solver's answer at every tick, warm-started from the prediction of the
+    /// previous ticks' forces (the default; with an iteration budget, whatever the
     /// solver returned).
     #[default]
     Solve,

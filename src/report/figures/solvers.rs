@@ -82,8 +82,8 @@ pub(super) fn warm_figure(
     let caption = format!(
         "Solve time per tick on the first {ticks} consecutive ticks of {set}, started cold (no start: each \
          solver's own cold start, the bench above; the Newton solvers' is the middle of the \
-         limits) and warm (from the secant prediction 2 f[k-1] - f[k-2] of the same solver's forces \
-         at the two previous ticks, the previous tick's alone at the second, projected on this tick's basis E), microseconds on a log axis (boxes as in the iterations plot). Medians cold -> \
+         limits) and warm (from the prediction 3 f[k-1] - 3 f[k-2] + f[k-3] of the same solver's \
+         forces at the three previous ticks, 2 f[k-1] - f[k-2] at the third, the previous tick's alone at the second, projected on this tick's basis E), microseconds on a log axis (boxes as in the iterations plot). Medians cold -> \
          warm: {}.{budget}",
         per.join(", ")
     );
