@@ -293,8 +293,13 @@ impl Worker {
         out
     }
 
-    /// Every solver on instance number `index` of `set`, `config.repeat` times, interleaved:
-    /// one record per solver onto `out`, their gaps among themselves.
+    /// Every solver on instance number `index` of `set`, `config.repeat` times: one record
+    /// per solver onto `out`, their gaps among themselves. Cold, the repeats are interleaved
+    /// (every solver once per round), so that the machine's noise hits all alike. Warm, each
+    /// solver's repeats come one after another, as a controller runs one solver with its
+    /// data in cache: interleaved warm solves of a few microseconds read up to 2x slow for the
+    /// solver that follows one whose millisecond solves flush the caches (newton-ls after
+    /// clarabel-socp: 4.4-4.9 against 2.3-2.9 us second in line, on the same ticks).
     fn solve(
         &mut self,
         set: &str,
@@ -308,31 +313,34 @@ impl Worker {
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); n];
         let mut last: Vec<Option<Solution>> = vec![None; n];
         let mut allocations: Vec<Option<u64>> = vec![None; n];
-        // interleaved: every solver once per round, so machine noise hits all alike; a solver
-        // whose first solve took longer than REPEAT_BELOW_SECONDS is timed once
-        // each repeat from the state the previous instance left (`save_state`)
+        // each repeat from the state the previous instance left (`save_state`); a solver whose
+        // first solve took longer than REPEAT_BELOW_SECONDS is timed once
         for s in &mut self.solvers {
             s.save_state();
         }
-        for round in 0..repeat {
-            for (k, s) in self.solvers.iter_mut().enumerate() {
-                if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
-                    continue;
-                }
-                if round > 0 {
-                    s.restore_state();
-                }
-                // the projection of the previous answer is in the harness's setup_seconds
-                let start = match (config.warm, config.predict) {
-                    (false, _) => Start::Cold,
-                    (true, true) => self.chains[k].start(),
-                    (true, false) => Start::along(self.chains[k].last(), None, None),
-                };
-                let sol = self.harnesses[k].solve(s.as_mut(), p, start);
-                times[k].push((sol.setup_seconds, sol.solve_seconds));
-                allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
-                last[k] = Some(sol);
+        let order: Vec<(usize, usize)> = if config.warm {
+            (0..n).flat_map(|k| (0..repeat).map(move |round| (round, k))).collect()
+        } else {
+            (0..repeat).flat_map(|round| (0..n).map(move |k| (round, k))).collect()
+        };
+        for (round, k) in order {
+            if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
+                continue;
             }
+            let s = &mut self.solvers[k];
+            if round > 0 {
+                s.restore_state();
+            }
+            // the projection of the previous answer is in the harness's setup_seconds
+            let start = match (config.warm, config.predict) {
+                (false, _) => Start::Cold,
+                (true, true) => self.chains[k].start(),
+                (true, false) => Start::along(self.chains[k].last(), None, None),
+            };
+            let sol = self.harnesses[k].solve(s.as_mut(), p, start);
+            times[k].push((sol.setup_seconds, sol.solve_seconds));
+            allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
+            last[k] = Some(sol);
         }
         let first = out.len();
         for (k, sol) in last.into_iter().enumerate() {
