@@ -7,7 +7,7 @@ use std::process::Output;
 use serde_json::Value;
 
 mod common;
-use common::{bench, bin, stderr, tmpdir};
+use common::{bench, bin, json_lines, stderr, tmpdir};
 
 fn reference() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/tests/data/reference-sphere3.json")
@@ -37,10 +37,7 @@ fn problems_lists_the_sets() {
 
 #[test]
 fn solve_json_has_the_documented_keys() {
-    let o = bin().args(["solve", reference().to_str().unwrap(), "--solver", "all", "--json"]).output().unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let lines: Vec<Value> =
-        String::from_utf8_lossy(&o.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines = json_lines(bin().args(["solve", reference().to_str().unwrap(), "--solver", "all", "--json"]));
     let solvers = String::from_utf8_lossy(&bin().arg("solvers").output().unwrap().stdout).lines().count();
     assert_eq!(lines.len(), solvers, "one object per solver");
     for l in &lines {
@@ -288,14 +285,12 @@ fn report_bad_arguments_exit_with_code_2() {
 #[test]
 fn bench_with_two_threads_gives_the_same_answers() {
     let dir = tmpdir("threads");
-    let run = |threads: &str| -> Vec<serde_json::Value> {
-        let o = bench("finger", 12, "newton-ls,clarabel-margin")
-            .args(["--json", "--threads", threads, "--out"])
-            .arg(dir.join(threads))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
-        String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    let run = |threads: &str| {
+        json_lines(
+            bench("finger", 12, "newton-ls,clarabel-margin")
+                .args(["--json", "--threads", threads, "--out"])
+                .arg(dir.join(threads)),
+        )
     };
     let (one, two) = (run("1"), run("2"));
     assert_eq!(one.len(), 24);
@@ -310,21 +305,19 @@ fn bench_with_two_threads_gives_the_same_answers() {
 
 /// `bench --warm` repeats each tick from the state the previous tick left (the kept factor
 /// of newton-ls and newton-tr, `ForceSolver::save_state`): three repeats report the same
-/// answers, iterations and evaluations of H as one, where a repeat that started from its
-/// own earlier repeat's factor would end on it (a factor of the same problem) and count no
-/// evaluation.
+/// answers and iterations as one, where a repeat that started from its own earlier repeat's
+/// factor (a factor of the same problem) would end on another point, its y and V different
+/// in the last bits.
 #[test]
 fn bench_repeats_start_from_the_previous_ticks_state() {
     let dir = tmpdir("repeats");
-    let run = |repeat: &str| -> Vec<serde_json::Value> {
-        let o = bin()
-            .args(["bench", "--sets", "paper-ellipse", "--limit", "100", "--solvers", "newton-ls,newton-tr"])
-            .args(["--warm", "--predict", "--json", "--repeat", repeat, "--out"])
-            .arg(dir.join(repeat))
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
-        String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+    let run = |repeat: &str| {
+        json_lines(
+            bin()
+                .args(["bench", "--sets", "paper-ellipse", "--limit", "100", "--solvers", "newton-ls,newton-tr"])
+                .args(["--warm", "--predict", "--json", "--repeat", repeat, "--out"])
+                .arg(dir.join(repeat)),
+        )
     };
     let (one, three) = (run("1"), run("3"));
     assert_eq!(one.len(), 200);
@@ -338,15 +331,22 @@ fn bench_repeats_start_from_the_previous_ticks_state() {
 #[test]
 fn a_tolerance_sweep_tags_rows_and_tighter_tolerances_close_the_gap() {
     let dir = tmpdir("tolerances");
-    let o = bin()
-        .args(["bench", "--sets", "sphere3", "--limit", "6", "--repeat", "1", "--solvers", "newton-ls,clarabel-socp"])
-        .args(["--tolerances", "1e-3,1e-10", "--json", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let rows: Vec<serde_json::Value> =
-        String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let rows = json_lines(
+        bin()
+            .args([
+                "bench",
+                "--sets",
+                "sphere3",
+                "--limit",
+                "6",
+                "--repeat",
+                "1",
+                "--solvers",
+                "newton-ls,clarabel-socp",
+            ])
+            .args(["--tolerances", "1e-3,1e-10", "--json", "--out"])
+            .arg(&dir),
+    );
     assert_eq!(rows.len(), 2 * 2 * 6);
     let gaps = |solver: &str, tol: f64| -> Vec<f64> {
         rows.iter()

@@ -313,10 +313,13 @@ impl Worker {
         let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); n];
         let mut last: Vec<Option<Solution>> = vec![None; n];
         let mut allocations: Vec<Option<u64>> = vec![None; n];
-        // each repeat from the state the previous instance left (`save_state`); a solver whose
-        // first solve took longer than REPEAT_BELOW_SECONDS is timed once
-        for s in &mut self.solvers {
-            s.save_state();
+        // each repeat from the state the previous instance left (`save_state`: a copy of the
+        // solver's state, so only when there are repeats); a solver whose first solve took
+        // longer than REPEAT_BELOW_SECONDS is timed once
+        if repeat > 1 {
+            for s in &mut self.solvers {
+                s.save_state();
+            }
         }
         let order: Vec<(usize, usize)> = if config.warm {
             (0..n).flat_map(|k| (0..repeat).map(move |round| (round, k))).collect()

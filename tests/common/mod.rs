@@ -62,6 +62,14 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
 
+/// Run `c`, require success (its stderr in the message otherwise) and parse its standard
+/// output as one JSON object per line (`--json`).
+pub fn json_lines(c: &mut Command) -> Vec<serde_json::Value> {
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
 /// Exit code 2, one line on stderr naming every needle, no panic.
 pub fn assert_usage_error(o: &Output, needles: &[&str]) {
     let err = stderr(o);
