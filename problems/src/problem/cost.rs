@@ -121,10 +121,10 @@ impl InternalForceProblem {
     /// ([`kernels::dot_columns_body`](super::kernels::dot_columns_body); inlined like
     /// [`Self::gather`]).
     #[inline(always)]
-    fn scatter_gradient(&self, ws: &CostWorkspace, g: &mut DVector<f64>) {
+    fn scatter_gradient<S: Simd>(&self, ws: &CostWorkspace, g: &mut DVector<f64>) {
         let gl = ws.gl.as_slice();
         let stride = super::kernels::padded(gl.len()).max(1);
-        super::kernels::dot_columns_body(&self.stacked_E, stride, gl, g.as_mut_slice());
+        super::kernels::dot_columns_body::<S>(&self.stacked_E, stride, gl, g.as_mut_slice());
     }
 
     /// One pass over the constraints at `y` (after [`Self::gather`]), W contacts or tendons
@@ -391,7 +391,7 @@ impl InternalForceProblem {
         }
         ws.worst = worst.max_lane();
         let v = super::kernels::sum_in_fours(&ws.terms);
-        self.scatter_gradient(ws, g);
+        self.scatter_gradient::<S>(ws, g);
         v
     }
 

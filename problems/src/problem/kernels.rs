@@ -21,7 +21,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::lanes::Simd;
+use super::lanes::{Simd, W};
 
 /// Whether this CPU has AVX2 and FMA, the features every `_avx2` variant of handforce's
 /// kernels and evaluator is compiled for (run-time detection; std caches the answer): where
@@ -316,23 +316,24 @@ pub fn dot_columns(a: &[f64], stride: usize, v: &[f64], out: &mut [f64]) {
             return;
         }
     }
-    dot_columns_body(a, stride, v, out);
+    dot_columns_body::<super::lanes::Lanes>(a, stride, v, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn dot_columns_avx2(a: &[f64], stride: usize, v: &[f64], out: &mut [f64]) {
-    dot_columns_body(a, stride, v, out);
+    dot_columns_body::<super::lanes::Avx>(a, stride, v, out);
 }
 
 /// `out[j] = a_j . v` for every column `a_j` of the column-major `a` (column stride
 /// `stride`, at least `v.len()`; `out.len()` columns): each dot product in four partial sums
 /// over whole 4-entry chunks, `(s0 + s2) + (s1 + s3)`, then the tail entries one by one. The
 /// columns go four at a time so that their four sums are independent chains (one column
-/// alone waits on its own additions). Inlined, so that it is compiled with the caller's
-/// instructions.
+/// alone waits on its own additions), each sum in the lanes of `S` (left to the compiler,
+/// the sums of `[f64; 4]` went into half-width SSE registers). Inlined, so that it is
+/// compiled with the caller's instructions.
 #[inline(always)]
-pub(crate) fn dot_columns_body(a: &[f64], stride: usize, v: &[f64], out: &mut [f64]) {
+pub(crate) fn dot_columns_body<S: Simd>(a: &[f64], stride: usize, v: &[f64], out: &mut [f64]) {
     if v.is_empty() {
         out.fill(0.0);
         return;
@@ -342,10 +343,10 @@ pub(crate) fn dot_columns_body(a: &[f64], stride: usize, v: &[f64], out: &mut [f
         let q = (out.len() - j0).min(4);
         let out = &mut out[j0..j0 + q];
         match q {
-            4 => dot_columns_block::<4>(a, stride, j0, v, out),
-            3 => dot_columns_block::<3>(a, stride, j0, v, out),
-            2 => dot_columns_block::<2>(a, stride, j0, v, out),
-            _ => dot_columns_block::<1>(a, stride, j0, v, out),
+            4 => dot_columns_block::<S, 4>(a, stride, j0, v, out),
+            3 => dot_columns_block::<S, 3>(a, stride, j0, v, out),
+            2 => dot_columns_block::<S, 2>(a, stride, j0, v, out),
+            _ => dot_columns_block::<S, 1>(a, stride, j0, v, out),
         }
         j0 += q;
     }
@@ -353,20 +354,19 @@ pub(crate) fn dot_columns_body(a: &[f64], stride: usize, v: &[f64], out: &mut [f
 
 /// Columns `j0 .. j0 + Q` of [`dot_columns_body`].
 #[inline(always)]
-fn dot_columns_block<const Q: usize>(a: &[f64], stride: usize, j0: usize, v: &[f64], out: &mut [f64]) {
+fn dot_columns_block<S: Simd, const Q: usize>(a: &[f64], stride: usize, j0: usize, v: &[f64], out: &mut [f64]) {
     let n = v.len();
     let cols: [&[f64]; Q] = std::array::from_fn(|q| &a[(j0 + q) * stride..(j0 + q) * stride + n]);
-    let mut s = [[0.0f64; 4]; Q];
-    for (c, d) in v.chunks_exact(4).enumerate() {
+    let mut s = [S::splat(0.0); Q];
+    for (c, d) in v.chunks_exact(W).enumerate() {
+        let d = S::from_fn(|l| d[l]);
         for q in 0..Q {
-            let col = &cols[q][4 * c..4 * c + 4];
-            for l in 0..4 {
-                s[q][l] += col[l] * d[l];
-            }
+            let col = &cols[q][W * c..W * c + W];
+            s[q] = s[q] + S::from_fn(|l| col[l]) * d;
         }
     }
     for q in 0..Q {
-        let mut t = reduce_fours(s[q]);
+        let mut t = reduce_fours(s[q].to_array());
         for k in n / 4 * 4..n {
             t += cols[q][k] * v[k];
         }
@@ -893,7 +893,7 @@ mod tests {
             }
             let v: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
             let mut out = vec![7.0; cols];
-            dot_columns_body(&a, stride, &v, &mut out);
+            dot_columns_body::<Lanes>(&a, stride, &v, &mut out);
             for j in 0..cols {
                 let col = &a[j * stride..j * stride + n];
                 let mut s = [0.0f64; 4];
