@@ -769,9 +769,10 @@ pub fn ldl_semidefinite<S: Simd, const L: usize>(a: &mut [S], d: &mut [S]) {
 ///
 /// Each unknown is `(b_i - l_i0 z_0 - l_i1 z_1 - ...) / L_ii` in that order, unfused, by one
 /// of two loops with the same result to the bit: below [`FORWARD_COLUMNS_FROM`] unknowns by
-/// rows (one scalar chain per unknown, the chains of consecutive unknowns overlapping), from
-/// it by columns (once `z_k` is known it is subtracted from every later unknown at once, in
-/// vector operations, with AVX2 where the CPU has it).
+/// rows (one scalar chain per unknown, the chains of consecutive unknowns overlapping; up to
+/// [`UNROLLED_UP_TO`] unknowns as straight-line code, like the Cholesky factor), from it by
+/// columns (once `z_k` is known it is subtracted from every later unknown at once, in vector
+/// operations, with AVX2 where the CPU has it).
 pub fn forward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVector<f64>) {
     let n = l.nrows();
     assert!(l.ncols() == n && x.len() == n && inv_diag.len() >= n, "forward_solve_in_place: sizes differ");
@@ -787,13 +788,69 @@ pub fn forward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVecto
         forward_columns(l.as_slice(), inv_diag, x.as_mut_slice());
         return;
     }
+    if n <= UNROLLED_UP_TO {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx2_fma() {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { solve_unrolled_avx2::<false>(l.as_slice(), inv_diag, x.as_mut_slice()) };
+                return;
+            }
+        }
+        solve_unrolled::<false>(l.as_slice(), inv_diag, x.as_mut_slice());
+        return;
+    }
+    forward_rows(l.as_slice(), n, inv_diag, x.as_mut_slice());
+}
+
+/// The row loop of [`forward_solve_in_place`] on the `n x n` column-major `l`.
+#[inline(always)]
+fn forward_rows(l: &[f64], n: usize, inv_diag: &[f64], x: &mut [f64]) {
     for i in 0..n {
         let mut s = x[i];
         for k in 0..i {
-            s -= l[(i, k)] * x[k];
+            s -= l[k * n + i] * x[k];
         }
         x[i] = s * inv_diag[i];
     }
+}
+
+/// The row loop of [`backward_solve_in_place`] on the `n x n` column-major `l`.
+#[inline(always)]
+fn backward_rows(l: &[f64], n: usize, inv_diag: &[f64], x: &mut [f64]) {
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in (i + 1..n).rev() {
+            s -= l[i * n + k] * x[k];
+        }
+        x[i] = s * inv_diag[i];
+    }
+}
+
+/// [`forward_rows`] (or with `BACK`, [`backward_rows`]) with the size a compile-time
+/// constant up to [`UNROLLED_UP_TO`], so that every loop unrolls into straight-line code
+/// (the same operations in the same order: the same bits): at these sizes the loop control
+/// of the short inner loops took more time than the chain from one unknown to the next.
+#[inline(always)]
+fn solve_unrolled<const BACK: bool>(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
+    macro_rules! sizes {
+        ($($n:literal)*) => {
+            match x.len() {
+                $($n => {
+                    let (l, inv, x) = (&l[..$n * $n], &inv_diag[..$n], &mut x[..$n]);
+                    if BACK { backward_rows(l, $n, inv, x) } else { forward_rows(l, $n, inv, x) }
+                })*
+                n => if BACK { backward_rows(l, n, inv_diag, x) } else { forward_rows(l, n, inv_diag, x) },
+            }
+        };
+    }
+    sizes!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn solve_unrolled_avx2<const BACK: bool>(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
+    solve_unrolled::<BACK>(l, inv_diag, x)
 }
 
 /// The size from which [`forward_solve_in_place`] runs by columns: the crossover of the two
@@ -826,16 +883,24 @@ fn forward_columns(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
 /// Each unknown is `(z_i - l_(n-1)i x_(n-1) - ... - l_(i+1)i x_(i+1)) / L_ii`, the terms from
 /// the last unknown back: the one just found comes last, so the others' terms can be
 /// subtracted while it is being computed (in the other order every unknown would wait for
-/// the one before it to start its chain).
+/// the one before it to start its chain). Up to [`UNROLLED_UP_TO`] unknowns as straight-line
+/// code.
 pub fn backward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVector<f64>) {
     let n = l.nrows();
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in (i + 1..n).rev() {
-            s -= l[(k, i)] * x[k];
+    assert!(l.ncols() == n && x.len() == n && inv_diag.len() >= n, "backward_solve_in_place: sizes differ");
+    if n <= UNROLLED_UP_TO {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx2_fma() {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { solve_unrolled_avx2::<true>(l.as_slice(), inv_diag, x.as_mut_slice()) };
+                return;
+            }
         }
-        x[i] = s * inv_diag[i];
+        solve_unrolled::<true>(l.as_slice(), inv_diag, x.as_mut_slice());
+        return;
     }
+    backward_rows(l.as_slice(), n, inv_diag, x.as_mut_slice());
 }
 
 /// Solve `L L^T x = b` in place (`x` holds b on entry), L and `inv_diag` as in
@@ -951,11 +1016,15 @@ mod tests {
         }
     }
 
-    /// Both loops of the forward solve give each unknown in its documented order, to the
-    /// bit, on either side of the size where the loop changes, and solve the system.
+    /// Every loop of the triangular solves (unrolled up to [`UNROLLED_UP_TO`], by rows, by
+    /// columns from [`FORWARD_COLUMNS_FROM`]) gives each unknown in its documented order, to
+    /// the bit, on either side of the sizes where the loop changes, and solves the system.
     #[test]
-    fn forward_solve_in_its_documented_order() {
-        for n in [1, 2, 5, FORWARD_COLUMNS_FROM - 1, FORWARD_COLUMNS_FROM, 41, 64] {
+    fn triangular_solves_in_their_documented_order() {
+        let bits = |v: &DVector<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for n in
+            [1, 2, 5, 15, UNROLLED_UP_TO, UNROLLED_UP_TO + 1, FORWARD_COLUMNS_FROM - 1, FORWARD_COLUMNS_FROM, 41, 64]
+        {
             let b = DMatrix::from_fn(n, n, |i, j| ((i * 5 + j * 11) % 13) as f64 / 13.0 - 0.5);
             let m = &b * b.transpose() + DMatrix::identity(n, n);
             let mut f = m.clone();
@@ -969,13 +1038,19 @@ mod tests {
                 let s = (0..i).fold(expected[i], |s, k| s - f[(i, k)] * expected[k]);
                 expected[i] = s * inv[i];
             }
-            assert_eq!(
-                z.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                expected.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                "n = {n}"
-            );
+            assert_eq!(bits(&z), bits(&expected), "forward, n = {n}");
             let lower = f.lower_triangle();
             assert!((&lower * &z - &rhs).amax() <= 1e-12, "n = {n}");
+            // L^T x = z, the terms from the last unknown back
+            let mut x = z.clone();
+            backward_solve_in_place(&f, &inv, &mut x);
+            let mut expected = z.clone();
+            for i in (0..n).rev() {
+                let s = (i + 1..n).rev().fold(expected[i], |s, k| s - f[(k, i)] * expected[k]);
+                expected[i] = s * inv[i];
+            }
+            assert_eq!(bits(&x), bits(&expected), "backward, n = {n}");
+            assert!((lower.transpose() * &x - &z).amax() <= 1e-12, "n = {n}");
         }
     }
 
