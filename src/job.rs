@@ -46,9 +46,6 @@ pub struct ReportJob {
     pub limits: SolveLimits,
 }
 
-/// How many instances the throughput pass solves (with 1 and 2 threads).
-pub const THROUGHPUT_INSTANCES: usize = 100;
-
 /// The most runs per (solver, thread count) of the throughput pass, the fastest kept
 /// ([`bench::throughput`]: at least 2, fewer for slow solvers).
 pub const THROUGHPUT_REPEATS: usize = 40;
@@ -199,15 +196,15 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         }
         warm_records.extend(recs);
     }
-    // throughput with 1 and 2 threads on the first ticks of the motion (or the first set)
+    // throughput with 1 and 2 threads on the first ticks of the motion (or the first set),
+    // as many as a run of about THROUGHPUT_RUN_SECONDS takes
     let mut throughput = Vec::new();
     if let Some(t) = motion.or(targets.first()) {
-        let n = t.problems.len().min(THROUGHPUT_INSTANCES);
         progress.start("throughput", job.solvers.len() as u64);
         for (k, s) in job.solvers.iter().enumerate() {
             throughput.extend(bench::throughput(
                 &t.name,
-                &t.problems[..n],
+                &t.problems,
                 std::slice::from_ref(s),
                 &[1, 2],
                 THROUGHPUT_REPEATS,

@@ -97,3 +97,22 @@ fn the_limits_on_the_command_line() {
         assert!(String::from_utf8_lossy(&out.stderr).contains("time-limit"), "--time-limit {bad}");
     }
 }
+
+/// The throughput pass sizes each solver's runs (at least `THROUGHPUT_MIN_INSTANCES` or all,
+/// at most all) and reports one row per thread count, each over the same instances.
+#[test]
+fn throughput_runs_are_sized_within_their_bounds() {
+    let problems = sets::load("sphere3").unwrap();
+    let registry = Registry::builtin();
+    let solvers = ["newton-ls".to_string(), "bfgs".to_string()];
+    let rows = handforce::bench::throughput("sphere3", &problems, &solvers, &[1, 2], 2, &registry).unwrap();
+    assert_eq!(rows.len(), 4);
+    let least = problems.len().min(handforce::bench::THROUGHPUT_MIN_INSTANCES);
+    for pair in rows.chunks(2) {
+        assert_eq!((pair[0].threads, pair[1].threads), (1, 2));
+        assert_eq!(pair[0].solver, pair[1].solver);
+        assert_eq!(pair[0].instances, pair[1].instances, "{}", pair[0].solver);
+        assert!((least..=problems.len()).contains(&pair[0].instances), "{}: {}", pair[0].solver, pair[0].instances);
+        assert!(pair.iter().all(|r| r.wall_seconds.is_finite() && r.wall_seconds > 0.0));
+    }
+}

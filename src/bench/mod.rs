@@ -416,12 +416,24 @@ impl Throughput {
 /// at least twice.
 pub const THROUGHPUT_BUDGET_SECONDS: f64 = 0.5;
 
-/// [`Throughput`] of every solver of `solvers` on `problems` with every thread count of
-/// `threads`, the fastest of its runs kept (noise only slows a run down; on a shared 2-core
-/// machine the second core is sometimes much slower for a while). The thread counts are
-/// interleaved round by round, so that a slow period hits each alike; rounds continue up
-/// to `repeat` (at least 2) while the solver's runs so far took less than
-/// [`THROUGHPUT_BUDGET_SECONDS`].
+/// The fewest instances of one throughput run ([`throughput`]): all of them when there are
+/// fewer.
+pub const THROUGHPUT_MIN_INSTANCES: usize = 100;
+
+/// How long one single-thread throughput run should take (s), for [`throughput`] to choose
+/// its instance count: a run of a few milliseconds measures the start and end of the
+/// worker threads more than the solves (on 100 paper-ellipse ticks newton-ls read 1.54x with
+/// 2 threads, 1.94x on all 1500).
+pub const THROUGHPUT_RUN_SECONDS: f64 = 0.05;
+
+/// [`Throughput`] of every solver of `solvers` on the first instances of `problems` with
+/// every thread count of `threads`, the fastest of its runs kept (noise only slows a run
+/// down; on a shared 2-core machine the second core is sometimes much slower for a while).
+/// Each solver's instance count is chosen by a first single-thread run (not kept) on
+/// [`THROUGHPUT_MIN_INSTANCES`]: as many as take about [`THROUGHPUT_RUN_SECONDS`] on one
+/// thread, at least that many, at most all. The thread counts are interleaved round by
+/// round, so that a slow period hits each alike; rounds continue up to `repeat` (at least 2)
+/// while the solver's runs so far took less than [`THROUGHPUT_BUDGET_SECONDS`].
 pub fn throughput(
     set: &str,
     problems: &[InternalForceProblem],
@@ -432,6 +444,16 @@ pub fn throughput(
 ) -> Result<Vec<Throughput>, Error> {
     let mut out = Vec::new();
     for s in solvers {
+        let timed = |problems: &[InternalForceProblem], threads: usize| -> Result<f64, Error> {
+            let config = BenchConfig { solvers: vec![s.clone()], threads, ..Default::default() };
+            let t0 = std::time::Instant::now();
+            run_set(set, problems, &config, registry, &mut crate::progress::Silent)?;
+            Ok(t0.elapsed().as_secs_f64())
+        };
+        let first = problems.len().min(THROUGHPUT_MIN_INSTANCES);
+        let per_instance = timed(&problems[..first], 1)? / first.max(1) as f64;
+        let wanted = (THROUGHPUT_RUN_SECONDS / per_instance).ceil();
+        let n = if wanted.is_finite() { (wanted as usize).clamp(first, problems.len()) } else { problems.len() };
         let mut best = vec![f64::INFINITY; threads.len()];
         let mut spent = 0.0;
         for round in 0..repeat.max(2) {
@@ -439,10 +461,7 @@ pub fn throughput(
                 break;
             }
             for (k, &t) in threads.iter().enumerate() {
-                let config = BenchConfig { solvers: vec![s.clone()], threads: t, ..Default::default() };
-                let t0 = std::time::Instant::now();
-                run_set(set, problems, &config, registry, &mut crate::progress::Silent)?;
-                let wall = t0.elapsed().as_secs_f64();
+                let wall = timed(&problems[..n], t)?;
                 spent += wall;
                 best[k] = best[k].min(wall);
             }
@@ -451,7 +470,7 @@ pub fn throughput(
             set: set.into(),
             solver: s.clone(),
             threads: t,
-            instances: problems.len(),
+            instances: n,
             wall_seconds,
         }));
     }

@@ -25,7 +25,6 @@ pub(super) fn throughput_figure(
     }
     let solvers: IndexSet<&str> = rows.iter().map(|r| r.solver.as_str()).collect();
     let set = &rows[0].set;
-    let instances = rows[0].instances;
     let mut c = XyChart::new(
         format!("{T_THROUGHPUT}, set {set}"),
         Axis::linear("worker threads"),
@@ -45,9 +44,10 @@ pub(super) fn throughput_figure(
         if let (Some(one), Some(last)) = (mine.iter().find(|r| r.threads == 1), mine.last()) {
             if last.threads > 1 {
                 parts.push(format!(
-                    "{s} {} -> {} per second ({}x with {} threads)",
+                    "{s} {} -> {} per second on {} instances ({}x with {} threads)",
                     fmt_num(one.per_second(), Some(3)),
                     fmt_num(last.per_second(), Some(3)),
+                    one.instances,
                     fmt_num(last.per_second() / one.per_second(), Some(3)),
                     last.threads
                 ));
@@ -56,10 +56,14 @@ pub(super) fn throughput_figure(
     }
     let (svg, _) = render_xy(&c, size, "throughput")?;
     let caption = format!(
-        "Instances solved per second on the first {instances} instances of {set}, cold, one solve each, with \
+        "Instances solved per second on the first instances of {set}, cold, one solve each, with \
          the instances handed out one at a time to whichever thread is free (one \
-         set of solvers and workspaces per thread); the fastest of the measured runs. {}. Ideal scaling doubles the rate from 1 to 2 threads; the machine \
-         has {} logical cores.",
+         set of solvers and workspaces per thread); the fastest of the measured runs. Each solver runs \
+         on as many instances as one thread solves in about {} s (at least {}, at most all): a shorter \
+         run measures the start and end of the threads more than the solves. {}. Ideal scaling \
+         doubles the rate from 1 to 2 threads; the machine has {} logical cores.",
+        crate::bench::THROUGHPUT_RUN_SECONDS,
+        crate::bench::THROUGHPUT_MIN_INSTANCES,
         parts.join("; "),
         std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
     );
