@@ -402,3 +402,41 @@ fn paper_ellipse_conic_form_sizes() {
     let scales = vec![TermScale::uniform(p.kappa()); p.num_constraints()];
     assert_eq!(size(&ConicForm::min_v_with(p, &scales, SquareOfV::Objective).unwrap()), (372, 849, 190, 84));
 }
+
+/// The basis sketch (`InternalForceProblem::sketch_distance2`) sees what the kept factor's
+/// gate must: every column of sampled paper-ellipse ticks and of synthetic problems, flipped
+/// alone, reads at least a tenth of its exact distance (the gate would pass it below a
+/// hundredth) and far above the gate
+/// (`BASIS_DRIFT`); consecutive ticks of the aligned motion read below the gate, as their
+/// exact distance does.
+#[test]
+fn the_basis_sketch_sees_every_flipped_column() {
+    use handforce_problems::problem::synthetic::{synthetic_problem, SyntheticShape};
+    use handforce_solvers::newton::BASIS_DRIFT;
+    let ticks = sets::load("paper-ellipse").unwrap();
+    let mut problems: Vec<InternalForceProblem> = ticks.iter().step_by(150).cloned().collect();
+    let shape = SyntheticShape { contacts: 3, moments: 1, tendons: 4, free: 6, norm_smoothing: 1e-3 };
+    problems.extend((0..10).map(|s| synthetic_problem(s, shape)));
+    let mut worst: f64 = f64::INFINITY;
+    for p in &problems {
+        let gate = BASIS_DRIFT * BASIS_DRIFT * p.dim() as f64;
+        assert_eq!(p.sketch_distance2(p.basis_sketch()), 0.0);
+        for j in 0..p.dim() {
+            let mut data = p.data().clone();
+            data.internal_basis.column_mut(j).neg_mut();
+            let q = InternalForceProblem::new(data).unwrap();
+            let exact = p.basis_distance2(q.stacked_basis());
+            let sketched = p.sketch_distance2(q.basis_sketch());
+            assert!(exact > 100.0 * gate, "column {j}: exact {exact}");
+            assert!(sketched >= 0.1 * exact, "column {j}: sketched {sketched}, exact {exact}");
+            worst = worst.min(sketched / exact);
+        }
+    }
+    assert!(worst.is_finite());
+    for pair in ticks.windows(2).step_by(7) {
+        let gate = BASIS_DRIFT * BASIS_DRIFT * pair[1].dim() as f64;
+        let exact = pair[1].basis_distance2(pair[0].stacked_basis());
+        let sketched = pair[1].sketch_distance2(pair[0].basis_sketch());
+        assert!(exact <= gate && sketched <= gate, "exact {exact}, sketched {sketched}, gate {gate}");
+    }
+}

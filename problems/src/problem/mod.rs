@@ -87,6 +87,22 @@ pub struct InternalForceProblem {
     /// singular): column-major, each column padded with zeros to [`kernels::padded`]`(e)`
     /// doubles ([`kernels::add_columns`]).
     pinv: Option<Vec<f64>>,
+    /// `W E` over the stacked rows ([`Self::basis_sketch`]), row-major `SKETCH_ROWS x e`.
+    basis_sketch: Vec<f64>,
+}
+
+/// Rows of the sketch matrix W of [`InternalForceProblem::basis_sketch`].
+pub const SKETCH_ROWS: usize = 8;
+
+/// Entry `(r, i)` of the sketch matrix W: a fixed pseudo-random number, uniform on
+/// `(-sqrt 3, sqrt 3)` (mean 0, variance 1; from splitmix64 of the pair), the same for
+/// every problem and every run.
+fn sketch_weight(r: usize, i: usize) -> f64 {
+    let mut z = (((r as u64) << 32) | i as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    let u = ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64;
+    3f64.sqrt() * (2.0 * u - 1.0)
 }
 
 impl InternalForceProblem {
@@ -136,6 +152,13 @@ impl InternalForceProblem {
         });
         let constraint_weights =
             data.contacts.iter().flat_map(|c| c.weights).chain(data.tendons.iter().flat_map(|t| t.weights)).collect();
+        let mut basis_sketch = vec![0.0; SKETCH_ROWS * e];
+        for (j, col) in stacked_E.chunks_exact(n_stride.max(1)).enumerate() {
+            for r in 0..SKETCH_ROWS {
+                basis_sketch[r * e + j] =
+                    col[..rows.len()].iter().enumerate().map(|(i, v)| sketch_weight(r, i) * v).sum();
+            }
+        }
         Self {
             barrier: Barrier::new(data.kappa),
             contact_groups: local::group_contacts(&blocks),
@@ -148,6 +171,7 @@ impl InternalForceProblem {
             tendon_offset,
             constraint_weights,
             pinv,
+            basis_sketch,
         }
     }
 
@@ -174,6 +198,34 @@ impl InternalForceProblem {
     pub fn basis_distance2(&self, other: &[f64]) -> f64 {
         assert_eq!(other.len(), self.stacked_E.len(), "basis_distance2: another structure");
         kernels::distance2(&self.stacked_E, other)
+    }
+
+    /// `W E` over the stacked rows, row-major [`SKETCH_ROWS`]` x e`, with W a fixed
+    /// `SKETCH_ROWS x stacked_len` matrix of pseudo-random weights (the same for every
+    /// problem): a fingerprint of the basis, computed once with the problem, for
+    /// [`Self::sketch_distance2`].
+    pub fn basis_sketch(&self) -> &[f64] {
+        &self.basis_sketch
+    }
+
+    /// `||W E - S_o||_F^2 / SKETCH_ROWS` for another problem of the same structure whose
+    /// [`Self::basis_sketch`] is `other` (`S_o = W E_o`): an estimate of
+    /// [`Self::basis_distance2`] from `2 SKETCH_ROWS e` numbers instead of two bases (`3
+    /// SKETCH_ROWS e` flops against `3 n e`). W's entries are independent with mean 0 and variance 1, so
+    /// for every column `v` of `E - E_o`, `(w^T v)^2` has mean `|v|^2`: the estimate is
+    /// unbiased, and a column's share of it is small only when each of the SKETCH_ROWS
+    /// products `w^T v` is near 0. A gate that only saves work (the Newton solvers'
+    /// `BASIS_DRIFT`, a factor tried or not) can take the rare miss: a column that flips sign
+    /// is still seen by the solver's certificate, at the cost of the try.
+    /// `tests/agreement.rs` checks that every column flip of sampled recorded and synthetic
+    /// bases reads above a tenth of its distance (a hundredth of it is above the gate).
+    ///
+    /// # Panics
+    /// When `other` has another length than this problem's.
+    pub fn sketch_distance2(&self, other: &[f64]) -> f64 {
+        assert_eq!(other.len(), self.basis_sketch.len(), "sketch_distance2: another structure");
+        let d: f64 = self.basis_sketch.iter().zip(other).map(|(a, b)| (a - b) * (a - b)).sum();
+        d / SKETCH_ROWS as f64
     }
 
     /// The change of coordinates to another problem of the same structure whose

@@ -491,7 +491,7 @@ impl<R: StepRule> Newton<R> {
         }
         let mut info = Self::iterate(settings, ws, problem, y, limits);
         if reuse {
-            ws.keep_basis(problem);
+            ws.keep_basis(problem, turn);
         }
         if ws.cost.continuation().is_some() {
             // stopped inside the cold start's continuation (a limit or a failure): V is

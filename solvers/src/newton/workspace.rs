@@ -31,7 +31,8 @@ pub(crate) const MAX_CHORD_STEPS: usize = 3;
 pub const KEPT_FACTOR_REFRESH: f64 = 0.04;
 
 /// The largest move of the basis, `||E - E_o||_F / sqrt(e)` over the stacked rows (the root
-/// mean square of the columns' moves), for which [`ReuseFactor::SameBasis`](super::ReuseFactor::SameBasis)
+/// mean square of the columns' moves, estimated from the problems' sketches:
+/// [`InternalForceProblem::sketch_distance2`]), for which [`ReuseFactor::SameBasis`](super::ReuseFactor::SameBasis)
 /// tries the kept factor as it is: beyond it the solve forms H at once. A column that flips
 /// sign moves by 2, so a basis computed afresh each tick lands far above it; the bases of the
 /// recorded sets, aligned along the motion, move by at most 1e-3 per tick on `paper-ellipse`.
@@ -62,8 +63,13 @@ pub struct NewtonWorkspace {
     /// kept factor of [`Self::reused_factor_step`]. Cleared by the cold start.
     kept_factor: bool,
     /// The [`InternalForceProblem::stacked_basis`] of the problem whose H `L` factors, once a
-    /// solve has ended on it ([`Self::keep_basis`])
+    /// solve has ended on it ([`Self::keep_basis`], for [`ReuseFactor::ChangeOfBasis`](super::ReuseFactor::ChangeOfBasis))
     kept_basis: Vec<f64>,
+    /// That problem's [`InternalForceProblem::basis_sketch`], for the gate of
+    /// [`ReuseFactor::SameBasis`](super::ReuseFactor::SameBasis)
+    kept_sketch: Vec<f64>,
+    /// `kept_basis` is the kept factor's (it was copied with `turn`)
+    kept_basis_current: bool,
     /// scratch of [`InternalForceProblem::change_of_basis`] (length `stacked_len`)
     stacked: Vec<f64>,
     /// Newton direction -H^-1 g
@@ -96,6 +102,8 @@ impl NewtonWorkspace {
             shift: 0.0,
             kept_factor: false,
             kept_basis: vec![0.0; problem.stacked_basis().len()],
+            kept_sketch: vec![0.0; problem.basis_sketch().len()],
+            kept_basis_current: false,
             stacked: vec![0.0; problem.stacked_len()],
             d: DVector::zeros(e),
             trial: DVector::zeros(e),
@@ -111,6 +119,7 @@ impl NewtonWorkspace {
             && self.fbar.len() == problem.len()
             && self.centre.len() == CENTRE_SCALES.len() * problem.num_constraints()
             && self.kept_basis.len() == problem.stacked_basis().len()
+            && self.kept_sketch.len() == problem.basis_sketch().len()
             && self.cost.fits(problem)
     }
 
@@ -257,17 +266,24 @@ impl NewtonWorkspace {
     }
 
     /// After a solve of `problem` that evaluated H: keep its basis with the factor, for the
-    /// next warm solve's [`Self::reused_factor_step`] (a copy of
-    /// [`InternalForceProblem::stacked_basis`], `n e` doubles; nothing when no factor is kept).
-    pub(crate) fn keep_basis(&mut self, problem: &InternalForceProblem) {
+    /// next warm solve's [`Self::reused_factor_step`]: its
+    /// [`InternalForceProblem::basis_sketch`] (`8 e` doubles) and, with `turn`, a copy of
+    /// [`InternalForceProblem::stacked_basis`] (`n e` doubles); nothing when no factor is kept.
+    pub(crate) fn keep_basis(&mut self, problem: &InternalForceProblem, turn: bool) {
         if self.kept_factor {
-            self.kept_basis.copy_from_slice(problem.stacked_basis());
+            self.kept_sketch.copy_from_slice(problem.basis_sketch());
+            if turn {
+                self.kept_basis.copy_from_slice(problem.stacked_basis());
+            }
+            self.kept_basis_current = turn;
         }
     }
 
-    /// Whether `problem`'s basis is within [`BASIS_DRIFT`] of the kept one (`n e` flops).
+    /// Whether `problem`'s basis is within [`BASIS_DRIFT`] of the kept one, by the sketch's
+    /// estimate of the distance ([`InternalForceProblem::sketch_distance2`], `24 e` flops; the
+    /// distance itself took `3 n e`, 0.1 us a tick on `paper-ellipse`).
     fn near_kept_basis(&self, problem: &InternalForceProblem) -> bool {
-        problem.basis_distance2(&self.kept_basis) <= BASIS_DRIFT * BASIS_DRIFT * problem.dim() as f64
+        problem.sketch_distance2(&self.kept_sketch) <= BASIS_DRIFT * BASIS_DRIFT * problem.dim() as f64
     }
 
     /// The kept factor's certificate of a warm start: the full-step certificate
@@ -285,7 +301,9 @@ impl NewtonWorkspace {
     /// first; otherwise `None`, `y` untouched (`g`, `d`, `trial` and `p` overwritten).
     /// `None` at once when no factor is kept (a new workspace, a cold start, a shifted or
     /// continuation factor), without `turn` when the basis moved by more than
-    /// [`BASIS_DRIFT`] since the factor was formed, when V or g is not finite, or when `lambda^2 / 2` exceeds
+    /// [`BASIS_DRIFT`] since the factor was formed (by the sketches' estimate), with `turn`
+    /// when the kept basis was not copied with the factor (the last solve kept it without
+    /// `turn`), when V or g is not finite, or when `lambda^2 / 2` exceeds
     /// [`FULL_STEP_WINDOW`](super::FULL_STEP_WINDOW)` max(1, |V|)`. Once certified with a
     /// contraction above [`KEPT_FACTOR_REFRESH`], the factor is forgotten: the next solve
     /// forms H.
@@ -318,7 +336,8 @@ impl NewtonWorkspace {
         tolerance: f64,
         turn: bool,
     ) -> Option<(NewtonPoint, usize)> {
-        if !self.kept_factor || self.cost.continuation().is_some() || !(turn || self.near_kept_basis(problem)) {
+        let basis = if turn { self.kept_basis_current } else { self.near_kept_basis(problem) };
+        if !self.kept_factor || self.cost.continuation().is_some() || !basis {
             return None;
         }
         let value = problem.value_grad(y, &mut self.cost, &mut self.g);
