@@ -201,3 +201,49 @@ fn tightest_limits_are_named_and_ordered() {
     assert_eq!(p.tightest(&y, 99).len(), 5);
     assert!((p.tightest(&y, 5)[4].margin_n - (10.0 - norm)).abs() < 1e-12);
 }
+
+/// Every sigma and nu of `constraint_values`, and every barrier term of an evaluation, at its
+/// place in the order of `constraint_kinds`, computed naively per constraint: with 1 to 9
+/// tendons the tendons' lanes hold runs of four consecutive tendons (stored as one vector)
+/// and shorter groups (stored lane by lane), and a mix-up of the places would leave V's sum
+/// unchanged but not these.
+#[test]
+fn constraint_values_in_the_order_of_their_kinds() {
+    use handforce_problems::problem::ConstraintKind;
+    for tendons in 1..10 {
+        let shape = SyntheticShape { contacts: 3, moments: 1, tendons, free: 4, norm_smoothing: 1e-3 };
+        let p = synthetic_problem(17 + tendons as u64, shape);
+        let y = DVector::from_fn(p.dim(), |i, _| 0.3 * (i as f64 * 1.3).cos());
+        let f = p.particular() + p.internal_basis() * &y;
+        let eps = p.norm_smoothing();
+        let norm = |ix: &[usize]| (ix.iter().map(|&i| f[i] * f[i]).sum::<f64>() + eps * eps).sqrt();
+        let naive: Vec<f64> = p
+            .constraint_kinds()
+            .iter()
+            .map(|&(kind, owner)| match kind {
+                ConstraintKind::MaxTension => f[p.tendons()[owner].index] - p.tendons()[owner].t_max,
+                ConstraintKind::MinTension => -f[p.tendons()[owner].index] + p.tendons()[owner].t_min,
+                ConstraintKind::MaxForce => norm(&p.contacts()[owner].force) - p.contacts()[owner].f_max,
+                ConstraintKind::MinNormal => -f[p.contacts()[owner].normal] + p.contacts()[owner].f_min,
+                ConstraintKind::Friction => {
+                    let c = &p.contacts()[owner];
+                    let tors = match c.torsion_mu {
+                        Some(mt) if !c.moment.is_empty() => norm(&c.moment) / mt,
+                        _ => 0.0,
+                    };
+                    norm(&c.force) / (1.0 + c.mu * c.mu).sqrt() + tors - f[c.normal]
+                }
+            })
+            .collect();
+        let mut ws = p.workspace();
+        let mut sigma = vec![f64::NAN; p.num_constraints()];
+        p.constraint_values(&y, &mut ws, &mut sigma);
+        for (k, (s, n)) in sigma.iter().zip(&naive).enumerate() {
+            assert!((s - n).abs() <= 1e-12 * n.abs().max(1.0), "{tendons} tendons, constraint {k}: {s} vs {n}");
+        }
+        // V from these values (the terms of value_grad in the same places) is V itself
+        let mut g = DVector::zeros(p.dim());
+        let v = p.value_grad(&y, &mut ws, &mut g);
+        assert_eq!(p.value_at_constraints(&sigma, &mut ws).to_bits(), v.to_bits(), "{tendons} tendons");
+    }
+}

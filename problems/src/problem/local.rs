@@ -72,6 +72,9 @@ pub(super) struct TendonGroup {
     tendon: [usize; W],
     /// Lanes in use; the others repeat lane 0.
     count: usize,
+    /// Whether the lanes hold W consecutive tendons (their tensions and their entries of
+    /// `grad_x V` are then W consecutive stacked rows, loaded and stored as one vector).
+    consecutive: bool,
     /// The coefficients of eq. (26), row by row of Table II, lane by lane.
     rho: [[f64; W]; TENDON_ROWS],
     eta: [[f64; W]; TENDON_ROWS],
@@ -136,6 +139,7 @@ pub(super) fn group_tendons(tendons: &[TendonLimits]) -> Vec<TendonGroup> {
             TendonGroup {
                 tendon,
                 count,
+                consecutive: count == W && (0..W).all(|l| tendon[l] == tendon[0] + l),
                 rho: coefficient(&|t, r| t.table_two()[r].rho),
                 eta: coefficient(&|t, r| t.table_two()[r].eta),
                 weight: coefficient(&|t, r| t.weights[r]),
@@ -205,9 +209,32 @@ impl TendonGroup {
         [self.rho[r], self.eta[r], self.weight[r]].map(S::from_array)
     }
 
+    /// Row `r` of every lane's tendon, `rows[r]`, into `out` at its place among the constraint
+    /// values (the tendons' beginning at `first`): for W consecutive tendons, one store of
+    /// their 2 W consecutive entries.
+    #[inline(always)]
+    fn write_rows<S: Simd>(&self, rows: [S; TENDON_ROWS], first: usize, out: &mut [f64]) {
+        if self.consecutive {
+            let lanes = rows.map(S::to_array);
+            let v: [f64; TENDON_ROWS * W] = std::array::from_fn(|k| lanes[k % TENDON_ROWS][k / TENDON_ROWS]);
+            let start = self.index(0, 0, first);
+            out[start..start + TENDON_ROWS * W].copy_from_slice(&v);
+            return;
+        }
+        for (r, row) in rows.iter().enumerate() {
+            for l in 0..self.count {
+                out[self.index(l, r, first)] = row.lane(l);
+            }
+        }
+    }
+
     /// The tensions of the lanes' tendons.
     #[inline(always)]
     fn tensions<S: Simd>(&self, at: &Local) -> S {
+        if self.consecutive {
+            let first = at.tendon_offset + self.tendon[0];
+            return S::from_array(at.x[first..first + W].try_into().expect("W rows"));
+        }
         S::from_fn(|l| at.x[at.tendon_offset + self.tendon[l]])
     }
 }
@@ -239,15 +266,14 @@ pub(super) fn contact_constraints<S: Simd, const TERMS: bool>(g: &ContactGroup, 
 pub(super) fn tendon_constraints<S: Simd, const TERMS: bool>(g: &TendonGroup, at: &Local, out: &mut [f64]) -> S {
     let t = g.tensions::<S>(at);
     let mut worst = S::splat(f64::NEG_INFINITY);
-    for r in 0..TENDON_ROWS {
+    let mut rows = [S::splat(0.0); TENDON_ROWS];
+    for (r, v) in rows.iter_mut().enumerate() {
         let [rho, eta, w] = g.row::<S>(r);
         let s = rho * t + eta;
         worst = worst.max(s);
-        let v = if TERMS { w * at.phi.value_lanes(s) } else { s };
-        for l in 0..g.count {
-            out[g.index(l, r, at.tendon_terms)] = v.lane(l);
-        }
+        *v = if TERMS { w * at.phi.value_lanes(s) } else { s };
     }
+    g.write_rows(rows, at.tendon_terms, out);
     worst
 }
 
@@ -436,20 +462,23 @@ pub(super) fn tendon_group<S: Simd, const HESS: bool>(g: &TendonGroup, at: &Loca
     let t = g.tensions::<S>(at);
     let mut worst = S::splat(f64::NEG_INFINITY);
     let (mut d1, mut d2) = (zero, zero);
-    for r in 0..TENDON_ROWS {
+    let mut terms = [zero; TENDON_ROWS];
+    for (r, term) in terms.iter_mut().enumerate() {
         let [rho, eta, w] = g.row::<S>(r);
         let s = rho * t + eta;
         worst = worst.max(s);
         let (value, slope, curvature) = at.phi.eval_lanes(s);
-        let term = w * value;
-        for l in 0..g.count {
-            out.terms[g.index(l, r, at.tendon_terms)] = term.lane(l);
-        }
+        *term = w * value;
         d1 = d1 + w * slope * rho;
         d2 = d2 + w * curvature * rho * rho;
     }
-    for l in 0..g.count {
-        out.gl[t0 + g.tendon[l]] = d1.lane(l);
+    g.write_rows(terms, at.tendon_terms, out.terms);
+    if g.consecutive {
+        out.gl[t0 + g.tendon[0]..t0 + g.tendon[0] + W].copy_from_slice(&d1.to_array());
+    } else {
+        for l in 0..g.count {
+            out.gl[t0 + g.tendon[l]] = d1.lane(l);
+        }
     }
     if HESS {
         let scale = d2.max(zero).sqrt();
