@@ -224,8 +224,7 @@ impl InternalForceProblem {
     /// When `other` has another length than this problem's.
     pub fn sketch_distance2(&self, other: &[f64]) -> f64 {
         assert_eq!(other.len(), self.basis_sketch.len(), "sketch_distance2: another structure");
-        let d: f64 = self.basis_sketch.iter().zip(other).map(|(a, b)| (a - b) * (a - b)).sum();
-        d / SKETCH_ROWS as f64
+        kernels::distance2(&self.basis_sketch, other) / SKETCH_ROWS as f64
     }
 
     /// The change of coordinates to another problem of the same structure whose
