@@ -411,10 +411,12 @@ impl Throughput {
     }
 }
 
-/// How long the repeats of one (solver, thread count) throughput measurement may take in
-/// all (s): fast solvers are measured more often (up to the `repeat` asked for), slow ones
-/// at least twice.
-pub const THROUGHPUT_BUDGET_SECONDS: f64 = 0.5;
+/// How long the repeats of one solver's throughput measurement may take in all (s): fast
+/// solvers are measured more often (up to the `repeat` asked for), slow ones at least twice.
+/// On this 2-core virtual machine the second core is sometimes much slower for seconds at a
+/// time, and only the fastest run of each thread count is kept: 1.5 s gives a fast solver
+/// about ten rounds of its 0.05 s runs to find a quiet one.
+pub const THROUGHPUT_BUDGET_SECONDS: f64 = 1.5;
 
 /// The fewest instances of one throughput run ([`throughput`]): all of them when there are
 /// fewer.
