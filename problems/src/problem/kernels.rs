@@ -789,15 +789,7 @@ pub fn forward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVecto
         return;
     }
     if n <= UNROLLED_UP_TO {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if avx2_fma() {
-                // SAFETY: the CPU supports the features the function is compiled for.
-                unsafe { solve_unrolled_avx2::<false>(l.as_slice(), inv_diag, x.as_mut_slice()) };
-                return;
-            }
-        }
-        solve_unrolled::<false>(l.as_slice(), inv_diag, x.as_mut_slice());
+        solve_small::<false>(l.as_slice(), inv_diag, x.as_mut_slice());
         return;
     }
     forward_rows(l.as_slice(), n, inv_diag, x.as_mut_slice());
@@ -847,6 +839,19 @@ fn solve_unrolled<const BACK: bool>(l: &[f64], inv_diag: &[f64], x: &mut [f64]) 
     sizes!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
 }
 
+/// [`solve_unrolled`] with AVX2 where the CPU has it (run-time detection).
+fn solve_small<const BACK: bool>(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if avx2_fma() {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { solve_unrolled_avx2::<BACK>(l, inv_diag, x) };
+            return;
+        }
+    }
+    solve_unrolled::<BACK>(l, inv_diag, x);
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn solve_unrolled_avx2<const BACK: bool>(l: &[f64], inv_diag: &[f64], x: &mut [f64]) {
@@ -889,15 +894,7 @@ pub fn backward_solve_in_place(l: &DMatrix<f64>, inv_diag: &[f64], x: &mut DVect
     let n = l.nrows();
     assert!(l.ncols() == n && x.len() == n && inv_diag.len() >= n, "backward_solve_in_place: sizes differ");
     if n <= UNROLLED_UP_TO {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if avx2_fma() {
-                // SAFETY: the CPU supports the features the function is compiled for.
-                unsafe { solve_unrolled_avx2::<true>(l.as_slice(), inv_diag, x.as_mut_slice()) };
-                return;
-            }
-        }
-        solve_unrolled::<true>(l.as_slice(), inv_diag, x.as_mut_slice());
+        solve_small::<true>(l.as_slice(), inv_diag, x.as_mut_slice());
         return;
     }
     backward_rows(l.as_slice(), n, inv_diag, x.as_mut_slice());
