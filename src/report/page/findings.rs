@@ -303,31 +303,53 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
     out
 }
 
-/// One sentence: the achieved GFLOP/s per Newton iteration (median over the instances of the
-/// set with the largest e) against the core's peak measured in the same run.
+/// The achieved GFLOP/s per Newton iteration (median over the instances of a set) against the
+/// core's peak measured in the same run: one sentence for the set with the largest e, and one
+/// for the paper's motion (`paper-ellipse`, the controller's size) when it is another set.
 fn flop_rate(records: &[crate::bench::BenchRecord]) -> Option<String> {
     let rated: Vec<_> = records.iter().filter_map(|r| Some((r, r.flops?))).collect();
     let (big, _) = rated.iter().max_by_key(|(r, _)| r.dim)?;
-    let (set, dim) = (big.set.as_str(), big.dim);
-    let (solvers, _) = order(rated.iter().filter(|(r, _)| r.set == set).map(|(r, _)| *r));
     let peak = rated.iter().map(|(_, f)| f.peak_gflops).fold(0.0, f64::max);
-    let parts: Vec<String> = solvers
-        .iter()
-        .map(|s| {
-            let g: Vec<f64> =
-                rated.iter().filter(|(r, _)| r.set == set && &r.solver == s).map(|(_, f)| f.gflops).collect();
-            let m = crate::bench::median(&g);
-            format!("{s} {} GFLOP/s ({}% of peak)", fmt_num(m, Some(3)), fmt_num(100.0 * m / peak, Some(3)))
-        })
-        .collect();
-    Some(format!(
-        "Per Newton iteration on {set} (e = {dim}, {} flops an iteration by the count of \
+    // the solvers' medians on one set, and that set's flops an iteration
+    let rates = |set: &str| -> (Vec<String>, f64) {
+        let (solvers, _) = order(rated.iter().filter(|(r, _)| r.set == set).map(|(r, _)| *r));
+        let parts = solvers
+            .iter()
+            .map(|s| {
+                let g: Vec<f64> =
+                    rated.iter().filter(|(r, _)| r.set == set && &r.solver == s).map(|(_, f)| f.gflops).collect();
+                let m = crate::bench::median(&g);
+                format!("{s} {} GFLOP/s ({}% of peak)", fmt_num(m, Some(3)), fmt_num(100.0 * m / peak, Some(3)))
+            })
+            .collect();
+        let flops = rated.iter().find(|(r, _)| r.set == set).map_or(f64::NAN, |(_, f)| f.iteration_flops);
+        (parts, flops)
+    };
+    let (parts, flops) = rates(&big.set);
+    let mut text = format!(
+        "Per Newton iteration on {} (e = {}, {} flops an iteration by the count of \
          `newton::iteration_flops`), median over instances: {}; the peak, a 64 x 64 syrk in the \
          same run, was {} GFLOP/s.",
-        fmt_num(big.flops.map_or(f64::NAN, |f| f.iteration_flops), Some(3)),
+        big.set,
+        big.dim,
+        fmt_num(flops, Some(3)),
         parts.join(", "),
         fmt_num(peak, Some(3))
-    ))
+    );
+    let motion = crate::sets::paper_ellipse::NAME;
+    if big.set != motion {
+        if let Some((r, _)) = rated.iter().find(|(r, _)| r.set == motion) {
+            let (parts, flops) = rates(motion);
+            text.push_str(&format!(
+                " On {motion} (e = {}, {} flops an iteration; cold solves, their line searches and \
+                 certificates included): {}.",
+                r.dim,
+                fmt_num(flops, Some(3)),
+                parts.join(", ")
+            ));
+        }
+    }
+    Some(text)
 }
 
 /// The records of each solver, the solvers in the order of their first record.
@@ -532,6 +554,17 @@ mod tests {
         let ls = text.find("newton-ls 4 GFLOP/s (50% of peak)").expect(&text);
         assert!(tr < ls, "{text}");
         assert!(!text.contains("1 GFLOP/s"), "the small set is left out: {text}");
+        assert!(!text.contains("paper-ellipse"), "{text}");
         assert!(flop_rate(&[]).is_none());
+        // the paper's motion gets a sentence of its own, after the largest set's
+        let mut with_motion = records.clone();
+        with_motion.push(rated(crate::sets::paper_ellipse::NAME, 15, "newton-ls", 3.0));
+        with_motion.push(rated(crate::sets::paper_ellipse::NAME, 15, "newton-ls", 1.0));
+        with_motion.push(rated(crate::sets::paper_ellipse::NAME, 15, "newton-ls", 2.0));
+        let text = flop_rate(&with_motion).unwrap();
+        assert!(text.starts_with("Per Newton iteration on big (e = 64"), "{text}");
+        let motion = text.find("On paper-ellipse (e = 15").expect(&text);
+        assert!(text[motion..].contains("newton-ls 2 GFLOP/s (25% of peak)"), "{text}");
+        assert!(!text[motion..].contains("newton-tr"), "{text}");
     }
 }
