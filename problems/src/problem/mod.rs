@@ -152,11 +152,12 @@ impl InternalForceProblem {
         });
         let constraint_weights =
             data.contacts.iter().flat_map(|c| c.weights).chain(data.tendons.iter().flat_map(|t| t.weights)).collect();
+        // row r of W E: the dot product of W's row r with every column of E
         let mut basis_sketch = vec![0.0; SKETCH_ROWS * e];
-        for (j, col) in stacked_E.chunks_exact(n_stride.max(1)).enumerate() {
-            for r in 0..SKETCH_ROWS {
-                basis_sketch[r * e + j] =
-                    col[..rows.len()].iter().enumerate().map(|(i, v)| sketch_weight(r, i) * v).sum();
+        if !rows.is_empty() {
+            for (r, out) in basis_sketch.chunks_exact_mut(e.max(1)).enumerate() {
+                let w: Vec<f64> = (0..rows.len()).map(|i| sketch_weight(r, i)).collect();
+                kernels::dot_columns(&stacked_E, n_stride, &w, out);
             }
         }
         Self {

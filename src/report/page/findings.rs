@@ -310,10 +310,11 @@ fn flop_rate(records: &[crate::bench::BenchRecord]) -> Option<String> {
     let rated: Vec<_> = records.iter().filter_map(|r| Some((r, r.flops?))).collect();
     let (big, _) = rated.iter().max_by_key(|(r, _)| r.dim)?;
     let peak = rated.iter().map(|(_, f)| f.peak_gflops).fold(0.0, f64::max);
-    // the solvers' medians on one set, and that set's flops an iteration
-    let rates = |set: &str| -> (Vec<String>, f64) {
+    // the solvers' medians on one set, with its e and flops an iteration (None: no rated record)
+    let rates = |set: &str| -> Option<(String, usize, f64)> {
+        let (first, f) = rated.iter().find(|(r, _)| r.set == set)?;
         let (solvers, _) = order(rated.iter().filter(|(r, _)| r.set == set).map(|(r, _)| *r));
-        let parts = solvers
+        let parts: Vec<String> = solvers
             .iter()
             .map(|s| {
                 let g: Vec<f64> =
@@ -322,30 +323,24 @@ fn flop_rate(records: &[crate::bench::BenchRecord]) -> Option<String> {
                 format!("{s} {} GFLOP/s ({}% of peak)", fmt_num(m, Some(3)), fmt_num(100.0 * m / peak, Some(3)))
             })
             .collect();
-        let flops = rated.iter().find(|(r, _)| r.set == set).map_or(f64::NAN, |(_, f)| f.iteration_flops);
-        (parts, flops)
+        Some((parts.join(", "), first.dim, f.iteration_flops))
     };
-    let (parts, flops) = rates(&big.set);
+    let (parts, dim, flops) = rates(&big.set)?;
     let mut text = format!(
-        "Per Newton iteration on {} (e = {}, {} flops an iteration by the count of \
-         `newton::iteration_flops`), median over instances: {}; the peak, a 64 x 64 syrk in the \
-         same run, was {} GFLOP/s.",
+        "Per Newton iteration on {} (e = {dim}, {} flops an iteration by the count of \
+         `newton::iteration_flops`), median over instances: {parts}; the peak, a 64 x 64 syrk in \
+         the same run, was {} GFLOP/s.",
         big.set,
-        big.dim,
         fmt_num(flops, Some(3)),
-        parts.join(", "),
         fmt_num(peak, Some(3))
     );
     let motion = crate::sets::paper_ellipse::NAME;
     if big.set != motion {
-        if let Some((r, _)) = rated.iter().find(|(r, _)| r.set == motion) {
-            let (parts, flops) = rates(motion);
+        if let Some((parts, dim, flops)) = rates(motion) {
             text.push_str(&format!(
-                " On {motion} (e = {}, {} flops an iteration; cold solves, their line searches and \
-                 certificates included): {}.",
-                r.dim,
-                fmt_num(flops, Some(3)),
-                parts.join(", ")
+                " On {motion} (e = {dim}, {} flops an iteration; cold solves, their line searches \
+                 and certificates included): {parts}.",
+                fmt_num(flops, Some(3))
             ));
         }
     }
