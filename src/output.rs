@@ -4,7 +4,7 @@ use handforce_problems::Solution;
 use serde_json::{json, Value};
 
 /// The keys of `solve --json`: `instance, solver, status, objective, max_violation,
-/// min_margin, iterations, setup_seconds, solve_seconds, y`. Non-finite numbers become `null`
+/// min_margin, iterations, setup_seconds, solve_seconds, after_seconds, y`. Non-finite numbers become `null`
 /// (serde_json writes every non-finite f64 so).
 pub fn solution_json(instance: &str, s: &Solution) -> Value {
     json!({
@@ -17,6 +17,7 @@ pub fn solution_json(instance: &str, s: &Solution) -> Value {
         "iterations": s.iterations,
         "setup_seconds": s.setup_seconds,
         "solve_seconds": s.solve_seconds,
+        "after_seconds": s.after_seconds,
         "y": s.y.as_slice(),
     })
 }

@@ -431,6 +431,7 @@ pub fn bench_records(scored: &[Scored], targets: &[TargetSet]) -> Vec<BenchRecor
                 iterations: s.answer.iterations.unwrap_or(0),
                 setup_seconds: f64::NAN,
                 solve_seconds: s.answer.solve_seconds.unwrap_or(f64::NAN),
+                after_seconds: f64::NAN,
                 allocations: None,
                 flops: None,
                 passes: None,

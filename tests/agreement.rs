@@ -10,9 +10,9 @@ use handforce::bench::{run_set, BenchConfig};
 use handforce::progress::Silent;
 use handforce::report::{write_report, ReportInputs};
 use handforce::sets;
-use handforce_problems::{ForceSolver, InternalForceProblem, Run, RunLimits, Solution, Status};
+use handforce_problems::{ForceSolver, InternalForceProblem, RunLimits, Solution, Status};
 use handforce_solvers::newton::{FlowSettings, LineSearchSettings, NewtonLineSearch, NewtonWorkspace};
-use handforce_solvers::registry::{entry, Registered, Registry, SolverEntry, PALETTE};
+use handforce_solvers::registry::{Registry, PALETTE};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1.0)
@@ -126,40 +126,9 @@ fn finger_solvers_agree() {
     check_set("finger", &Registry::builtin());
 }
 
-/// A solver defined outside the crate: newton-ls under another name.
-#[derive(Default)]
-struct Copy(NewtonLineSearch);
-
-impl ForceSolver for Copy {
-    fn name(&self) -> &str {
-        "newton-ls-copy"
-    }
-    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&nalgebra::DVector<f64>>) {
-        self.0.prepare(problem, start);
-    }
-    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {
-        self.0.run(problem, limits)
-    }
-    fn y(&self) -> &nalgebra::DVector<f64> {
-        self.0.y()
-    }
-}
-
-impl Registered for Copy {
-    const NAME: &'static str = "newton-ls-copy";
-    const DESCRIPTION: &'static str = "newton-ls under another name (a test)";
-    const EXACT: bool = true;
-    fn settings() -> Vec<(&'static str, String)> {
-        vec![("same as", "newton-ls".to_string())]
-    }
-}
-
-/// ... and its one table row.
-const COPY: SolverEntry = entry::<Copy>();
-
 #[test]
 fn a_registered_solver_joins_every_table() {
-    let registry = Registry::builtin().with(COPY).unwrap();
+    let registry = Registry::builtin().with(common::COPY).unwrap();
     assert_eq!(registry.names().last(), Some(&"newton-ls-copy"));
     assert_eq!(registry.resolve("all").unwrap().len(), Registry::builtin().names().len() + 1);
     // the agreement check: it is exact, so it must match newton-ls on every instance

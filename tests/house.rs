@@ -116,3 +116,41 @@ fn throughput_runs_are_sized_within_their_bounds() {
         assert!(pair.iter().all(|r| r.wall_seconds.is_finite() && r.wall_seconds > 0.0));
     }
 }
+
+/// The work after the answer (`ForceSolver::prepare_next`) is timed by the harness apart
+/// from the solve: on warm paper-ellipse ticks newton-ls refreshes its kept factor after
+/// some answers (`after_seconds > 0`, a column of the CSV too), a solver without such work
+/// (newton-flow: no kept factor) reports 0 on every tick, and a newton-ls without the hook
+/// (`common::Copy`, which forwards only prepare, run and y) returns the same V on every tick to the
+/// tolerance, with every tick optimal in both.
+#[test]
+fn the_work_after_the_answer_is_timed_apart_and_moves_no_answer() {
+    let mut problems = sets::load("paper-ellipse").unwrap();
+    problems.truncate(120);
+    let registry = Registry::builtin().with(common::COPY).unwrap();
+    let solvers: Vec<String> = ["newton-ls", "newton-ls-copy", "newton-flow"].map(String::from).to_vec();
+    let config = BenchConfig { solvers, repeat: 1, warm: true, predict: true, ..Default::default() };
+    let records = run_set("paper-ellipse", &problems, &config, &registry, &mut Silent).unwrap();
+    let of = |s: &str| records.iter().filter(|r| r.solver == s).collect::<Vec<_>>();
+    let (ls, plain, flow) = (of("newton-ls"), of("newton-ls-copy"), of("newton-flow"));
+    assert_eq!((ls.len(), plain.len(), flow.len()), (120, 120, 120));
+    let after = ls.iter().filter(|r| r.after_seconds > 0.0).count();
+    assert!(after > 0, "no refresh after an answer on 120 warm ticks");
+    assert!(ls.iter().all(|r| r.after_seconds.is_finite() && r.after_seconds >= 0.0));
+    assert!(plain.iter().chain(&flow).all(|r| r.after_seconds == 0.0));
+    for (a, b) in ls.iter().zip(&plain) {
+        assert_eq!(a.instance, b.instance);
+        assert_eq!((a.status, b.status), (Status::Optimal, Status::Optimal), "{}", a.instance);
+        let scale = a.objective.abs().max(1.0);
+        assert!(
+            (a.objective - b.objective).abs() <= 2e-10 * scale,
+            "{}: {} vs {}",
+            a.instance,
+            a.objective,
+            b.objective
+        );
+    }
+    let csv = handforce::bench::records_csv(&records);
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"after_seconds"), "{header:?}");
+}

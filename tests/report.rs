@@ -42,6 +42,7 @@ fn rec(
         iterations,
         setup_seconds: 1e-6,
         solve_seconds: us * 1e-6,
+        after_seconds: 0.0,
         tolerance: None,
         allocations: None,
         flops: None,
@@ -90,11 +91,15 @@ fn records() -> Vec<BenchRecord> {
 }
 
 /// A warm pass over the first 9 paper-ellipse ticks: newton-ls ten times faster than cold,
-/// newton-tr over the 1 kHz budget, clarabel-socp failing once.
+/// with 2 us of work after its answers on ticks 3 and 6; newton-tr over the 1 kHz budget,
+/// clarabel-socp failing once.
 fn warm_records() -> Vec<BenchRecord> {
     let mut r = Vec::new();
     for i in 0..9 {
         r.push(rec("paper-ellipse", i, 12, "newton-ls", "optimal", 3.0 + 0.1 * i as f64, 5.0, 2));
+        if i == 3 || i == 6 {
+            r.last_mut().unwrap().after_seconds = 2e-6;
+        }
         r.push(rec("paper-ellipse", i, 12, "newton-tr", "optimal", 2000.0 + i as f64, 5.0, 3));
         let st = if i == 2 { "numerical_error" } else { "optimal" };
         r.push(rec("paper-ellipse", i, 12, "clarabel-socp", st, 50.0, 5.0, 16));
@@ -634,13 +639,19 @@ fn warm_start_figure_compares_with_the_cold_run_and_the_budget() {
     let f = caption(&files, "fig_warm_start.svg");
     let svg = std::fs::read_to_string(dir.join("fig_warm_start.svg")).unwrap();
     assert!(svg.contains("1 kHz period (1000 us)"), "the budget line is in the legend");
-    // 9 ticks: cold newton-ls 30..38 us (median 34, 7 iterations), warm 3.0..3.8 (median 3.4, 2)
+    // 9 ticks: cold newton-ls 30..38 us (median 34, 7 iterations), warm 3.0..3.8 (median 3.4,
+    // the nearest-rank 99th percentile 3.8, 2 iterations); with 2 us after ticks 3 and 6, a
+    // tick's work is 3.0 .. 5.6 us, mean (30.6 + 4) / 9 = 3.84 us
     assert!(f.contains("first 9 consecutive ticks of paper-ellipse"), "{}", f);
-    assert!(f.contains("newton-ls 34 -> 3.4 us (7 -> 2 iterations)"), "{}", f);
+    assert!(f.contains("newton-ls 34 -> 3.4 us, 99th percentile 3.8 us (7 -> 2 iterations)"), "{}", f);
+    assert!(f.contains("newton-ls on 2 of 9 ticks (a tick's whole work: mean 3.84 us, 99th percentile 5.6 us)"), "{f}");
+    assert!(svg.contains("warm, with the work after the answer"), "the third box is in the legend");
     assert!(f.contains("optimal on every tick: newton-ls ("), "{}", f);
     assert!(!f.contains("every tick: newton-ls (3.8 us), newton-tr"), "{}", f);
     let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
     assert!(md.contains("newton-ls is fastest among the solvers optimal on every tick: median 3.4 us"), "{md}");
+    assert!(md.contains("99th 3.8 us (34 us cold); with the work after 2 of its answers"), "{md}");
+    assert!(md.contains("a tick's whole work averages 3.84 us."), "{md}");
     assert!(md.contains("at the 95th percentile: newton-ls."), "{md}");
     // the paper's flexor claim, as the run measured it
     assert!(

@@ -390,6 +390,110 @@ fn kept_factor_bounds_the_gap_to_the_optimum() {
     assert!(chorded > 0, "no solve on the kept factor took a chord step");
 }
 
+/// The work after the answer (`Newton::refresh_in_place`, `ForceSolver::prepare_next`): on
+/// warm chains of drifting synthetic problems (`drifted` by a relative 1e-7 .. 1e-5, no sign
+/// flips: the default
+/// `ReuseFactor::SameBasis`), it evaluates H exactly after the solves that were certified on
+/// a kept factor and forgot it as stale, and never after a cold solve, after a solve that
+/// formed H, or without the kept factor (`ReuseFactor::Off`). With it, every solve that
+/// ends on the kept factor keeps the certified bound `V(y) - V* <= lambda^2 / 2` against V*
+/// from a solve driven to the floating-point floor, and its answers are those of the chain
+/// without it to the tolerance; the solves after a refresh start on the fresh factor, so
+/// fewer solves form H than in the same chain without refreshes. Not vacuous: refreshes
+/// happen, and the solves after them end on the kept factor.
+#[test]
+fn the_refresh_after_the_answer_keeps_the_guarantee_and_spares_the_next_solve() {
+    let floor =
+        LineSearchSettings { tolerance: 1e-16, max_iterations: 200, full_step_stop: false, ..Default::default() };
+    let ls = LineSearchSettings::default();
+    let off = LineSearchSettings { reuse_factor: ReuseFactor::Off, ..Default::default() };
+    let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (mut solves, mut refreshes, mut kept_after_refresh) = (0, 0, 0);
+    let (mut formed_with, mut formed_without) = (0, 0);
+    for (i, shape) in shapes().into_iter().enumerate() {
+        for (s, size) in [1e-7, 3e-7, 1e-6, 1e-5].into_iter().enumerate() {
+            let mut p = synthetic_problem(900 + 100 * i as u64 + s as u64, shape);
+            let (mut ws, mut ws_plain, mut ws_off) =
+                (NewtonWorkspace::new(&p), NewtonWorkspace::new(&p), NewtonWorkspace::new(&p));
+            let mut y = DVector::zeros(p.dim());
+            let first = Newton::solve_in_place(&ls, &mut ws, &p, &mut y, &limits);
+            assert_eq!(first.outcome, Outcome::Converged, "{}", p.name());
+            // nothing is due after a cold solve (it formed H), nor ever without the kept factor
+            assert!(!Newton::refresh_in_place(&ls, &mut ws, &p, &y), "{}: a refresh after a cold solve", p.name());
+            let mut y_plain = y.clone();
+            Newton::solve_in_place(&ls, &mut ws_plain, &p, &mut y_plain.clone(), &limits);
+            Newton::solve_in_place(&off, &mut ws_off, &p, &mut y.clone(), &limits);
+            let mut refreshed = false;
+            for step in 1..=12 {
+                let fbar = p.particular() + p.internal_basis() * &y;
+                let fbar_plain = p.particular() + p.internal_basis() * &y_plain;
+                // even steps only: `drifted` flips a column on odd ones
+                p = drifted(&p, size, 2 * step, &mut uniform);
+                let y0 = p.warm_start_from(&fbar).expect("projection");
+                y.copy_from(&y0);
+                let r = Newton::solve_in_place(&ls, &mut ws, &p, &mut y, &limits);
+                assert_eq!(r.outcome, Outcome::Converged, "{} {r:?}", p.name());
+                solves += 1;
+                formed_with += usize::from(r.evaluations > 0);
+                if refreshed && r.evaluations == 0 {
+                    kept_after_refresh += 1;
+                }
+                let (fr, _) = solve_from(&floor, &p, &DVector::zeros(p.dim()));
+                let v = p.assess(&y).objective;
+                let vstar = fr.value.min(v);
+                let rounding = 1e-13 * v.abs().max(1.0);
+                assert!(
+                    v - vstar <= ls.tolerance * vstar.abs().max(1.0) + rounding,
+                    "{}: gap {:e}",
+                    p.name(),
+                    v - vstar
+                );
+                if r.evaluations == 0 {
+                    assert!(
+                        v - vstar <= 0.5 * r.lambda2 + rounding,
+                        "{}: gap {:e} above the certified",
+                        p.name(),
+                        v - vstar
+                    );
+                }
+                let answer = y.clone();
+                refreshed = Newton::refresh_in_place(&ls, &mut ws, &p, &y);
+                assert_eq!(y, answer, "{}: the refresh moved the answer", p.name());
+                if refreshed {
+                    assert_eq!(r.evaluations, 0, "{}: a refresh after a solve that formed H", p.name());
+                    refreshes += 1;
+                }
+                // the same chain without refreshes, and without the kept factor
+                y_plain = p.warm_start_from(&fbar_plain).expect("projection");
+                let rp = Newton::solve_in_place(&ls, &mut ws_plain, &p, &mut y_plain, &limits);
+                assert_eq!(rp.outcome, Outcome::Converged, "{} {rp:?}", p.name());
+                formed_without += usize::from(rp.evaluations > 0);
+                let vp = p.assess(&y_plain).objective;
+                assert!((v - vp).abs() <= 2.0 * ls.tolerance * vstar.abs().max(1.0) + rounding, "{}", p.name());
+                let mut yo = y0.clone();
+                Newton::solve_in_place(&off, &mut ws_off, &p, &mut yo, &limits);
+                assert!(
+                    !Newton::refresh_in_place(&off, &mut ws_off, &p, &yo),
+                    "{}: a refresh without the kept factor",
+                    p.name()
+                );
+            }
+        }
+    }
+    eprintln!(
+        "{refreshes} refreshes in {solves} solves, {kept_after_refresh} of the solves after them on the kept factor; \
+         H formed in {formed_with} solves with refreshes, {formed_without} without"
+    );
+    assert!(refreshes > 0, "no refresh in {solves} solves");
+    assert!(kept_after_refresh * 2 > refreshes, "{kept_after_refresh} of {refreshes} solves after a refresh kept it");
+    assert!(formed_with < formed_without, "H formed in {formed_with} solves with refreshes, {formed_without} without");
+}
+
 /// The flow keeps the paper's damped steps (no full-step stop at zeta < 1), and turning the
 /// stop off gives the loop of before: every iteration is followed by an evaluation of H.
 #[test]

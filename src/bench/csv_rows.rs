@@ -6,7 +6,7 @@ use serde::Serialize;
 use super::BenchRecord;
 
 /// The columns of `bench.csv`, in order.
-pub const CSV_COLUMNS: [&str; 17] = [
+pub const CSV_COLUMNS: [&str; 18] = [
     "set",
     "instance",
     "index",
@@ -21,6 +21,7 @@ pub const CSV_COLUMNS: [&str; 17] = [
     "iterations",
     "setup_seconds",
     "solve_seconds",
+    "after_seconds",
     "tolerance",
     "allocations",
     "passes",
@@ -50,6 +51,8 @@ struct CsvRow<'a> {
     setup_seconds: f64,
     #[serde(serialize_with = "sci")]
     solve_seconds: f64,
+    #[serde(serialize_with = "sci")]
+    after_seconds: f64,
     #[serde(serialize_with = "sci_or_empty")]
     tolerance: Option<f64>,
     allocations: Option<u64>,
@@ -73,6 +76,7 @@ impl<'a> From<&'a BenchRecord> for CsvRow<'a> {
             iterations: r.iterations,
             setup_seconds: r.setup_seconds,
             solve_seconds: r.solve_seconds,
+            after_seconds: r.after_seconds,
             tolerance: r.tolerance,
             allocations: r.allocations,
             passes: r.passes,
@@ -126,6 +130,7 @@ mod tests {
             iterations: 3,
             setup_seconds: 1e-6,
             solve_seconds: 2e-6,
+            after_seconds: 0.0,
             tolerance: None,
             allocations: Some(0),
             flops: None,
@@ -150,13 +155,14 @@ mod tests {
     fn csv_rows_keep_the_columns_and_number_forms() {
         let mut with_tolerance = record("s", "i");
         with_tolerance.tolerance = Some(1e-8);
+        with_tolerance.after_seconds = 3e-6;
         let text = records_csv(&[record("s", "i"), with_tolerance]);
         assert_eq!(
             text,
             format!(
                 "{}\n\
-                 s,i,0,2,4,newton-ls,optimal,1.5e0,0e0,0e0,2.5e-1,3,1e-6,2e-6,,0,\n\
-                 s,i,0,2,4,newton-ls,optimal,1.5e0,0e0,0e0,2.5e-1,3,1e-6,2e-6,1e-8,0,\n",
+                 s,i,0,2,4,newton-ls,optimal,1.5e0,0e0,0e0,2.5e-1,3,1e-6,2e-6,0e0,,0,\n\
+                 s,i,0,2,4,newton-ls,optimal,1.5e0,0e0,0e0,2.5e-1,3,1e-6,2e-6,3e-6,1e-8,0,\n",
                 CSV_COLUMNS.join(",")
             )
         );

@@ -107,6 +107,9 @@ pub struct BenchRecord {
     pub setup_seconds: f64,
     /// Solve seconds (median over repeats, [`Solution::solve_seconds`]).
     pub solve_seconds: f64,
+    /// Seconds of the work after the answer for the next solve (median over repeats,
+    /// [`Solution::after_seconds`]): not in the answer's latency, in the tick's work.
+    pub after_seconds: f64,
     /// Heap allocations inside the timed solve (the largest over repeats), for the solvers
     /// that count them (the Newton family); `null` otherwise.
     pub allocations: Option<u64>,
@@ -310,7 +313,7 @@ impl Worker {
     ) {
         let n = self.solvers.len();
         let repeat = config.repeat;
-        let mut times: Vec<Vec<(f64, f64)>> = vec![Vec::with_capacity(repeat); n];
+        let mut times: Vec<Vec<[f64; 3]>> = vec![Vec::with_capacity(repeat); n];
         let mut last: Vec<Option<Solution>> = vec![None; n];
         let mut allocations: Vec<Option<u64>> = vec![None; n];
         // each repeat from the state the previous instance left (`save_state`: a copy of the
@@ -327,7 +330,7 @@ impl Worker {
             (0..repeat).flat_map(|round| (0..n).map(move |k| (round, k))).collect()
         };
         for (round, k) in order {
-            if round > 0 && times[k][0].1 > REPEAT_BELOW_SECONDS {
+            if round > 0 && times[k][0][1] > REPEAT_BELOW_SECONDS {
                 continue;
             }
             let s = &mut self.solvers[k];
@@ -341,16 +344,15 @@ impl Worker {
                 (true, false) => Start::along(self.chains[k].last(), None, None),
             };
             let sol = self.harnesses[k].solve(s.as_mut(), p, start);
-            times[k].push((sol.setup_seconds, sol.solve_seconds));
+            times[k].push([sol.setup_seconds, sol.solve_seconds, sol.after_seconds]);
             allocations[k] = sol.allocations.map(|a| a.max(allocations[k].unwrap_or(0)));
             last[k] = Some(sol);
         }
         let first = out.len();
         for (k, sol) in last.into_iter().enumerate() {
             let sol = sol.expect("repeat >= 1");
-            let setup: Vec<f64> = times[k].iter().map(|t| t.0).collect();
-            let solve: Vec<f64> = times[k].iter().map(|t| t.1).collect();
-            let solve_seconds = median(&solve);
+            let column = |i: usize| -> Vec<f64> { times[k].iter().map(|t| t[i]).collect() };
+            let solve_seconds = median(&column(1));
             let newton = handforce_solvers::newton::NAMES.contains(&sol.solver.as_str());
             let flops = (newton && sol.iterations > 0 && solve_seconds > 0.0).then(|| {
                 let iteration_flops = handforce_solvers::newton::iteration_flops(p);
@@ -375,8 +377,9 @@ impl Worker {
                 max_violation: sol.max_violation,
                 min_margin: sol.min_margin,
                 iterations: sol.iterations,
-                setup_seconds: median(&setup),
+                setup_seconds: median(&column(0)),
                 solve_seconds,
+                after_seconds: median(&column(2)),
                 allocations: allocations[k],
                 flops,
                 passes: sol.passes,

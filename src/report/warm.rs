@@ -19,8 +19,11 @@ pub struct WarmRow {
     pub solver: String,
     /// Cold solve times (us) on the warm pass's instances, from the main bench run.
     pub cold_us: Vec<f64>,
-    /// Warm solve times (us).
+    /// Warm solve times (us): the answer's latency.
     pub warm_us: Vec<f64>,
+    /// The work after each warm answer that prepares the next tick (us,
+    /// `BenchRecord::after_seconds`; 0 on most ticks and for most solvers).
+    pub warm_after_us: Vec<f64>,
     /// Iterations, cold and warm.
     pub cold_iterations: Vec<f64>,
     /// Iterations of the warm solves.
@@ -38,6 +41,21 @@ impl WarmRow {
     /// 95th-percentile warm time (us).
     pub fn warm_p95_us(&self) -> f64 {
         percentile(&self.warm_us, 95.0)
+    }
+
+    /// 99th-percentile warm time (us).
+    pub fn warm_p99_us(&self) -> f64 {
+        percentile(&self.warm_us, 99.0)
+    }
+
+    /// A tick's whole work (us): the warm solve and the work after its answer.
+    pub fn warm_work_us(&self) -> Vec<f64> {
+        self.warm_us.iter().zip(&self.warm_after_us).map(|(s, a)| s + a).collect()
+    }
+
+    /// Ticks with work after the answer.
+    pub fn ticks_with_after(&self) -> usize {
+        self.warm_after_us.iter().filter(|&&a| a > 0.0).count()
     }
 
     /// At least one warm solve, and every one ended `optimal`.
@@ -70,6 +88,7 @@ pub fn warm_rows(records: &[BenchRecord], warm: &[BenchRecord], solvers: &[Strin
             WarmRow {
                 cold_us: cold.iter().map(|r| r.solve_seconds * 1e6).collect(),
                 warm_us: mine.iter().map(|r| r.solve_seconds * 1e6).collect(),
+                warm_after_us: mine.iter().map(|r| r.after_seconds * 1e6).collect(),
                 cold_iterations: cold.iter().map(|r| r.iterations as f64).collect(),
                 warm_iterations: mine.iter().map(|r| r.iterations as f64).collect(),
                 warm_optimal: mine.iter().filter(|r| r.status == handforce_problems::Status::Optimal).count(),

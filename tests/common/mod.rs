@@ -4,6 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use handforce_problems::{ForceSolver, InternalForceProblem, Run, RunLimits};
+use handforce_solvers::newton::NewtonLineSearch;
+use handforce_solvers::registry::{entry, Registered, SolverEntry};
+
 /// The cache of recorded sets of every test run of the binary (in the build's own
 /// temporary folder, never the user's cache).
 pub const CACHE_DIR: &str = concat!(env!("CARGO_TARGET_TMPDIR"), "/set-cache");
@@ -88,3 +92,36 @@ pub fn bench(sets: &str, limit: usize, solvers: &str) -> Command {
     c.args(["bench", "--sets", sets, "--limit", &limit.to_string(), "--repeat", "1", "--solvers", solvers]);
     c
 }
+
+/// A solver defined outside the crate: newton-ls under another name, behind a wrapper that
+/// forwards only the required methods (prepare, run, y): none of the trait's defaults is
+/// overridden, so it has no work after the answer and no saved state.
+#[derive(Default)]
+pub struct Copy(pub NewtonLineSearch);
+
+impl ForceSolver for Copy {
+    fn name(&self) -> &str {
+        "newton-ls-copy"
+    }
+    fn prepare(&mut self, problem: &InternalForceProblem, start: Option<&nalgebra::DVector<f64>>) {
+        self.0.prepare(problem, start);
+    }
+    fn run(&mut self, problem: &InternalForceProblem, limits: &RunLimits) -> Run {
+        self.0.run(problem, limits)
+    }
+    fn y(&self) -> &nalgebra::DVector<f64> {
+        self.0.y()
+    }
+}
+
+impl Registered for Copy {
+    const NAME: &'static str = "newton-ls-copy";
+    const DESCRIPTION: &'static str = "newton-ls under another name (a test)";
+    const EXACT: bool = true;
+    fn settings() -> Vec<(&'static str, String)> {
+        vec![("same as", "newton-ls".to_string())]
+    }
+}
+
+/// ... and its one table row.
+pub const COPY: SolverEntry = entry::<Copy>();

@@ -107,7 +107,13 @@ pub struct Solution {
     /// A control tick is therefore `setup_seconds + solve_seconds` (the projection, the
     /// preparation, the iterations), then the judging (untimed, allocating the solution).
     pub solve_seconds: f64,
-    /// Heap allocations inside [`ForceSolver::run`], when the binary counts allocations
+    /// Time of the work after the answer that prepares the next solve
+    /// ([`ForceSolver::prepare_next`]), seconds, timed by [`Harness::solve`]: 0 for solvers
+    /// without such work and for solves that needed none. It is not in the answer's latency
+    /// (`setup_seconds + solve_seconds`) but it is in the tick's work: a controller's tick
+    /// must leave room for it.
+    pub after_seconds: f64,
+    /// Heap allocations inside [`ForceSolver::run`] and [`ForceSolver::prepare_next`], when the binary counts allocations
     /// ([`crate::alloc_count`]) and the solver says its run is allocation-free
     /// ([`ForceSolver::counts_allocations`]); `None` otherwise.
     pub allocations: Option<u64>,
@@ -157,6 +163,7 @@ impl Solution {
             iterations,
             setup_seconds,
             solve_seconds,
+            after_seconds: 0.0,
             allocations: None,
             passes: None,
         }
@@ -415,6 +422,18 @@ pub trait ForceSolver {
     /// The answer of the last [`Self::run`] (length e).
     fn y(&self) -> &DVector<f64>;
 
+    /// Work after the answer of the last [`Self::run`] that prepares the next solve and
+    /// leaves this answer as it is: a control loop runs it once the command is out, so that
+    /// it is not in the answer's latency (the Newton solvers form the kept factor of H again
+    /// here when the last solve forgot a stale one: `Newton::refresh_in_place` in
+    /// `handforce-solvers`). [`Harness::solve`] runs it after the judging's inputs are taken
+    /// and times it as [`Solution::after_seconds`]. Returns whether it did any work. Bounded
+    /// (at most one solve's worth), allocation-free for solvers that count allocations.
+    /// Default: nothing.
+    fn prepare_next(&mut self, _problem: &InternalForceProblem) -> bool {
+        false
+    }
+
     /// Save what the solver carries from one solve to the next beyond the start it is given
     /// (the Newton solvers' kept factor of H), for [`Self::restore_state`]: a benchmark that
     /// repeats one tick saves before the repeats and restores before each, so that a repeat
@@ -470,7 +489,8 @@ fn predict<'a>(
 }
 
 /// The one place a solve is run and timed: prepare (with the warm-start projection, as
-/// setup), run (as solve, its allocations counted, under the limits), then the judging.
+/// setup), run (as solve, its allocations counted, under the limits), the work for the next
+/// solve (as after, its allocations counted too), then the judging.
 /// Keeps the projection's scratch, so a control loop that reuses it allocates nothing but
 /// the returned solution.
 #[derive(Debug, Clone)]
@@ -496,7 +516,8 @@ impl Harness {
     /// [`ForceSolver::prepare`] (with the projection of [`Start::Forces`], or the prediction
     /// and projection of [`Start::Predicted`]) is timed as
     /// `setup_seconds`, [`ForceSolver::run`] as `solve_seconds` with its allocations counted,
-    /// and the answer is judged by [`Solution::assess`].
+    /// [`ForceSolver::prepare_next`] as `after_seconds`, and the answer (taken before
+    /// `prepare_next`) is judged by [`Solution::assess`].
     pub fn solve<S: ForceSolver + ?Sized>(
         &mut self,
         solver: &mut S,
@@ -528,9 +549,14 @@ impl Harness {
         let t1 = Instant::now();
         let run = solver.run(problem, &limits);
         let solve = t1.elapsed().as_secs_f64();
-        let allocations = alloc_count::allocations() - before;
-        let mut sol =
-            Solution::assess(solver.name(), problem, run.outcome, solver.y().clone(), run.iterations, setup, solve);
+        let mut allocations = alloc_count::allocations() - before;
+        let y = solver.y().clone();
+        let before = alloc_count::allocations();
+        let t2 = Instant::now();
+        let after = if solver.prepare_next(problem) { t2.elapsed().as_secs_f64() } else { 0.0 };
+        allocations += alloc_count::allocations() - before;
+        let mut sol = Solution::assess(solver.name(), problem, run.outcome, y, run.iterations, setup, solve);
+        sol.after_seconds = after;
         sol.passes = run.passes;
         if solver.counts_allocations() && alloc_count::is_counting() {
             sol.allocations = Some(allocations);

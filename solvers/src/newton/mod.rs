@@ -38,7 +38,12 @@
 //! entering its estimate of the quadratic region (the argument: [`NewtonWorkspace`]'s
 //! `reused_factor_step`). Certified, the tick is one iteration with no evaluation of H
 //! (`NewtonInfo::evaluations` 0); otherwise the loop starts as before from the same y, and
-//! its first evaluation makes the kept factor fresh again. The cold start forgets it. `H_o`
+//! its first evaluation makes the kept factor fresh again. A solve certified on a factor
+//! grown stale ([`KEPT_FACTOR_REFRESH`]) forgets it, and the work after its answer
+//! ([`Newton::refresh_in_place`], [`ForceSolver::prepare_next`]: what a controller runs once
+//! the command is out, timed by the harness as `after_seconds`) forms H at that answer, so
+//! that the next tick again starts on a kept factor: the evaluation of H leaves the
+//! answer's latency for the time between ticks. The cold start forgets it. `H_o`
 //! is in the coordinates of the basis it was formed in: [`ReuseFactor::SameBasis`] uses it
 //! as it is when the basis moved by at most [`BASIS_DRIFT`] since (the recorded sets' bases
 //! are aligned along the motion: `Distribution::align_basis` in `handforce-problems`), and
@@ -237,6 +242,12 @@ impl<R: StepRule> NewtonSettings<R> {
         positive("tolerance", self.tolerance)?;
         at_least_one("max_iterations", self.max_iterations)?;
         self.rule.validate()
+    }
+
+    /// Whether a warm solve tries the kept factor: [`Self::reuse_factor`] on, with the
+    /// full-step stop and a rule that takes full steps (the certificate it runs).
+    pub fn keeps_factor(&self) -> bool {
+        self.reuse_factor != ReuseFactor::Off && self.full_step_stop && self.rule.takes_full_steps()
     }
 
     /// Every setting as `name = value` pairs, stopping test first.
@@ -479,8 +490,7 @@ impl<R: StepRule> Newton<R> {
         y: &mut DVector<f64>,
         limits: &RunLimits,
     ) -> NewtonInfo {
-        let reuse =
-            settings.reuse_factor != ReuseFactor::Off && settings.full_step_stop && settings.rule.takes_full_steps();
+        let reuse = settings.keeps_factor();
         let turn = settings.reuse_factor == ReuseFactor::ChangeOfBasis;
         if reuse && limits.iterations(settings.max_iterations) >= 1 && !limits.deadline.expired() {
             if let Some((p, chord_steps)) = ws.reused_factor_step(problem, y, settings.tolerance, turn) {
@@ -502,6 +512,23 @@ impl<R: StepRule> Newton<R> {
             }
         }
         info
+    }
+
+    /// After a solve on `ws` that ended at `y` on `problem`, the work that prepares the next
+    /// warm solve without touching this answer: when that solve was certified on a kept
+    /// factor grown stale and forgot it ([`KEPT_FACTOR_REFRESH`]), evaluate H at `y` and keep
+    /// its factor, so that the next warm solve tries a fresh one instead of beginning with
+    /// that evaluation. Returns whether H was evaluated (never without the kept factor of
+    /// [`NewtonSettings::reuse_factor`]). One evaluation of V, g and H and its factor;
+    /// allocates nothing. [`ForceSolver::prepare_next`] for the Newton solvers.
+    pub fn refresh_in_place(
+        settings: &NewtonSettings<R>,
+        ws: &mut NewtonWorkspace,
+        problem: &InternalForceProblem,
+        y: &DVector<f64>,
+    ) -> bool {
+        settings.keeps_factor()
+            && ws.refresh_kept_factor(problem, y, settings.reuse_factor == ReuseFactor::ChangeOfBasis)
     }
 
     /// The loop of [`Self::solve_in_place`], which may stop inside the continuation.
@@ -628,6 +655,14 @@ where
     fn restore_state(&mut self) {
         if self.saved.is_some() {
             self.workspace.clone_from(&self.saved);
+        }
+    }
+
+    /// [`Newton::refresh_in_place`] on the last answer.
+    fn prepare_next(&mut self, problem: &InternalForceProblem) -> bool {
+        match self.workspace.as_mut() {
+            Some(ws) if ws.fits(problem) => Self::refresh_in_place(&self.settings, ws, problem, &self.y),
+            _ => false,
         }
     }
 

@@ -22,13 +22,17 @@ pub(crate) const MAX_CONTRACTION: f64 = 0.25;
 pub(crate) const MAX_CHORD_STEPS: usize = 3;
 
 /// The contraction `q` above which a solve certified on the kept factor
-/// ([`NewtonSettings::reuse_factor`](super::NewtonSettings::reuse_factor)) forgets it: the
-/// next warm solve then forms H at once instead of first trying a factor that has grown too
-/// stale to certify without chord steps (each try that fails costs one to four evaluations
-/// of V and g). Measured with `examples/kept_factor.rs` (paper-ellipse, aligned bases,
-/// `ReuseFactor::SameBasis`, total over the motion): 0.02 / 0.04 / 0.1 / 0.25 gave 5.28 /
-/// 4.97 / 4.88 / 5.82 ms, against 6.8-7.0 ms forming H every tick.
-pub const KEPT_FACTOR_REFRESH: f64 = 0.04;
+/// ([`NewtonSettings::reuse_factor`](super::NewtonSettings::reuse_factor)) forgets it as
+/// stale: the work after the answer ([`Newton::refresh_in_place`](super::Newton::refresh_in_place)) then forms H
+/// at that answer, or, without that work, the next warm solve forms H at once, instead of
+/// first trying a factor too stale to certify (a try that fails costs one to four
+/// evaluations of V and g, and then H as well). The larger it is, the fewer refreshes and
+/// the more tries that fail: on the 1500 warm paper-ellipse ticks (`bench --warm --predict`,
+/// refreshes after the answer) 0.1 / 0.15 / 0.2 / 0.25 gave 349 / 236 / 144 / 0 refreshes
+/// and 2 / 4 / 28 / 147 solves slower than twice the median (the tries that failed); 0.04
+/// gave 804 refreshes. 0.1 leaves a factor 2.5 of growth in q per tick before a try fails
+/// (the certificate accepts q up to 0.25).
+pub const KEPT_FACTOR_REFRESH: f64 = 0.1;
 
 /// The largest move of the basis, `||E - E_o||_F / sqrt(e)` over the stacked rows (the root
 /// mean square of the columns' moves, estimated from the problems' sketches:
@@ -62,6 +66,10 @@ pub struct NewtonWorkspace {
     /// perhaps of another problem of this structure (the previous control tick's): the
     /// kept factor of [`Self::reused_factor_step`]. Cleared by the cold start.
     kept_factor: bool,
+    /// The last solve forgot the kept factor because it had grown stale (a certificate on it
+    /// with a contraction above [`KEPT_FACTOR_REFRESH`]): [`Self::refresh_kept_factor`] forms
+    /// a new one. Cleared by that refresh, by the cold start and by every evaluation of H.
+    refresh_due: bool,
     /// The [`InternalForceProblem::stacked_basis`] of the problem whose H `L` factors, once a
     /// solve has ended on it ([`Self::keep_basis`], for [`ReuseFactor::ChangeOfBasis`](super::ReuseFactor::ChangeOfBasis))
     kept_basis: Vec<f64>,
@@ -101,6 +109,7 @@ impl NewtonWorkspace {
             inv_diag: vec![0.0; e],
             shift: 0.0,
             kept_factor: false,
+            refresh_due: false,
             kept_basis: vec![0.0; problem.stacked_basis().len()],
             kept_sketch: vec![0.0; problem.basis_sketch().len()],
             kept_basis_current: false,
@@ -142,6 +151,7 @@ impl NewtonWorkspace {
     pub(crate) fn cold_start(&mut self, problem: &InternalForceProblem, y: &mut DVector<f64>, continuation: bool) {
         self.cost.set_continuation(None);
         self.kept_factor = false;
+        self.refresh_due = false;
         y.fill(0.0);
         if !problem.centre_start_into(&mut self.fbar, &mut self.p) {
             return;
@@ -209,6 +219,7 @@ impl NewtonWorkspace {
     /// 1e-2 max|H_ii| helps (at most 6 factorisations).
     pub(crate) fn newton_point(&mut self, problem: &InternalForceProblem, y: &DVector<f64>) -> Option<NewtonPoint> {
         self.kept_factor = false;
+        self.refresh_due = false;
         let value = problem.value_grad_hess(y, &mut self.cost, &mut self.g, &mut self.H);
         if !self.finite_at(value) {
             return None;
@@ -351,8 +362,32 @@ impl NewtonWorkspace {
         let (point, chords, q) = self.certify(problem, y, NewtonPoint { value, lambda2 }, tolerance, turn)?;
         if q > KEPT_FACTOR_REFRESH {
             self.kept_factor = false;
+            self.refresh_due = true;
         }
         Some((point, chords))
+    }
+
+    /// The kept factor made fresh after a solve, for the next one: when the last solve forgot
+    /// a stale kept factor ([`KEPT_FACTOR_REFRESH`]), evaluate V, g and H at its answer `y`
+    /// on `problem` (the one just solved), factor H and keep the factor with the problem's
+    /// basis ([`Self::keep_basis`]), as the loop does after an evaluation of H. Returns
+    /// whether H was evaluated. It changes nothing of the answer: it is the evaluation of H
+    /// that the next warm solve would otherwise begin with, moved to after this one's
+    /// answer (a control loop runs it once the command is out). The factor is then of the
+    /// last tick's H at its answer instead of the new tick's H at its start: one tick older,
+    /// which the next certificate measures like any mismatch. Cost: one
+    /// [`InternalForceProblem::value_grad_hess`] and its factorisation; allocates nothing.
+    pub(crate) fn refresh_kept_factor(&mut self, problem: &InternalForceProblem, y: &DVector<f64>, turn: bool) -> bool {
+        if !self.refresh_due || self.kept_factor || self.cost.continuation().is_some() {
+            return false;
+        }
+        // a failed evaluation or factorisation leaves no kept factor: the next solve forms H
+        if self.newton_point(problem, y).is_some() {
+            self.keep_basis(problem, turn);
+        } else {
+            self.kept_factor = false;
+        }
+        true
     }
 
     /// The full-step certificate: take the full Newton step `y+ = y + d` from the evaluation

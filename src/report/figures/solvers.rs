@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 
 use super::{figure, skip, slug, FigureSet};
-use crate::bench::{median, BenchRecord};
+use crate::bench::{median, percentile, BenchRecord};
 use crate::report::data::{ReportInputs, SizeAxis};
 use crate::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, HLine, Line, Palette, XyChart};
 use crate::report::profile::PerformanceProfile;
@@ -31,7 +31,11 @@ pub(super) fn warm_figure(
     let ticks = rows.iter().map(|r| r.warm_us.len()).max().unwrap_or(0);
     let c = BoxChart {
         title: format!("{T_WARM}, set {set}"),
-        categories: vec!["cold start (no start given)".into(), "warm start (predicted from the previous ticks)".into()],
+        categories: vec![
+            "cold start (no start given)".into(),
+            "warm start (predicted from the previous ticks)".into(),
+            "warm, with the work after the answer".into(),
+        ],
         x_label: format!("start of each solve, {ticks} consecutive ticks"),
         y: Axis::log10("solve time [us] (log scale)", inputs.options.time_floor_s * 1e6),
         groups: rows
@@ -39,7 +43,7 @@ pub(super) fn warm_figure(
             .map(|r| BoxGroup {
                 label: r.solver.clone(),
                 color: palette.color(&r.solver),
-                values: vec![r.cold_us.clone(), r.warm_us.clone()],
+                values: vec![r.cold_us.clone(), r.warm_us.clone(), r.warm_work_us()],
             })
             .collect(),
         hlines: vec![HLine {
@@ -53,15 +57,41 @@ pub(super) fn warm_figure(
         .iter()
         .map(|r| {
             format!(
-                "{} {} -> {} us ({} -> {} iterations)",
+                "{} {} -> {} us, 99th percentile {} us ({} -> {} iterations)",
                 r.solver,
                 fmt_num(median(&r.cold_us), Some(3)),
                 fmt_num(r.warm_median_us(), Some(3)),
+                fmt_num(r.warm_p99_us(), Some(3)),
                 fmt_num(median(&r.cold_iterations), Some(3)),
                 fmt_num(median(&r.warm_iterations), Some(3))
             )
         })
         .collect();
+    let after: Vec<String> = rows
+        .iter()
+        .filter(|r| r.ticks_with_after() > 0)
+        .map(|r| {
+            let work = r.warm_work_us();
+            format!(
+                "{} on {} of {} ticks (a tick's whole work: mean {} us, 99th percentile {} us)",
+                r.solver,
+                r.ticks_with_after(),
+                r.warm_us.len(),
+                fmt_num(work.iter().sum::<f64>() / work.len() as f64, Some(3)),
+                fmt_num(percentile(&work, 99.0), Some(3))
+            )
+        })
+        .collect();
+    let after = if after.is_empty() {
+        " No solver did work after its answers.".to_string()
+    } else {
+        format!(
+            " Work after the answer (the third box: what prepares the next tick, run once the command is out, \
+             so not in the answer's latency but in the tick's budget; the Newton solvers' evaluation of H for \
+             their kept factor): {}.",
+            after.join(", ")
+        )
+    };
     let within: Vec<String> = rows
         .iter()
         .filter(|r| r.fits_budget())
@@ -84,7 +114,7 @@ pub(super) fn warm_figure(
          solver's own cold start, the bench above; the Newton solvers' is the middle of the \
          limits) and warm (from the prediction 3 f[k-1] - 3 f[k-2] + f[k-3] of the same solver's \
          forces at the three previous ticks, 2 f[k-1] - f[k-2] at the third, the previous tick's alone at the second, projected on this tick's basis E), microseconds on a log axis (boxes as in the iterations plot). Medians cold -> \
-         warm: {}.{budget}",
+         warm: {}.{after}{budget}",
         per.join(", ")
     );
     out.figures.push(figure("fig_warm_start.svg", Section::Solvers, &c.title, caption, svg));

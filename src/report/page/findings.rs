@@ -231,13 +231,25 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
             let fit: Vec<&str> = rows.iter().filter(|r| r.fits_budget()).map(|r| r.solver.as_str()).collect();
             out.push(format!(
                 "Warm-started from tick to tick on the first {} ticks of {set}, as a controller would run it, \
-                 {} is fastest among the solvers optimal on every tick: median {} us, 95th percentile {} us \
-                 ({} us cold). Within a 1 kHz period ({} us) at the 95th percentile: {}.",
+                 {} is fastest among the solvers optimal on every tick: median {} us, 95th percentile {} us, \
+                 99th {} us ({} us cold){}. Within a 1 kHz period ({} us) at the 95th percentile: {}.",
                 b.warm_us.len(),
                 b.solver,
                 fmt_num(b.warm_median_us(), Some(3)),
                 fmt_num(b.warm_p95_us(), Some(3)),
+                fmt_num(b.warm_p99_us(), Some(3)),
                 fmt_num(crate::bench::median(&b.cold_us), Some(3)),
+                match b.ticks_with_after() {
+                    0 => String::new(),
+                    n => {
+                        let work = b.warm_work_us();
+                        format!(
+                            "; with the work after {n} of its answers that prepares the next tick, a tick's whole \
+                             work averages {} us",
+                            fmt_num(work.iter().sum::<f64>() / work.len() as f64, Some(3))
+                        )
+                    }
+                },
                 fmt_num(CONTROL_BUDGET_US, Some(3)),
                 if fit.is_empty() { "none".to_string() } else { fit.join(", ") }
             ));
@@ -525,6 +537,7 @@ mod tests {
             iterations: 3,
             setup_seconds: 1e-6,
             solve_seconds: 2e-6,
+            after_seconds: 0.0,
             tolerance: None,
             allocations: None,
             flops: Some(FlopRate { iteration_flops: 1000.0, gflops, peak_gflops: 8.0 }),
