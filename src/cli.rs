@@ -175,6 +175,12 @@ enum Command {
         /// An answers file of an outside solver (JSON lines, see `score`); repeatable.
         #[arg(long)]
         external: Vec<PathBuf>,
+        /// An answers file of outside solvers cold (`S`) and hot-started from the previous
+        /// tick (`S-hot`) on the same consecutive ticks of the motion, as
+        /// `benches/outside/hot_start.py` writes it; judged like `--external` and drawn
+        /// against the warm pass; repeatable.
+        #[arg(long)]
+        hot_start: Vec<PathBuf>,
         #[command(flatten)]
         limits: LimitArgs,
     },
@@ -516,7 +522,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 path.display()
             );
         }
-        Command::Report { out: dir, sets: names, solvers, repeat, limit, max_per_set, external, limits } => {
+        Command::Report { out: dir, sets: names, solvers, repeat, limit, max_per_set, external, hot_start, limits } => {
             let solvers = registry.resolve(&solvers)?;
             let names = set_names(names);
             select::resolve(&names)?;
@@ -529,6 +535,7 @@ fn dispatch(cmd: Command, registry: &Registry) -> Result<(), Error> {
                 limit,
                 max_per_set,
                 external,
+                hot_start,
                 limits: limits.into(),
             };
             let index = crate::job::run_report(&job, registry, &mut Bar::default())?;

@@ -42,6 +42,9 @@ pub struct ReportJob {
     pub max_per_set: usize,
     /// Answers files of outside solvers ([`crate::score`]).
     pub external: Vec<PathBuf>,
+    /// Answers files of outside solvers cold and hot-started along the motion
+    /// ([`ReportInputs::hot_records`]), judged like `external`.
+    pub hot_start: Vec<PathBuf>,
     /// The limits of every solve.
     pub limits: SolveLimits,
 }
@@ -228,6 +231,11 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         eprintln!("handforce: warning: {note}");
     }
     records.extend(outside);
+    let hot_answers = score::read_answer_files(&job.hot_start)?;
+    let (hot_records, hot_notes, _) = score::external_records(&hot_answers, &targets, registry)?;
+    for note in &hot_notes {
+        eprintln!("handforce: warning: {note}");
+    }
     let mut outside_solvers = Vec::new();
     for path in &job.external {
         outside_solvers.extend(crate::overview::read_manifest(path)?);
@@ -342,6 +350,7 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
         trajectory,
         solver_margins,
         warm_records,
+        hot_records,
         throughput,
         precision_records,
         solvers: registry.entries().to_vec(),

@@ -204,13 +204,16 @@ fn export_conic_formats_one_file_per_instance() {
 }
 
 /// The main job on a small configuration: index.html and index.md reference at least 8 SVG
-/// plots, every one of which exists (the trajectory figures come from the default run).
+/// plots, every one of which exists (the trajectory figures come from the default run); with
+/// the committed hot-start answers (`--hot-start`), DAQP along the motion is drawn against the
+/// warm pass on the ticks both solved.
 #[test]
 fn report_on_a_small_configuration_writes_every_plot_the_index_references() {
     let dir = tmpdir("report");
+    let hot = concat!(env!("CARGO_MANIFEST_DIR"), "/reports/daqp-hot-start.jsonl");
     let o = bin()
         .args(["report", "--sets", "sphere3,finger,paper-ellipse", "--limit", "6", "--repeat", "1"])
-        .args(["--solvers", "newton-ls,newton-tr,clarabel-socp", "--out"])
+        .args(["--solvers", "newton-ls,newton-tr,clarabel-socp", "--hot-start", hot, "--out"])
         .arg(&dir)
         .output()
         .unwrap();
@@ -229,8 +232,17 @@ fn report_on_a_small_configuration_writes_every_plot_the_index_references() {
         let text = std::fs::read_to_string(dir.join(s)).unwrap();
         assert!(text.starts_with("<svg") || text.starts_with("<?xml"), "{s}");
     }
+    // DAQP cold and hot on the 6 ticks of the run, every answer judged optimal
+    assert!(md.contains("Against the QP route along the motion"), "{md}");
+    assert!(md.contains("(6 of 6 answers judged optimal;"), "{md}");
     // the paper's trajectory figures are there
-    for f in ["fig_trajectory_plane.svg", "fig_tensions.svg", "fig_contact_margins.svg", "fig_snapshots.svg"] {
+    for f in [
+        "fig_hot_start.svg",
+        "fig_trajectory_plane.svg",
+        "fig_tensions.svg",
+        "fig_contact_margins.svg",
+        "fig_snapshots.svg",
+    ] {
         assert!(svgs.iter().any(|s| s == f), "{f} missing from {svgs:?}");
     }
 }

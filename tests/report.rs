@@ -195,6 +195,7 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         solver_margins: solver_margins_from_records(&records, "paper-ellipse", Some(&times)),
         records,
         warm_records: warm_records(),
+        hot_records: Vec::new(),
         trajectory,
         throughput: ["newton-ls", "newton-tr"]
             .iter()
@@ -806,4 +807,54 @@ fn the_opening_has_no_sentence_repeated_per_set() {
     let details = md_section(&md, "## Summary");
     assert!(details.contains("| clarabel-socp | sphere3 | 2.5 | 3 | 14 |"), "{details}");
     assert!(details.contains("| clarabel-socp | paper-ellipse | 2.5 | 3 | 16 |"), "{details}");
+}
+
+/// The QP route along the motion (`ReportInputs::hot_records`, a hot-start file's answers):
+/// each outside solver `S` cold and `S-hot` hot-started, paired, drawn against the warm pass
+/// on the ticks both solved, with the judge's optimal counts; the opening paragraph gives the
+/// fastest warm solver's ratio to the hot-started median. Without the file the figure is
+/// listed as not drawn.
+#[test]
+fn hot_start_figure_pairs_the_outside_solver_with_the_warm_pass() {
+    let mut inp = inputs(true);
+    for i in 0..7 {
+        let st = if i == 4 { "violated" } else { "optimal" };
+        inp.hot_records.push(rec("paper-ellipse", i, 12, "daqp (outside)", st, 5.0, 6.0, 4));
+        inp.hot_records.push(rec(
+            "paper-ellipse",
+            i,
+            12,
+            "daqp-hot (outside)",
+            "optimal",
+            1.0 + 0.1 * i as f64,
+            6.0,
+            1,
+        ));
+    }
+    let dir = tmpdir("report-hot");
+    let files = write_report(&dir, &inp).unwrap();
+    let f = caption(&files, "fig_hot_start.svg");
+    // daqp: cold 5 us on every tick, one answer violated; hot 1.0 .. 1.6 us (median 1.3, the
+    // nearest-rank 99th percentile 1.6); newton-ls warm on ticks 0..6: 3.0 .. 3.6 (median 3.3)
+    assert!(
+        f.contains("daqp (outside) cold 5 us (6 of 7 judged optimal), hot-started 1.3 us, 99th percentile 1.6 us (7 of 7 optimal)"),
+        "{f}"
+    );
+    assert!(
+        f.contains("newton-ls warm 3.3 us, 99th percentile 3.6 us, on 7 ticks, 2.54x daqp (outside)'s hot median"),
+        "{f}"
+    );
+    // clarabel-socp failed a warm tick: not drawn against the outside solver
+    assert!(!f.contains("clarabel-socp warm"), "{f}");
+    let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    assert!(
+        md.contains("daqp (outside) hot-started 1.3 us (7 of 7 answers judged optimal; 5 us cold), newton-ls warm 3.3 us: 2.54x on the same 7 ticks"),
+        "{md}"
+    );
+    let svg = std::fs::read_to_string(dir.join("fig_hot_start.svg")).unwrap();
+    assert!(svg_texts(&svg).iter().any(|t| t == "daqp (outside)"), "the outside solver in the legend");
+    // without a hot-start file
+    let files = write_report(&tmpdir("report-no-hot"), &inputs(true)).unwrap();
+    assert!(files.figures.iter().all(|f| f.file != "fig_hot_start.svg"));
+    assert!(files.skipped.iter().any(|s| s.reason.contains("hot-start")), "{:?}", files.skipped);
 }

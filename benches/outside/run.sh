@@ -92,5 +92,6 @@ fi
 "$VENV/bin/python" "$HERE/harness.py" --instances "$DIR/instances" --out reports/outside-answers.jsonl --repeat 3
 echo "outside: harness done after $((SECONDS - t0)) s"
 hot_start 300 reports/daqp-hot-start.jsonl 5
-cargo run --release --quiet --features osqp -- report --external reports/outside-answers.jsonl --out reports
+cargo run --release --quiet --features osqp -- report --external reports/outside-answers.jsonl \
+    --hot-start reports/daqp-hot-start.jsonl --out reports
 echo "outside: report written to reports/ in $((SECONDS - t0)) s"

@@ -32,6 +32,12 @@ pub struct ReportInputs {
     /// controller pays per tick, compared with `records` on the same instances
     /// ([`crate::report::warm`]). Empty skips that figure.
     pub warm_records: Vec<BenchRecord>,
+    /// Answers of outside solvers along the motion, each cold and hot-started from the
+    /// previous tick on the same consecutive ticks (`benches/outside/hot_start.py`: `daqp`
+    /// and `daqp-hot`), judged by [`crate::score`] like every outside answer, with the
+    /// outside solver's own clock ([`crate::report::warm::hot_rows`]). Empty skips that
+    /// figure.
+    pub hot_records: Vec<BenchRecord>,
     /// A work-precision sweep ([`crate::bench::tolerance_sweep`]): the same instances solved
     /// at several tolerances, records tagged with `tolerance`. Empty skips those figures.
     pub precision_records: Vec<BenchRecord>,

@@ -98,3 +98,66 @@ pub fn warm_rows(records: &[BenchRecord], warm: &[BenchRecord], solvers: &[Strin
         .collect();
     Some((set, rows))
 }
+
+/// The suffix that marks a hot-started outside solver in a hot-start answers file
+/// (`benches/outside/hot_start.py`): `daqp-hot` is DAQP started from the previous tick's
+/// active set, `daqp` the same solver cold on the same ticks.
+pub const HOT_SUFFIX: &str = "-hot";
+
+/// One outside solver along the motion ([`ReportInputs::hot_records`](crate::report::ReportInputs::hot_records)):
+/// its cold and hot-started solves on the same consecutive ticks, by its own clock, with the
+/// judge's statuses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HotRow {
+    /// The cold solver's record name, e.g. `daqp (outside)`.
+    pub solver: String,
+    /// Set of the ticks.
+    pub set: String,
+    /// Instances of the hot-started answers, in their order.
+    pub instances: Vec<String>,
+    /// Cold solve times (us).
+    pub cold_us: Vec<f64>,
+    /// Hot-started solve times (us).
+    pub hot_us: Vec<f64>,
+    /// Cold and hot-started answers the judge found optimal.
+    pub cold_optimal: usize,
+    /// See `cold_optimal`.
+    pub hot_optimal: usize,
+}
+
+/// The pairs of a hot-start file's records: every solver `S-hot (outside)` with `S
+/// (outside)`, in the order of first appearance; a hot solver without its cold partner
+/// gets an empty cold side.
+pub fn hot_rows(hot: &[BenchRecord]) -> Vec<HotRow> {
+    let outside = crate::score::OUTSIDE;
+    let names: IndexSet<&str> = hot.iter().map(|r| r.solver.as_str()).collect();
+    names
+        .into_iter()
+        .filter_map(|name| {
+            let base = name.strip_suffix(outside)?.strip_suffix(HOT_SUFFIX)?;
+            let cold_name = format!("{base}{outside}");
+            let of = |n: &str| hot.iter().filter(|r| r.solver == n).collect::<Vec<_>>();
+            let (hot_recs, cold) = (of(name), of(&cold_name));
+            let optimal =
+                |v: &[&BenchRecord]| v.iter().filter(|r| r.status == handforce_problems::Status::Optimal).count();
+            Some(HotRow {
+                set: hot_recs.first().map(|r| r.set.clone()).unwrap_or_default(),
+                instances: hot_recs.iter().map(|r| r.instance.clone()).collect(),
+                cold_us: cold.iter().map(|r| r.solve_seconds * 1e6).collect(),
+                hot_us: hot_recs.iter().map(|r| r.solve_seconds * 1e6).collect(),
+                cold_optimal: optimal(&cold),
+                hot_optimal: optimal(&hot_recs),
+                solver: cold_name,
+            })
+        })
+        .collect()
+}
+
+/// The solve times (us) of `solver`'s records on the given instances, in the records' order.
+pub fn times_on(records: &[BenchRecord], solver: &str, instances: &IndexSet<&str>) -> Vec<f64> {
+    records
+        .iter()
+        .filter(|r| r.solver == solver && instances.contains(r.instance.as_str()))
+        .map(|r| r.solve_seconds * 1e6)
+        .collect()
+}

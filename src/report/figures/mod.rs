@@ -14,7 +14,7 @@ use budget::budget_figure;
 use dynamic::dynamic_figures;
 use feasibility::feasibility_figures;
 use precision::precision_figures;
-use solvers::{solver_figures, warm_figure};
+use solvers::{hot_start_figure, solver_figures, warm_figure};
 use throughput::throughput_figure;
 use trajectory::trajectory_figures;
 
@@ -86,6 +86,7 @@ pub(crate) fn build(inputs: &ReportInputs) -> Result<FigureSet, ReportError> {
     trajectory_figures(inputs.trajectory.as_ref(), size, &mut out)?;
     solver_figures(inputs, &solvers, &sets, &palette, size, &mut out)?;
     warm_figure(inputs, &solvers, &palette, size, &mut out)?;
+    hot_start_figure(inputs, &solvers, &palette, size, &mut out)?;
     throughput_figure(inputs, &palette, size, &mut out)?;
     precision_figures(inputs, &palette, size, &mut out)?;
     feasibility_figures(inputs, &palette, size, &mut out)?;

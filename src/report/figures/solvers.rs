@@ -9,10 +9,11 @@ use crate::report::data::{ReportInputs, SizeAxis};
 use crate::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, HLine, Line, Palette, XyChart};
 use crate::report::profile::PerformanceProfile;
 use crate::report::stats::ecdf;
-use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
+use crate::report::warm::{hot_rows, times_on, warm_rows, CONTROL_BUDGET_US};
 use crate::report::{ReportError, Section};
 use crate::sets::scale::is_scale_set;
 use handforce_problems::number::fmt_num;
+use indexmap::IndexSet;
 
 pub(super) const T_WARM: &str = "Cold and warm starts along the trajectory";
 
@@ -118,6 +119,108 @@ pub(super) fn warm_figure(
         per.join(", ")
     );
     out.figures.push(figure("fig_warm_start.svg", Section::Solvers, &c.title, caption, svg));
+    Ok(())
+}
+
+pub(super) const T_HOT: &str = "Warm against a hot-started outside QP solver along the trajectory";
+
+/// The warm pass's solvers optimal on every tick against the outside solvers of a hot-start
+/// file ([`ReportInputs::hot_records`]), cold and from the previous tick, on the ticks both
+/// solved; each outside solver by its own clock.
+pub(super) fn hot_start_figure(
+    inputs: &ReportInputs,
+    solvers: &[String],
+    palette: &Palette,
+    size: (u32, u32),
+    out: &mut FigureSet,
+) -> Result<(), ReportError> {
+    let hot = hot_rows(&inputs.hot_records);
+    let Some(first) = hot.first() else {
+        out.skipped.push(skip(Section::Solvers, T_HOT, "no hot-start answers (benches/outside/run.sh writes them)"));
+        return Ok(());
+    };
+    let ticks: IndexSet<&str> = first.instances.iter().map(|s| s.as_str()).collect();
+    let mine: Vec<(String, Vec<f64>, Vec<f64>)> = warm_rows(&inputs.records, &inputs.warm_records, solvers)
+        .map(|(_, rows)| rows)
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|r| r.all_optimal())
+        .map(|r| {
+            let warm = times_on(&inputs.warm_records, &r.solver, &ticks);
+            (r.solver.clone(), times_on(&inputs.records, &r.solver, &ticks), warm)
+        })
+        .filter(|(_, _, warm)| !warm.is_empty())
+        .collect();
+    let mut groups: Vec<BoxGroup> = hot
+        .iter()
+        .map(|h| BoxGroup {
+            label: h.solver.clone(),
+            color: palette.color(&h.solver),
+            values: vec![h.cold_us.clone(), h.hot_us.clone()],
+        })
+        .collect();
+    groups.extend(mine.iter().map(|(s, cold, warm)| BoxGroup {
+        label: s.clone(),
+        color: palette.color(s),
+        values: vec![cold.clone(), warm.clone()],
+    }));
+    let c = BoxChart {
+        title: format!("{T_HOT}, set {}", first.set),
+        categories: vec!["cold (no start)".into(), "from the previous tick (warm, hot-started)".into()],
+        x_label: format!("start of each solve, the first {} consecutive ticks", ticks.len()),
+        y: Axis::log10("solve time [us] (log scale)", inputs.options.time_floor_s * 1e6),
+        groups,
+        hlines: Vec::new(),
+    };
+    let (svg, _) = render_boxes(&c, size, "hot starts")?;
+    let us = |v: &[f64]| fmt_num(median(v), Some(3));
+    let outside: Vec<String> = hot
+        .iter()
+        .map(|h| {
+            format!(
+                "{} cold {} us ({} of {} judged optimal), hot-started {} us, 99th percentile {} us ({} of {} optimal)",
+                h.solver,
+                us(&h.cold_us),
+                h.cold_optimal,
+                h.cold_us.len(),
+                us(&h.hot_us),
+                fmt_num(percentile(&h.hot_us, 99.0), Some(3)),
+                h.hot_optimal,
+                h.hot_us.len()
+            )
+        })
+        .collect();
+    let ours: Vec<String> = mine
+        .iter()
+        .map(|(s, cold, warm)| {
+            let ratio = match hot.first() {
+                Some(h) if !h.hot_us.is_empty() && median(&h.hot_us) > 0.0 => {
+                    format!(", {}x {}'s hot median", fmt_num(median(warm) / median(&h.hot_us), Some(3)), h.solver)
+                }
+                _ => String::new(),
+            };
+            format!(
+                "{s} warm {} us, 99th percentile {} us, on {} ticks{ratio} (cold {} us on the {} of them the bench \
+                 above solved)",
+                us(warm),
+                fmt_num(percentile(warm, 99.0), Some(3)),
+                warm.len(),
+                us(cold),
+                cold.len()
+            )
+        })
+        .collect();
+    let caption = format!(
+        "Solve time per tick from the previous tick's answer, against outside solvers started cold and hot \
+         (from the previous tick's active set) on the same ticks, microseconds on a log axis (boxes as in the \
+         iterations plot). The outside solvers' answers come from another process (benches/outside/hot_start.py, \
+         on this machine), timed by each solver's own clock without its setup (building its data each tick), and \
+         judged by the same evaluator as every answer; they solve the QP with inscribed friction pyramids, whose \
+         answers hold every limit but cost more V. Medians: {}. The warm pass of this run on the same ticks: {}.",
+        outside.join("; "),
+        if ours.is_empty() { "none optimal on every tick".to_string() } else { ours.join("; ") }
+    );
+    out.figures.push(figure("fig_hot_start.svg", Section::Solvers, &c.title, caption, svg));
     Ok(())
 }
 

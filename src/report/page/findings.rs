@@ -256,6 +256,7 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
         }
     }
 
+    out.extend(hot_start(inputs, &solvers));
     out.extend(flop_rate(records));
 
     // the motion
@@ -313,6 +314,45 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
         out.push(s);
     }
     out
+}
+
+/// The warm pass's fastest solver optimal on every tick against each hot-started outside
+/// solver ([`ReportInputs::hot_records`]) on the ticks both solved; `None` without either.
+fn hot_start(inputs: &ReportInputs, solvers: &[String]) -> Option<String> {
+    let hot = crate::report::warm::hot_rows(&inputs.hot_records);
+    let (_, rows) = warm_rows(&inputs.records, &inputs.warm_records, solvers)?;
+    let best =
+        rows.iter().filter(|r| r.all_optimal()).min_by(|a, b| a.warm_median_us().total_cmp(&b.warm_median_us()))?;
+    let parts: Vec<String> = hot
+        .iter()
+        .filter_map(|h| {
+            let ticks: indexmap::IndexSet<&str> = h.instances.iter().map(|s| s.as_str()).collect();
+            let warm = crate::report::warm::times_on(&inputs.warm_records, &best.solver, &ticks);
+            let (mine, theirs) = (crate::bench::median(&warm), crate::bench::median(&h.hot_us));
+            (!warm.is_empty() && theirs > 0.0).then(|| {
+                format!(
+                    "{} hot-started {} us ({} of {} answers judged optimal; {} us cold), {} warm {} us: {}x on the \
+                     same {} ticks",
+                    h.solver,
+                    fmt_num(theirs, Some(3)),
+                    h.hot_optimal,
+                    h.hot_us.len(),
+                    fmt_num(crate::bench::median(&h.cold_us), Some(3)),
+                    best.solver,
+                    fmt_num(mine, Some(3)),
+                    fmt_num(mine / theirs, Some(3)),
+                    warm.len()
+                )
+            })
+        })
+        .collect();
+    (!parts.is_empty()).then(|| {
+        format!(
+            "Against the QP route along the motion (medians; the outside solver by its own clock in another process, \
+             without its setup; fig_hot_start.svg): {}.",
+            parts.join("; ")
+        )
+    })
 }
 
 /// The achieved GFLOP/s per Newton iteration (median over the instances of a set) against the
