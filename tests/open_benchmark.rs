@@ -286,3 +286,31 @@ fn an_exported_instance_solved_outside_comes_back_scored() {
     ]);
     assert!(std::fs::read_to_string(report.join("index.html")).unwrap().contains("clarabel-file (outside)"));
 }
+
+/// The committed answers of outside solvers (`reports/outside-answers.jsonl`, and
+/// `reports/daqp-hot-start.jsonl` along the motion) are for the instances this build
+/// records: `score` finds every answer's instance at the version it was exported at (its
+/// digest), and judges every hot-start answer optimal, as `hot_start.py --check` did when
+/// they were written. The recorder drives the plant with newton-ls, so a change to its answers
+/// in their last bits changes the recorded ticks after it; this test says so instead of the
+/// report's warning alone.
+#[test]
+fn the_committed_outside_answers_are_for_this_builds_instances() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let hot = format!("{root}/reports/daqp-hot-start.jsonl");
+    let rows = json_lines(&run_ok(&["score", &hot, "--sets", "paper-ellipse", "--json"]));
+    assert_eq!(rows.len(), 600);
+    for r in &rows {
+        assert_eq!(r["status"], "optimal", "{r}");
+    }
+    let outside = format!("{root}/reports/outside-answers.jsonl");
+    let sets = "sphere3,finger,paper-ellipse,scale-f2,scale-f3,scale-f4,scale-f6,scale-f8,scale-f10";
+    let o = bin().args(["score", &outside, "--sets", sets, "--json"]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let rows = json_lines(&text);
+    assert!(rows.len() >= 1000, "{} rows; {}", rows.len(), stderr(&o));
+    for r in &rows {
+        let reason = r["error"].as_str().unwrap_or("");
+        assert!(!reason.contains("another version"), "{r}");
+    }
+}
