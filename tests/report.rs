@@ -107,6 +107,18 @@ fn warm_records() -> Vec<BenchRecord> {
     r
 }
 
+/// A hot-start file's answers on the first 7 paper-ellipse ticks: daqp cold 5 us on every
+/// tick (one answer violated), daqp-hot 1.0 .. 1.6 us.
+fn hot_records() -> Vec<BenchRecord> {
+    let mut r = Vec::new();
+    for i in 0..7 {
+        let st = if i == 4 { "violated" } else { "optimal" };
+        r.push(rec("paper-ellipse", i, 12, "daqp (outside)", st, 5.0, 6.0, 4));
+        r.push(rec("paper-ellipse", i, 12, "daqp-hot (outside)", "optimal", 1.0 + 0.1 * i as f64, 6.0, 1));
+    }
+    r
+}
+
 /// The tendons of the synthetic motion, (finger, name): two fingers that differ.
 const TENDONS: [(&str, &str); 5] =
     [("left", "close"), ("left", "open"), ("right", "close"), ("right", "open"), ("right", "twist")];
@@ -195,7 +207,7 @@ fn inputs(with_trajectory: bool) -> ReportInputs {
         solver_margins: solver_margins_from_records(&records, "paper-ellipse", Some(&times)),
         records,
         warm_records: warm_records(),
-        hot_records: Vec::new(),
+        hot_records: hot_records(),
         trajectory,
         throughput: ["newton-ls", "newton-tr"]
             .iter()
@@ -816,21 +828,8 @@ fn the_opening_has_no_sentence_repeated_per_set() {
 /// listed as not drawn.
 #[test]
 fn hot_start_figure_pairs_the_outside_solver_with_the_warm_pass() {
-    let mut inp = inputs(true);
-    for i in 0..7 {
-        let st = if i == 4 { "violated" } else { "optimal" };
-        inp.hot_records.push(rec("paper-ellipse", i, 12, "daqp (outside)", st, 5.0, 6.0, 4));
-        inp.hot_records.push(rec(
-            "paper-ellipse",
-            i,
-            12,
-            "daqp-hot (outside)",
-            "optimal",
-            1.0 + 0.1 * i as f64,
-            6.0,
-            1,
-        ));
-    }
+    let inp = inputs(true);
+    assert_eq!(inp.hot_records.len(), 14, "the answers of `hot_records`");
     let dir = tmpdir("report-hot");
     let files = write_report(&dir, &inp).unwrap();
     let f = caption(&files, "fig_hot_start.svg");
@@ -854,7 +853,9 @@ fn hot_start_figure_pairs_the_outside_solver_with_the_warm_pass() {
     let svg = std::fs::read_to_string(dir.join("fig_hot_start.svg")).unwrap();
     assert!(svg_texts(&svg).iter().any(|t| t == "daqp (outside)"), "the outside solver in the legend");
     // without a hot-start file
-    let files = write_report(&tmpdir("report-no-hot"), &inputs(true)).unwrap();
+    let mut inp = inputs(true);
+    inp.hot_records.clear();
+    let files = write_report(&tmpdir("report-no-hot"), &inp).unwrap();
     assert!(files.figures.iter().all(|f| f.file != "fig_hot_start.svg"));
     assert!(files.skipped.iter().any(|s| s.reason.contains("hot-start")), "{:?}", files.skipped);
 }
