@@ -112,6 +112,8 @@ fn trajectory_of(target: &TargetSet) -> Result<Option<(String, TrajectoryData)>,
 pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progress) -> Result<PathBuf, Error> {
     let targets = select::resolve_limited(&job.sets, job.limit)?;
     let answers = score::read_answer_files(&job.external)?;
+    // (read before the bench runs: a malformed file fails at once, not minutes later)
+    let hot_answers = score::read_answer_files(&job.hot_start)?;
     let config =
         BenchConfig { solvers: job.solvers.clone(), repeat: job.repeat, limits: job.limits, ..Default::default() };
     let mut records: Vec<BenchRecord> = Vec::new();
@@ -227,13 +229,9 @@ pub fn run_report(job: &ReportJob, registry: &Registry, progress: &mut dyn Progr
     let sweep = BenchConfig { repeat: 1, ..config.clone() };
     let precision_records = bench::tolerance_sweep(&firsts, &sweep, &bench::SWEEP_TOLERANCES, registry, progress)?;
     let (outside, outside_notes, scored) = score::external_records(&answers, &targets, registry)?;
-    for note in &outside_notes {
-        eprintln!("handforce: warning: {note}");
-    }
     records.extend(outside);
-    let hot_answers = score::read_answer_files(&job.hot_start)?;
     let (hot_records, hot_notes, _) = score::external_records(&hot_answers, &targets, registry)?;
-    for note in &hot_notes {
+    for note in outside_notes.iter().chain(&hot_notes) {
         eprintln!("handforce: warning: {note}");
     }
     let mut outside_solvers = Vec::new();

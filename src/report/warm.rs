@@ -53,6 +53,12 @@ impl WarmRow {
         self.warm_us.iter().zip(&self.warm_after_us).map(|(s, a)| s + a).collect()
     }
 
+    /// The mean of a tick's whole work ([`Self::warm_work_us`], us).
+    pub fn warm_work_mean_us(&self) -> f64 {
+        let work = self.warm_work_us();
+        work.iter().sum::<f64>() / work.len() as f64
+    }
+
     /// Ticks with work after the answer.
     pub fn ticks_with_after(&self) -> usize {
         self.warm_after_us.iter().filter(|&&a| a > 0.0).count()
@@ -114,7 +120,7 @@ pub struct HotRow {
     /// Set of the ticks.
     pub set: String,
     /// Instances of the hot-started answers, in their order.
-    pub instances: Vec<String>,
+    pub instances: IndexSet<String>,
     /// Cold solve times (us).
     pub cold_us: Vec<f64>,
     /// Hot-started solve times (us).
@@ -153,11 +159,14 @@ pub fn hot_rows(hot: &[BenchRecord]) -> Vec<HotRow> {
         .collect()
 }
 
-/// The solve times (us) of `solver`'s records on the given instances, in the records' order.
-pub fn times_on(records: &[BenchRecord], solver: &str, instances: &IndexSet<&str>) -> Vec<f64> {
-    records
-        .iter()
-        .filter(|r| r.solver == solver && instances.contains(r.instance.as_str()))
-        .map(|r| r.solve_seconds * 1e6)
-        .collect()
+impl HotRow {
+    /// The solve times (us) of `solver`'s records on this row's instances, in the records'
+    /// order: the in-house side of the comparison on the same ticks.
+    pub fn times_on(&self, records: &[BenchRecord], solver: &str) -> Vec<f64> {
+        records
+            .iter()
+            .filter(|r| r.solver == solver && self.instances.contains(r.instance.as_str()))
+            .map(|r| r.solve_seconds * 1e6)
+            .collect()
+    }
 }

@@ -9,11 +9,10 @@ use crate::report::data::{ReportInputs, SizeAxis};
 use crate::report::plots::{render_boxes, render_xy, Axis, BoxChart, BoxGroup, HLine, Line, Palette, XyChart};
 use crate::report::profile::PerformanceProfile;
 use crate::report::stats::ecdf;
-use crate::report::warm::{hot_rows, times_on, warm_rows, CONTROL_BUDGET_US};
+use crate::report::warm::{hot_rows, warm_rows, CONTROL_BUDGET_US};
 use crate::report::{ReportError, Section};
 use crate::sets::scale::is_scale_set;
 use handforce_problems::number::fmt_num;
-use indexmap::IndexSet;
 
 pub(super) const T_WARM: &str = "Cold and warm starts along the trajectory";
 
@@ -72,14 +71,13 @@ pub(super) fn warm_figure(
         .iter()
         .filter(|r| r.ticks_with_after() > 0)
         .map(|r| {
-            let work = r.warm_work_us();
             format!(
                 "{} on {} of {} ticks (a tick's whole work: mean {} us, 99th percentile {} us)",
                 r.solver,
                 r.ticks_with_after(),
                 r.warm_us.len(),
-                fmt_num(work.iter().sum::<f64>() / work.len() as f64, Some(3)),
-                fmt_num(percentile(&work, 99.0), Some(3))
+                fmt_num(r.warm_work_mean_us(), Some(3)),
+                fmt_num(percentile(&r.warm_work_us(), 99.0), Some(3))
             )
         })
         .collect();
@@ -139,15 +137,14 @@ pub(super) fn hot_start_figure(
         out.skipped.push(skip(Section::Solvers, T_HOT, "no hot-start answers (benches/outside/run.sh writes them)"));
         return Ok(());
     };
-    let ticks: IndexSet<&str> = first.instances.iter().map(|s| s.as_str()).collect();
     let mine: Vec<(String, Vec<f64>, Vec<f64>)> = warm_rows(&inputs.records, &inputs.warm_records, solvers)
         .map(|(_, rows)| rows)
         .unwrap_or_default()
         .into_iter()
         .filter(|r| r.all_optimal())
         .map(|r| {
-            let warm = times_on(&inputs.warm_records, &r.solver, &ticks);
-            (r.solver.clone(), times_on(&inputs.records, &r.solver, &ticks), warm)
+            let warm = first.times_on(&inputs.warm_records, &r.solver);
+            (r.solver.clone(), first.times_on(&inputs.records, &r.solver), warm)
         })
         .filter(|(_, _, warm)| !warm.is_empty())
         .collect();
@@ -167,7 +164,7 @@ pub(super) fn hot_start_figure(
     let c = BoxChart {
         title: format!("{T_HOT}, set {}", first.set),
         categories: vec!["cold (no start)".into(), "from the previous tick (warm, hot-started)".into()],
-        x_label: format!("start of each solve, the first {} consecutive ticks", ticks.len()),
+        x_label: format!("start of each solve, the first {} consecutive ticks", first.instances.len()),
         y: Axis::log10("solve time [us] (log scale)", inputs.options.time_floor_s * 1e6),
         groups,
         hlines: Vec::new(),
@@ -193,11 +190,11 @@ pub(super) fn hot_start_figure(
     let ours: Vec<String> = mine
         .iter()
         .map(|(s, cold, warm)| {
-            let ratio = match hot.first() {
-                Some(h) if !h.hot_us.is_empty() && median(&h.hot_us) > 0.0 => {
-                    format!(", {}x {}'s hot median", fmt_num(median(warm) / median(&h.hot_us), Some(3)), h.solver)
-                }
-                _ => String::new(),
+            let theirs = median(&first.hot_us);
+            let ratio = if theirs > 0.0 {
+                format!(", {}x {}'s hot median", fmt_num(median(warm) / theirs, Some(3)), first.solver)
+            } else {
+                String::new()
             };
             format!(
                 "{s} warm {} us, 99th percentile {} us, on {} ticks{ratio} (cold {} us on the {} of them the bench \

@@ -241,14 +241,11 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
                 fmt_num(crate::bench::median(&b.cold_us), Some(3)),
                 match b.ticks_with_after() {
                     0 => String::new(),
-                    n => {
-                        let work = b.warm_work_us();
-                        format!(
-                            "; with the work after {n} of its answers that prepares the next tick, a tick's whole \
-                             work averages {} us",
-                            fmt_num(work.iter().sum::<f64>() / work.len() as f64, Some(3))
-                        )
-                    }
+                    n => format!(
+                        "; with the work after {n} of its answers that prepares the next tick, a tick's whole work \
+                         averages {} us",
+                        fmt_num(b.warm_work_mean_us(), Some(3))
+                    ),
                 },
                 fmt_num(CONTROL_BUDGET_US, Some(3)),
                 if fit.is_empty() { "none".to_string() } else { fit.join(", ") }
@@ -326,8 +323,7 @@ fn hot_start(inputs: &ReportInputs, solvers: &[String]) -> Option<String> {
     let parts: Vec<String> = hot
         .iter()
         .filter_map(|h| {
-            let ticks: indexmap::IndexSet<&str> = h.instances.iter().map(|s| s.as_str()).collect();
-            let warm = crate::report::warm::times_on(&inputs.warm_records, &best.solver, &ticks);
+            let warm = h.times_on(&inputs.warm_records, &best.solver);
             let (mine, theirs) = (crate::bench::median(&warm), crate::bench::median(&h.hot_us));
             (!warm.is_empty() && theirs > 0.0).then(|| {
                 format!(
