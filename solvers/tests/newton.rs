@@ -494,6 +494,69 @@ fn the_refresh_after_the_answer_keeps_the_guarantee_and_spares_the_next_solve() 
     assert!(formed_with < formed_without, "H formed in {formed_with} solves with refreshes, {formed_without} without");
 }
 
+/// Near the floating-point floor the rounding of V is not read as a stale factor: a warm
+/// solve started so near y* that the decrement `lambda^2 / 2` is 3e-14 of |V| (the
+/// neighbourhood the quadratic predictor reaches on the recorded motion), on the factor
+/// kept from the cold solve of the same problem, must end on that factor (no evaluation of
+/// H) and keep it (no refresh due), with the certified bound against V* from a solve driven
+/// to the floor. There the departure of V from its quadratic model is a few ulps of V,
+/// which, divided by `lambda^2`, had read as a cubic term of 0.1 to 0.3: the factor was
+/// forgotten as stale, or the solve formed H, on a step whose contraction was far below.
+#[test]
+fn the_rounding_of_v_near_the_floor_keeps_the_factor() {
+    let floor =
+        LineSearchSettings { tolerance: 1e-16, max_iterations: 200, full_step_stop: false, ..Default::default() };
+    let ls = LineSearchSettings::default();
+    let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
+    let mut state = 0x6a09_e667_f3bc_c908u64;
+    let mut uniform = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    // the start's own decrement, with its own Hessian
+    let decrement = |p: &InternalForceProblem, y: &DVector<f64>| {
+        let mut cost = p.workspace();
+        let (mut g, mut h) = (DVector::zeros(p.dim()), nalgebra::DMatrix::zeros(p.dim(), p.dim()));
+        let v = p.value_grad_hess(y, &mut cost, &mut g, &mut h);
+        let chol = h.cholesky().expect("H positive definite near y*");
+        (v, g.dot(&chol.solve(&g)))
+    };
+    let (mut solves, mut kept, mut refreshed) = (0, 0, 0);
+    for (i, shape) in shapes().into_iter().enumerate() {
+        let p = synthetic_problem(1300 + i as u64, shape);
+        let (fr, ystar) = solve_from(&floor, &p, &DVector::zeros(p.dim()));
+        let mut ws = NewtonWorkspace::new(&p);
+        let mut y = DVector::zeros(p.dim());
+        let cold = Newton::solve_in_place(&ls, &mut ws, &p, &mut y, &limits);
+        assert_eq!(cold.outcome, Outcome::Converged, "{}", p.name());
+        for k in 0..6 {
+            let u = DVector::from_fn(p.dim(), |_, _| uniform());
+            let (v, l2) = decrement(&p, &(&ystar + &u * 1e-6));
+            // lambda^2 grows as the square of the distance from y*
+            let scale = 1e-6 * (3e-14 * 2.0 * v.abs().max(1.0) / l2).sqrt();
+            let y0 = &ystar + &u * scale;
+            let (v0, l0) = decrement(&p, &y0);
+            let relative = 0.5 * l0 / v0.abs().max(1.0);
+            assert!((1e-14..1e-13).contains(&relative), "{} start {k}: decrement {relative:e}", p.name());
+            y.copy_from(&y0);
+            let r = Newton::solve_in_place(&ls, &mut ws, &p, &mut y, &limits);
+            assert_eq!(r.outcome, Outcome::Converged, "{} start {k}: {r:?}", p.name());
+            let v = p.assess(&y).objective;
+            let gap = v - fr.value.min(v);
+            let rounding = 1e-13 * v.abs().max(1.0);
+            assert!(gap <= ls.tolerance * v.abs().max(1.0) + rounding, "{} start {k}: gap {gap:e}", p.name());
+            solves += 1;
+            if r.evaluations == 0 {
+                kept += 1;
+                assert!(gap <= 0.5 * r.lambda2 + rounding, "{} start {k}: gap {gap:e} above the certified", p.name());
+            }
+            refreshed += usize::from(Newton::refresh_in_place(&ls, &mut ws, &p, &y));
+        }
+    }
+    eprintln!("{kept} of {solves} near the floor ended on the kept factor, {refreshed} refreshed");
+    assert_eq!((kept, refreshed), (solves, 0), "near the floor: {kept} of {solves} kept, {refreshed} refreshed");
+}
+
 /// The flow keeps the paper's damped steps (no full-step stop at zeta < 1), and turning the
 /// stop off gives the loop of before: every iteration is followed by an evaluation of H.
 #[test]

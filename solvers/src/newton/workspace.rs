@@ -17,6 +17,18 @@ use super::NewtonPoint;
 /// the quadratic region and the estimate of the self-concordance radius is unreliable.
 pub(crate) const MAX_CONTRACTION: f64 = 0.25;
 
+/// The rounding of V that the full-step certificate allows for, in units of
+/// `f64::EPSILON (|V(y)| + |V(y+)|)`: the departure of V from its quadratic model below it
+/// is not measured, and a step may raise V by that much. V is a sum of positive barrier
+/// terms, each computed from `x = f_p + E y`; two evaluations at nearby points differ from
+/// the exact difference by a few of these units. Measured on the first 140 warm
+/// paper-ellipse ticks and the recording before them, where the model's part of that
+/// departure is below a twentieth of it: at most 11 units, the median 3. Near the floor
+/// (`lambda^2` around 1e-13 on paper-ellipse, where `|V| ~ 3.5`) the unmeasured rounding
+/// read as a cubic term of 0.02 to 0.3, so that q crossed [`KEPT_FACTOR_REFRESH`] or
+/// [`MAX_CONTRACTION`] on ticks whose contraction `mu / lambda` was 0.003.
+pub(crate) const V_ROUNDING: f64 = 32.0;
+
 /// Most chord steps the full-step certificate takes after the full step, each on the same
 /// factor of H ([`NewtonWorkspace::full_step`]).
 pub(crate) const MAX_CHORD_STEPS: usize = 3;
@@ -27,11 +39,13 @@ pub(crate) const MAX_CHORD_STEPS: usize = 3;
 /// at that answer, or, without that work, the next warm solve forms H at once, instead of
 /// first trying a factor too stale to certify (a try that fails costs one to four
 /// evaluations of V and g, and then H as well). The larger it is, the fewer refreshes and
-/// the more tries that fail: on the 1500 warm paper-ellipse ticks (`bench --warm --predict`,
-/// refreshes after the answer) 0.1 / 0.15 / 0.2 / 0.25 gave 349 / 236 / 144 / 0 refreshes
-/// and 2 / 4 / 28 / 147 solves slower than twice the median (the tries that failed); 0.04
-/// gave 804 refreshes. 0.1 leaves a factor 2.5 of growth in q per tick before a try fails
-/// (the certificate accepts q up to 0.25).
+/// the more tries that fail: on the 1499 warm paper-ellipse ticks of
+/// `examples/kept_factor.rs` (the defaults, refreshes after the answer), 0.1 / 0.15 / 0.2
+/// gave 315 / 225 / 145 refreshes, 0 / 1 / 26 tries that failed and 83 / 112 / 140 solves
+/// that needed chord steps, and no gain in the motion's total at 0.15 (before q allowed for
+/// V's rounding, [`V_ROUNDING`], 0.1 gave 339 refreshes and 3 failed tries); 0.04 gave 804
+/// refreshes. 0.1 leaves a factor 2.5 of growth in q per tick before a try fails (the
+/// certificate accepts q up to 0.25).
 pub const KEPT_FACTOR_REFRESH: f64 = 0.1;
 
 /// The largest move of the basis, `||E - E_o||_F / sqrt(e)` over the stacked rows (the root
@@ -417,8 +431,10 @@ impl NewtonWorkspace {
     /// estimated from the step itself, as twice the larger of two lower bounds on M lambda
     /// that a self-concordant V satisfies: `mu / lambda` (from `mu <= M lambda^2 / (1 - M
     /// lambda)`) and `3 |V(y) - V(y+) - lambda^2 / 2| / lambda^2` (the cubic term of V along
-    /// d). With `mu / lambda` alone the bound failed by 5% on a cold synthetic solve of the
-    /// test below. The certificate requires `V(y+) <= V(y)`, `q <= 1/4` (the quadratic
+    /// d), less the rounding of the two values of V ([`V_ROUNDING`]: near the floor the
+    /// rounding, not V, is most of that departure). With `mu / lambda` alone the bound failed
+    /// by 5% on a cold synthetic solve of the test below. The certificate requires `V(y+) <=
+    /// V(y)` (to within that rounding), `q <= 1/4` (the quadratic
     /// region: r <= 1/3, the factor `1 / (1 - r)^2 <= 2.25`) and no diagonal shift in the
     /// factor (a shifted factor would under-measure mu).
     ///
@@ -469,7 +485,9 @@ impl NewtonWorkspace {
         // (mu <= M lambda^2 / (1 - M lambda)) and the value's departure from the quadratic
         // model (|V(y) - V(y+) - lambda^2 / 2| <= M lambda^3 / 3 to third order); twice the
         // larger is the estimate
-        let cubic = 3.0 * ((point.value - value) - 0.5 * point.lambda2).abs() / point.lambda2;
+        // (less the rounding of the two values of V, which is not a property of V)
+        let departure = ((point.value - value) - 0.5 * point.lambda2).abs() - rounding(point.value, value);
+        let cubic = 3.0 * departure.max(0.0) / point.lambda2;
         let mut q = 2.0 * (mu2 / point.lambda2).sqrt().max(cubic);
         // the trial point's distance from y in the H(y) metric (bounded: the triangle
         // inequality over the steps)
@@ -514,11 +532,11 @@ impl NewtonWorkspace {
 
     /// V and g at `trial` (g into `p`, then `L^-1 g` in its place, or `L^-1 T g` with
     /// `turn`) for the certificate of [`Self::certify`]: `(V, mu^2 = g^T H(y)^-1 g)`,
-    /// or `None` when V is not finite or exceeds `below` (each of the certificate's steps must
-    /// decrease V).
+    /// or `None` when V is not finite or exceeds `below` by more than the rounding of the two
+    /// values ([`V_ROUNDING`]; each of the certificate's steps must decrease V).
     fn trial_gradient(&mut self, problem: &InternalForceProblem, below: f64, turn: bool) -> Option<(f64, f64)> {
         let value = problem.value_grad(&self.trial, &mut self.cost, &mut self.p);
-        if !(value.is_finite() && value <= below) {
+        if !(value.is_finite() && value <= below + rounding(below, value)) {
             return None;
         }
         if turn {
@@ -527,6 +545,11 @@ impl NewtonWorkspace {
         forward_solve_in_place(&self.L, &self.inv_diag, &mut self.p);
         Some((value, self.p.norm_squared()))
     }
+}
+
+/// The rounding allowed between two values `a` and `b` of V ([`V_ROUNDING`]).
+fn rounding(a: f64, b: f64) -> f64 {
+    V_ROUNDING * f64::EPSILON * (a.abs() + b.abs())
 }
 
 /// `out = t p` (exact zeros for t = 0).
