@@ -43,7 +43,7 @@ pub(crate) const MAX_CHORD_STEPS: usize = 3;
 /// `examples/kept_factor.rs` (the defaults, refreshes after the answer), 0.1 / 0.15 / 0.2
 /// gave 315 / 225 / 145 refreshes, 0 / 1 / 26 tries that failed and 83 / 112 / 140 solves
 /// that needed chord steps, and no gain in the motion's total at 0.15 (before q allowed for
-/// V's rounding, [`V_ROUNDING`], 0.1 gave 339 refreshes and 3 failed tries); 0.04 gave 804
+/// V's rounding, `V_ROUNDING`, 0.1 gave 339 refreshes and 3 failed tries); 0.04 gave 804
 /// refreshes. 0.1 leaves a factor 2.5 of growth in q per tick before a try fails (the
 /// certificate accepts q up to 0.25).
 pub const KEPT_FACTOR_REFRESH: f64 = 0.1;
