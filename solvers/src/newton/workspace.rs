@@ -547,9 +547,11 @@ impl NewtonWorkspace {
     }
 }
 
-/// The rounding allowed between two values `a` and `b` of V ([`V_ROUNDING`]).
+/// The rounding allowed between two values `a` and `b` of V ([`V_ROUNDING`]); finite for
+/// finite values (the sum is capped at `f64::MAX`: at the edge of the range an overflowed
+/// allowance would accept any rise of V and hide any departure).
 fn rounding(a: f64, b: f64) -> f64 {
-    V_ROUNDING * f64::EPSILON * (a.abs() + b.abs())
+    V_ROUNDING * f64::EPSILON * (a.abs() + b.abs()).min(f64::MAX)
 }
 
 /// `out = t p` (exact zeros for t = 0).
@@ -559,5 +561,24 @@ fn scaled_into(out: &mut DVector<f64>, p: &DVector<f64>, t: f64) {
     } else {
         out.copy_from(p);
         *out *= t;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The allowance is `V_ROUNDING` units of `eps (|a| + |b|)`, and stays finite at the edge
+    /// of the range, where the sum of the two values overflows (an infinite allowance would
+    /// turn an infinite departure into NaN and a zero estimate).
+    #[test]
+    fn the_rounding_allowance_is_finite_for_finite_values() {
+        assert_eq!(rounding(3.5, -3.5), V_ROUNDING * f64::EPSILON * 7.0);
+        assert_eq!(rounding(0.0, 0.0), 0.0);
+        let edge = rounding(f64::MAX, f64::MAX);
+        assert!(edge.is_finite() && edge > 0.0, "{edge:e}");
+        // so the departure of an infinite V is not cancelled (an infinite V is refused
+        // before, but the allowance must not be what makes it pass)
+        assert!(f64::INFINITY - edge == f64::INFINITY);
     }
 }
