@@ -184,6 +184,15 @@ fn an_overflowing_hessian_ends_the_solve() {
     }
 }
 
+/// Uniform numbers in [-0.5, 0.5) from `seed` (a 64-bit linear congruential generator:
+/// reproducible, no dependency).
+fn uniform_from(mut state: u64) -> impl FnMut() -> f64 {
+    move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
 /// `solve_in_place` of `settings` from `y0`: the report and the final y.
 fn solve_from<R: StepRule>(
     settings: &NewtonSettings<R>,
@@ -212,11 +221,7 @@ fn full_step_stop_bounds_the_gap_to_the_optimum() {
     let tr = NewtonSettings::<Dogleg>::default();
     assert!(ls.full_step_stop && tr.full_step_stop);
     let (mut solves, mut certified, mut chorded) = (0, 0, 0);
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut uniform = uniform_from(0x9e37_79b9_7f4a_7c15u64);
     for (i, shape) in shapes().into_iter().enumerate() {
         for seed in 0..6u64 {
             let p = synthetic_problem(500 + 1000 * i as u64 + seed, shape);
@@ -322,11 +327,7 @@ fn kept_factor_bounds_the_gap_to_the_optimum() {
         (ReuseFactor::SameBasis, ReuseFactor::SameBasis, ReuseFactor::Off)
     );
     let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut uniform = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut uniform = uniform_from(0x2545_f491_4f6c_dd1du64);
     let (mut solves, mut kept, mut chorded, mut kept_same) = (0, 0, 0, 0);
     for (i, shape) in shapes().into_iter().enumerate() {
         for (s, size) in [1e-6, 1e-5, 1e-4].into_iter().enumerate() {
@@ -408,11 +409,7 @@ fn the_refresh_after_the_answer_keeps_the_guarantee_and_spares_the_next_solve() 
     let ls = LineSearchSettings::default();
     let off = LineSearchSettings { reuse_factor: ReuseFactor::Off, ..Default::default() };
     let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut uniform = uniform_from(0x9e37_79b9_7f4a_7c15u64);
     let (mut solves, mut refreshes, mut kept_after_refresh) = (0, 0, 0);
     let (mut formed_with, mut formed_without) = (0, 0);
     for (i, shape) in shapes().into_iter().enumerate() {
@@ -508,11 +505,7 @@ fn the_rounding_of_v_near_the_floor_keeps_the_factor() {
         LineSearchSettings { tolerance: 1e-16, max_iterations: 200, full_step_stop: false, ..Default::default() };
     let ls = LineSearchSettings::default();
     let limits = RunLimits { deadline: Deadline::after(60.0), max_iterations: None };
-    let mut state = 0x6a09_e667_f3bc_c908u64;
-    let mut uniform = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut uniform = uniform_from(0x6a09_e667_f3bc_c908u64);
     // the start's own decrement, with its own Hessian
     let decrement = |p: &InternalForceProblem, y: &DVector<f64>| {
         let mut cost = p.workspace();

@@ -187,10 +187,10 @@ pub(super) fn hot_start_figure(
             )
         })
         .collect();
+    let theirs = median(&first.hot_us);
     let ours: Vec<String> = mine
         .iter()
         .map(|(s, cold, warm)| {
-            let theirs = median(&first.hot_us);
             let ratio = if theirs > 0.0 {
                 format!(", {}x {}'s hot median", fmt_num(median(warm) / theirs, Some(3)), first.solver)
             } else {

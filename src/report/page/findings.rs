@@ -8,7 +8,7 @@ use handforce_problems::Status;
 use crate::bench::{BenchRecord, SummaryRow};
 use crate::report::data::ReportInputs;
 use crate::report::figures::order;
-use crate::report::warm::{warm_rows, CONTROL_BUDGET_US};
+use crate::report::warm::{hot_rows, warm_rows, WarmRow, CONTROL_BUDGET_US};
 use handforce_problems::number::fmt_num;
 use indexmap::{IndexMap, IndexSet};
 
@@ -250,10 +250,10 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
                 fmt_num(CONTROL_BUDGET_US, Some(3)),
                 if fit.is_empty() { "none".to_string() } else { fit.join(", ") }
             ));
+            out.extend(hot_start(inputs, b));
         }
     }
 
-    out.extend(hot_start(inputs, &solvers));
     out.extend(flop_rate(records));
 
     // the motion
@@ -313,13 +313,11 @@ pub fn findings(inputs: &ReportInputs) -> Vec<String> {
     out
 }
 
-/// The warm pass's fastest solver optimal on every tick against each hot-started outside
-/// solver ([`ReportInputs::hot_records`]) on the ticks both solved; `None` without either.
-fn hot_start(inputs: &ReportInputs, solvers: &[String]) -> Option<String> {
-    let hot = crate::report::warm::hot_rows(&inputs.hot_records);
-    let (_, rows) = warm_rows(&inputs.records, &inputs.warm_records, solvers)?;
-    let best =
-        rows.iter().filter(|r| r.all_optimal()).min_by(|a, b| a.warm_median_us().total_cmp(&b.warm_median_us()))?;
+/// The warm pass's fastest solver optimal on every tick (`best`, chosen by the controller's
+/// finding) against each hot-started outside solver ([`ReportInputs::hot_records`]) on the
+/// ticks both solved; `None` without a hot-started solver.
+fn hot_start(inputs: &ReportInputs, best: &WarmRow) -> Option<String> {
+    let hot = hot_rows(&inputs.hot_records);
     let parts: Vec<String> = hot
         .iter()
         .filter_map(|h| {
